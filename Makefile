@@ -1,0 +1,43 @@
+# clce-fem developer commands. `make test` is the test command; `make demo` runs the main demo.
+# Both create .venv on first use (tools/venv.sh finds a Python >= 3.12; override with PYTHON=).
+
+VENV   ?= .venv
+PY     := $(VENV)/bin/python
+VENVSH := tools/venv.sh
+
+.PHONY: help venv demo test validate bench lint clean distclean
+
+help:
+	@echo "make demo      run demos/inflate.py --alignment twisted (creates .venv on first use)"
+	@echo "make test      run the test suite with pytest (creates .venv on first use)"
+	@echo "make validate  run validation/run_all.py"
+	@echo "make bench     run benchmarks/run_all.py"
+	@echo "make lint      ruff check (installs the [dev] extra)"
+	@echo "make clean     remove caches and build outputs (keeps .venv)"
+	@echo "make distclean clean, and also remove .venv"
+
+venv:
+	@VENV=$(VENV) bash $(VENVSH)
+
+demo: venv
+	$(PY) demos/inflate.py --alignment twisted
+
+test: venv
+	$(PY) -m pytest -q
+
+validate: venv
+	$(PY) validation/run_all.py
+
+bench: venv
+	$(PY) benchmarks/run_all.py
+
+lint:
+	@VENV=$(VENV) EXTRAS=wheel,render,test,dev bash $(VENVSH)
+	$(VENV)/bin/ruff check .
+
+clean:
+	rm -rf build dist *.egg-info .pytest_cache .ruff_cache runs
+	find . -path ./$(VENV) -prune -o -name __pycache__ -type d -prune -exec rm -rf {} +
+
+distclean: clean
+	rm -rf $(VENV)

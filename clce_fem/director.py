@@ -1,0 +1,222 @@
+"""The cholesteric helix as a sub-grid set of directors, and the local director minimisation.
+
+The helix axis is radial and its pitch (~0.35 um) is ~1000x smaller than the wall, so every
+material point carries ``Ns`` helix samples ``s_k = (k + 1/2)/Ns`` with programmed directors
+
+    n0_k = cos(theta(s_k)) e_z + sin(theta(s_k)) e_theta,
+
+and each sample its own current director ``n_k`` (an internal variable). This module holds the
+``theta(s)`` profiles and the two local minimisers over the unit sphere:
+
+* model 1: ``n`` is the eigenvector of the smallest eigenvalue of a symmetric 3x3 matrix
+  (closed form, :func:`smallest_eigenpair`);
+* model 2: no eigenproblem; a vectorised Riemannian Newton method on the sphere started from
+  several seeds (the previous director, the model-1 eigenvectors, the stretch direction and the
+  best point of a fixed spherical grid), with a negative-curvature escape, so that the point it
+  returns is always a local minimum and, in practice, the global one (tested against a dense
+  search) - :func:`minimise_on_sphere`.
+
+Everything is vectorised over points: arrays have a leading axis ``N``; no Python loop per point.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+
+import numpy as np
+
+from .params import Programme
+from .presets import DELTA, THETA0, bias_angle
+
+Profile = Callable[[np.ndarray], np.ndarray]
+
+
+def helix_samples(ns: int) -> np.ndarray:
+    """Midpoint positions ``s_k = (k + 1/2)/ns`` of the helix samples over one pitch."""
+    return (np.arange(ns) + 0.5) / ns
+
+
+def helix_angles(programme: Programme, rout: float, profile: Profile | None = None) -> np.ndarray:
+    """Angles ``theta(s_k)`` (rad, shape ``(Ns,)``) between ``n0`` and the fibre axis.
+
+    Profiles (physics.md section 3): polydomain ``2 pi s``; longitudinal ``delta sin 2 pi s``;
+    circumferential ``pi/2 + delta sin 2 pi s``; twisted ``theta0 + delta sin 2 pi s`` with
+    ``theta0`` the bias angle of the twist density (``rout`` in mm). A left-handed fibre is the
+    mirror image: ``theta -> -theta``. ``profile``: a user function of ``s`` replacing all this.
+    """
+    s = helix_samples(programme.ns)
+    if profile is not None:
+        theta = np.asarray(profile(s), dtype=float)
+        if theta.shape != s.shape or not np.all(np.isfinite(theta)):
+            raise ValueError(f"profile(s) must return {s.size} finite angles (rad)")
+        return theta
+    a = programme.alignment
+    delta = DELTA[a] if programme.delta is None else programme.delta
+    if a == "polydomain":
+        return 2 * math.pi * s
+    if a == "twisted":
+        theta0 = bias_angle(programme.twist_density, rout)
+    else:
+        theta0 = THETA0[a]
+    if programme.theta0 is not None:
+        theta0 = programme.theta0
+    theta = theta0 + delta * np.sin(2 * math.pi * s)
+    return -theta if programme.hand == "left" else theta
+
+
+def programmed_directors(theta: np.ndarray, e_z: np.ndarray, e_theta: np.ndarray) -> np.ndarray:
+    """``n0 = cos(theta) e_z + sin(theta) e_theta``: shape ``(N, Ns, 3)`` from ``theta (Ns,)``
+    and the local unit vectors ``e_z, e_theta`` of shape ``(N, 3)`` (or ``(3,)``)."""
+    e_z = np.atleast_2d(e_z)[:, None, :]
+    e_theta = np.atleast_2d(e_theta)[:, None, :]
+    return np.cos(theta)[None, :, None] * e_z + np.sin(theta)[None, :, None] * e_theta
+
+
+def cylindrical_basis(x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Unit vectors ``(e_z, e_theta, e_rho)`` at reference points ``x (N, 3)`` (axis = z)."""
+    rho = np.hypot(x[:, 0], x[:, 1])
+    rho = np.where(rho > 1e-14, rho, 1.0)
+    e_rho = np.stack([x[:, 0] / rho, x[:, 1] / rho, np.zeros(len(x))], axis=1)
+    e_theta = np.stack([-x[:, 1] / rho, x[:, 0] / rho, np.zeros(len(x))], axis=1)
+    e_z = np.zeros_like(e_rho)
+    e_z[:, 2] = 1.0
+    return e_z, e_theta, e_rho
+
+
+def smallest_eigenpair(M: np.ndarray, n_prev: np.ndarray | None = None):
+    """Eigen-decomposition of symmetric ``M (N,3,3)`` sorted ascending.
+
+    Returns ``(lam (N,3), vec (N,3,3))`` with ``vec[:, :, 0]`` the minimiser of ``n.M n`` on the
+    sphere, its sign aligned with ``n_prev`` (the head-tail symmetry ``n -> -n`` is exact).
+    """
+    lam, vec = np.linalg.eigh(M)
+    if n_prev is not None:
+        sign = np.where(np.einsum("ni,ni->n", vec[:, :, 0], n_prev) < 0, -1.0, 1.0)
+        vec[:, :, 0] *= sign[:, None]
+    return lam, vec
+
+
+def tangent_basis(n: np.ndarray) -> np.ndarray:
+    """Orthonormal tangent vectors ``(N, 2, 3)`` of the unit sphere at ``n (N, 3)``."""
+    k = np.argmin(np.abs(n), axis=1)
+    a = np.zeros_like(n)
+    a[np.arange(len(n)), k] = 1.0
+    t1 = a - np.einsum("ni,ni->n", a, n)[:, None] * n
+    t1 /= np.linalg.norm(t1, axis=1)[:, None]
+    t2 = np.cross(n, t1)
+    return np.stack([t1, t2], axis=1)
+
+
+def _fibonacci_hemisphere(m: int) -> np.ndarray:
+    """``m`` nearly uniform unit vectors with z >= 0 (a fixed search grid)."""
+    k = np.arange(m) + 0.5
+    z = k / m
+    phi = math.pi * (1 + 5**0.5) * k
+    s = np.sqrt(1 - z**2)
+    return np.stack([s * np.cos(phi), s * np.sin(phi), z], axis=1)
+
+
+_GRID = _fibonacci_hemisphere(48)
+
+
+class SphereObjective:
+    """An even objective on the unit sphere at ``N`` independent points.
+
+    Subclasses implement ``evaluate(n, idx, order)`` for the points ``idx`` (int array) at
+    directors ``n (len(idx), 3)``, returning the value and, for ``order = 2``, the Euclidean
+    gradient and Hessian.
+    """
+
+    def evaluate(self, n: np.ndarray, idx: np.ndarray, order: int = 2):
+        raise NotImplementedError
+
+
+def _riemannian(n: np.ndarray, grad: np.ndarray, hess: np.ndarray):
+    """Tangent basis, Riemannian gradient (N,2) and Hessian (N,2,2) on the sphere at ``n``."""
+    t = tangent_basis(n)
+    g = np.einsum("nai,ni->na", t, grad)
+    radial = np.einsum("ni,ni->n", n, grad)
+    H = np.einsum("nai,nij,nbj->nab", t, hess, t) - radial[:, None, None] * np.eye(2)
+    return t, g, H
+
+
+def _newton_on_sphere(f: SphereObjective, n: np.ndarray, tol: float, maxit: int) -> np.ndarray:
+    """Damped Riemannian Newton with backtracking and a negative-curvature escape.
+
+    Each iteration works only on the points not yet converged; a point is converged when its
+    Riemannian gradient is below ``tol`` (relative) and its Riemannian Hessian is positive
+    definite, so the result is a local minimum wherever the iteration converged.
+    """
+    n = n / np.linalg.norm(n, axis=1)[:, None]
+    idx = np.arange(len(n))
+    val, grad, hess = f.evaluate(n, idx)
+    for _ in range(maxit):
+        if idx.size == 0:
+            break
+        scale = np.maximum(np.abs(val), 1.0)
+        t, g, H = _riemannian(n[idx], grad, hess)
+        w, V = np.linalg.eigh(H)
+        gnorm = np.linalg.norm(g, axis=1)
+        small = gnorm <= tol * scale
+        done = small & (w[:, 0] > 0)
+        keep = ~done
+        idx, val, g, t, w, V, small, scale = (a[keep] for a in (idx, val, g, t, w, V, small,
+                                                                 scale))
+        if idx.size == 0:
+            break
+        # Newton step on |H| with its eigenvalues floored (always a descent direction) ...
+        floor = np.maximum(1e-8 * scale, 1e-3 * np.abs(w).max(axis=1))
+        wp = np.maximum(np.abs(w), floor[:, None])
+        d = -np.einsum("nab,nb,ncb,nc->na", V, 1 / wp, V, g)
+        # ... plus a push along negative curvature where the gradient vanishes at a saddle.
+        neg = (w[:, 0] <= 0) & small
+        d[neg] += 0.3 * V[neg, :, 0]
+        step = np.einsum("na,nai->ni", d, t)
+        step *= np.minimum(1.0, 1.0 / np.maximum(np.linalg.norm(step, axis=1), 1e-300))[:, None]
+        alpha = np.ones(idx.size)
+        pending = np.ones(idx.size, dtype=bool)
+        for _ls in range(40):
+            k = np.flatnonzero(pending)
+            if k.size == 0:
+                break
+            trial = n[idx[k]] + alpha[k, None] * step[k]
+            trial /= np.linalg.norm(trial, axis=1)[:, None]
+            fv = f.evaluate(trial, idx[k], order=0)[0]
+            ok = fv <= val[k] + 1e-15 * scale[k]
+            acc = k[ok]
+            n[idx[acc]] = trial[ok]
+            pending[acc] = False
+            alpha[k[~ok]] *= 0.5
+        # points whose line search failed have stagnated: keep them as they are and stop them
+        moved = ~pending
+        idx = idx[moved]
+        if idx.size == 0:
+            break
+        val, grad, hess = f.evaluate(n[idx], idx)
+    return n
+
+
+def minimise_on_sphere(f: SphereObjective, seeds: list[np.ndarray], tol: float = 1e-11,
+                       maxit: int = 60) -> np.ndarray:
+    """Minimise the even objective ``f`` over the unit sphere at ``N`` independent points.
+
+    ``seeds``: list of ``(N, 3)`` starting directors; the best point of a fixed 48-point
+    hemispherical grid is always added as one more seed. Each seed is polished by a Riemannian
+    Newton method and the lowest result is kept (shape ``(N, 3)``).
+    """
+    N = len(seeds[0])
+    idx = np.arange(N)
+    grid_vals = np.stack([f.evaluate(np.broadcast_to(g, (N, 3)), idx, order=0)[0]
+                          for g in _GRID], axis=1)
+    seeds = list(seeds) + [_GRID[np.argmin(grid_vals, axis=1)]]
+    best_n, best_v = None, None
+    for seed in seeds:
+        n = _newton_on_sphere(f, np.array(seed, dtype=float), tol, maxit)
+        v = f.evaluate(n, idx, order=0)[0]
+        if best_n is None:
+            best_n, best_v = n, v
+        else:
+            better = v < best_v
+            best_n[better], best_v[better] = n[better], v[better]
+    return best_n

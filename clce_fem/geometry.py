@@ -1,0 +1,376 @@
+"""Tetrahedral mesh of the hollow fibre, its adhesive end cap and the clamp (gmsh -> DOLFINx).
+
+The fibre is a tube ``rin < rho < rout``, ``0 < z < length`` (mm) along the z axis. The bore is
+sealed at ``z = length`` by an adhesive plug ``rho < rin``, ``length - cap_length < z < length``
+bonded to the wall (one conforming mesh), and a needle is glued into the bore over
+``0 < z < clamp_length``: the solver holds the bore surface there (``CLAMP``) and the end
+annulus ``z = 0`` (``CLAMP_END``) fixed. The bore between clamp and cap (``INNER``) and the
+plug's inner face (``CAP_INNER``) carry the pressure.
+
+How the mesh is made (built-in gmsh kernel): the annular cross-section at ``z = 0`` is cut into
+four annular sectors, each a transfinite ``n_wall x n_k`` grid (``sum n_k = n_circ``, the sector
+angles chosen so the ``n_circ`` boundary nodes are equally spaced), split into triangles with
+alternating diagonals. It is extruded along z in segments ``[0, clamp_length]``,
+``[clamp_length, length/2]``, ``[length/2, length - cap_length]`` and
+``[length - cap_length, length]``; gmsh extrusion *without* ``recombine`` subdivides every prism
+into three tetrahedra (conformingly), so the wall has exactly ``n_wall`` tets through the
+thickness, ``n_circ`` around and controlled axial layers, all linear tets, no prisms. The
+plug's disk at ``z = length - cap_length`` is an unstructured triangulation (size = the bore's
+circumferential spacing) extruded with the last wall segment, so it shares the wall's nodes.
+The segment ends make ``z = clamp_length``, ``length/2`` and ``length - cap_length`` node
+planes: the mid-length circle ``rho = rout, z = length/2`` consists of ``n_circ`` mesh nodes.
+
+Axial layers are ``axial_size`` (mm) long in the middle of the fibre and graded geometrically to
+``end_axial_size`` towards the clamp edge and the cap, where the clamp and plug concentrate
+strain; the clamp and cap segments are uniform at ``end_axial_size``.
+
+gmsh runs on rank 0 only; :func:`dolfinx.io.gmsh.model_to_mesh` distributes the mesh. Physical
+groups are the module constants below (names in :data:`PHYSICAL_NAMES`).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterator
+from contextlib import contextmanager
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from mpi4py import MPI
+
+from .params import Geometry, ParameterError
+
+if TYPE_CHECKING:
+    import dolfinx.mesh
+
+#: Volume tags: the LCE tube wall and the adhesive plug.
+FIBRE: int = 1
+CAP: int = 2
+#: Facet tags. INNER: bore surface clamp_length < z < length - cap_length (pressure);
+#: CAP_INNER: the plug's inner face disk z = length - cap_length (pressure); OUTER: rho = rout;
+#: CLAMP: bore surface 0 < z < clamp_length (fixed); CLAMP_END: annulus z = 0 (fixed);
+#: TIP: end face z = length (tube annulus + plug disk; the tip load acts here).
+INNER: int = 11
+CAP_INNER: int = 12
+OUTER: int = 13
+CLAMP: int = 14
+CLAMP_END: int = 15
+TIP: int = 16
+#: Physical-group names (as written to .msh files) -> tag.
+PHYSICAL_NAMES: dict[str, int] = {"fibre": FIBRE, "cap": CAP, "inner": INNER,
+                                  "cap_inner": CAP_INNER, "outer": OUTER, "clamp": CLAMP,
+                                  "clamp_end": CLAMP_END, "tip": TIP}
+#: Refuse meshes estimated above this many tetrahedra (memory of one workstation for P2-P1).
+MAX_CELLS: int = 5_000_000
+
+
+@dataclass(frozen=True)
+class MeshSizes:
+    """Mesh resolution: ``n_wall`` tets through the wall, ``n_circ`` around the circumference,
+    axial layer length ``axial_size`` (mm) mid-fibre, graded to ``end_axial_size`` (mm; ``None``:
+    uniform ``axial_size``) at the clamp and cap ends.
+    """
+
+    n_wall: int
+    n_circ: int
+    axial_size: float
+    end_axial_size: float | None = None
+
+    def __post_init__(self) -> None:
+        for name, value, low in (("n_wall", self.n_wall, 1), ("n_circ", self.n_circ, 8)):
+            if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < low:
+                raise ParameterError(f"{name} = {value!r} is out of range: allowed integer "
+                                     f"{name} >= {low}")
+        for name, value in (("axial_size", self.axial_size),
+                            ("end_axial_size", self.end_axial_size)):
+            if name == "end_axial_size" and value is None:
+                continue
+            try:
+                ok = math.isfinite(float(value)) and float(value) > 0
+            except (TypeError, ValueError):
+                ok = False
+            if not ok:
+                raise ParameterError(f"{name} = {value!r} is out of range: allowed "
+                                     f"0 < {name} < inf (mm)")
+
+    @property
+    def end_size(self) -> float:
+        """Axial layer length (mm) at the clamp and cap ends."""
+        return self.axial_size if self.end_axial_size is None else float(self.end_axial_size)
+
+
+#: Named resolutions (to be tuned by the convergence study; keep them all here).
+LEVELS: dict[str, MeshSizes] = {
+    "coarse": MeshSizes(n_wall=2, n_circ=16, axial_size=1.0, end_axial_size=0.5),
+    "default": MeshSizes(n_wall=3, n_circ=24, axial_size=0.5, end_axial_size=0.25),
+    "fine": MeshSizes(n_wall=4, n_circ=32, axial_size=0.35, end_axial_size=0.175),
+}
+
+
+def resolve_sizes(sizes: MeshSizes | str) -> MeshSizes:
+    """``sizes`` itself, or the :data:`LEVELS` entry of that name."""
+    if isinstance(sizes, MeshSizes):
+        return sizes
+    if isinstance(sizes, str) and sizes in LEVELS:
+        return LEVELS[sizes]
+    raise ParameterError(f"sizes = {sizes!r} is out of range: allowed a MeshSizes or one of "
+                         + " | ".join(LEVELS))
+
+
+@dataclass
+class FibreMesh:
+    """The distributed mesh with its cell tags (:data:`FIBRE`, :data:`CAP`), facet tags
+    (:data:`INNER` ... :data:`TIP`) and the geometry (mm) it discretises.
+    """
+
+    mesh: dolfinx.mesh.Mesh
+    cell_tags: dolfinx.mesh.MeshTags
+    facet_tags: dolfinx.mesh.MeshTags
+    geometry: Geometry
+    sizes: MeshSizes | None = None
+
+    @property
+    def num_cells(self) -> int:
+        """Global number of tetrahedra."""
+        return self.mesh.topology.index_map(self.mesh.topology.dim).size_global
+
+    @property
+    def num_vertices(self) -> int:
+        """Global number of mesh vertices."""
+        return self.mesh.topology.index_map(0).size_global
+
+
+# --- axial layering --------------------------------------------------------------------------
+
+
+def _graded(span: float, h0: float, h1: float) -> list[float]:
+    """Cumulative layer heights (fractions of ``span``, last 1.0) grading geometrically from
+    layer length ``h0`` at the start to ``h1`` at the end (mm); uniform when ``h0 == h1``.
+    """
+    if math.isclose(h0, h1):
+        n = max(1, math.ceil(span / h0 - 1e-9))
+        return [(k + 1) / n for k in range(n)]
+    a = math.log(h1 / h0)
+    n = max(1, math.ceil(span * a / (h1 - h0) - 1e-9))  # = integral of dz / h(z), h linear
+    return [math.expm1(a * (k + 1) / n) / math.expm1(a) for k in range(n)]
+
+
+def axial_segments(geometry: Geometry, sizes: MeshSizes) -> list[tuple[float, float, list[float]]]:
+    """The extrusion segments ``(z0, z1, cumulative heights)`` (mm, fractions of ``z1 - z0``).
+
+    The clamp segment is left out when ``clamp_length == 0``.
+    """
+    g, h, he = geometry, sizes.axial_size, sizes.end_size
+    zc, zm, zp = g.clamp_length, 0.5 * g.length, g.length - g.cap_length
+    segs = [(zc, zm, _graded(zm - zc, he, h)), (zm, zp, _graded(zp - zm, h, he)),
+            (zp, g.length, _graded(g.cap_length, he, he))]
+    if zc > 0:
+        segs.insert(0, (0.0, zc, _graded(zc, he, he)))
+    return segs
+
+
+def _sector_counts(n_circ: int) -> list[int]:
+    """Elements on each of the four quarter arcs (sum ``n_circ``, each below half the circle)."""
+    return [n_circ // 4 + (1 if k < n_circ % 4 else 0) for k in range(4)]
+
+
+def estimate_cells(geometry: Geometry, sizes: MeshSizes | str) -> int:
+    """Number of tetrahedra the mesh will have (exact for the wall, ~5 % for the plug)."""
+    s = resolve_sizes(sizes)
+    segs = axial_segments(geometry, s)
+    layers = sum(len(hs) for _, _, hs in segs)
+    disk_triangles = s.n_circ**2 / (math.sqrt(3) * math.pi)  # disk of edge 2 pi rin / n_circ
+    return int(3 * 2 * s.n_wall * s.n_circ * layers + 3 * disk_triangles * len(segs[-1][2]))
+
+
+def _check_size(geometry: Geometry, sizes: MeshSizes) -> None:
+    n = estimate_cells(geometry, sizes)
+    if n > MAX_CELLS:
+        raise ParameterError(f"mesh size = ~{n} cells is out of range: allowed <= {MAX_CELLS} "
+                             "cells (reduce n_wall, n_circ or raise axial_size/end_axial_size)")
+
+
+# --- gmsh model ------------------------------------------------------------------------------
+
+
+@contextmanager
+def _gmsh_session(name: str) -> Iterator[Any]:
+    """A fresh, quiet gmsh model; finalises gmsh afterwards if this call initialised it."""
+    import gmsh
+
+    owner = not gmsh.isInitialized()
+    if owner:
+        gmsh.initialize(interruptible=False)
+    terminal = gmsh.option.getNumber("General.Terminal")
+    gmsh.option.setNumber("General.Terminal", 0)
+    gmsh.model.add(name)
+    try:
+        yield gmsh
+    finally:
+        gmsh.model.remove()
+        gmsh.option.setNumber("General.Terminal", terminal)
+        if owner:
+            gmsh.finalize()
+
+
+def _radius_z(gmsh: Any, point: int) -> tuple[float, float]:
+    x, y, z = gmsh.model.getValue(0, point, [])
+    return math.hypot(x, y), z
+
+
+def _build_model(gmsh: Any, geometry: Geometry, sizes: MeshSizes) -> None:
+    """Define geometry, physical groups and generate the 3D mesh in the current gmsh model."""
+    geo = gmsh.model.geo
+    rin, rout, n_wall, n_circ = geometry.rin, geometry.rout, sizes.n_wall, sizes.n_circ
+    counts = _sector_counts(n_circ)
+    angles = np.concatenate([[0.0], np.cumsum(counts)]) * 2 * math.pi / n_circ
+    h_disk = 2 * math.pi * rin / n_circ
+    segs = axial_segments(geometry, sizes)
+    z0 = segs[0][0]
+
+    centre = geo.addPoint(0, 0, z0, h_disk)
+    p_in = [geo.addPoint(rin * math.cos(a), rin * math.sin(a), z0, h_disk) for a in angles[:4]]
+    p_out = [geo.addPoint(rout * math.cos(a), rout * math.sin(a), z0, h_disk) for a in angles[:4]]
+    arc_in = [geo.addCircleArc(p_in[k], centre, p_in[(k + 1) % 4]) for k in range(4)]
+    arc_out = [geo.addCircleArc(p_out[k], centre, p_out[(k + 1) % 4]) for k in range(4)]
+    radial = [geo.addLine(p_in[k], p_out[k]) for k in range(4)]
+    section = []
+    for k in range(4):
+        loop = geo.addCurveLoop([arc_in[k], radial[(k + 1) % 4], -arc_out[k], -radial[k]])
+        section.append(geo.addPlaneSurface([loop]))
+        geo.mesh.setTransfiniteCurve(arc_in[k], counts[k] + 1)
+        geo.mesh.setTransfiniteCurve(arc_out[k], counts[k] + 1)
+        geo.mesh.setTransfiniteCurve(radial[k], n_wall + 1)
+        geo.mesh.setTransfiniteSurface(section[-1], "Alternate")
+
+    groups: dict[int, list[int]] = {tag: [] for tag in PHYSICAL_NAMES.values()}
+    groups[CLAMP_END] = list(section)
+    tops = [(2, s) for s in section]
+    disk = None
+    for i, (za, zb, heights) in enumerate(segs):
+        last = i == len(segs) - 1
+        if last:  # the plug's inner face, bounded by the bore arcs of the current top
+            geo.synchronize()
+            arcs = [c for _, c in gmsh.model.getBoundary(tops, combined=False, oriented=False)
+                    if all(math.isclose(_radius_z(gmsh, p)[0], rin, rel_tol=1e-9) for p in
+                           (q for _, q in gmsh.model.getBoundary([(1, c)], oriented=False)))]
+            disk = geo.addPlaneSurface([geo.addCurveLoop(arcs, reorient=True)])
+            groups[CAP_INNER].append(disk)
+        base = tops + ([(2, disk)] if last else [])
+        out = geo.extrude(base, 0, 0, zb - za, [1] * len(heights), heights, recombine=False)
+        stride = 6  # per sector: top, volume, laterals (inner arc, radial, outer arc, radial)
+        tops = [out[stride * k] for k in range(4)]
+        groups[FIBRE] += [out[stride * k + 1][1] for k in range(4)]
+        groups[OUTER] += [out[stride * k + 4][1] for k in range(4)]
+        bore = [out[stride * k + 2][1] for k in range(4)]
+        if last:
+            groups[CAP].append(out[4 * stride + 1][1])
+            groups[TIP] += [t for _, t in tops] + [out[4 * stride][1]]
+        elif za < geometry.clamp_length:
+            groups[CLAMP] += bore
+        else:
+            groups[INNER] += bore
+    geo.synchronize()
+    for name, tag in PHYSICAL_NAMES.items():
+        if groups[tag]:
+            dim = 3 if tag in (FIBRE, CAP) else 2
+            gmsh.model.addPhysicalGroup(dim, groups[tag], tag=tag, name=name)
+
+    gmsh.option.setNumber("Mesh.MeshSizeMax", h_disk)
+    gmsh.option.setNumber("Mesh.ElementOrder", 1)
+    gmsh.option.setNumber("Mesh.SaveAll", 0)
+    gmsh.model.mesh.generate(3)
+
+
+# --- public API ------------------------------------------------------------------------------
+
+
+def build_mesh(geometry: Geometry, sizes: MeshSizes | str = "default",
+               comm: MPI.Comm = MPI.COMM_WORLD, msh_path: str | Path | None = None,
+               partitioner: Any = None) -> FibreMesh:
+    """Mesh ``geometry`` (mm) at resolution ``sizes`` (a :class:`MeshSizes` or a :data:`LEVELS`
+    name) on ``comm``; gmsh runs on rank 0, which also writes ``msh_path`` if given.
+    ``partitioner`` is passed to :func:`dolfinx.io.gmsh.model_to_mesh`.
+    """
+    from dolfinx.io import gmsh as dgmsh
+
+    s = resolve_sizes(sizes)
+    _check_size(geometry, s)
+    if comm.rank == 0:
+        with _gmsh_session("clce-fibre") as gmsh:
+            _build_model(gmsh, geometry, s)
+            if msh_path is not None:
+                Path(msh_path).parent.mkdir(parents=True, exist_ok=True)
+                gmsh.write(str(msh_path))
+            data = dgmsh.model_to_mesh(gmsh.model, comm, 0, gdim=3, partitioner=partitioner)
+    else:
+        data = dgmsh.model_to_mesh(None, comm, 0, gdim=3, partitioner=partitioner)
+    return FibreMesh(data.mesh, data.cell_tags, data.facet_tags, geometry, s)
+
+
+def write_msh(geometry: Geometry, sizes: MeshSizes | str, path: str | Path) -> Path:
+    """Write the mesh of ``geometry`` at ``sizes`` to the gmsh file ``path`` (serial, no DOLFINx);
+    returns the path.
+    """
+    s = resolve_sizes(sizes)
+    _check_size(geometry, s)
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with _gmsh_session("clce-fibre") as gmsh:
+        _build_model(gmsh, geometry, s)
+        gmsh.option.setNumber("Mesh.MshFileVersion", 4.1)
+        gmsh.write(str(path))
+    return path
+
+
+def read_mesh(path: str | Path, comm: MPI.Comm = MPI.COMM_WORLD,
+              geometry: Geometry | None = None, partitioner: Any = None) -> FibreMesh:
+    """Read a ``.msh`` written by :func:`write_msh` (rank 0 reads, the mesh is distributed).
+
+    ``geometry`` (mm) defaults to the one recovered from the mesh: the nodes of the bore and the
+    outer surface lie on the circles, so ``rin``, ``rout``, ``length``, ``cap_length`` and
+    ``clamp_length`` are read off the node coordinates.
+    """
+    from dolfinx.io import gmsh as dgmsh
+
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"no mesh file {path}")
+    if comm.rank == 0:
+        with _gmsh_session("clce-fibre-read") as gmsh:
+            gmsh.merge(str(path))
+            data = dgmsh.model_to_mesh(gmsh.model, comm, 0, gdim=3, partitioner=partitioner)
+    else:
+        data = dgmsh.model_to_mesh(None, comm, 0, gdim=3, partitioner=partitioner)
+    if geometry is None:
+        geometry = _recover_geometry(data.mesh, data.cell_tags, data.facet_tags)
+    return FibreMesh(data.mesh, data.cell_tags, data.facet_tags, geometry, None)
+
+
+def _recover_geometry(mesh: dolfinx.mesh.Mesh, cell_tags: dolfinx.mesh.MeshTags,
+                      facet_tags: dolfinx.mesh.MeshTags) -> Geometry:
+    """The :class:`Geometry` (mm) spanned by the tagged mesh (see :func:`read_mesh`)."""
+    from dolfinx.mesh import entities_to_geometry
+
+    x, comm, tdim = mesh.geometry.x, mesh.comm, mesh.topology.dim
+    mesh.topology.create_connectivity(tdim - 1, 0)
+
+    def nodes(dim: int, tags: dolfinx.mesh.MeshTags, value: int) -> np.ndarray:
+        entities = tags.find(value)
+        return x[entities_to_geometry(mesh, dim, entities).reshape(-1)] if entities.size else \
+            np.empty((0, 3))
+
+    def reduce(values: np.ndarray, op: MPI.Op, empty: float) -> float:
+        local = float(values.max() if op == MPI.MAX else values.min()) if values.size else empty
+        return comm.allreduce(local, op=op)
+
+    fib, cap, clamp = nodes(tdim, cell_tags, FIBRE), nodes(tdim, cell_tags, CAP), \
+        nodes(tdim - 1, facet_tags, CLAMP)
+    rho = np.hypot(x[:, 0], x[:, 1])
+    length = reduce(x[:, 2], MPI.MAX, -math.inf)
+    return Geometry(rin=round(reduce(np.hypot(fib[:, 0], fib[:, 1]), MPI.MIN, math.inf), 12),
+                    rout=round(reduce(rho, MPI.MAX, -math.inf), 12), length=round(length, 12),
+                    clamp_length=round(reduce(clamp[:, 2], MPI.MAX, 0.0), 12),
+                    cap_length=round(length - reduce(cap[:, 2], MPI.MIN, math.inf), 12))
