@@ -61,61 +61,26 @@ def model1_matrix(F: np.ndarray, n0: np.ndarray, mat: Material) -> np.ndarray:
     return np.einsum("nij,njk,nlk->nil", F, G, F)
 
 
-def sample_terms(F: np.ndarray, n0: np.ndarray, n: np.ndarray, mat: Material,
-                 order: int = 2) -> dict[str, np.ndarray]:
-    """Energy of one helix sample at frozen director and its derivatives.
-
-    ``F (N,3,3)``, ``n0, n (N,3)``. Returns ``w (N,)``, ``w_F (N,3,3)`` and, for ``order = 2``,
-    ``w_FF (N,3,3,3,3)``, ``w_n (N,3)``, ``w_nn (N,3,3)``, ``w_Fn (N,3,3,3)`` (Euclidean
-    derivatives in ``n``, index order ``[i, J, k]`` for ``d2w/dF_iJ dn_k``).
-    """
+def sample_terms(F: np.ndarray, n0: np.ndarray, n: np.ndarray, mat: Material
+                 ) -> dict[str, np.ndarray]:
+    """Energy ``w (N,)`` (kPa) and stress ``w_F (N,3,3)`` (kPa) of one helix sample at frozen
+    director; ``F (N,3,3)``, ``n0, n (N,3)``. The tangent is :func:`sample_tangent`."""
     mu, r = mat.mu, mat.r
     l0, G = _sample_matrices(F, n0, mat)
     r3 = r ** (1 / 3)
     Fl0 = F @ l0
     u = np.einsum("nji,nj->ni", F, n)
     Gu = np.einsum("nij,nj->ni", G, u)
-    out = {
-        "w": 0.5 * mu * (r3 * np.einsum("nij,nij->n", Fl0, F) + np.einsum("ni,ni->n", u, Gu)),
-        "w_F": mu * (r3 * Fl0 + np.einsum("ni,nj->nij", n, Gu)),
-    }
-    if order >= 2:
-        out["w_FF"] = mu * (r3 * np.einsum("ik,njl->nijkl", I3, l0)
-                            + np.einsum("ni,nk,njl->nijkl", n, n, G))
-        out["w_n"] = mu * np.einsum("nij,nj->ni", F, Gu)
-        out["w_nn"] = mu * np.einsum("nij,njk,nlk->nil", F, G, F)
-        GFt = np.einsum("njl,nkl->njk", G, F)
-        out["w_Fn"] = mu * (np.einsum("ik,nj->nijk", I3, Gu) + np.einsum("ni,njk->nijk", n, GFt))
+    w = 0.5 * mu * (r3 * np.einsum("nij,nij->n", Fl0, F) + np.einsum("ni,ni->n", u, Gu))
+    w_F = mu * (r3 * Fl0 + n[:, :, None] * Gu[:, None, :])
     if mat.model == 2 and mat.mu2 > 0:
-        _add_model2(out, F, n0, n, mat, order)
-    return out
-
-
-def _add_model2(out, F, n0, n, mat: Material, order: int) -> None:
-    """Add ``mu2/2 g^2`` with ``g = r |v|^2 - (r-1)(n.v)^2 - 1``, ``v = F n0``."""
-    r, mu2 = mat.r, mat.mu2
-    v = np.einsum("nij,nj->ni", F, n0)
-    nv = np.einsum("ni,ni->n", n, v)
-    g = r * np.einsum("ni,ni->n", v, v) - (r - 1) * nv**2 - 1
-    a = r * v - (r - 1) * nv[:, None] * n
-    g_F = 2 * np.einsum("ni,nj->nij", a, n0)
-    out["w"] = out["w"] + 0.5 * mu2 * g**2
-    out["w_F"] = out["w_F"] + mu2 * g[:, None, None] * g_F
-    if order < 2:
-        return
-    g_n = -2 * (r - 1) * nv[:, None] * v
-    g_FF = 2 * np.einsum("nik,nj,nl->nijkl", r * I3 - (r - 1) * np.einsum("ni,nk->nik", n, n),
-                         n0, n0)
-    g_nn = -2 * (r - 1) * np.einsum("ni,nj->nij", v, v)
-    g_Fn = -2 * (r - 1) * np.einsum(
-        "nik,nj->nijk", np.einsum("nk,ni->nik", v, n) + nv[:, None, None] * I3, n0)
-    out["w_FF"] = out["w_FF"] + mu2 * (np.einsum("nij,nkl->nijkl", g_F, g_F)
-                                       + g[:, None, None, None, None] * g_FF)
-    out["w_n"] = out["w_n"] + mu2 * g[:, None] * g_n
-    out["w_nn"] = out["w_nn"] + mu2 * (np.einsum("ni,nj->nij", g_n, g_n)
-                                       + g[:, None, None] * g_nn)
-    out["w_Fn"] = out["w_Fn"] + mu2 * (np.einsum("nij,nk->nijk", g_F, g_n)
-                                       + g[:, None, None, None] * g_Fn)
+        v = np.einsum("nij,nj->ni", F, n0)
+        nv = np.einsum("ni,ni->n", n, v)
+        g = r * np.einsum("ni,ni->n", v, v) - (r - 1) * nv**2 - 1
+        g_F = 2 * (r * v - (r - 1) * nv[:, None] * n)[:, :, None] * n0[:, None, :]
+        w = w + 0.5 * mat.mu2 * g**2
+        w_F = w_F + mat.mu2 * g[:, None, None] * g_F
+    return {"w": w, "w_F": w_F}
 
 
 class _Model2Objective(SphereObjective):
@@ -161,19 +126,57 @@ def minimise_director(F: np.ndarray, n0: np.ndarray, mat: Material,
     return n * np.where(np.einsum("ni,ni->n", n, ref) < 0, -1.0, 1.0)[:, None]
 
 
-def relaxation_tangent(terms: dict[str, np.ndarray], n: np.ndarray, mu: float,
-                       gap_floor: float = 1e-10) -> np.ndarray:
-    """Director-relaxation part of the tangent, ``- w_Fn H^-1 w_nF`` (N,3,3,3,3), at a minimising
-    ``n``. ``H`` is the 2x2 Riemannian Hessian; its eigenvalues are floored at
-    ``gap_floor * mu`` (kPa) to stay finite where two eigenvalues of ``M`` coincide."""
+def sample_tangent(F: np.ndarray, n0: np.ndarray, n: np.ndarray, mat: Material,
+                   relax: bool = True) -> np.ndarray:
+    """Second derivative of one sample's ``min_n w`` at a minimising ``n``: ``(N, 3, 3, 3, 3)``.
+
+    ``w_FF`` at frozen ``n`` plus (``relax``) the director-relaxation term
+    ``- B_a (H^-1)_ab B_b`` with ``t_a`` a tangent basis of the sphere at ``n``,
+    ``B_a = d2w/dF dn . t_a`` and ``H_ab = t_a.w_nn.t_b - (n.w_n) delta_ab`` the Riemannian
+    Hessian (eigenvalues floored at ``1e-10 mu`` where two eigenvalues of ``M`` coincide).
+    Written with broadcasting and batched matmuls on ``(N, 9, 9)`` blocks for speed.
+    """
+    mu, r = mat.mu, mat.r
+    N = len(F)
+    l0, G = _sample_matrices(F, n0, mat)
+    C = mu * (r ** (1 / 3) * I3[None, :, None, :, None] * l0[:, None, :, None, :]
+              + (n[:, :, None, None, None] * n[:, None, None, :, None]) * G[:, None, :, None, :])
+    model2 = mat.model == 2 and mat.mu2 > 0
+    if model2:
+        v = np.einsum("nij,nj->ni", F, n0)
+        nv = np.einsum("ni,ni->n", n, v)
+        g = r * np.einsum("ni,ni->n", v, v) - (r - 1) * nv**2 - 1
+        g_F = 2 * (r * v - (r - 1) * nv[:, None] * n)[:, :, None] * n0[:, None, :]
+        K = r * I3 - (r - 1) * n[:, :, None] * n[:, None, :]
+        C += mat.mu2 * (g_F[:, :, :, None, None] * g_F[:, None, None, :, :]
+                        + 2 * g[:, None, None, None, None] * K[:, :, None, :, None]
+                        * (n0[:, None, :, None, None] * n0[:, None, None, None, :]))
+    if not relax:
+        return C
     t = tangent_basis(n)
-    radial = np.einsum("ni,ni->n", n, terms["w_n"])
-    H = np.einsum("nai,nij,nbj->nab", t, terms["w_nn"], t) - radial[:, None, None] * np.eye(2)
+    u = np.einsum("nji,nj->ni", F, n)
+    Gu = np.einsum("nij,nj->ni", G, u)
+    Ft = np.einsum("nji,naj->nai", F, t)  # F^T t_a
+    GFt = np.einsum("nij,naj->nai", G, Ft)
+    B = mu * (t[:, :, :, None] * Gu[:, None, None, :] + n[:, None, :, None] * GFt[:, :, None, :])
+    H = mu * (np.einsum("nai,nbi->nab", Ft, GFt)
+              - np.einsum("ni,ni->n", u, Gu)[:, None, None] * np.eye(2))
+    if model2:
+        g_n = -2 * (r - 1) * nv[:, None] * v
+        gt = np.einsum("ni,nai->na", g_n, t)
+        vt = np.einsum("ni,nai->na", v, t)
+        B += mat.mu2 * (g_F[:, None] * gt[:, :, None, None] - 2 * (r - 1) * g[:, None, None, None]
+                        * (vt[:, :, None, None] * n[:, None, :, None]
+                           + nv[:, None, None, None] * t[:, :, :, None]) * n0[:, None, None, :])
+        H += mat.mu2 * (gt[:, :, None] * gt[:, None, :] - 2 * (r - 1) * g[:, None, None]
+                        * vt[:, :, None] * vt[:, None, :]
+                        + (2 * (r - 1) * g * nv**2)[:, None, None] * np.eye(2))
     w, V = np.linalg.eigh(H)
-    w = np.maximum(w, gap_floor * mu)
+    w = np.maximum(w, 1e-10 * mu)
     Hinv = np.einsum("nab,nb,ncb->nac", V, 1 / w, V)
-    B = np.einsum("nijk,nak->naij", terms["w_Fn"], t)
-    return -np.einsum("naij,nab,nbkl->nijkl", B, Hinv, B)
+    B9 = B.reshape(N, 2, 9)
+    C -= (B9.transpose(0, 2, 1) @ (Hinv @ B9)).reshape(N, 3, 3, 3, 3)
+    return C
 
 
 def response(F: np.ndarray, n0: np.ndarray, mat: Material, n_prev: np.ndarray | None = None,
@@ -196,13 +199,11 @@ def response(F: np.ndarray, n0: np.ndarray, mat: Material, n_prev: np.ndarray | 
         n0k = np.ascontiguousarray(n0[:, k])
         nk = minimise_director(F, n0k, mat, None if n_prev is None else n_prev[:, k])
         n_all[:, k] = nk
-        terms = sample_terms(F, n0k, nk, mat, order=2 if tangent else 1)
+        terms = sample_terms(F, n0k, nk, mat)
         W += terms["w"]
         P += terms["w_F"]
         if tangent:
-            C += terms["w_FF"]
-            if relax:
-                C += relaxation_tangent(terms, nk, mat.mu)
+            C += sample_tangent(F, n0k, nk, mat, relax)
     W /= ns
     P /= ns
     if tangent:
@@ -228,15 +229,15 @@ def isochoric_response(F: np.ndarray, n0: np.ndarray, mat: Material,
     P = j3[:, None, None] * (Pb - (PbF / 3)[:, None, None] * FiT)
     C = None
     if tangent:
-        Cb = res.C
-        CbF = np.einsum("nijkl,nkl->nij", Cb, F)
-        X = j3[:, None, None, None, None] * (Cb - np.einsum("nij,nkl->nijkl", CbF, FiT) / 3)
-        FX = np.einsum("nij,nijkl->nkl", F, X)
-        C = j3[:, None, None, None, None] * (X - np.einsum("nij,nkl->nijkl", FiT, FX) / 3)
-        C -= (j3 / 3)[:, None, None, None, None] * (
-            np.einsum("nkl,nij->nijkl", FiT, Pb - (PbF / 3)[:, None, None] * FiT)
-            + np.einsum("nkl,nij->nijkl", Pb, FiT)
-            - PbF[:, None, None, None, None] * np.einsum("nil,nkj->nijkl", FiT, FiT))
+        Cb = res.C.reshape(-1, 9, 9)
+        f, fit = F.reshape(-1, 9), FiT.reshape(-1, 9)
+        X = Cb - (Cb @ f[:, :, None]) * fit[:, None, :] / 3
+        X = X - fit[:, :, None] * (f[:, None, :] @ X) / 3
+        A = (Pb - (PbF / 3)[:, None, None] * FiT).reshape(-1, 9)
+        Q = A[:, :, None] * fit[:, None, :] + fit[:, :, None] * Pb.reshape(-1, 1, 9)
+        Q -= PbF[:, None, None] * (FiT[:, :, None, None, :]  # FiT_iL FiT_kJ
+                                   * FiT.transpose(0, 2, 1)[:, None, :, :, None]).reshape(-1, 9, 9)
+        C = ((j3**2)[:, None, None] * X - (j3 / 3)[:, None, None] * Q).reshape(-1, 3, 3, 3, 3)
     return Response(res.W, P, C, res.n)
 
 

@@ -162,8 +162,7 @@ def test_model2_director_is_global_minimum():
     grid = dense_sphere(20000)
     for p in range(N):
         Fp = np.broadcast_to(F[p], (len(grid), 3, 3))
-        w_grid = sample_terms(Fp, np.broadcast_to(n0[p], (len(grid), 3)), grid, MODEL2,
-                              order=1)["w"]
+        w_grid = sample_terms(Fp, np.broadcast_to(n0[p], (len(grid), 3)), grid, MODEL2)["w"]
         assert res.W[p] <= w_grid.min() + 1e-9 * abs(w_grid.min())
 
 
@@ -198,5 +197,5 @@ def test_ufl_energy_matches_numpy():
         expr = ufl_sample_energy(dolfinx.fem.Constant(mesh, F), dolfinx.fem.Constant(mesh, n0),
                                  dolfinx.fem.Constant(mesh, n), mat)
         value = dolfinx.fem.assemble_scalar(dolfinx.fem.form(expr * ufl.dx))
-        expected = sample_terms(F[None], n0[None], n[None], mat, order=1)["w"][0]
+        expected = sample_terms(F[None], n0[None], n[None], mat)["w"][0]
         assert value == pytest.approx(expected, rel=1e-12)

@@ -42,7 +42,6 @@ find_python() {
             printf '%s\n' "$PYTHON"
             return 0
         fi
-        log "PYTHON=$PYTHON is not a working Python >= 3.12 with venv support"
         return 1
     fi
     for c in python3.13 python3.12 python3 python; do
@@ -73,11 +72,17 @@ if ! venv_ok; then
         rm -rf "$VENV"
     fi
     if ! PY="$(find_python)"; then
-        cat >&2 <<'EOF'
+        if [[ -n "${PYTHON:-}" ]]; then
+            echo "error: PYTHON=$PYTHON does not run as a Python >= 3.12 with the venv module." >&2
+        else
+            cat >&2 <<'EOF'
 error: no usable Python >= 3.12 found.
-  Tried $PYTHON, python3.13, python3.12, python3, python and pyenv's versions
-  (each was run; a pyenv shim that refuses to run does not count).
-  Install one, for example:
+  Tried python3.13, python3.12, python3, python on PATH and pyenv's versions/*/bin/python3.1[2-9]
+  (each one was run; a pyenv shim that refuses to run does not count).
+EOF
+        fi
+        cat >&2 <<'EOF'
+  Install Python >= 3.12 with venv support, for example:
     Debian/Ubuntu:  apt install python3.12 python3.12-venv   (or python3.13 python3.13-venv)
     pyenv:          pyenv install 3.12
   or point to an existing interpreter:

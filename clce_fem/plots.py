@@ -1,0 +1,146 @@
+"""Matplotlib figures of the reduced models: length, diameter, twist and wavelength against
+pressure, with the equilibrium paths (stable solid, unstable dashed), the pressure-controlled
+sweeps (markers), their jumps (arrows), the limit points (crosses) and the paper's observations
+(black stars, :data:`clce_fem.presets.OBSERVATIONS`).
+"""
+
+from __future__ import annotations
+
+import os
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from . import presets  # noqa: E402
+from .pathfollow import Branch, Sweep  # noqa: E402
+
+PANELS: tuple[tuple[str, str], ...] = (
+    ("length_strain", "length strain dL/L0"),
+    ("diameter_strain", "outer diameter strain dD/D0"),
+    ("twist_deg", "tip rotation (deg)"),
+    ("wavelength_nm", "reflection wavelength (nm)"),
+)
+
+
+def observation_points(alignment: str, hand: str = "right",
+                       twist_density: float = presets.TWIST_DENSITY_DEG_PER_MM
+                       ) -> list[tuple[str, float, float, str]]:
+    """The paper's observations as ``(column, pressure kPa, value, label)`` points.
+
+    Twist signs are the paper's left-handed ones, mirrored for a right-handed fibre; for the
+    9 deg/mm fibre (only magnitudes quoted) the 18 deg/mm signs are used.
+    """
+    o = presets.OBSERVATIONS
+    pts: list[tuple[str, float, float, str]] = []
+    if alignment == "polydomain":
+        d = o["polydomain"]
+        p = d["p_max_contraction_kPa"]
+        pts += [("length_strain", p, -d["max_contraction"], "max contraction"),
+                ("diameter_strain", p, d["diameter_strain_at_max_contraction"], ""),
+                ("wavelength_nm", 0.0, d["wavelength0_nm"], ""),
+                ("wavelength_nm", 100.0, d["wavelength_100kPa_nm"], "")]
+    elif alignment == "longitudinal":
+        d = o["longitudinal"]
+        p = d["p_jump_kPa"]
+        pts += [("length_strain", p, -d["contraction_after_jump"], "after jump"),
+                ("diameter_strain", p, d["diameter_strain_after_jump"], ""),
+                ("wavelength_nm", p, d["wavelength_before_jump_nm"], ""),
+                ("wavelength_nm", p, d["wavelength_after_jump_nm"], "")]
+    elif alignment == "circumferential":
+        d = o["circumferential"]
+        p = d["p_final_kPa"]
+        pts += [("length_strain", p, d["length_strain_final"], ""),
+                ("diameter_strain", p, d["diameter_strain_final"], ""),
+                ("wavelength_nm", 0.0, d["wavelength0_nm"], ""),
+                ("wavelength_nm", p, d["wavelength_final_nm"], "")]
+    elif alignment == "twisted":
+        d = o["twisted"]
+        sign = 1.0 if hand == "right" else -1.0  # the table holds left-handed signs
+        p = d["p_jump_kPa"]
+        if abs(twist_density - 9.0) < 1e-9:
+            d9 = o["twisted9"]
+            before = -abs(d9["twist_before_jump_deg"])
+            after = before + abs(d9["twist_reversal_deg"])
+            pts += [("twist_deg", p, -sign * before, "before jump"),
+                    ("twist_deg", p, -sign * after, "after jump"),
+                    ("length_strain", p, -d9["max_contraction"], "")]
+        else:
+            pts += [("twist_deg", p, -sign * d["twist_before_jump_deg"], "before jump"),
+                    ("twist_deg", p, -sign * d["twist_after_jump_deg"], "after jump"),
+                    ("twist_deg", 140.0, -sign * d["twist_140kPa_deg"], ""),
+                    ("length_strain", p, -d["max_contraction"], "")]
+    return pts
+
+
+def _segments(rows: list[dict], key: str):
+    """Split a branch into runs of equal stability: yields ``(stable, P, values)``."""
+    if not rows:
+        return
+    start = 0
+    for i in range(1, len(rows) + 1):
+        if i == len(rows) or rows[i]["stable"] != rows[start]["stable"]:
+            stop = min(i + 1, len(rows))
+            P = np.array([r["pressure_kPa"] for r in rows[start:stop]])
+            v = np.array([r[key] for r in rows[start:stop]])
+            yield rows[start]["stable"], P, v
+            start = i
+
+
+def plot_curves(path: str | os.PathLike, sweeps: dict[str, Sweep],
+                branches: list[Branch] = (),
+                observations: list[tuple[str, float, float, str]] = (),
+                title: str = "", pmax: float | None = None) -> None:
+    """Four panels (length, diameter, twist, wavelength vs pressure) written to ``path``.
+
+    ``sweeps``: label -> pressure-controlled :class:`Sweep` (e.g. inflation, deflation);
+    ``branches``: equilibrium paths from :func:`~clce_fem.pathfollow.equilibrium_paths`.
+    """
+    fig, axes = plt.subplots(2, 2, figsize=(10, 7.5), sharex=True)
+    markers = ["o", "v", "s", "^"]
+    for ax, (key, label) in zip(axes.flat, PANELS, strict=True):
+        for b in branches:
+            for stable, P, v in _segments(b.rows, key):
+                ax.plot(P, v, "-" if stable else "--", color="C0" if stable else "C3",
+                        lw=1.2 if stable else 1.0)
+            for lp in b.limit_points:
+                ax.plot(lp["pressure_kPa"], lp[key], "x", color="k", ms=7)
+        for k, (name, sw) in enumerate(sweeps.items()):
+            P = [r["pressure_kPa"] for r in sw.rows]
+            ax.plot(P, [r[key] for r in sw.rows], markers[k % 4], color=f"C{k + 1}", ms=4,
+                    mfc="none", label=name)
+            for j in sw.jumps:
+                ax.annotate("", xy=(j.p_critical, j.to_state[key]),
+                            xytext=(j.p_critical, j.from_state[key]),
+                            arrowprops=dict(arrowstyle="->", color=f"C{k + 1}", lw=1.0,
+                                            ls=":"))
+            if sw.ballooning is not None:
+                bl = sw.ballooning
+                ax.plot(bl["p_critical"], bl["from_state"][key], "*", color="C3", ms=10)
+        for col, p, v, _lab in observations:
+            if col == key:
+                ax.plot(p, v, "*", color="k", ms=11, mfc="gold")
+        ax.set_ylabel(label)
+        ax.grid(alpha=0.3)
+        if pmax is not None:
+            ax.set_xlim(-0.02 * pmax, 1.05 * pmax)
+    for ax in axes[1]:
+        ax.set_xlabel("pressure (kPa)")
+    handles = [plt.Line2D([], [], color="C0", label="equilibrium path, stable"),
+               plt.Line2D([], [], color="C3", ls="--", label="unstable"),
+               plt.Line2D([], [], color="k", marker="x", ls="", label="limit point"),
+               plt.Line2D([], [], color="C3", marker="*", ls="", label="ballooning"),
+               plt.Line2D([], [], color="k", marker="*", mfc="gold", ls="",
+                          label="experiment (paper)")]
+    handles += [plt.Line2D([], [], color=f"C{k + 1}", marker=markers[k % 4], mfc="none",
+                           ls="", label=f"pressure control: {n}")
+                for k, n in enumerate(sweeps)]
+    fig.legend(handles=handles, loc="lower center", ncol=4, fontsize=8, frameon=False)
+    fig.suptitle(title, fontsize=10)
+    fig.tight_layout(rect=(0, 0.06, 1, 0.97))
+    tmp = f"{os.fspath(path)}.tmp-{os.getpid()}.png"
+    fig.savefig(tmp, dpi=110)
+    plt.close(fig)
+    os.replace(tmp, path)

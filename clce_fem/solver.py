@@ -1,0 +1,308 @@
+"""The 3D finite-element problem: a pressurised CLCE tube with clamp and end cap.
+
+Unknowns: displacement ``u`` (P2) and pressure-like Lagrange multiplier ``p`` (P1), the
+Taylor-Hood pair, which is free of volumetric locking. The total potential energy is
+
+    Pi(u, p) = int Wbar(Fb) dX + int p (J - 1) dX - P V(u) - f_tip . u_tip,
+
+``Fb = J^(-1/3) F`` the isochoric part (the material energy is written for det F = 1), ``Wbar``
+the helix-averaged non-ideal neo-classical energy of the fibre (or a stiff neo-Hookean solid in
+the adhesive cap), ``V`` the enclosed volume and ``P`` the gauge pressure (kPa):
+
+    V(u) = - 1/3 int_{bore + cap face} x . (J F^-T N) dA       (x = X + u),
+
+whose first variation is exactly the follower load ``-P J F^-T N`` and whose second variation is
+the (symmetric, because the loaded surface is closed by fixed parts) load stiffness.
+
+The material part never enters UFL as an energy: the stress ``S = dWbar/dF`` and the consistent
+tangent ``C`` are quadrature-space coefficients filled by the NumPy kernel
+:func:`clce_fem.material.isochoric_response` from ``F`` at the quadrature points every time SNES
+asks for a residual. That update also re-minimises the directors (one per helix sample, held
+in a quadrature function), so the residual is the derivative at frozen directors and the
+Jacobian contains the director-relaxation term: Newton converges quadratically.
+
+Units: mm, kPa, mN.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import basix.ufl
+import numpy as np
+import ufl
+from dolfinx import fem
+from dolfinx.fem import petsc as fem_petsc
+from petsc4py import PETSc
+
+from . import geometry as geo
+from .director import cylindrical_basis, helix_angles, programmed_directors
+from .material import isochoric_response
+from .params import Case, Material
+from .quadrature import QuadratureRule, assign, read
+
+#: Shear modulus (kPa) of the UV-adhesive plug: a stiff isotropic solid (~1000 x the LCE).
+CAP_MODULUS_KPA: float = 3.5e5
+
+
+@dataclass
+class SolverOptions:
+    """Numerical options. ``quad_degree``: quadrature degree of every volume integral;
+    ``imperfection`` (rad): added to every programmed angle ``theta(s)`` to break the symmetric
+    saddle of the untwisted alignments (physics.md section 2); ``rtol/atol``: SNES tolerances
+    on the residual norm (atol in mN)."""
+
+    quad_degree: int = 2
+    imperfection: float = 1e-3
+    cap_modulus: float = CAP_MODULUS_KPA
+    rtol: float = 1e-9
+    atol: float = 1e-9
+    max_it: int = 25
+    linear_solver: str = "mumps"
+
+
+class FibreProblem:
+    """Nonlinear problem for one fibre; :meth:`solve` finds equilibrium at a pressure (kPa)."""
+
+    def __init__(self, case: Case, fibre: geo.FibreMesh, options: SolverOptions | None = None):
+        self.case, self.fibre = case, fibre
+        self.opts = options or SolverOptions()
+        msh = fibre.mesh
+        self.comm = msh.comm
+        cell = msh.basix_cell()
+        Ve = basix.ufl.element("Lagrange", cell, 2, shape=(3,))
+        Qe = basix.ufl.element("Lagrange", cell, 1)
+        self.W = fem.functionspace(msh, basix.ufl.mixed_element([Ve, Qe]))
+        self.V, self.V_to_W = self.W.sub(0).collapse()
+        self.w = fem.Function(self.W, name="state")
+        self.w_old = fem.Function(self.W)
+        self.rule = QuadratureRule(msh, self.opts.quad_degree)
+        self._setup_internal_variables()
+        self._setup_forms()
+        self._setup_snes()
+        self.iterations: list[list[float]] = []  # residual history of the last solve
+
+    # --- internal variables at the quadrature points ------------------------------------
+    def _setup_internal_variables(self) -> None:
+        case, rule = self.case, self.rule
+        ns = case.programme.ns
+        X = rule.evaluate(ufl.SpatialCoordinate(self.fibre.mesh))
+        e_z, e_theta, self.e_rho = cylindrical_basis(X)
+        theta = helix_angles(case.programme, case.geometry.rout) + self.opts.imperfection
+        self.n0 = programmed_directors(theta, e_z, e_theta)
+        cells = rule.cell_of_point()
+        cap_cells = self.fibre.cell_tags.find(geo.CAP)
+        self.in_cap = np.isin(cells, cap_cells)
+        self.in_fibre = ~self.in_cap
+        self.cap_material = Material(mu=self.opts.cap_modulus, r=1.0, alpha=0.0)
+        self.S = fem.Function(self.rule.space((3, 3)), name="stress")
+        self.C = fem.Function(self.rule.space((3, 3, 3, 3)), name="tangent")
+        self.cofactor = fem.Function(self.rule.space((3, 3)), name="cofactor")
+        self.volume_change = fem.Function(self.rule.space(()), name="J_minus_1")
+        self.directors = fem.Function(self.rule.space((ns, 3)), name="directors")
+        assign(self.directors, self.n0)
+        self.directors_converged = self.n0.copy()
+        self._state_id: np.ndarray | None = None
+
+    def update_material(self, tangent: bool = True) -> None:
+        """Evaluate ``F`` and ``p`` at the quadrature points, re-minimise the directors (started
+        from the last converged ones) and fill the quadrature coefficients: the stress
+        ``S = dWbar/dF + p J F^-T``, the cofactor ``J F^-T``, ``J - 1`` and, with ``tangent``,
+        ``C = d2Wbar/dF2 + p d2J/dF2`` (kPa)."""
+        F = self.rule.evaluate(self.F)
+        J = np.linalg.det(F)
+        if not np.all(J > 0):  # inverted element or NaN: poison the residual so that
+            assign(self.S, np.full((len(F), 3, 3), np.nan))  # SNES fails on every rank
+            return
+        p = self.rule.evaluate(self.p)
+        FiT = np.linalg.inv(F).transpose(0, 2, 1)
+        cof = J[:, None, None] * FiT
+        S = p[:, None, None] * cof
+        C = None
+        if tangent:  # p d2J/dF_iJ dF_kL = p J (FiT_iJ FiT_kL - FiT_iL FiT_kJ)
+            C = (p * J)[:, None, None, None, None] * (
+                FiT[:, :, :, None, None] * FiT[:, None, None, :, :]
+                - FiT[:, :, None, None, :] * FiT.transpose(0, 2, 1)[:, None, :, :, None])
+        n = self.n0.copy()
+        n_prev = self.directors_converged
+        for mask, mat in ((self.in_fibre, self.case.material), (self.in_cap, self.cap_material)):
+            if not np.any(mask):
+                continue
+            lce = mat is self.case.material
+            res = isochoric_response(F[mask], self.n0[mask] if lce else self.n0[mask][:, :1],
+                                     mat, n_prev=n_prev[mask] if lce else None, tangent=tangent)
+            S[mask] += res.P
+            if tangent:
+                C[mask] += res.C
+            if lce:
+                n[mask] = res.n
+        assign(self.S, S)
+        assign(self.cofactor, cof)
+        assign(self.volume_change, J - 1)
+        if tangent:
+            assign(self.C, C)
+        assign(self.directors, n)
+
+    # --- forms ----------------------------------------------------------------------
+    def _setup_forms(self) -> None:
+        msh, tags = self.fibre.mesh, self.fibre.facet_tags
+        u, p = ufl.split(self.w)
+        u_old, _ = ufl.split(self.w_old)
+        wt, dw = ufl.TestFunction(self.W), ufl.TrialFunction(self.W)
+        v, q = ufl.split(wt)
+        du, dp = ufl.split(dw)
+        Id = ufl.Identity(3)
+        self.F = Id + ufl.grad(u)
+        self.p = p
+        J = ufl.det(self.F)
+        dx = ufl.Measure("dx", domain=msh, metadata=self.rule.measure_metadata)
+        ds = ufl.Measure("ds", domain=msh, subdomain_data=tags)
+        X, N = ufl.SpatialCoordinate(msh), ufl.FacetNormal(msh)
+        self.pressure = fem.Constant(msh, 0.0)
+        area_tip = fem.assemble_scalar(fem.form(1.0 * ds(geo.TIP)))
+        area_tip = self.comm.allreduce(area_tip)
+        self.tip_traction = fem.Constant(msh, self.case.loading.tip_load / area_tip)
+        self.eta = fem.Constant(msh, 0.0)  # pseudo-time viscosity (kPa/mm^2), 0 = statics
+        cof = J * ufl.inv(self.F).T
+        loaded = ds(geo.INNER) + ds(geo.CAP_INNER)
+        self.volume_form = fem.form(-ufl.dot(X + u, cof * N) / 3 * loaded)
+        # external potential: -P V(u) - f_tip . u_tip (follower pressure + dead tip load)
+        pi_ext = (self.pressure * ufl.dot(X + u, cof * N) / 3 * loaded
+                  - self.tip_traction * u[2] * ds(geo.TIP))
+        i, j, k, m = ufl.indices(4)
+        Cdu = ufl.as_tensor(self.C[i, j, k, m] * ufl.grad(du)[k, m], (i, j))
+        residual = (ufl.inner(self.S, ufl.grad(v)) * dx + q * self.volume_change * dx
+                    + ufl.derivative(pi_ext, self.w, wt)
+                    + self.eta * ufl.inner(u - u_old, v) * dx)
+        jacobian = (ufl.inner(Cdu, ufl.grad(v)) * dx
+                    + dp * ufl.inner(self.cofactor, ufl.grad(v)) * dx
+                    + q * ufl.inner(self.cofactor, ufl.grad(du)) * dx
+                    + ufl.derivative(ufl.derivative(pi_ext, self.w, wt), self.w, dw)
+                    + self.eta * ufl.inner(du, v) * dx)
+        self.residual, self.jacobian = fem.form(residual), fem.form(jacobian)
+        self.J_form = J
+        self.external_work_form = fem.form(-pi_ext)
+        fdim = msh.topology.dim - 1
+        fixed = np.concatenate([tags.find(geo.CLAMP), tags.find(geo.CLAMP_END)])
+        dofs = fem.locate_dofs_topological((self.W.sub(0), self.V), fdim, fixed)
+        zero = fem.Function(self.V)
+        self.bcs = [fem.dirichletbc(zero, dofs, self.W.sub(0))]
+
+    # --- SNES -----------------------------------------------------------------------
+    def _setup_snes(self) -> None:
+        self.A = fem_petsc.create_matrix(self.jacobian)
+        self.b = fem_petsc.create_vector(self.W)
+        self.x = fem_petsc.create_vector(self.W)
+        snes = PETSc.SNES().create(self.comm)
+        snes.setFunction(self._residual, self.b)
+        snes.setJacobian(self._jacobian, self.A, self.A)
+        snes.setType("newtonls")
+        snes.getLineSearch().setType("bt")
+        snes.setTolerances(rtol=self.opts.rtol, atol=self.opts.atol, max_it=self.opts.max_it)
+        snes.setConvergenceHistory()
+        ksp = snes.getKSP()
+        ksp.setType("preonly")
+        pc = ksp.getPC()
+        pc.setType("lu")
+        pc.setFactorSolverType(self.opts.linear_solver)
+        snes.setMonitor(self._monitor)
+        self.snes = snes
+
+    def _monitor(self, snes, it: int, norm: float) -> None:
+        self.iterations[-1].append(norm)
+
+    def _residual(self, snes, x, b) -> None:
+        x.ghostUpdate(addv=PETSc.InsertMode.INSERT, mode=PETSc.ScatterMode.FORWARD)
+        fem_petsc.assign(x, self.w)
+        self.update_material(tangent=False)
+        fem_petsc.assemble_residual(snes, x, b, self.w, self.residual, self.jacobian, self.bcs)
+
+    def _jacobian(self, snes, x, A, P) -> None:
+        self.update_material(tangent=True)  # at the x of the last residual (newtonls)
+        fem_petsc.assemble_jacobian(snes, x, A, P, self.w, self.jacobian, None, self.bcs)
+
+    def solve(self, pressure: float, eta: float = 0.0) -> tuple[bool, int, str]:
+        """Equilibrium at ``pressure`` (kPa) from the current state; ``eta`` > 0 adds a
+        pseudo-time viscosity (kPa/mm^2) anchored at :meth:`commit`'s state. Returns
+        ``(converged, newton iterations, PETSc reason)``; the state is restored on failure."""
+        self.pressure.value = pressure
+        self.eta.value = eta
+        self.iterations.append([])
+        backup = self.w.x.array.copy()
+        fem_petsc.assign(self.w, self.x)
+        try:
+            self.snes.solve(None, self.x)
+            reason = self.snes.getConvergedReason()
+            ok = reason > 0
+        except PETSc.Error as err:
+            reason, ok = f"PETSc error {err.ierr}", False
+        ok = self.comm.allreduce(bool(ok), op=_land())
+        if ok:
+            fem_petsc.assign(self.x, self.w)
+            self.w.x.scatter_forward()
+            if not np.all(np.isfinite(self.w.x.array)):
+                ok, reason = False, "NaN in solution"
+        if not ok:
+            self.w.x.array[:] = backup
+            self.w.x.scatter_forward()
+            self.update_material(tangent=True)
+        its = self.snes.getIterationNumber()
+        return ok, its, _reason_text(reason)
+
+    def commit(self) -> None:
+        """Accept the current state as converged (directors and pseudo-time anchor)."""
+        self.directors_converged = read(self.directors, (self.case.programme.ns, 3)).copy()
+        self.w_old.x.array[:] = self.w.x.array
+        self.w_old.x.scatter_forward()
+
+    # --- diagnostics ------------------------------------------------------------------
+    def num_negative_modes(self) -> int:
+        """Number of unstable modes of the converged state: negative eigenvalues of the
+        symmetric mixed tangent (from a MUMPS LDL^T factorisation's inertia) minus the
+        ``dim(p)`` negative eigenvalues every saddle-point system has."""
+        self.update_material(tangent=True)
+        A = fem_petsc.assemble_matrix(self.jacobian, self.bcs)
+        A.assemble()
+        A.setOption(PETSc.Mat.Option.SYMMETRIC, True)
+        ksp = PETSc.KSP().create(self.comm)
+        ksp.setOperators(A)
+        ksp.setType("preonly")
+        pc = ksp.getPC()
+        pc.setType("cholesky")
+        pc.setFactorSolverType("mumps")
+        pc.setFactorSetUpSolverType()
+        Fm = pc.getFactorMatrix()
+        Fm.setMumpsIcntl(13, 1)  # no ScaLAPACK root: inertia available in parallel
+        Fm.setMumpsIcntl(24, 1)  # null-pivot detection (required by MatGetInertia)
+        pc.setUp()
+        neg, _zero, _pos = Fm.getInertia()
+        ksp.destroy()
+        A.destroy()
+        n_p = self.W.sub(1).collapse()[0].dofmap.index_map.size_global
+        return int(neg) - int(n_p)
+
+    def volume(self) -> float:
+        """Enclosed (deformable part of the) bore volume (mm^3)."""
+        return self.comm.allreduce(fem.assemble_scalar(self.volume_form))
+
+    def max_volume_error(self) -> float:
+        """``max |J - 1|`` over the quadrature points of the fibre."""
+        J = self.rule.evaluate(self.J_form)
+        local = float(np.abs(J[self.in_fibre] - 1).max()) if np.any(self.in_fibre) else 0.0
+        from mpi4py import MPI
+
+        return self.comm.allreduce(local, op=MPI.MAX)
+
+
+def _land():
+    from mpi4py import MPI
+
+    return MPI.LAND
+
+
+def _reason_text(reason) -> str:
+    if isinstance(reason, str):
+        return reason
+    names = {v: k for k, v in vars(PETSc.SNES.ConvergedReason).items() if isinstance(v, int)}
+    return names.get(reason, str(reason))
+

@@ -1,0 +1,109 @@
+# # Inflating a programmed CLCE hollow fibre: the reduced (membrane and thick-wall) models
+#
+# This demo inflates one of the paper's cholesteric liquid-crystal-elastomer hollow fibres with
+# a semi-analytic model and writes the results a user (or the 3D solver's validation) needs:
+#
+# * the **membrane balloon** of the paper (`--kinematics membrane`): one homogeneous
+#   deformation `F = [[lam, 0, 0], [gamma, eta, 0], [0, 0, 1/(lam eta)]]` of the whole wall;
+# * the **thick-wall semi-inverse model** (`--kinematics thickwall`): the exact inflation,
+#   extension and torsion of a long incompressible tube, `r(R)^2 = a^2 + (R^2 - Rin^2)/lam`,
+#   integrated through the wall by Gauss quadrature.
+#
+# Both minimise the helix-averaged non-ideal neo-classical energy (model 1, or Theory-2 with
+# `--model 2`) minus the pressure work and the work of the 0.6 g clamp hanging from the tip.
+# Units: mm, kPa, mN; twist in degrees; wavelengths in nm.
+#
+# Usage (defaults are the paper's sample and parameters for the alignment):
+#
+#     python demos/membrane.py --alignment longitudinal [--kinematics membrane|thickwall]
+#         [--model 1|2] [--hand left|right] [--twist-density 18] [--no-tip-load]
+#         [--pmax 140] [--dp 10] [--output DIR] [--rin --rout --length --mu --r --alpha
+#         --mu2 --delta --ns]
+#
+# Files in DIR: `inflation.csv` and `deflation.csv` (pressure control, columns
+# `pressure_kPa, length_strain, diameter_strain, twist_deg, thickness_ratio, wavelength_nm,
+# stable` + extras), `path_<k>.csv` (equilibrium paths by arc-length continuation, with the
+# unstable states), `summary.json` and `curves.png`.
+
+# ## Imports
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+
+from clce_fem import presets
+from clce_fem.params import ParameterError, make_case
+from clce_fem.study import KINEMATICS, run, summary_text, write_outputs
+
+# ## Command line
+#
+# Bad input must give one line naming the parameter and its allowed range, and exit code 2 (no
+# traceback), whether argparse or the parameter checks of `clce_fem.params` catch it.
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str):  # one line, exit code 2
+        print(f"error: {message}", file=sys.stderr)
+        raise SystemExit(2)
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = _Parser(description="Inflate a CLCE hollow fibre with the membrane or thick-wall model")
+    p.add_argument("--alignment", default="longitudinal", choices=presets.ALIGNMENTS)
+    p.add_argument("--kinematics", default="membrane", choices=KINEMATICS)
+    p.add_argument("--model", type=int, default=1, choices=(1, 2))
+    p.add_argument("--hand", default="right", choices=presets.HANDS)
+    p.add_argument("--twist-density", type=float, default=presets.TWIST_DENSITY_DEG_PER_MM,
+                   help="programmed twist density (deg/mm), twisted fibres")
+    p.add_argument("--no-tip-load", action="store_true", help="no 0.6 g clamp on the tip")
+    p.add_argument("--pmax", type=float, help="maximum pressure (kPa)")
+    p.add_argument("--dp", type=float, default=presets.PRESSURE_STEP_KPA,
+                   help="pressure step (kPa)")
+    p.add_argument("--output", default="runs/membrane", help="output directory")
+    for name, unit in (("rin", "mm"), ("rout", "mm"), ("length", "mm"), ("mu", "kPa"),
+                       ("r", "-"), ("alpha", "-"), ("mu2", "kPa"), ("delta", "rad")):
+        p.add_argument(f"--{name}", type=float, help=f"override ({unit})")
+    p.add_argument("--ns", type=int, default=8, help="helix samples per point")
+    p.add_argument("--n-quad", type=int, default=8, help="thick wall: Gauss points")
+    p.add_argument("--no-paths", action="store_true", help="skip the continuation")
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = _parser().parse_args(argv)
+    if args.n_quad < 2:
+        print(f"error: n_quad = {args.n_quad} is out of range: allowed integer >= 2",
+              file=sys.stderr)
+        return 2
+    try:
+        case = make_case(args.alignment, hand=args.hand, twist_density=args.twist_density,
+                         model=args.model, rin=args.rin, rout=args.rout, length=args.length,
+                         mu=args.mu, r=args.r, alpha=args.alpha, mu2=args.mu2,
+                         delta=args.delta, ns=args.ns, pmax=args.pmax, dp=args.dp,
+                         tip_load=not args.no_tip_load)
+    except ParameterError as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 2
+
+    # ## Pressure control, jumps and the equilibrium paths
+    #
+    # `run` raises the pressure level by level from the previous state (Newton with a
+    # positive-definite-Hessian check), detects where the branch ends, finds the state the
+    # fibre snaps to by energy descent, deflates back, and traces the equilibrium paths by
+    # arc-length continuation.
+    t0 = time.perf_counter()
+    study = run(case, args.kinematics, n_quad=args.n_quad, paths=not args.no_paths)
+    files = write_outputs(study, args.output)
+
+    # ## Summary
+    print(summary_text(study))
+    print(f"  time {time.perf_counter() - t0:.2f} s (inflation sweep "
+          f"{study.timings['inflation_s']:.2f} s); files in {args.output}: "
+          + ", ".join(f.name for f in files))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
