@@ -43,7 +43,7 @@ def _fmt(value: object) -> str:
     return str(value)
 
 
-def _atomic_write(path: Path, text: str) -> None:
+def atomic_write(path: Path, text: str) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(f"{path.name}.tmp-{os.getpid()}")
     with open(tmp, "w", newline="") as fh:
@@ -68,7 +68,7 @@ def write_csv(path: str | os.PathLike, rows: list[dict],
     """Write ``rows`` to ``path`` atomically. ``columns``: the exact column list (default
     :data:`COLUMNS` plus the rows' extra keys). Returns the columns written."""
     cols = columns_for(rows) if columns is None else list(columns)
-    _atomic_write(Path(path), _render(rows, cols))
+    atomic_write(Path(path), _render(rows, cols))
     return cols
 
 
@@ -87,7 +87,7 @@ def append_row(path: str | os.PathLike, row: dict,
     if cols is None:
         cols = columns_for([row]) if columns is None else list(columns)
         text = _render([], cols)
-    _atomic_write(path, text + _render([row], cols, header=False))
+    atomic_write(path, text + _render([row], cols, header=False))
 
 
 def read_csv(path: str | os.PathLike) -> list[dict]:

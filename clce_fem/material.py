@@ -29,7 +29,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .director import SphereObjective, minimise_on_sphere, smallest_eigenpair, tangent_basis
+from .director import (
+    SphereObjective,
+    minimise_on_sphere,
+    smallest_eigenvector,
+    tangent_basis,
+)
 from .params import Material
 
 I3 = np.eye(3)
@@ -84,25 +89,53 @@ def sample_terms(F: np.ndarray, n0: np.ndarray, n: np.ndarray, mat: Material
 
 
 class _Model2Objective(SphereObjective):
-    """``f(n) = mu/2 n.M n + mu2/2 g(n)^2`` with ``g = r|v|^2 - 1 - (r-1)(n.v)^2``."""
+    """``f(n) = mu/2 n.M n + mu2/2 g(n)^2`` with ``g = r|v|^2 - 1 - (r-1)(n.v)^2`` (kPa)."""
 
     def __init__(self, M: np.ndarray, v: np.ndarray, mat: Material):
         self.M, self.v, self.mat = M, v, mat
         self.c0 = mat.r * np.einsum("ni,ni->n", v, v) - 1
+        # n.M n = m6 . (x^2, y^2, z^2, 2xy, 2xz, 2yz)
+        self.m6 = M.reshape(-1, 9)[:, [0, 4, 8, 1, 2, 5]].copy()
+
+    @staticmethod
+    def _quad(n: np.ndarray) -> np.ndarray:
+        x, y, z = n[..., 0], n[..., 1], n[..., 2]
+        return np.stack([x * x, y * y, z * z, 2 * x * y, 2 * x * z, 2 * y * z], axis=-1)
+
+    def values(self, dirs, idx):
+        mu, mu2, r = self.mat.mu, self.mat.mu2, self.mat.r
+        g = self.c0[idx, None] - (r - 1) * (self.v[idx] @ dirs.T) ** 2
+        return 0.5 * mu * (self.m6[idx] @ self._quad(dirs).T) + 0.5 * mu2 * g**2
+
+    def global_gap(self, n: np.ndarray) -> np.ndarray:
+        """``n.K n - lam_min(K)`` (kPa) with ``K = mu M - 2 mu2 (r-1) g(n) v v`` at ``n (N,3)``.
+
+        ``f = mu/2 a + mu2/2 (c0 - (r-1) b)^2`` is convex in ``(a, b) = (n.M n, (n.v)^2)``, so
+        ``f(m) >= f(n) + (m.K m - n.K n)/2`` for every unit ``m``: ``n`` is within half this gap
+        of the global minimum (a certificate; zero exactly when ``n`` is a smallest
+        eigenvector of ``K``).
+        """
+        mu, mu2, r = self.mat.mu, self.mat.mu2, self.mat.r
+        g = self.c0 - (r - 1) * np.einsum("ni,ni->n", n, self.v) ** 2
+        K = mu * self.M - (2 * mu2 * (r - 1) * g)[:, None, None] * (self.v[:, :, None]
+                                                                  * self.v[:, None, :])
+        e = smallest_eigenvector(K, n)
+        return np.einsum("ni,nij,nj->n", n, K, n) - np.einsum("ni,nij,nj->n", e, K, e)
 
     def evaluate(self, n, idx, order=2):
         mu, mu2, r = self.mat.mu, self.mat.mu2, self.mat.r
-        M, v = self.M[idx], self.v[idx]
+        v = self.v[idx]
         nv = np.einsum("ni,ni->n", n, v)
-        Mn = np.einsum("nij,nj->ni", M, n)
         g = self.c0[idx] - (r - 1) * nv**2
-        val = 0.5 * mu * np.einsum("ni,ni->n", n, Mn) + 0.5 * mu2 * g**2
+        val = 0.5 * mu * np.einsum("nk,nk->n", self.m6[idx], self._quad(n)) + 0.5 * mu2 * g**2
         if order < 2:
             return (val,)
+        M = self.M[idx]
+        Mn = (M @ n[:, :, None])[:, :, 0]
         g_n = -2 * (r - 1) * nv[:, None] * v
         grad = mu * Mn + mu2 * g[:, None] * g_n
-        hess = mu * M + mu2 * (np.einsum("ni,nj->nij", g_n, g_n)
-                               - 2 * (r - 1) * g[:, None, None] * np.einsum("ni,nj->nij", v, v))
+        hess = mu * M + mu2 * (g_n[:, :, None] * g_n[:, None, :]
+                               - (2 * (r - 1) * g)[:, None, None] * v[:, :, None] * v[:, None, :])
         return val, grad, hess
 
 
@@ -110,20 +143,15 @@ def minimise_director(F: np.ndarray, n0: np.ndarray, mat: Material,
                       n_prev: np.ndarray | None = None) -> np.ndarray:
     """The director ``n (N,3)`` minimising ``w(F, n)`` for one helix sample.
 
-    Model 1: smallest eigenvector of ``M`` (closed form). Model 2: :func:`minimise_on_sphere`
-    seeded with ``n_prev`` and the model-1 director (plus its fixed search grid).
+    Model 1: smallest eigenvector of ``M`` (closed form). Model 2: Riemannian Newton from
+    ``n_prev`` (else the model-1 director), certified as the global minimum by
+    :meth:`_Model2Objective.global_gap`; uncertified points get :func:`minimise_on_sphere` seeded
+    with ``n_prev``, the model-1 director and its fixed search grid.
     """
-    M = model1_matrix(F, n0, mat)
-    lam, vec = smallest_eigenpair(M, n_prev if n_prev is not None else n0)
-    if mat.model == 1 or mat.mu2 == 0:
-        return vec[:, :, 0]
-    f = _Model2Objective(M, np.einsum("nij,nj->ni", F, n0), mat)
-    seeds = [vec[:, :, 0]]
-    if n_prev is not None:
-        seeds.insert(0, n_prev.copy())
-    n = minimise_on_sphere(f, seeds)
-    ref = n_prev if n_prev is not None else n0
-    return n * np.where(np.einsum("ni,ni->n", n, ref) < 0, -1.0, 1.0)[:, None]
+    F = np.asarray(F, dtype=float)
+    n0 = np.asarray(n0, dtype=float)[:, None]
+    return _directors(F, n0, n0 @ F.transpose(0, 2, 1), mat,
+                      None if n_prev is None else np.asarray(n_prev)[:, None])[:, 0]
 
 
 def sample_tangent(F: np.ndarray, n0: np.ndarray, n: np.ndarray, mat: Material,
@@ -134,49 +162,151 @@ def sample_tangent(F: np.ndarray, n0: np.ndarray, n: np.ndarray, mat: Material,
     ``- B_a (H^-1)_ab B_b`` with ``t_a`` a tangent basis of the sphere at ``n``,
     ``B_a = d2w/dF dn . t_a`` and ``H_ab = t_a.w_nn.t_b - (n.w_n) delta_ab`` the Riemannian
     Hessian (eigenvalues floored at ``1e-10 mu`` where two eigenvalues of ``M`` coincide).
-    Written with broadcasting and batched matmuls on ``(N, 9, 9)`` blocks for speed.
+    Evaluated by the fused kernel of :func:`response` with one sample.
+    """
+    n0, n = np.asarray(n0, dtype=float)[:, None], np.asarray(n, dtype=float)[:, None]
+    v = n0 @ np.asarray(F, dtype=float).transpose(0, 2, 1)
+    return _block(F, n0, n, v, mat, True, relax)[2].reshape(-1, 3, 3, 3, 3)
+
+
+_CERT_RTOL = 1e-12  # certificate tolerance of the model-2 global minimum (relative to |K|)
+_CHUNK = 2048  # points per block of the fused kernel (keeps its temporaries in cache)
+
+
+def _coefficients(mat: Material) -> tuple[float, float]:
+    """``G = g1 I + gd n0 n0`` (dimensionless): ``g1 = alpha - (1 - 1/r)``,
+    ``gd = -alpha - (1 - 1/r)(r - 1)``."""
+    c = 1 - 1 / mat.r
+    return mat.alpha - c, -mat.alpha - c * (mat.r - 1)
+
+
+def _directors(F: np.ndarray, n0: np.ndarray, v: np.ndarray, mat: Material,
+               n_prev: np.ndarray | None) -> np.ndarray:
+    """Minimising directors ``(N,Ns,3)`` of all samples at once; ``v = F n0 (N,Ns,3)``.
+
+    ``M = F G F^T = g1 F F^T + gd v v``; model 1: its smallest eigenvector; model 2: the sphere
+    minimiser seeded as in :func:`minimise_director`.
+    """
+    g1, gd = _coefficients(mat)
+    N, ns = n0.shape[:2]
+    M = (g1 * np.einsum("nij,nkj->nik", F, F))[:, None] + gd * v[..., :, None] * v[..., None, :]
+    M = M.reshape(-1, 3, 3)
+    ref = (n0 if n_prev is None else n_prev).reshape(-1, 3)
+    n1 = smallest_eigenvector(M, ref)
+    if mat.model == 1 or mat.mu2 == 0:
+        return n1.reshape(N, ns, 3)
+    f = _Model2Objective(M, v.reshape(-1, 3), mat)
+    # Newton from the first seed only; points it does not certify as the global minimum get the
+    # full multi-seed search (previous director, model-1 director, grid).
+    n = minimise_on_sphere(f, [n1 if n_prev is None else n_prev.reshape(-1, 3)], grid=False)
+    vv = np.einsum("ni,ni->n", f.v, f.v)
+    K_norm = mat.mu * np.linalg.norm(M, axis=(1, 2)) + 2 * mat.mu2 * (mat.r - 1) * vv * (
+        mat.r * vv + 1)  # bounds |K| (kPa)
+    bad = ~(f.global_gap(n) <= _CERT_RTOL * K_norm)
+    if bad.any():
+        sub = _Model2Objective(M[bad], f.v[bad], mat)
+        seeds = [n1[bad]] if n_prev is None else [n_prev.reshape(-1, 3)[bad], n1[bad]]
+        n[bad] = minimise_on_sphere(sub, seeds)
+    return (n * np.where(np.einsum("ni,ni->n", n, ref) < 0, -1.0, 1.0)[:, None]).reshape(N, ns, 3)
+
+
+def _outer9(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """``(x (x) y)`` flattened to 9 components (row-major ``iJ``) over leading axes."""
+    return (x[..., :, None] * y[..., None, :]).reshape(x.shape[:-1] + (9,))
+
+
+def _relaxation_rows(F, n0, n, v, u, nv, gu, g, mat: Material) -> np.ndarray:
+    """Rows ``Z (N,Ns,2,9)`` with ``Z^T Z = B^T H^-1 B`` (see :func:`sample_tangent`), kPa^(1/2).
+
+    ``gu = mu G u`` (kPa); ``g`` the model-2 bracket or ``None``. ``H = L L^T`` (Cholesky,
+    ``Z = L^-1 B``) where ``H`` is safely positive definite, else the floored spectral form.
     """
     mu, r = mat.mu, mat.r
-    N = len(F)
-    l0, G = _sample_matrices(F, n0, mat)
-    C = mu * (r ** (1 / 3) * I3[None, :, None, :, None] * l0[:, None, :, None, :]
-              + (n[:, :, None, None, None] * n[:, None, None, :, None]) * G[:, None, :, None, :])
+    g1, gd = _coefficients(mat)
+    N, ns = n.shape[:2]
+    t = tangent_basis(n.reshape(-1, 3)).reshape(N, ns, 2, 3)
+    Ft = t.reshape(N, 2 * ns, 3) @ F  # F^T t_a
+    Ft = Ft.reshape(N, ns, 2, 3)
+    vt = np.einsum("nsai,nsi->nsa", t, v)
+    x_t = gu[:, :, None, :]  # multiplies t_a
+    x_n = mu * (g1 * Ft + gd * vt[..., None] * n0[:, :, None, :])  # multiplies n
+    H = mu * (g1 * np.einsum("nsai,nsbi->nsab", Ft, Ft) + gd * vt[..., :, None] * vt[..., None, :])
+    diag = -np.einsum("nsi,nsi->ns", u, gu)
+    extra = None
+    if g is not None:
+        k = 2 * (r - 1) * mat.mu2 * g
+        gt = -2 * (r - 1) * nv[..., None] * vt
+        x_t = x_t - (k * nv)[..., None, None] * n0[:, :, None, :]
+        x_n = x_n - (k[..., None] * vt)[..., None] * n0[:, :, None, :]
+        xF = 2 * (r * v - (r - 1) * nv[..., None] * n)
+        extra = mat.mu2 * gt[..., None] * _outer9(xF, n0)[:, :, None, :]
+        H += (mat.mu2 * gt[..., :, None] * gt[..., None, :]
+              - k[..., None, None] * vt[..., :, None] * vt[..., None, :])
+        diag = diag + k * nv**2
+    H[..., 0, 0] += diag
+    H[..., 1, 1] += diag
+    B = _outer9(t, x_t) + _outer9(np.broadcast_to(n[:, :, None], x_n.shape), x_n)
+    if extra is not None:
+        B += extra
+    a, b, d = H[..., 0, 0], H[..., 0, 1], H[..., 1, 1]
+    floor = 1e-10 * mu
+    ok = 0.5 * (a + d) - np.hypot(0.5 * (a - d), b) > 2 * floor
+    Z = np.empty_like(B)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        l11 = np.sqrt(a)
+        l21 = b / l11
+        l22 = np.sqrt(d - l21 * l21)
+        Z[..., 0, :] = B[..., 0, :] / l11[..., None]
+        Z[..., 1, :] = (B[..., 1, :] - l21[..., None] * Z[..., 0, :]) / l22[..., None]
+    if not ok.all():
+        w, V = np.linalg.eigh(H[~ok])
+        Z[~ok] = (V.transpose(0, 2, 1) @ B[~ok]) / np.sqrt(np.maximum(w, floor))[..., None]
+    return Z
+
+
+def _block(F, n0, n, v, mat: Material, tangent: bool, relax: bool):
+    """Helix-averaged ``W (N,)``, ``P (N,3,3)``, ``C (N,9,9)`` of one block of points."""
+    mu, r = mat.mu, mat.r
+    g1, gd = _coefficients(mat)
+    N, ns = n.shape[:2]
+    u = n @ F  # F^T n
+    nv = np.einsum("nsi,nsi->ns", n, v)
+    vv = np.einsum("nsi,nsi->ns", v, v)
+    w = (r - 1) * vv + g1 * np.einsum("nsi,nsi->ns", u, u) + gd * nv**2
+    W = 0.5 * mu * (np.einsum("nij,nij->n", F, F) + w.mean(axis=1))
+    gu = mu * (g1 * u + (gd * nv)[..., None] * n0)  # mu G u
+    xs = mu * (r - 1) * v  # multiplies n0
     model2 = mat.model == 2 and mat.mu2 > 0
+    g = None
     if model2:
-        v = np.einsum("nij,nj->ni", F, n0)
-        nv = np.einsum("ni,ni->n", n, v)
-        g = r * np.einsum("ni,ni->n", v, v) - (r - 1) * nv**2 - 1
-        g_F = 2 * (r * v - (r - 1) * nv[:, None] * n)[:, :, None] * n0[:, None, :]
-        K = r * I3 - (r - 1) * n[:, :, None] * n[:, None, :]
-        C += mat.mu2 * (g_F[:, :, :, None, None] * g_F[:, None, None, :, :]
-                        + 2 * g[:, None, None, None, None] * K[:, :, None, :, None]
-                        * (n0[:, None, :, None, None] * n0[:, None, None, None, :]))
-    if not relax:
-        return C
-    t = tangent_basis(n)
-    u = np.einsum("nji,nj->ni", F, n)
-    Gu = np.einsum("nij,nj->ni", G, u)
-    Ft = np.einsum("nji,naj->nai", F, t)  # F^T t_a
-    GFt = np.einsum("nij,naj->nai", G, Ft)
-    B = mu * (t[:, :, :, None] * Gu[:, None, None, :] + n[:, None, :, None] * GFt[:, :, None, :])
-    H = mu * (np.einsum("nai,nbi->nab", Ft, GFt)
-              - np.einsum("ni,ni->n", u, Gu)[:, None, None] * np.eye(2))
+        g = r * vv - (r - 1) * nv**2 - 1
+        W += 0.5 * mat.mu2 * (g**2).mean(axis=1)
+        xs = xs + (2 * mat.mu2 * g)[..., None] * (r * v - (r - 1) * nv[..., None] * n)
+    X = np.concatenate([xs, n], axis=1)
+    Y = np.concatenate([n0, gu], axis=1)
+    P = mu * F + (X.transpose(0, 2, 1) @ Y) / ns
+    if not tangent:
+        return W, P, None
+    beta = np.full((N, ns), mu * (r - 1)) if g is None else mu * (r - 1) + 2 * mat.mu2 * r * g
+    S = np.einsum("ns,nsi,nsj->nij", beta, n0, n0) / ns + mu * I3
+    Nm = (mu * g1 / ns) * np.einsum("nsi,nsj->nij", n, n)
+    rows, wts = [_outer9(n, n0)], [np.full((N, ns), mu * gd) if g is None
+                                   else mu * gd - 2 * mat.mu2 * (r - 1) * g]
     if model2:
-        g_n = -2 * (r - 1) * nv[:, None] * v
-        gt = np.einsum("ni,nai->na", g_n, t)
-        vt = np.einsum("ni,nai->na", v, t)
-        B += mat.mu2 * (g_F[:, None] * gt[:, :, None, None] - 2 * (r - 1) * g[:, None, None, None]
-                        * (vt[:, :, None, None] * n[:, None, :, None]
-                           + nv[:, None, None, None] * t[:, :, :, None]) * n0[:, None, None, :])
-        H += mat.mu2 * (gt[:, :, None] * gt[:, None, :] - 2 * (r - 1) * g[:, None, None]
-                        * vt[:, :, None] * vt[:, None, :]
-                        + (2 * (r - 1) * g * nv**2)[:, None, None] * np.eye(2))
-    w, V = np.linalg.eigh(H)
-    w = np.maximum(w, 1e-10 * mu)
-    Hinv = np.einsum("nab,nb,ncb->nac", V, 1 / w, V)
-    B9 = B.reshape(N, 2, 9)
-    C -= (B9.transpose(0, 2, 1) @ (Hinv @ B9)).reshape(N, 3, 3, 3, 3)
-    return C
+        rows.append(_outer9(2 * (r * v - (r - 1) * nv[..., None] * n), n0))
+        wts.append(np.full((N, ns), mat.mu2))
+    if relax:
+        Z = _relaxation_rows(F, n0, n, v, u, nv, gu, g, mat)
+        rows += [Z[:, :, 0], Z[:, :, 1]]
+        wts += [np.full((N, ns), -1.0)] * 2
+    A = np.concatenate(rows, axis=1)
+    Aw = A * (np.concatenate(wts, axis=1) / ns)[..., None]
+    C = Aw.transpose(0, 2, 1) @ A
+    C5 = C.reshape(N, 3, 3, 3, 3)
+    for i in range(3):
+        C5[:, i, :, i, :] += S
+        C5[:, :, i, :, i] += Nm
+    return W, P, C
 
 
 def response(F: np.ndarray, n0: np.ndarray, mat: Material, n_prev: np.ndarray | None = None,
@@ -186,29 +316,48 @@ def response(F: np.ndarray, n0: np.ndarray, mat: Material, n_prev: np.ndarray | 
     ``n0 (N,Ns,3)`` (or ``(Ns,3)``, shared by all points): programmed directors; ``n_prev``
     (same shape): previous directors (model 2 starts from them; model 1 aligns signs).
     ``relax = False`` gives the frozen-director Jacobian instead of the consistent one.
+    All samples are processed at once, in blocks of points, with the tangent assembled as
+    ``delta (x) S + N (x) delta + sum_rows w A A^T`` (rank-one rows in ``(N, 9, 9)`` layout).
     """
     F = np.asarray(F, dtype=float)
     N = F.shape[0]
-    n0 = np.broadcast_to(n0, (N,) + np.shape(n0)[-2:]) if np.ndim(n0) == 2 else n0
-    ns = n0.shape[1]
-    W = np.zeros(N)
-    P = np.zeros((N, 3, 3))
-    C = np.zeros((N, 3, 3, 3, 3)) if tangent else None
-    n_all = np.empty((N, ns, 3))
-    for k in range(ns):
-        n0k = np.ascontiguousarray(n0[:, k])
-        nk = minimise_director(F, n0k, mat, None if n_prev is None else n_prev[:, k])
-        n_all[:, k] = nk
-        terms = sample_terms(F, n0k, nk, mat)
-        W += terms["w"]
-        P += terms["w_F"]
+    n0 = np.broadcast_to(n0, (N,) + np.shape(n0)[-2:]) if np.ndim(n0) == 2 else np.asarray(n0)
+    v = n0 @ F.transpose(0, 2, 1)  # F n0
+    n_all = _directors(F, n0, v, mat, n_prev)
+    W, P = np.empty(N), np.empty((N, 3, 3))
+    C = np.empty((N, 9, 9)) if tangent else None
+    for s in range(0, N, _CHUNK):
+        sl = slice(s, s + _CHUNK)
+        Wb, Pb, Cb = _block(F[sl], n0[sl], n_all[sl], v[sl], mat, tangent, relax)
+        W[sl], P[sl] = Wb, Pb
         if tangent:
-            C += sample_tangent(F, n0k, nk, mat, relax)
-    W /= ns
-    P /= ns
-    if tangent:
-        C /= ns
-    return Response(W, P, C, n_all)
+            C[sl] = Cb
+    return Response(W, P, None if C is None else C.reshape(N, 3, 3, 3, 3), n_all)
+
+
+def _pullback(F: np.ndarray, Pb: np.ndarray, Cb: np.ndarray | None):
+    """Chain rule from ``Fb = J^(-1/3) F`` to ``F`` for a block: ``(P (N,3,3), C (N,9,9))``."""
+    J = np.linalg.det(F)
+    j3 = J ** (-1 / 3)
+    FiT = np.linalg.inv(F).transpose(0, 2, 1)
+    PbF = np.einsum("nij,nij->n", Pb, F)
+    A = Pb - (PbF / 3)[:, None, None] * FiT
+    P = j3[:, None, None] * A
+    if Cb is None:
+        return P, None
+    N = len(F)
+    f, fit = F.reshape(N, 9), FiT.reshape(N, 9)
+    Cb = Cb.reshape(N, 9, 9)
+    a = np.einsum("nij,nj->ni", Cb, f)
+    b = np.einsum("nj,nji->ni", f, Cb)
+    s = np.einsum("ni,ni->n", a, f)
+    j2 = (j3**2)[:, None]
+    x = -(j2 / 3) * a + (j2 * s[:, None] / 9) * fit - (j3[:, None] / 3) * A.reshape(N, 9)
+    y = -(j2 / 3) * b - (j3[:, None] / 3) * Pb.reshape(N, 9)
+    C = j2[:, :, None] * Cb + x[:, :, None] * fit[:, None, :] + fit[:, :, None] * y[:, None, :]
+    T = FiT[:, :, None, None, :] * FiT.transpose(0, 2, 1)[:, None, :, :, None]  # FiT_iL FiT_kJ
+    C += (j3 * PbF / 3)[:, None, None] * T.reshape(N, 9, 9)
+    return P, C
 
 
 def isochoric_response(F: np.ndarray, n0: np.ndarray, mat: Material,
@@ -220,25 +369,17 @@ def isochoric_response(F: np.ndarray, n0: np.ndarray, mat: Material,
     J = np.linalg.det(F)
     if np.any(J <= 0):
         raise FloatingPointError(f"inverted element: det F = {J.min():.3g} <= 0")
-    j3 = J ** (-1 / 3)
-    Fb = j3[:, None, None] * F
-    res = response(Fb, n0, mat, n_prev, tangent, relax)
-    FiT = np.linalg.inv(F).transpose(0, 2, 1)
-    Pb = res.P
-    PbF = np.einsum("nij,nij->n", Pb, F)
-    P = j3[:, None, None] * (Pb - (PbF / 3)[:, None, None] * FiT)
-    C = None
-    if tangent:
-        Cb = res.C.reshape(-1, 9, 9)
-        f, fit = F.reshape(-1, 9), FiT.reshape(-1, 9)
-        X = Cb - (Cb @ f[:, :, None]) * fit[:, None, :] / 3
-        X = X - fit[:, :, None] * (f[:, None, :] @ X) / 3
-        A = (Pb - (PbF / 3)[:, None, None] * FiT).reshape(-1, 9)
-        Q = A[:, :, None] * fit[:, None, :] + fit[:, :, None] * Pb.reshape(-1, 1, 9)
-        Q -= PbF[:, None, None] * (FiT[:, :, None, None, :]  # FiT_iL FiT_kJ
-                                   * FiT.transpose(0, 2, 1)[:, None, :, :, None]).reshape(-1, 9, 9)
-        C = ((j3**2)[:, None, None] * X - (j3 / 3)[:, None, None] * Q).reshape(-1, 3, 3, 3, 3)
-    return Response(res.W, P, C, res.n)
+    res = response((J ** (-1 / 3))[:, None, None] * F, n0, mat, n_prev, tangent, relax)
+    N = len(F)
+    P = np.empty((N, 3, 3))
+    C = np.empty((N, 9, 9)) if tangent else None
+    for s in range(0, N, _CHUNK):
+        sl = slice(s, s + _CHUNK)
+        Pk, Ck = _pullback(F[sl], res.P[sl], None if C is None else res.C[sl])
+        P[sl] = Pk
+        if tangent:
+            C[sl] = Ck
+    return Response(res.W, P, None if C is None else C.reshape(N, 3, 3, 3, 3), res.n)
 
 
 def ufl_sample_energy(F, n0, n, mat: Material):

@@ -197,7 +197,7 @@ class FibreProblem:
         snes.setFunction(self._residual, self.b)
         snes.setJacobian(self._jacobian, self.A, self.A)
         snes.setType("newtonls")
-        snes.getLineSearch().setType("bt")
+        snes.getLineSearch().setType("cp")  # critical point: minimises along the Newton step
         snes.setTolerances(rtol=self.opts.rtol, atol=self.opts.atol, max_it=self.opts.max_it)
         snes.setConvergenceHistory()
         ksp = snes.getKSP()
@@ -218,7 +218,9 @@ class FibreProblem:
         fem_petsc.assemble_residual(snes, x, b, self.w, self.residual, self.jacobian, self.bcs)
 
     def _jacobian(self, snes, x, A, P) -> None:
-        self.update_material(tangent=True)  # at the x of the last residual (newtonls)
+        x.ghostUpdate(addv=PETSc.InsertMode.INSERT, mode=PETSc.ScatterMode.FORWARD)
+        fem_petsc.assign(x, self.w)
+        self.update_material(tangent=True)
         fem_petsc.assemble_jacobian(snes, x, A, P, self.w, self.jacobian, None, self.bcs)
 
     def solve(self, pressure: float, eta: float = 0.0) -> tuple[bool, int, str]:

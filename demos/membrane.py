@@ -33,8 +33,7 @@ import argparse
 import sys
 import time
 
-from clce_fem import presets
-from clce_fem.params import ParameterError, make_case
+from clce_fem.options import Parser, add_case_arguments, case_from_args
 from clce_fem.study import KINEMATICS, run, summary_text, write_outputs
 
 # ## Command line
@@ -43,29 +42,11 @@ from clce_fem.study import KINEMATICS, run, summary_text, write_outputs
 # traceback), whether argparse or the parameter checks of `clce_fem.params` catch it.
 
 
-class _Parser(argparse.ArgumentParser):
-    def error(self, message: str):  # one line, exit code 2
-        print(f"error: {message}", file=sys.stderr)
-        raise SystemExit(2)
-
-
 def _parser() -> argparse.ArgumentParser:
-    p = _Parser(description="Inflate a CLCE hollow fibre with the membrane or thick-wall model")
-    p.add_argument("--alignment", default="longitudinal", choices=presets.ALIGNMENTS)
+    p = Parser(description="Inflate a CLCE hollow fibre with the membrane or thick-wall model")
+    add_case_arguments(p, alignment="longitudinal")
     p.add_argument("--kinematics", default="membrane", choices=KINEMATICS)
-    p.add_argument("--model", type=int, default=1, choices=(1, 2))
-    p.add_argument("--hand", default="right", choices=presets.HANDS)
-    p.add_argument("--twist-density", type=float, default=presets.TWIST_DENSITY_DEG_PER_MM,
-                   help="programmed twist density (deg/mm), twisted fibres")
-    p.add_argument("--no-tip-load", action="store_true", help="no 0.6 g clamp on the tip")
-    p.add_argument("--pmax", type=float, help="maximum pressure (kPa)")
-    p.add_argument("--dp", type=float, default=presets.PRESSURE_STEP_KPA,
-                   help="pressure step (kPa)")
     p.add_argument("--output", default="runs/membrane", help="output directory")
-    for name, unit in (("rin", "mm"), ("rout", "mm"), ("length", "mm"), ("mu", "kPa"),
-                       ("r", "-"), ("alpha", "-"), ("mu2", "kPa"), ("delta", "rad")):
-        p.add_argument(f"--{name}", type=float, help=f"override ({unit})")
-    p.add_argument("--ns", type=int, default=8, help="helix samples per point")
     p.add_argument("--n-quad", type=int, default=8, help="thick wall: Gauss points")
     p.add_argument("--no-paths", action="store_true", help="skip the continuation")
     return p
@@ -77,15 +58,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"error: n_quad = {args.n_quad} is out of range: allowed integer >= 2",
               file=sys.stderr)
         return 2
-    try:
-        case = make_case(args.alignment, hand=args.hand, twist_density=args.twist_density,
-                         model=args.model, rin=args.rin, rout=args.rout, length=args.length,
-                         mu=args.mu, r=args.r, alpha=args.alpha, mu2=args.mu2,
-                         delta=args.delta, ns=args.ns, pmax=args.pmax, dp=args.dp,
-                         tip_load=not args.no_tip_load)
-    except ParameterError as err:
-        print(f"error: {err}", file=sys.stderr)
-        return 2
+    case = case_from_args(args)
 
     # ## Pressure control, jumps and the equilibrium paths
     #

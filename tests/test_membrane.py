@@ -2,6 +2,7 @@
 qualitative physics of the paper's samples with both reduced models."""
 
 import math
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -105,7 +106,7 @@ def test_csv_tables_roundtrip_and_atomic(tmp_path):
 def run_demo(*args):
     return subprocess.run([sys.executable, str(ROOT / "demos" / "membrane.py"), *args],
                           capture_output=True, text=True, cwd=ROOT,
-                          env={"PYTHONPATH": str(ROOT), "PATH": "/usr/bin:/bin"})
+                          env={**os.environ, "PYTHONPATH": str(ROOT)})
 
 
 @pytest.mark.parametrize("args,name", [(["--rin", "2"], "rout"), (["--model", "3"], "model"),

@@ -1,0 +1,142 @@
+"""What the experiment measures, read off the 3D solution, and the fields written to XDMF.
+
+* ``length_strain``: mean axial displacement of the tip face (cap end) over ``L0``;
+* ``diameter_strain``: mean deformed radius of the outer mid-length circle (its mesh vertices)
+  over ``Rout``, minus one;
+* ``twist_deg``: rotation of the tip face about the axis, positive **clockwise seen from the cap
+  end looking toward the clamp** (i.e. a negative rotation about +z), the ``rho^2``-weighted mean
+  over the face;
+* ``thickness_ratio``: deformed wall thickness at mid-length (outer minus inner mean radius) over
+  the reference wall;
+* ``outer_radial_stretch``: the local stretch of the helix axis (layer spacing
+  ``1/|F^-T e_R|``) on the outer surface near mid-length, where the reflected light comes from;
+  ``wavelength_nm = wavelength0 * outer_radial_stretch`` (physics.md section 6).
+
+All reductions are MPI-safe (owned entities only, then ``allreduce``). Units: mm, deg, nm.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import ufl
+from dolfinx import fem
+from mpi4py import MPI
+
+from . import geometry as geo
+from .quadrature import read
+
+
+class Probe:
+    """Observables of a :class:`clce_fem.solver.FibreProblem` (built once, evaluated per step)."""
+
+    def __init__(self, problem) -> None:
+        self.problem = problem
+        g = problem.case.geometry
+        msh, tags = problem.fibre.mesh, problem.fibre.facet_tags
+        self.comm = msh.comm
+        V = problem.V
+        X = V.tabulate_dof_coordinates()[: V.dofmap.index_map.size_local]
+        rho = np.hypot(X[:, 0], X[:, 1])
+        mid = np.abs(X[:, 2] - g.length / 2) < 1e-9 * g.length
+        self.outer = np.flatnonzero(mid & (np.abs(rho - g.rout) < 1e-9 * g.rout))
+        self.inner = np.flatnonzero(mid & (np.abs(rho - g.rin) < 1e-9 * g.rin))
+        self.X = X
+        self.u = fem.Function(V)
+        u = ufl.split(problem.w)[0]
+        Xs = ufl.SpatialCoordinate(msh)
+        ds = ufl.Measure("ds", domain=msh, subdomain_data=tags)
+        rho2 = Xs[0] ** 2 + Xs[1] ** 2
+        x = Xs + u
+        angle = ufl.atan2(Xs[0] * x[1] - Xs[1] * x[0], Xs[0] * x[0] + Xs[1] * x[1])
+        self._tip = [fem.form(f * ds(geo.TIP)) for f in (u[2], 1.0, rho2 * angle, rho2)]
+        e_R = ufl.as_vector([Xs[0], Xs[1], 0]) / ufl.sqrt(rho2)
+        F = problem.F
+        self.layer_stretch = 1 / ufl.sqrt(ufl.inner(ufl.inv(F).T * e_R, ufl.inv(F).T * e_R))
+        band = ufl.conditional(ufl.lt(abs(Xs[2] - g.length / 2), 0.1 * g.length), 1.0, 0.0)
+        self._outer_band = [fem.form(f * ds(geo.OUTER)) for f in (band * self.layer_stretch,
+                                                                     band)]
+
+    def _sum(self, forms) -> list[float]:
+        return [self.comm.allreduce(fem.assemble_scalar(f), op=MPI.SUM) for f in forms]
+
+    def _mean_radius(self, idx: np.ndarray) -> float:
+        x = self.X[idx] + self.u.x.array.reshape(-1, 3)[idx]
+        local = np.array([np.hypot(x[:, 0], x[:, 1]).sum(), len(idx)], dtype=float)
+        total = self.comm.allreduce(local, op=MPI.SUM)
+        return float(total[0] / total[1])
+
+    def observables(self) -> dict[str, float]:
+        """The table columns of the current state (see the module docstring)."""
+        p = self.problem
+        g, lam0 = p.case.geometry, p.case.wavelength0
+        self.u.interpolate(p.w.sub(0))
+        uz, area, ang, w = self._sum(self._tip)
+        r_out, r_in = self._mean_radius(self.outer), self._mean_radius(self.inner)
+        s_sum, s_area = self._sum(self._outer_band)
+        stretch = s_sum / s_area
+        return {
+            "length_strain": uz / area / g.length,
+            "diameter_strain": r_out / g.rout - 1,
+            "twist_deg": -math.degrees(ang / w),
+            "thickness_ratio": (r_out - r_in) / (g.rout - g.rin),
+            "wavelength_nm": lam0 * stretch,
+            "outer_radial_stretch": stretch,
+            "inner_diameter_strain": r_in / g.rin - 1,
+            "volume_mm3": p.volume(),
+            "max_J_error": p.max_volume_error(),
+        }
+
+
+class FieldWriter:
+    """Fields for ParaView/pyvista, one XDMF time step per converged pressure (time = kPa):
+    displacement (P1), pressure multiplier ``p`` (kPa), mean director and its order parameter
+    (cell-wise, from the helix samples' Q tensor), layer (thickness) stretch and predicted
+    reflection wavelength (nm)."""
+
+    def __init__(self, problem, probe: Probe, path) -> None:
+        import basix.ufl
+        from dolfinx import io
+
+        self.problem = problem
+        msh = problem.fibre.mesh
+        cell = msh.basix_cell()
+
+        self.u1 = fem.Function(fem.functionspace(msh, ("Lagrange", 1, (3,))), name="displacement")
+        self.p1 = fem.Function(fem.functionspace(msh, ("Lagrange", 1)), name="pressure_multiplier")
+        DG0v = fem.functionspace(msh, basix.ufl.element("DG", cell, 0, shape=(3,)))
+        DG0 = fem.functionspace(msh, ("DG", 0))
+        self.director = fem.Function(DG0v, name="mean_director")
+        self.order = fem.Function(DG0, name="director_order")
+        self.stretch = fem.Function(DG0, name="thickness_stretch")
+        self.wavelength = fem.Function(DG0, name="wavelength_nm")
+        self._stretch_expr = fem.Expression(probe.layer_stretch,
+                                            DG0.element.interpolation_points)
+        self.file = io.XDMFFile(msh.comm, str(path), "w")
+        self.file.write_mesh(msh)
+        self.fields = (self.u1, self.p1, self.director, self.order, self.stretch,
+                       self.wavelength)
+
+    def write(self, pressure: float) -> None:
+        """Append the current state at time ``pressure`` (kPa) and flush it to disk."""
+        p = self.problem
+        self.u1.interpolate(p.w.sub(0))
+        self.p1.interpolate(p.w.sub(1))
+        self.stretch.interpolate(self._stretch_expr)
+        self.wavelength.x.array[:] = p.case.wavelength0 * self.stretch.x.array
+        n = read(p.directors, (p.case.programme.ns, 3))
+        nq = len(p.rule.weights)
+        Q = np.einsum("pki,pkj->pij", n, n).reshape(-1, nq, 3, 3).mean(axis=1) / n.shape[1]
+        lam, vec = np.linalg.eigh(Q)
+        ncell = p.fibre.mesh.topology.index_map(3).size_local
+        dofs = self.order.function_space.dofmap.list[:ncell, 0]
+        self.order.x.array[dofs] = 1.5 * lam[:ncell, 2] - 0.5
+        self.director.x.array.reshape(-1, 3)[dofs] = vec[:ncell, :, 2]
+        for f in (self.order, self.director):
+            f.x.scatter_forward()
+        for f in self.fields:
+            self.file.write_function(f, pressure)
+
+    def close(self) -> None:
+        self.file.close()

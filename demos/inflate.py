@@ -1,0 +1,119 @@
+# # Inflating a programmed CLCE hollow fibre in 3D
+#
+# This demo is the 3D finite-element version of the paper's experiment: a hollow cholesteric
+# liquid-crystal-elastomer fibre, glued onto a needle at one end (the **clamp**) and sealed with
+# a UV-adhesive plug at the other (the **end cap**), with a 0.6 g clamp hanging from the tip, is
+# inflated quasi-statically in pressure steps. We report what the experiment measures: the
+# length and outer-diameter strains, the rotation of the tip and the reflection colour.
+#
+# Usage (the paper's sample and parameters are the defaults for each alignment):
+#
+#     python demos/inflate.py --alignment twisted [--hand left] [--twist-density 18]
+#         [--model 1|2] [--pmax 140] [--dp 10] [--mesh coarse|default|fine]
+#         [--rin --rout --length --mu --r --alpha --mu2 --delta --ns] [--no-tip-load]
+#         [--output DIR]
+#     mpiexec -n 2 python demos/inflate.py --alignment twisted      # in parallel
+#
+# Units: mm, kPa, mN; twist in degrees (positive clockwise seen from the cap end, looking
+# toward the clamp); wavelengths in nm.
+#
+# ## The model
+#
+# *Material.* At every material point the cholesteric helix (pitch ~0.35 um, a thousand times
+# finer than the wall) is a sub-grid micro-structure: `Ns` helix samples with programmed
+# directors `n0_k = cos(theta_k) e_z + sin(theta_k) e_theta` all share the local deformation
+# gradient, and the energy is the average of the non-ideal neo-classical energy over them,
+#
+#     Wbar(F) = mean_k min_{|n_k|=1} mu/2 [Tr(F^T l(n_k)^-1 F l(n0_k)) + alpha n_k.F(I - n0_k n0_k)F^T n_k].
+#
+# Each current director `n_k` is an internal variable at each quadrature point, re-minimised
+# locally (closed form: the smallest eigenvector of a 3x3 matrix) every time Newton's method
+# asks for a residual; the tangent includes the director-relaxation term, so Newton converges
+# quadratically. The wall is incompressible: a Taylor-Hood P2-P1 mixed formulation with the
+# energy written on the isochoric part of `F`.
+#
+# *Loading.* The gauge pressure `P` is a follower load `-P J F^-T N` on the bore and the plug's
+# inner face, derived from the enclosed volume `V(u)` so that its linearisation is exact and
+# symmetric. The clamp holds the bore over the needle length and the end face fixed; the plug is
+# a stiff bonded neo-Hookean solid. PETSc's SNES (Newton with a critical-point line search,
+# MUMPS LU) solves each step; steps adapt, and where the pressure-controlled branch ends (a
+# snap) a pseudo-dynamic search finds the branch the fibre jumps to.
+
+# ## Imports
+#
+# The DOLFINx wheel needs `mpi4py.MPI` imported before dolfinx or petsc4py.
+
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+
+from mpi4py import MPI
+
+from clce_fem import geometry
+from clce_fem.loading import Inflation, StepControl
+from clce_fem.options import Parser, add_case_arguments, case_from_args
+from clce_fem.solver import FibreProblem, SolverOptions
+
+# ## Command line
+
+
+def _parser() -> Parser:
+    p = Parser(description="Inflate a programmed CLCE hollow fibre (3D finite elements)")
+    add_case_arguments(p, alignment="twisted")
+    p.add_argument("--mesh", default="default", choices=tuple(geometry.LEVELS),
+                   help="mesh level (default: default)")
+    p.add_argument("--output", default=None, help="output directory (default runs/<alignment>)")
+    p.add_argument("--no-stability", action="store_true",
+                   help="skip the stability (inertia) check of each converged state")
+    p.add_argument("--quiet", action="store_true", help="no progress lines")
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = _parser().parse_args(argv)
+    case = case_from_args(args)
+    comm = MPI.COMM_WORLD
+    say = (lambda msg: None) if args.quiet or comm.rank != 0 else (lambda msg: print(msg,
+                                                                                   flush=True))
+    out = Path(args.output or f"runs/{case.programme.alignment}")
+
+    # ## Mesh
+    #
+    # gmsh builds the tube with `n_wall` tetrahedra through the wall, `n_circ` around and
+    # graded axial layers; the level is chosen by the convergence study of `validation/`.
+    t0 = time.perf_counter()
+    fibre = geometry.build_mesh(case.geometry, args.mesh, comm=comm)
+    g = case.geometry
+    say(f"{case.programme.alignment} fibre: Rin {g.rin} mm, Rout {g.rout} mm, L0 {g.length} mm;"
+        f" mu {case.material.mu:g} kPa, r {case.material.r:g}, alpha {case.material.alpha:g},"
+        f" model {case.material.model}; mesh '{args.mesh}' with {fibre.num_cells} cells on "
+        f"{comm.size} rank(s)")
+
+    # ## Problem and load stepping
+    problem = FibreProblem(case, fibre, SolverOptions())
+    t_setup = time.perf_counter() - t0
+    inflation = Inflation(problem, out, StepControl(stability=not args.no_stability),
+                          progress=say)
+    result = inflation.run()
+    inflation.write_record({"setup_s": t_setup})
+
+    # ## Summary
+    rows = result.rows
+    if rows:
+        shortest = min(rows, key=lambda r: r["length_strain"])
+        widest = max(rows, key=lambda r: r["diameter_strain"])
+        say(f"summary: {len(rows)} states up to {rows[-1]['pressure_kPa']:g} kPa; "
+            f"max contraction {-shortest['length_strain']:.1%} at "
+            f"{shortest['pressure_kPa']:g} kPa; max diameter strain "
+            f"{widest['diameter_strain']:.1%}; final twist {rows[-1]['twist_deg']:+.1f} deg; "
+            f"wavelength {rows[0]['wavelength_nm']:.0f} -> {rows[-1]['wavelength_nm']:.0f} nm;"
+            f" {len(result.jumps)} jump(s)")
+    say(f"files: {out}/results.csv, {out}/fields.xdmf, {out}/run.json "
+        f"({result.timings['total_s']:.0f} s)")
+    return 0 if result.status == "completed" else 3
+
+
+if __name__ == "__main__":
+    sys.exit(main())
