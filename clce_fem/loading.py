@@ -97,7 +97,9 @@ class Inflation:
                     step *= self.control.growth
                 continue
             step /= 2
-            self.progress(f"    step cut to {step:.3g} ({reason} after {its} its)")
+            self.progress(f"    step cut to {step:.3g} ({reason} after {its} its)"
+                          + (f": {self.problem.failure.strip().splitlines()[-1]}"
+                             if self.problem.failure else ""))
             if step < self.control.min_step:
                 apply(value)
                 return value, its_total

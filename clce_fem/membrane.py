@@ -77,7 +77,8 @@ class MembraneModel(ReducedModel):
         return {
             "length_strain": lam - 1,
             "diameter_strain": eta - 1,
-            "twist_deg": math.degrees(gamma * g.length / (eta * g.rout)),
+            # positive clockwise seen from the cap end toward the clamp (= -rotation about +z)
+            "twist_deg": -math.degrees(gamma * g.length / (eta * g.rout)),
             "thickness_ratio": t,
             "wavelength_nm": self.case.wavelength0 * t,
             "lam": lam, "eta": eta, "gamma": gamma,

@@ -26,6 +26,7 @@ Units: mm, kPa, mN.
 
 from __future__ import annotations
 
+import traceback
 from dataclasses import dataclass
 
 import basix.ufl
@@ -80,7 +81,8 @@ class FibreProblem:
         self._setup_internal_variables()
         self._setup_forms()
         self._setup_snes()
-        self.iterations: list[list[float]] = []  # residual history of the last solve
+        self.iterations: list[list[float]] = []  # residual history of each solve
+        self.failure = ""  # what went wrong in the last failed solve
 
     # --- internal variables at the quadrature points ------------------------------------
     def _setup_internal_variables(self) -> None:
@@ -211,16 +213,25 @@ class FibreProblem:
     def _monitor(self, snes, it: int, norm: float) -> None:
         self.iterations[-1].append(norm)
 
+    def _update_guarded(self, tangent: bool) -> None:
+        """:meth:`update_material`, turning a kernel failure (NaN input, inverted element) into
+        a NaN residual so that SNES stops on every rank with a reason instead of an error."""
+        try:
+            self.update_material(tangent=tangent)
+        except (np.linalg.LinAlgError, FloatingPointError, ValueError) as err:
+            self.failure = f"{type(err).__name__}: {err}"
+            assign(self.S, np.full((self.rule.num_points, 3, 3), np.nan))
+
     def _residual(self, snes, x, b) -> None:
         x.ghostUpdate(addv=PETSc.InsertMode.INSERT, mode=PETSc.ScatterMode.FORWARD)
         fem_petsc.assign(x, self.w)
-        self.update_material(tangent=False)
+        self._update_guarded(tangent=False)
         fem_petsc.assemble_residual(snes, x, b, self.w, self.residual, self.jacobian, self.bcs)
 
     def _jacobian(self, snes, x, A, P) -> None:
         x.ghostUpdate(addv=PETSc.InsertMode.INSERT, mode=PETSc.ScatterMode.FORWARD)
         fem_petsc.assign(x, self.w)
-        self.update_material(tangent=True)
+        self._update_guarded(tangent=True)
         fem_petsc.assemble_jacobian(snes, x, A, P, self.w, self.jacobian, None, self.bcs)
 
     def solve(self, pressure: float, eta: float = 0.0) -> tuple[bool, int, str]:
@@ -230,6 +241,7 @@ class FibreProblem:
         self.pressure.value = pressure
         self.eta.value = eta
         self.iterations.append([])
+        self.failure = ""
         backup = self.w.x.array.copy()
         fem_petsc.assign(self.w, self.x)
         try:
@@ -238,6 +250,7 @@ class FibreProblem:
             ok = reason > 0
         except PETSc.Error as err:
             reason, ok = f"PETSc error {err.ierr}", False
+            self.failure = traceback.format_exc(limit=3)
         ok = self.comm.allreduce(bool(ok), op=_land())
         if ok:
             fem_petsc.assign(self.x, self.w)

@@ -122,7 +122,8 @@ class ThickWallModel(ReducedModel):
         return {
             "length_strain": lam - 1,
             "diameter_strain": r_out / g.rout - 1,
-            "twist_deg": math.degrees(tau * g.length),
+            # positive clockwise seen from the cap end toward the clamp (= -rotation about +z)
+            "twist_deg": -math.degrees(tau * g.length),
             "thickness_ratio": t_mean,
             "wavelength_nm": self.case.wavelength0 * s_out,
             "outer_radial_stretch": s_out,

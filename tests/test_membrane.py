@@ -70,10 +70,11 @@ def test_twisted_rotates_then_reverses(kinematics):
     assert s.jumps
     j = s.jumps[0]
     before = [r["twist_deg"] for r in s.rows if r["pressure_kPa"] <= j.p_critical]
-    assert max(before) > 90.0  # right-handed: rotates one way first ...
-    assert j.to_state["twist_deg"] < -90.0  # ... and snaps the other way
+    # right-handed: rotates anticlockwise seen from the cap (twist_deg < 0) first ...
+    assert min(before) < -90.0
+    assert j.to_state["twist_deg"] > 90.0  # ... and snaps the other way
     after = [r["twist_deg"] for r in s.rows if r["pressure_kPa"] >= j.p_step]
-    assert all(t < 0 for t in after)
+    assert all(t > 0 for t in after)
 
 
 @pytest.mark.parametrize("kinematics", ["membrane", "thickwall"])

@@ -1,0 +1,154 @@
+"""The 3D solver: consistent linearisation, Newton's rate, the director update, agreement with
+the thick-wall model at low pressure, and independence of the number of MPI ranks."""
+
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+pytest.importorskip("dolfinx")
+pytestmark = pytest.mark.dolfinx
+
+from clce_fem import geometry as geo  # noqa: E402
+from clce_fem import io as table_io  # noqa: E402
+from clce_fem.loading import Inflation, StepControl  # noqa: E402
+from clce_fem.material import sample_terms  # noqa: E402
+from clce_fem.params import make_case  # noqa: E402
+from clce_fem.solver import FibreProblem  # noqa: E402
+from clce_fem.thickwall import equilibrium  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture(scope="module")
+def fibre():
+    case = make_case("circumferential", pmax=10.0, tip_load=False)
+    return FibreProblem(case, geo.build_mesh(case.geometry, "coarse"))
+
+
+def test_jacobian_matches_finite_differences(fibre):
+    """The assembled Jacobian (material tangent with director relaxation, incompressibility
+    coupling and the follower pressure's load stiffness) against central differences of the
+    residual, at a random state under 30 kPa; the error must fall like h^2."""
+    prob = fibre
+    prob.pressure.value = 30.0
+    rng = np.random.default_rng(0)
+    x, d = prob.x.copy(), prob.x.copy()
+    x.array[:] = 1e-3 * rng.standard_normal(x.array.size)
+    d.array[:] = rng.standard_normal(d.array.size)
+    for bc in prob.bcs:
+        bc.set(x.array, alpha=0.0)
+        bc.set(d.array, alpha=0.0)
+    b = prob.b.copy()
+    prob._residual(None, x, b)
+    prob._jacobian(None, x, prob.A, prob.A)
+    Jd = prob.A.createVecLeft()
+    prob.A.mult(d, Jd)
+    errors = []
+    for h in (1e-4, 1e-5):
+        bp, bm = b.copy(), b.copy()
+        xp, xm = x.copy(), x.copy()
+        xp.axpy(h, d)
+        xm.axpy(-h, d)
+        prob._residual(None, xp, bp)
+        prob._residual(None, xm, bm)
+        fd = (bp.array - bm.array) / (2 * h)
+        errors.append(np.linalg.norm(fd - Jd.array) / np.linalg.norm(Jd.array))
+    assert errors[1] < 1e-6
+    assert errors[1] < 0.05 * errors[0]  # second-order: 100x smaller for 10x smaller h
+    At = prob.A.copy()
+    At.transpose()
+    At.axpy(-1.0, prob.A)
+    assert At.norm() < 1e-10 * prob.A.norm()  # symmetric: the load is conservative
+
+
+def test_newton_converges_quadratically_and_directors_minimise(fibre):
+    prob = fibre
+    prob.w.x.array[:] = 0.0
+    prob.commit()
+    ok, _, _ = prob.solve(2.0)
+    assert ok
+    prob.commit()
+    ok, its, _ = prob.solve(2.05)
+    assert ok
+    hist = prob.iterations[-1]
+    # the last reduction is far better than linear: e_{k+1} <= C e_k^2 with a modest C
+    assert hist[-1] < 1e-3 * hist[-2]
+    assert hist[-1] < 1e3 * hist[-2] ** 2 / hist[0]
+    # every helix sample's director minimises its energy at the converged F
+    F = prob.rule.evaluate(prob.F)[prob.in_fibre]
+    F = F / np.cbrt(np.linalg.det(F))[:, None, None]
+    from clce_fem.quadrature import read
+
+    n = read(prob.directors, (prob.case.programme.ns, 3))[prob.in_fibre]
+    n0 = prob.n0[prob.in_fibre]
+    rng = np.random.default_rng(1)
+    for k in (0, 3):
+        w = sample_terms(F, n0[:, k], n[:, k], prob.case.material)["w"]
+        for _ in range(5):
+            m = n[:, k] + 0.05 * rng.standard_normal(n[:, k].shape)
+            m /= np.linalg.norm(m, axis=1)[:, None]
+            assert np.all(sample_terms(F, n0[:, k], m, prob.case.material)["w"] >= w - 1e-9)
+
+
+# Tolerances against the thick-wall model at 5 kPa on the *coarse* mesh, for the paper's real
+# lengths (clamp and cap within ~2 Rout... of the ends): mid-length strains within 15% of the
+# thick-wall value plus 1e-3 absolute (strains are ~1% here, so this is a ~1e-3 agreement), and
+# the tip twist within 25% + 2 deg: the clamp (1 mm) and the rigid cap (0.5 mm) do not twist,
+# which alone removes ~10% of the thick-wall twist over the full length.
+# The twisted fibre converges too, but slowly (its soft twist mode makes Newton linear, see
+# issue 4's note): ~5 min on the coarse mesh, so it runs with the slow validation (-m slow).
+@pytest.mark.parametrize("alignment", ["polydomain", "longitudinal", "circumferential",
+                                       pytest.param("twisted", marks=pytest.mark.slow)])
+def test_coarse_run_matches_thick_wall(alignment):
+    case = make_case(alignment, pmax=5.0, dp=5.0)
+    prob = FibreProblem(case, geo.build_mesh(case.geometry, "coarse"))
+    result = Inflation(prob, None, StepControl(stability=False), progress=None).run()
+    assert result.status == "completed"
+    got = result.rows[-1]
+    ref = equilibrium(case, 5.0)
+    for key in ("length_strain", "diameter_strain"):
+        assert abs(got[key] - ref[key]) <= 0.15 * abs(ref[key]) + 1e-3, key
+    assert abs(got["twist_deg"] - ref["twist_deg"]) <= 0.25 * abs(ref["twist_deg"]) + 2.0
+    assert got["max_J_error"] < 0.05
+
+
+def _mpiexec() -> str | None:
+    here = Path(sys.executable).parent / "mpiexec"
+    return str(here) if here.exists() else shutil.which("mpiexec")
+
+
+@pytest.mark.mpi
+def test_one_and_two_ranks_give_the_same_table(tmp_path):
+    mpiexec = _mpiexec()
+    if mpiexec is None:
+        pytest.skip("no mpiexec")
+    args = [sys.executable, str(ROOT / "demos" / "inflate.py"), "--alignment", "circumferential",
+            "--mesh", "coarse", "--pmax", "4", "--dp", "4", "--no-stability", "--quiet"]
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    tables = []
+    for n in (1, 2):
+        out = tmp_path / f"n{n}"
+        res = subprocess.run([mpiexec, "-n", str(n), *args, "--output", str(out)], env=env,
+                             capture_output=True, text=True, timeout=900)
+        assert res.returncode == 0, res.stderr[-2000:]
+        tables.append(table_io.read_csv(out / "results.csv"))
+    for a, b in zip(*tables, strict=True):
+        for key in ("length_strain", "diameter_strain", "twist_deg", "wavelength_nm"):
+            assert a[key] == pytest.approx(b[key], rel=1e-6, abs=1e-8), key
+
+
+@pytest.mark.parametrize("args,name", [(["--rin", "2"], "rout"), (["--alignment", "x"],
+                                                                  "alignment"),
+                                       (["--dp", "-1"], "dp"), (["--r", "0.5"], "r")])
+def test_inflate_bad_input_is_one_line_exit_2(args, name):
+    res = subprocess.run([sys.executable, str(ROOT / "demos" / "inflate.py"), *args],
+                         capture_output=True, text=True, env={**os.environ,
+                                                              "PYTHONPATH": str(ROOT)})
+    assert res.returncode == 2
+    lines = res.stderr.strip().splitlines()
+    assert len(lines) == 1 and name in lines[0] and "Traceback" not in res.stderr
