@@ -19,10 +19,11 @@ from __future__ import annotations
 
 import math
 
+from mpi4py import MPI
+
 import numpy as np
 import ufl
 from dolfinx import fem
-from mpi4py import MPI
 
 from . import geometry as geo
 from .quadrature import read

@@ -24,7 +24,8 @@
 # directors `n0_k = cos(theta_k) e_z + sin(theta_k) e_theta` all share the local deformation
 # gradient, and the energy is the average of the non-ideal neo-classical energy over them,
 #
-#     Wbar(F) = mean_k min_{|n_k|=1} mu/2 [Tr(F^T l(n_k)^-1 F l(n0_k)) + alpha n_k.F(I - n0_k n0_k)F^T n_k].
+#     Wbar(F) = mean_k min_{|n_k|=1} mu/2 [Tr(F^T l(n_k)^-1 F l(n0_k))
+#                                          + alpha n_k.F(I - n0_k n0_k)F^T n_k].
 #
 # Each current director `n_k` is an internal variable at each quadrature point, re-minimised
 # locally (closed form: the smallest eigenvector of a 3x3 matrix) every time Newton's method
