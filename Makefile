@@ -8,7 +8,7 @@ VENVSH := tools/venv.sh
 .PHONY: help venv demo test validate bench lint clean distclean
 
 help:
-	@echo "make demo      run demos/inflate.py --alignment twisted (creates .venv on first use)"
+	@echo "make demo      twisted fibre: thick-wall model, then a short 3D run (creates .venv)"
 	@echo "make test      run the test suite with pytest (creates .venv on first use)"
 	@echo "make validate  run validation/run_all.py"
 	@echo "make bench     run benchmarks/run_all.py"
@@ -19,8 +19,11 @@ help:
 venv:
 	@VENV=$(VENV) bash $(VENVSH)
 
+# The twisted fibre: the thick-wall model over the whole pressure range (seconds), then the 3D
+# solver on the coarse mesh to 10 kPa (a few minutes: see README "Status" for why not 140 kPa).
 demo: venv
-	$(PY) demos/inflate.py --alignment twisted
+	$(PY) demos/membrane.py --alignment twisted --kinematics thickwall --output runs/twisted-thickwall
+	$(PY) demos/inflate.py --alignment twisted --mesh coarse --pmax 10 --dp 5 --output runs/twisted-3d
 
 test: venv
 	$(PY) -m pytest -q
