@@ -58,7 +58,10 @@ def observation_points(alignment: str, hand: str = "right",
                 ("wavelength_nm", p, d["wavelength_final_nm"], "")]
     elif alignment == "twisted":
         d = o["twisted"]
-        sign = 1.0 if hand == "right" else -1.0  # the table holds left-handed signs
+        # The table holds the paper's left-handed values, whose sign convention the paper does
+        # not define; they are drawn mirrored for right-handed fibres so that the first rotation
+        # has the model's direction (twist_deg > 0: clockwise seen from the cap end).
+        sign = -1.0 if hand == "right" else 1.0
         p = d["p_jump_kPa"]
         if abs(twist_density - 9.0) < 1e-9:
             d9 = o["twisted9"]
