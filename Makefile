@@ -20,10 +20,10 @@ venv:
 	@VENV=$(VENV) bash $(VENVSH)
 
 # The twisted fibre: the thick-wall model over the whole pressure range (seconds), then the 3D
-# solver on the coarse mesh to 10 kPa (a few minutes: see README "Status" for why not 140 kPa).
+# solver on the coarse mesh to 5 kPa (a few minutes: see README "Status" for why not 140 kPa).
 demo: venv
 	$(PY) demos/membrane.py --alignment twisted --kinematics thickwall --output runs/twisted-thickwall
-	$(PY) demos/inflate.py --alignment twisted --mesh coarse --pmax 10 --dp 5 --output runs/twisted-3d
+	$(PY) demos/inflate.py --alignment twisted --mesh coarse --pmax 5 --dp 5 --output runs/twisted-3d
 
 test: venv
 	$(PY) -m pytest -q

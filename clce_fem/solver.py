@@ -42,20 +42,25 @@ from .material import isochoric_response
 from .params import Case, Material
 from .quadrature import QuadratureRule, assign, read
 
-#: Shear modulus (kPa) of the UV-adhesive plug: a stiff isotropic solid (~1000 x the LCE).
-CAP_MODULUS_KPA: float = 3.5e5
+#: Shear modulus of the UV-adhesive plug over the fibre's ``mu``: a stiff isotropic solid. The
+#: real adhesive is ~1000x stiffer than the LCE, but the plug turns rigidly with the tip, and the
+#: linearised rotation of a very stiff body costs Newton many iterations (measured: the tip-load
+#: step of the twisted fibre took 109 iterations at 1000x, 11 at 10x); at 10x the plug's own
+#: strain is already negligible next to the fibre's.
+CAP_STIFFNESS_RATIO: float = 10.0
 
 
 @dataclass
 class SolverOptions:
     """Numerical options. ``quad_degree``: quadrature degree of every volume integral;
     ``imperfection`` (rad): added to every programmed angle ``theta(s)`` to break the symmetric
-    saddle of the untwisted alignments (physics.md section 2); ``rtol/atol``: SNES tolerances
-    on the residual norm (atol in mN)."""
+    saddle of the untwisted alignments (physics.md section 2); ``cap_ratio``: the plug's shear
+    modulus over the fibre's; ``rtol/atol``: SNES tolerances on the residual norm (atol in
+    mN)."""
 
     quad_degree: int = 2
     imperfection: float = 1e-3
-    cap_modulus: float = CAP_MODULUS_KPA
+    cap_ratio: float = CAP_STIFFNESS_RATIO
     rtol: float = 1e-9
     atol: float = 1e-9
     max_it: int = 25
@@ -96,7 +101,7 @@ class FibreProblem:
         cap_cells = self.fibre.cell_tags.find(geo.CAP)
         self.in_cap = np.isin(cells, cap_cells)
         self.in_fibre = ~self.in_cap
-        self.cap_material = Material(mu=self.opts.cap_modulus, r=1.0, alpha=0.0)
+        self.cap_material = Material(mu=self.opts.cap_ratio * case.material.mu, r=1.0, alpha=0.0)
         self.S = fem.Function(self.rule.space((3, 3)), name="stress")
         self.C = fem.Function(self.rule.space((3, 3, 3, 3)), name="tangent")
         self.cofactor = fem.Function(self.rule.space((3, 3)), name="cofactor")
