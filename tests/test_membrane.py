@@ -19,18 +19,6 @@ from clce_fem.study import make_model
 ROOT = Path(__file__).resolve().parents[1]
 
 
-@pytest.mark.parametrize("model", [1, 2])
-def test_gradient_and_hessian_against_finite_differences(model):
-    m = MembraneModel(make_case("twisted", model=model))
-    q, P, h = np.array([0.8, 1.4, 0.2]), 50.0, 1e-6
-    _, g, H = m.evaluate(q, P)
-    E = np.eye(3)
-    g_fd = np.array([(m.energy(q + h * e, P) - m.energy(q - h * e, P)) / (2 * h) for e in E])
-    H_fd = np.array([(m.gradient(q + h * e, P) - m.gradient(q - h * e, P)) / (2 * h) for e in E])
-    assert np.abs(g - g_fd).max() < 1e-7 * np.abs(g).max()
-    assert np.abs(H - H_fd).max() < 1e-5 * np.abs(H).max()
-
-
 def test_shear_only_soft_path_is_flat():
     """alpha = 0, n0 = e_z: along lam eta = 1, lam^2 = (1 + (r-1) cos^2 psi)/r,
     gamma = (r-1) cos psi sin psi/(r lam) the elastic energy stays 3 mu/2 per volume, its

@@ -13,10 +13,14 @@ from clce_fem.pathfollow import continuation, pressure_sweep
 from clce_fem.thickwall import ThickWallModel, equilibrium
 
 
+@pytest.mark.parametrize("kind,q", [(MembraneModel, [0.8, 1.4, 0.2]),
+                                    (ThickWallModel, [0.7, 0.8, 0.3])], ids=["membrane",
+                                                                             "thickwall"])
 @pytest.mark.parametrize("model", [1, 2])
-def test_gradient_and_hessian_against_finite_differences(model):
-    m = ThickWallModel(make_case("twisted", model=model))
-    q, P, h = np.array([0.7, 0.8, 0.3]), 50.0, 1e-6
+def test_gradient_and_hessian_against_finite_differences(kind, q, model):
+    """Both reduced models: exact gradient and Hessian in the unknowns against FD."""
+    m = kind(make_case("twisted", model=model))
+    q, P, h = np.array(q), 50.0, 1e-6
     _, g, H = m.evaluate(q, P)
     E = np.eye(3)
     g_fd = np.array([(m.energy(q + h * e, P) - m.energy(q - h * e, P)) / (2 * h) for e in E])
