@@ -79,23 +79,40 @@ class Inflation:
             self.fields = FieldWriter(problem, self.probe, self.output / "fields.xdmf")
         self.result = RunResult()
         self.t0 = time.perf_counter()
+        self._history: tuple | None = None  # (parameter, value, state) of the last step
 
     # --- one load parameter, adaptive steps ---------------------------------------------
     def _ramp(self, apply: Callable[[float], None], start: float, stop: float, step: float,
-              pressure_of: Callable[[float], float]) -> tuple[float, int]:
-        """Advance a load parameter from ``start`` to ``stop``; returns (reached, Newton its)."""
+              pressure_of: Callable[[float], float], name: str) -> tuple[float, int]:
+        """Advance the load parameter ``name`` from ``start`` to ``stop``; returns (reached,
+        Newton iterations). Each step starts from the secant predictor through the last two
+        converged states of the same parameter (measured on the coarse twisted fibre: 24
+        iterations for a 2.5 kPa step without it, 4-5 with it)."""
+        if self._history is not None and self._history[0] != name:
+            self._history = None
         value, its_total = start, 0
+        w = self.problem.w.x
         while value < stop - 1e-12:
             trial = min(stop, value + step)
             apply(trial)
+            converged = w.array.copy()
+            if self._history is not None:  # secant predictor along the path
+                _, v_prev, w_prev = self._history
+                if value > v_prev:
+                    w.array[:] += (converged - w_prev) * (trial - value) / (value - v_prev)
+                    w.scatter_forward()
             ok, its, reason = self.problem.solve(pressure_of(trial))
             its_total += its
             if ok:
                 self.problem.commit()
+                self._history = (name, value, converged)
                 value = trial
                 if its <= self.control.easy_its:
                     step *= self.control.growth
                 continue
+            w.array[:] = converged
+            w.scatter_forward()
+            self.problem.update_material(tangent=False)
             step /= 2
             self.progress(f"    step cut to {step:.3g} ({reason} after {its} its)"
                           + (f": {self.problem.failure.strip().splitlines()[-1]}"
@@ -125,6 +142,7 @@ class Inflation:
     def _jump(self, pressure: float) -> bool:
         """Pseudo-dynamic search for the branch the fibre snaps to at ``pressure`` (kPa)."""
         p, c = self.problem, self.control
+        self._history = None  # the path is left: no predictor across a jump
         before = dict(self.result.rows[-1]) if self.result.rows else {}
         scale = p.case.material.mu / p.case.geometry.wall**2
         backup = p.w.x.array.copy()
@@ -164,7 +182,7 @@ class Inflation:
                 def set_tip(frac: float) -> None:
                     p.tip_traction.value = frac * self._tip_full
                 self._tip_full = float(p.tip_traction.value)
-                reached, its = self._ramp(set_tip, 0.0, 1.0, 1.0, lambda frac: 0.0)
+                reached, its = self._ramp(set_tip, 0.0, 1.0, 1.0, lambda frac: 0.0, "tip")
                 if reached < 1.0:
                     raise RunStopped(f"the tip load alone did not converge "
                                      f"(reached {reached:.0%} of {tip:g} mN)")
@@ -173,7 +191,7 @@ class Inflation:
             P, step = 0.0, case.loading.dp
             for k, level in enumerate(levels, start=1):
                 reached, its = self._ramp(lambda v: None, P, level, step,
-                                          pressure_of=lambda v: v)
+                                          pressure_of=lambda v: v, name="pressure")
                 if reached < level - 1e-12:
                     if reached > P:
                         self._record(reached, its)
