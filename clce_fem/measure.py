@@ -5,7 +5,8 @@
   over ``Rout``, minus one;
 * ``twist_deg``: rotation of the tip face about the axis, positive **clockwise seen from the cap
   end looking toward the clamp** (i.e. a negative rotation about +z), the ``rho^2``-weighted mean
-  over the face;
+  over the face, measured relative to the previous state so that it is continuous past
+  +-180 deg (observe every converged state in order);
 * ``thickness_ratio``: deformed wall thickness at mid-length (outer minus inner mean radius) over
   the reference wall;
 * ``outer_radial_stretch``: the local stretch of the helix axis (layer spacing
@@ -50,7 +51,13 @@ class Probe:
         ds = ufl.Measure("ds", domain=msh, subdomain_data=tags)
         rho2 = Xs[0] ** 2 + Xs[1] ** 2
         x = Xs + u
-        angle = ufl.atan2(Xs[0] * x[1] - Xs[1] * x[0], Xs[0] * x[0] + Xs[1] * x[1])
+        # rotation measured relative to the last one (no branch cut of atan2 at +-180 deg):
+        # x is turned back by phi_ref before the angle is taken, and phi_ref added again
+        self._phi_ref = 0.0
+        self._cos, self._sin = fem.Constant(msh, 1.0), fem.Constant(msh, 0.0)
+        xr0 = self._cos * x[0] + self._sin * x[1]
+        xr1 = -self._sin * x[0] + self._cos * x[1]
+        angle = ufl.atan2(Xs[0] * xr1 - Xs[1] * xr0, Xs[0] * xr0 + Xs[1] * xr1)
         self._tip = [fem.form(f * ds(geo.TIP)) for f in (u[2], 1.0, rho2 * angle, rho2)]
         e_R = ufl.as_vector([Xs[0], Xs[1], 0]) / ufl.sqrt(rho2)
         F = problem.F
@@ -74,13 +81,16 @@ class Probe:
         g, lam0 = p.case.geometry, p.case.wavelength0
         self.u.interpolate(p.w.sub(0))
         uz, area, ang, w = self._sum(self._tip)
+        phi = self._phi_ref + ang / w  # rotation about +z (rad), unwrapped
+        self._phi_ref = phi
+        self._cos.value, self._sin.value = math.cos(phi), math.sin(phi)
         r_out, r_in = self._mean_radius(self.outer), self._mean_radius(self.inner)
         s_sum, s_area = self._sum(self._outer_band)
         stretch = s_sum / s_area
         return {
             "length_strain": uz / area / g.length,
             "diameter_strain": r_out / g.rout - 1,
-            "twist_deg": -math.degrees(ang / w),
+            "twist_deg": -math.degrees(phi),
             "thickness_ratio": (r_out - r_in) / (g.rout - g.rin),
             "wavelength_nm": lam0 * stretch,
             "outer_radial_stretch": stretch,
