@@ -188,7 +188,6 @@ class FibreProblem:
                     + self.eta * ufl.inner(du, v) * dx)
         self.residual, self.jacobian = fem.form(residual), fem.form(jacobian)
         self.J_form = J
-        self.external_work_form = fem.form(-pi_ext)
         fdim = msh.topology.dim - 1
         fixed = np.concatenate([tags.find(geo.CLAMP), tags.find(geo.CLAMP_END)])
         dofs = fem.locate_dofs_topological((self.W.sub(0), self.V), fdim, fixed)

@@ -106,7 +106,7 @@ def main(argv: list[str] | None = None) -> int:
         shortest = min(rows, key=lambda r: r["length_strain"])
         widest = max(rows, key=lambda r: r["diameter_strain"])
         say(f"summary: {len(rows)} states up to {rows[-1]['pressure_kPa']:g} kPa; "
-            f"max contraction {-shortest['length_strain']:.1%} at "
+            f"shortest: length strain {shortest['length_strain']:+.1%} at "
             f"{shortest['pressure_kPa']:g} kPa; max diameter strain "
             f"{widest['diameter_strain']:.1%}; final twist {rows[-1]['twist_deg']:+.1f} deg; "
             f"wavelength {rows[0]['wavelength_nm']:.0f} -> {rows[-1]['wavelength_nm']:.0f} nm;"
