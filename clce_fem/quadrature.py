@@ -36,6 +36,7 @@ class QuadratureRule:
         self.num_cells = imap.size_local + imap.num_ghosts
         self.cells = np.arange(self.num_cells, dtype=np.int32)
         self.num_points = self.num_cells * len(self.weights)
+        self._compiled: dict[int, tuple] = {}  # id(expr) -> (expr, compiled Expression)
 
     @property
     def measure_metadata(self) -> dict:
@@ -49,9 +50,14 @@ class QuadratureRule:
         return fem.functionspace(self.mesh, el)
 
     def evaluate(self, expr: ufl.core.expr.Expr) -> np.ndarray:
-        """Values of a UFL expression at all points, shape ``(num_points, *expr.ufl_shape)``."""
-        e = fem.Expression(expr, self.points)
-        vals = e.eval(self.mesh, self.cells)
+        """Values of a UFL expression at all points, shape ``(num_points, *expr.ufl_shape)``.
+
+        The compiled :class:`dolfinx.fem.Expression` is kept per expression, so the call in the
+        Newton loop does not rebuild it."""
+        key = id(expr)
+        if key not in self._compiled:
+            self._compiled[key] = (expr, fem.Expression(expr, self.points))
+        vals = self._compiled[key][1].eval(self.mesh, self.cells)
         return vals.reshape((self.num_points,) + tuple(expr.ufl_shape))
 
     def cell_of_point(self) -> np.ndarray:

@@ -79,7 +79,7 @@ class FibreProblem:
         Ve = basix.ufl.element("Lagrange", cell, 2, shape=(3,))
         Qe = basix.ufl.element("Lagrange", cell, 1)
         self.W = fem.functionspace(msh, basix.ufl.mixed_element([Ve, Qe]))
-        self.V, self.V_to_W = self.W.sub(0).collapse()
+        self.V = self.W.sub(0).collapse()[0]
         self.w = fem.Function(self.W, name="state")
         self.w_old = fem.Function(self.W)
         self.rule = QuadratureRule(msh, self.opts.quad_degree)
@@ -94,7 +94,7 @@ class FibreProblem:
         case, rule = self.case, self.rule
         ns = case.programme.ns
         X = rule.evaluate(ufl.SpatialCoordinate(self.fibre.mesh))
-        e_z, e_theta, self.e_rho = cylindrical_basis(X)
+        e_z, e_theta, _ = cylindrical_basis(X)
         theta = helix_angles(case.programme, case.geometry.rout) + self.opts.imperfection
         self.n0 = programmed_directors(theta, e_z, e_theta)
         cells = rule.cell_of_point()
@@ -187,7 +187,6 @@ class FibreProblem:
                     + ufl.derivative(ufl.derivative(pi_ext, self.w, wt), self.w, dw)
                     + self.eta * ufl.inner(du, v) * dx)
         self.residual, self.jacobian = fem.form(residual), fem.form(jacobian)
-        self.J_form = J
         fdim = msh.topology.dim - 1
         fixed = np.concatenate([tags.find(geo.CLAMP), tags.find(geo.CLAMP_END)])
         dofs = fem.locate_dofs_topological((self.W.sub(0), self.V), fdim, fixed)
@@ -306,8 +305,8 @@ class FibreProblem:
 
     def max_volume_error(self) -> float:
         """``max |J - 1|`` over the quadrature points of the fibre."""
-        J = self.rule.evaluate(self.J_form)
-        local = float(np.abs(J[self.in_fibre] - 1).max()) if np.any(self.in_fibre) else 0.0
+        dJ = read(self.volume_change, ())  # J - 1, filled by the last material update
+        local = float(np.abs(dJ[self.in_fibre]).max()) if np.any(self.in_fibre) else 0.0
         from mpi4py import MPI
 
         return self.comm.allreduce(local, op=MPI.MAX)
