@@ -2,11 +2,12 @@
 
 The pressure is raised towards each level of the programme (``dp`` apart) with **adaptive
 steps**: a step that converges in few Newton iterations lets the next one grow (x1.5, never past
-the next level), a step that fails is halved; below ``min_step`` the branch has ended. Then a
-**pseudo-dynamic jump** looks for the branch the fibre snaps to: a sequence of viscous
-(implicit gradient-flow) solves at the target pressure, anchored at the last state, with the
-viscosity relaxed to zero; if that settles, the jump is recorded (from-pressure, from-state,
-to-state) and loading goes on, otherwise the run stops with a message. Every converged state is
+the next level), a step that fails is halved; below ``min_step`` the pressure-controlled branch
+has ended (a limit point: the fibre would snap). From there the path is followed by **arc-length
+continuation** (PETSc's SNESNEWTONAL, the pressure a free load parameter), through the unstable
+part and onto the branch the fibre snaps to, until the pressure is back up at the level; the snap
+is recorded as a jump at the limit pressure. A path that never comes back up (ballooning: no
+equilibrium above a pressure maximum) stops the run with that message. Every converged state is
 appended to the CSV and the XDMF file at once, so an interrupted or failed run keeps everything
 computed so far.
 
@@ -23,27 +24,32 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from . import checkpoint
 from . import io as table_io
 from .measure import FieldWriter, Probe
+from .params import ParameterError
 from .solver import FibreProblem
 
 
 class RunStopped(RuntimeError):
-    """The run could not go on (no convergence, even after a jump); results are kept."""
+    """The run could not go on (no convergence, or ballooning); results are kept."""
 
 
 @dataclass
 class StepControl:
     """Adaptive stepping (kPa): ``min_step``, the iteration count below which a step may grow
-    (``easy_its``), the growth factor, and the pseudo-dynamic jump's viscosity schedule
-    (multiples of ``mu / wall^2``, kPa/mm^2)."""
+    (``easy_its``), the growth factor; the arc-length continuation's maximum number of steps and
+    minimum step (Euclidean norm of the unknowns), and the diameter strain past which a path
+    that keeps losing pressure is declared ballooning."""
 
-    min_step: float = 0.05
+    min_step: float = 0.3
     easy_its: int = 6
     growth: float = 1.5
     stability: bool = True
-    jump_viscosities: tuple[float, ...] = (10.0, 3.0, 1.0, 0.3, 0.1, 0.03, 0.01)
-    jump_pseudo_steps: int = 12
+    arc_max_steps: int = 200
+    arc_easy_its: int = 8
+    arc_min_length: float = 1e-3
+    balloon_diameter_strain: float = 3.0
 
 
 @dataclass
@@ -65,7 +71,9 @@ class Inflation:
 
     def __init__(self, problem: FibreProblem, output: str | Path | None = None,
                  control: StepControl | None = None,
-                 progress: Callable[[str], None] | None = print):
+                 progress: Callable[[str], None] | None = print, resume: bool = False):
+        """``output``: the run folder (results.csv, fields.xdmf, run.json, checkpoint/);
+        ``resume``: continue from the checkpoint in ``output`` (same case, mesh and ranks)."""
         self.problem, self.control = problem, control or StepControl()
         self.probe = Probe(problem)
         self.rank0 = problem.comm.rank == 0
@@ -76,10 +84,21 @@ class Inflation:
             if self.rank0:
                 self.output.mkdir(parents=True, exist_ok=True)
             problem.comm.barrier()
-            self.fields = FieldWriter(problem, self.probe, self.output / "fields.xdmf")
         self.result = RunResult()
         self.t0 = time.perf_counter()
         self._history: tuple | None = None  # (parameter, value, state) of the last step
+        self._P, self._step = 0.0, problem.case.loading.dp  # pressure reached, next step (kPa)
+        self._arc: dict | None = None  # arc-length continuation in progress
+        self._serial = 0
+        self.stop_reason = ""
+        self.resumed = False
+        if resume:
+            if self.output is None:
+                raise ValueError("resume needs the run folder (output)")
+            self._restore()
+        if self.output is not None:
+            self.fields = FieldWriter(problem, self.probe, self.output / "fields.xdmf",
+                                      append=self.resumed)
 
     # --- one load parameter, adaptive steps ---------------------------------------------
     def _ramp(self, apply: Callable[[float], None], start: float, stop: float, step: float,
@@ -107,13 +126,15 @@ class Inflation:
                 self.problem.commit()
                 self._history = (name, value, converged)
                 value = trial
-                if its <= self.control.easy_its:
-                    step *= self.control.growth
+                if its <= self.control.easy_its:  # grow, but never past the level spacing
+                    step = min(step * self.control.growth, self.problem.case.loading.dp)
+                self._step = step
                 continue
             w.array[:] = converged
             w.scatter_forward()
             self.problem.update_material(tangent=False)
             step /= 2
+            self._step = step
             self.progress(f"    step cut to {step:.3g} ({reason} after {its} its)"
                           + (f": {self.problem.failure.strip().splitlines()[-1]}"
                              if self.problem.failure else ""))
@@ -122,9 +143,9 @@ class Inflation:
                 return value, its_total
         return value, its_total
 
-    def _record(self, pressure: float, its: int) -> dict:
+    def _record(self, pressure: float, its: int, path: str = "pressure") -> dict:
         p = self.problem
-        row = {"pressure_kPa": pressure, **self.probe.observables()}
+        row = {"pressure_kPa": pressure, **self.probe.observables(), "path": path}
         if self.control.stability:
             neg = p.num_negative_modes()
             row["stable"], row["negative_modes"] = neg == 0, neg
@@ -136,73 +157,173 @@ class Inflation:
         if self.rank0 and self.output is not None:
             table_io.write_csv(self.output / "results.csv", self.result.rows)
         if self.fields is not None:
-            self.fields.write(pressure)
+            self.fields.write(len(self.result.rows) - 1)  # XDMF time = row of results.csv
+        if self.output is not None:
+            self._checkpoint()
         return row
 
-    def _jump(self, pressure: float) -> bool:
-        """Pseudo-dynamic search for the branch the fibre snaps to at ``pressure`` (kPa)."""
-        p, c = self.problem, self.control
-        self._history = None  # the path is left: no predictor across a jump
-        before = dict(self.result.rows[-1]) if self.result.rows else {}
-        scale = p.case.material.mu / p.case.geometry.wall**2
-        backup = p.w.x.array.copy()
-        for eta in c.jump_viscosities:
-            for _ in range(c.jump_pseudo_steps):
-                ok, its, reason = p.solve(pressure, eta=eta * scale)
-                if not ok:
-                    break
-                p.commit()
-            self.progress(f"    jump search at {pressure:g} kPa: viscosity {eta:g}, "
-                          f"{'ok' if ok else reason}")
-        ok, its, reason = p.solve(pressure)
-        if not ok:
-            p.w.x.array[:] = backup
-            p.w.x.scatter_forward()
+    # --- checkpoint and resume ---------------------------------------------------------
+    def _checkpoint(self) -> None:
+        p = self.problem
+        self._serial += 1
+        arrays = {"w": p.w.x.array, "directors": p.directors_converged}
+        meta = {"serial": self._serial, "pressure": float(p.pressure.value), "P": self._P,
+                "step": self._step, "tip_traction": float(p.tip_traction.value),
+                "phi_ref": self.probe.tip_rotation, "rows": self.result.rows,
+                "jumps": self.result.jumps, "elapsed_s": time.perf_counter() - self.t0}
+        if self._history is not None:
+            meta["history"] = list(self._history[:2])
+            arrays["history_state"] = self._history[2]
+        if self._arc is not None:
+            meta["arc"] = {k: v for k, v in self._arc.items() if k != "tangent"}
+            if self._arc["tangent"] is not None:
+                arrays["arc_tangent"] = self._arc["tangent"]
+        checkpoint.save(self.output / "checkpoint", p.comm, arrays, meta)
+
+    def _restore(self) -> None:
+        p = self.problem
+        arrays, meta = checkpoint.load(self.output / "checkpoint", p.comm)
+        if arrays["w"].shape != p.w.x.array.shape:
+            raise ParameterError("resume: the checkpoint was written for another mesh "
+                                 f"({arrays['w'].size} local unknowns, this mesh has "
+                                 f"{p.w.x.array.size}); use the same --mesh and geometry")
+        p.w.x.array[:] = arrays["w"]
+        p.w.x.scatter_forward()
+        p.directors_converged = arrays["directors"]
+        p.pressure.value = meta["pressure"]
+        p.tip_traction.value = meta["tip_traction"]
+        p.update_material(tangent=False)
+        self.probe.tip_rotation = meta["phi_ref"]
+        self.result.rows, self.result.jumps = meta["rows"], meta["jumps"]
+        self._P, self._step, self._serial = meta["P"], meta["step"], meta["serial"]
+        if "history" in meta:
+            self._history = (*meta["history"], arrays["history_state"])
+        if "arc" in meta:
+            self._arc = {**meta["arc"], "tangent": arrays.get("arc_tangent")}
+        self.t0 -= meta["elapsed_s"]
+        self.resumed = True
+        self.progress(f"resumed from the checkpoint at {meta['pressure']:g} kPa "
+                      f"({len(self.result.rows)} states recorded)")
+
+    def _owned(self, a):
+        n = self.problem.W.dofmap.index_map.size_local * self.problem.W.dofmap.index_map_bs
+        return a[:n]
+
+    def _dot(self, a, b) -> float:
+        return self.problem.comm.allreduce(float(self._owned(a) @ self._owned(b)))
+
+    def _start_arc(self, target: float) -> dict:
+        """The arc-length state at the end of the pressure-controlled branch: the last step as
+        the path's tangent and its length as the first arc length."""
+        w = self.problem.w.x.array
+        tangent = None
+        if self._history is not None and self._history[0] == "pressure":
+            tangent = w - self._history[2]
+        self._history = None  # the pressure-controlled predictor is not valid across the path
+        length = math.sqrt(self._dot(tangent, tangent)) if tangent is not None else 1.0
+        return {"target": target, "start": float(self.problem.pressure.value),
+                "tangent": tangent, "length": length, "direction": 1, "limit": None}
+
+    def _follow(self) -> bool:
+        """Arc-length continuation (PETSc SNESNEWTONAL, the pressure free) of :attr:`_arc` until
+        the path comes back up to its ``target`` (kPa) on a new branch. Every point of the path
+        is recorded (``path`` = "arc-length"; unstable states flagged by the inertia check); a
+        snap is recorded as a jump from the limit point to where the new branch crosses the
+        limit pressure. Returns False, with the reason in :attr:`stop_reason`, when the fibre
+        balloons or the path cannot be followed."""
+        p, c, arc = self.problem, self.control, self._arc
+        w = p.w.x
+        flips = 0
+        for _ in range(c.arc_max_steps):
+            state, p_old = w.array.copy(), float(p.pressure.value)
+            ok, its, reason = p.arc_step(arc["length"], arc["direction"], p_max=arc["target"])
+            if not ok:
+                arc["length"] /= 2
+                self.progress(f"    arc-length step cut to {arc['length']:.3g} ({reason})")
+                if arc["length"] < c.arc_min_length:
+                    self.stop_reason = (f"the arc-length path could not be followed beyond "
+                                        f"{p_old:g} kPa ({reason})")
+                    return False
+                continue
+            step = w.array - state
+            tangent = arc["tangent"]
+            if tangent is not None and self._dot(step, tangent) < 0 and flips < 2:
+                w.array[:] = state  # the predictor turned back along the path: other way
+                w.scatter_forward()
+                p.pressure.value = p_old
+                p.update_material(tangent=False)
+                arc["direction"], flips = -arc["direction"], flips + 1
+                continue
+            flips = 0
             p.commit()
-            return False
-        p.commit()
-        after = self._record(pressure, its)
-        self.result.jumps.append({"from_pressure_kPa": before.get("pressure_kPa"),
-                                  "to_pressure_kPa": pressure, "from": before, "to": after})
-        self.progress(f"  JUMP to {pressure:g} kPa: length {before.get('length_strain', 0):+.3f}"
-                      f" -> {after['length_strain']:+.3f}, twist "
-                      f"{before.get('twist_deg', 0):+.1f} -> {after['twist_deg']:+.1f} deg")
-        return True
+            P = float(p.pressure.value)
+            arc["direction"], arc["tangent"] = (1 if P >= p_old else -1), step
+            growth = (c.growth if its <= c.arc_easy_its
+                      else 0.7 if its > c.arc_easy_its + 4 else 1.0)
+            arc["length"] *= growth
+            if arc["limit"] is None and P < p_old:  # past the pressure maximum
+                arc["limit"] = len(self.result.rows) - 1
+            row = self._record(P, its, path="arc-length")
+            self._report(row, "arc")
+            if arc["limit"] is not None:
+                limit = self.result.rows[arc["limit"]]
+                if P >= limit["pressure_kPa"] > p_old:
+                    self._note_jump(limit, self.result.rows[-2], row)
+                    arc["limit"] = None
+            if P >= arc["target"] - 1e-9:
+                return True
+            if row["diameter_strain"] > c.balloon_diameter_strain:
+                peak = max(r["pressure_kPa"] for r in self.result.rows)
+                self.stop_reason = (f"the fibre balloons: the pressure peaks at {peak:g} kPa and "
+                                    f"the path reaches {row['diameter_strain']:.0%} diameter "
+                                    f"strain at {P:g} kPa without coming back up (no "
+                                    f"equilibrium above the peak)")
+                return False
+        self.stop_reason = (f"the arc-length path from {arc['start']:g} kPa did not reach "
+                            f"{arc['target']:g} kPa in {c.arc_max_steps} steps")
+        return False
+
+    def _note_jump(self, limit: dict, below: dict, above: dict) -> None:
+        """Record the snap at the limit pressure: from the limit state to the new branch's
+        state at the same pressure (linear interpolation between the two path points)."""
+        P = limit["pressure_kPa"]
+        t = (P - below["pressure_kPa"]) / (above["pressure_kPa"] - below["pressure_kPa"])
+        to = {k: below[k] + t * (above[k] - below[k]) for k in below
+              if isinstance(below[k], float) and isinstance(above.get(k), float)}
+        self.result.jumps.append({"pressure_kPa": P, "from": limit, "to": to})
+        self.progress(f"  JUMP at {P:g} kPa: length {limit['length_strain']:+.3f} -> "
+                      f"{to['length_strain']:+.3f}, diameter {limit['diameter_strain']:+.3f} -> "
+                      f"{to['diameter_strain']:+.3f}, twist {limit['twist_deg']:+.1f} -> "
+                      f"{to['twist_deg']:+.1f} deg")
 
     # --- the programme --------------------------------------------------------------
     def run(self) -> RunResult:
-        """Tip load at P = 0, then the pressure levels; returns the :class:`RunResult`."""
-        p, case = self.problem, self.problem.case
-        levels = case.loading.pressures()
+        """Tip load at P = 0, then the pressure levels (from the checkpoint's state when
+        resumed); returns the :class:`RunResult`."""
+        levels = self.problem.case.loading.pressures()
         old = signal.signal(signal.SIGTERM, _terminate) if self.rank0 else None
         try:
-            tip = case.loading.tip_load
-            its = 0
-            if tip > 0:
-                def set_tip(frac: float) -> None:
-                    p.tip_traction.value = frac * self._tip_full
-                self._tip_full = float(p.tip_traction.value)
-                reached, its = self._ramp(set_tip, 0.0, 1.0, 1.0, lambda frac: 0.0, "tip")
-                if reached < 1.0:
-                    raise RunStopped(f"the tip load alone did not converge "
-                                     f"(reached {reached:.0%} of {tip:g} mN)")
-            row = self._record(0.0, its)
-            self._report(row, 0, len(levels))
-            P, step = 0.0, case.loading.dp
+            if not self.resumed:
+                self._tip_load()
             for k, level in enumerate(levels, start=1):
-                reached, its = self._ramp(lambda v: None, P, level, step,
-                                          pressure_of=lambda v: v, name="pressure")
-                if reached < level - 1e-12:
-                    if reached > P:
+                if level <= self._P + 1e-12:
+                    continue
+                if self._arc is None:
+                    reached, its = self._ramp(lambda v: None, self._P, level, self._step,
+                                              pressure_of=lambda v: v, name="pressure")
+                    if reached >= level - 1e-12:
+                        self._P = level
+                        self._report(self._record(level, its), f"{k}/{len(levels)}")
+                        continue
+                    if reached > self._P:
+                        self._P = reached
                         self._record(reached, its)
-                    self.progress(f"  branch ends near {reached:g} kPa: trying a jump")
-                    if not self._jump(level):
-                        raise RunStopped(f"no equilibrium found at {level:g} kPa after the "
-                                         f"branch ended at {reached:g} kPa (pressure control "
-                                         f"cannot follow it; try a smaller --dp)")
-                else:
-                    self._report(self._record(level, its), k, len(levels))
-                P = level
+                    self.progress(f"  the pressure-controlled branch ends near {reached:g} kPa:"
+                                  f" following the path by arc length")
+                    self._arc = self._start_arc(level)
+                if not self._follow():
+                    raise RunStopped(self.stop_reason)
+                self._arc, self._P = None, level
             self.result.status = "completed"
         except RunStopped as err:
             self.result.status = f"stopped: {err}"
@@ -217,15 +338,35 @@ class Inflation:
         self.progress(f"  {self.result.status}")
         return self.result
 
-    def _report(self, row: dict, k: int, n: int) -> None:
+    def _tip_load(self) -> None:
+        """The 0.6 g clamp hung from the tip at zero pressure (adaptive steps of its weight)."""
+        p, tip = self.problem, self.problem.case.loading.tip_load
+        its = 0
+        if tip > 0:
+            full = float(p.tip_traction.value)
+
+            def set_tip(frac: float) -> None:
+                p.tip_traction.value = frac * full
+
+            reached, its = self._ramp(set_tip, 0.0, 1.0, 1.0, lambda frac: 0.0, "tip")
+            if reached < 1.0:
+                raise RunStopped(f"the tip load alone did not converge "
+                                 f"(reached {reached:.0%} of {tip:g} mN)")
+        self._report(self._record(0.0, its), f"0/{len(p.case.loading.pressures())}")
+
+    def _report(self, row: dict, where: str) -> None:
+        """One progress line: pressure, position in the programme (``where``), Newton
+        iterations, the observables, stability, time so far and (at levels) time left."""
         elapsed = time.perf_counter() - self.t0
-        left = elapsed / k * (n - k) if k else math.nan
+        levels = self.problem.case.loading.pressures()
+        done = sum(lev <= row["pressure_kPa"] + 1e-9 for lev in levels)
+        left = f", ~{elapsed / done * (len(levels) - done):.0f} s left" if done else ""
+        stable = {True: "stable", False: "UNSTABLE"}.get(row["stable"], "")
         self.progress(
-            f"P = {row['pressure_kPa']:6.1f} kPa [{k}/{n}] Newton {row['newton_its']:3d} | "
+            f"P = {row['pressure_kPa']:6.2f} kPa [{where}] Newton {row['newton_its']:3d} | "
             f"length {row['length_strain']:+.3f} diameter {row['diameter_strain']:+.3f} "
-            f"twist {row['twist_deg']:+7.1f} deg  {row['wavelength_nm']:5.0f} nm "
-            f"{'stable' if row['stable'] is True else 'UNSTABLE' if row['stable'] is False else ''}"
-            f" | {elapsed:6.1f} s" + (f", ~{left:.0f} s left" if k else ""))
+            f"twist {row['twist_deg']:+7.1f} deg  {row['wavelength_nm']:5.0f} nm {stable}"
+            f" | {elapsed:6.1f} s{left}")
 
     def write_record(self, extra: dict | None = None) -> None:
         """The run's JSON record: parameters, versions, timings, jumps, status."""

@@ -318,7 +318,12 @@ def response(F: np.ndarray, n0: np.ndarray, mat: Material, n_prev: np.ndarray | 
     ``relax = False`` gives the frozen-director Jacobian instead of the consistent one.
     All samples are processed at once, in blocks of points, with the tangent assembled as
     ``delta (x) S + N (x) delta + sum_rows w A A^T`` (rank-one rows in ``(N, 9, 9)`` layout).
+    A Gent ``mat.energy`` is evaluated by :func:`clce_fem.gent.gent_response`.
     """
+    if mat.energy != "neoclassical":
+        from .gent import gent_response
+
+        return gent_response(F, n0, mat, n_prev, tangent, relax)
     F = np.asarray(F, dtype=float)
     N = F.shape[0]
     n0 = np.broadcast_to(n0, (N,) + np.shape(n0)[-2:]) if np.ndim(n0) == 2 else np.asarray(n0)

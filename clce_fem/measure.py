@@ -19,6 +19,7 @@ All reductions are MPI-safe (owned entities only, then ``allreduce``). Units: mm
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 from mpi4py import MPI
 
@@ -66,6 +67,16 @@ class Probe:
         self._outer_band = [fem.form(f * ds(geo.OUTER)) for f in (band * self.layer_stretch,
                                                                      band)]
 
+    @property
+    def tip_rotation(self) -> float:
+        """The last measured rotation of the tip about +z (rad, unwrapped)."""
+        return self._phi_ref
+
+    @tip_rotation.setter
+    def tip_rotation(self, phi: float) -> None:  # the reference of the next measurement
+        self._phi_ref = phi
+        self._cos.value, self._sin.value = math.cos(phi), math.sin(phi)
+
     def _sum(self, forms) -> list[float]:
         return [self.comm.allreduce(fem.assemble_scalar(f), op=MPI.SUM) for f in forms]
 
@@ -82,8 +93,7 @@ class Probe:
         self.u.interpolate(p.w.sub(0))
         uz, area, ang, w = self._sum(self._tip)
         phi = self._phi_ref + ang / w  # rotation about +z (rad), unwrapped
-        self._phi_ref = phi
-        self._cos.value, self._sin.value = math.cos(phi), math.sin(phi)
+        self.tip_rotation = phi
         r_out, r_in = self._mean_radius(self.outer), self._mean_radius(self.inner)
         s_sum, s_area = self._sum(self._outer_band)
         stretch = s_sum / s_area
@@ -101,12 +111,13 @@ class Probe:
 
 
 class FieldWriter:
-    """Fields for ParaView/pyvista, one XDMF time step per converged pressure (time = kPa):
+    """Fields for ParaView/pyvista, one XDMF time step per converged state (time = its row in
+    results.csv):
     displacement (P1), pressure multiplier ``p`` (kPa), mean director and its order parameter
     (cell-wise, from the helix samples' Q tensor), layer (thickness) stretch and predicted
     reflection wavelength (nm)."""
 
-    def __init__(self, problem, probe: Probe, path) -> None:
+    def __init__(self, problem, probe: Probe, path, append: bool = False) -> None:
         import basix.ufl
         from dolfinx import io
 
@@ -124,13 +135,25 @@ class FieldWriter:
         self.wavelength = fem.Function(DG0, name="wavelength_nm")
         self._stretch_expr = fem.Expression(probe.layer_stretch,
                                             DG0.element.interpolation_points)
-        self.file = io.XDMFFile(msh.comm, str(path), "w")
-        self.file.write_mesh(msh)
+        self.path = Path(path)
+        self.file = None
+        if append:  # a resumed run: add steps to the file (its mesh is already there)
+            try:
+                self.file = io.XDMFFile(msh.comm, str(self.path), "a")
+            except RuntimeError:  # missing, or not closed cleanly (killed): a new file
+                k = 1
+                while self.path.with_name(f"{self.path.stem}-resumed{k}.xdmf").exists():
+                    k += 1
+                self.path = self.path.with_name(f"{self.path.stem}-resumed{k}.xdmf")
+        if self.file is None:
+            self.file = io.XDMFFile(msh.comm, str(self.path), "w")
+            self.file.write_mesh(msh)
         self.fields = (self.u1, self.p1, self.director, self.order, self.stretch,
                        self.wavelength)
 
-    def write(self, pressure: float) -> None:
-        """Append the current state at time ``pressure`` (kPa) and flush it to disk."""
+    def write(self, step: int) -> None:
+        """Append the current state as time ``step`` (the row of results.csv, whose
+        ``pressure_kPa`` is the pressure: it is not monotonic along an arc-length path)."""
         p = self.problem
         self.u1.interpolate(p.w.sub(0))
         self.p1.interpolate(p.w.sub(1))
@@ -147,7 +170,7 @@ class FieldWriter:
         for f in (self.order, self.director):
             f.x.scatter_forward()
         for f in self.fields:
-            self.file.write_function(f, pressure)
+            self.file.write_function(f, float(step))
 
     def close(self) -> None:
         self.file.close()

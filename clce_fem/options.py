@@ -13,11 +13,25 @@ from .params import Case, ParameterError, make_case
 
 
 class Parser(argparse.ArgumentParser):
-    """An ``ArgumentParser`` whose errors are one line and exit code 2 (no traceback)."""
+    """An ``ArgumentParser`` whose errors are one line and exit code 2 (no traceback), with
+    ``--config FILE``: a TOML file of the same options, overridden by the command line
+    (:mod:`clce_fem.config`)."""
 
     def error(self, message: str):
         print(f"error: {message}", file=sys.stderr)
         raise SystemExit(2)
+
+    def parse_args(self, args=None, namespace=None):
+        from .config import parse_args_with_config
+
+        return parse_args_with_config(self, args, namespace)
+
+
+def add_render_argument(p: argparse.ArgumentParser) -> None:
+    """Add ``--render``: pictures of the run when it ends (:func:`clce_fem.render.render_run`)."""
+    p.add_argument("--render", action="store_true",
+                   help="when the run ends, render a PNG per pressure, a montage and a GIF "
+                        "into OUTPUT/render (needs pyvista)")
 
 
 def add_case_arguments(p: argparse.ArgumentParser, alignment: str = "twisted") -> None:
@@ -27,6 +41,11 @@ def add_case_arguments(p: argparse.ArgumentParser, alignment: str = "twisted") -
                    help=f"director programme (default {alignment})")
     p.add_argument("--model", type=int, default=1, choices=(1, 2),
                    help="1: non-ideal neo-classical; 2: Theory-2 with mu2 (default 1)")
+    p.add_argument("--energy", default="neoclassical", choices=presets.ENERGIES,
+                   help="neoclassical (default); gent: finite extensibility per helix sample; "
+                        "gent-averaged: applied to the helix average (needs --jm)")
+    p.add_argument("--jm", type=float,
+                   help="Gent extensibility limit Jm of 2w/mu - 3 (dimensionless, > 0)")
     p.add_argument("--hand", default="right", choices=presets.HANDS,
                    help="handedness of a twisted fibre (default right)")
     p.add_argument("--twist-density", type=float, default=presets.TWIST_DENSITY_DEG_PER_MM,
@@ -51,7 +70,7 @@ def case_from_args(args: argparse.Namespace) -> Case:
                          model=args.model, rin=args.rin, rout=args.rout, length=args.length,
                          mu=args.mu, r=args.r, alpha=args.alpha, mu2=args.mu2,
                          delta=args.delta, ns=args.ns, pmax=args.pmax, dp=args.dp,
-                         tip_load=not args.no_tip_load)
+                         tip_load=not args.no_tip_load, energy=args.energy, jm=args.jm)
     except ParameterError as err:
         print(f"error: {err}", file=sys.stderr)
         raise SystemExit(2) from None

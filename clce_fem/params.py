@@ -69,6 +69,9 @@ class Material:
     ``model`` 1: the paper's energy with shear modulus ``mu`` (kPa), anisotropy ``r`` and
     non-ideality ``alpha``; ``model`` 2 (Theory-2) adds ``mu2`` (kPa), the anisotropic-modulus term.
     ``r = 1, alpha = 0`` is neo-Hookean rubber (the isotropic check).
+    ``energy`` one of :data:`clce_fem.presets.ENERGIES`: ``"gent"`` / ``"gent-averaged"`` apply
+    the finite extensibility ``Jm = jm`` (dimensionless limit of ``2w/mu - 3``, ``inf`` = none)
+    per helix sample / to the helix average (:mod:`clce_fem.gent`).
     """
 
     mu: float
@@ -76,6 +79,8 @@ class Material:
     alpha: float = presets.ALPHA
     model: int = 1
     mu2: float = 0.0
+    energy: str = "neoclassical"
+    jm: float = math.inf
 
     def __post_init__(self) -> None:
         _check(self.model in (1, 2), "model", self.model, "1 or 2")
@@ -86,6 +91,16 @@ class Material:
         _check(_finite("mu2", self.mu2) >= 0, "mu2", self.mu2, "mu2 >= 0 (kPa)")
         if self.model == 1 and self.mu2 != 0:
             raise ParameterError(f"mu2 = {self.mu2!r} needs model = 2 (model 1 has no mu2)")
+        _check(self.energy in presets.ENERGIES, "energy", self.energy,
+               " | ".join(presets.ENERGIES))
+        try:
+            jm = float(self.jm)
+        except (TypeError, ValueError):
+            raise ParameterError(f"jm = {self.jm!r} is not a number") from None
+        _check(jm > 0, "jm", self.jm, "jm > 0 (Gent limit of 2w/mu - 3; inf = no limit)")
+        if self.energy == "neoclassical" and jm != math.inf:
+            raise ParameterError(f"jm = {self.jm!r} needs energy = 'gent' or 'gent-averaged' "
+                                 "(the neo-classical energy has no jm)")
 
 
 @dataclass(frozen=True)
@@ -168,9 +183,11 @@ def make_case(alignment: str = "twisted", *, hand: str = "right",
               delta: float | None = None, theta0: float | None = None, ns: int = 8,
               pmax: float | None = None, dp: float = presets.PRESSURE_STEP_KPA,
               tip_load: bool | float = True, wavelength0: float | None = None,
-              clamp_length: float = 1.0, cap_length: float = 0.5) -> Case:
+              clamp_length: float = 1.0, cap_length: float = 0.5,
+              energy: str = "neoclassical", jm: float | None = None) -> Case:
     """A :class:`Case` with the paper's defaults for ``alignment``, overridden by any argument
     given (mm, kPa, rad, deg/mm). ``tip_load``: True (the 0.6 g clamp), False, or a force in mN.
+    ``energy``/``jm``: see :class:`Material`; a Gent energy needs ``jm`` (the paper has none).
     """
     Programme(alignment)  # validates the alignment name first
     g = presets.GEOMETRY[alignment]
@@ -182,8 +199,11 @@ def make_case(alignment: str = "twisted", *, hand: str = "right",
         mu = presets.mu_default(alignment, model, twist_density)
     if mu2 is None:
         mu2 = presets.MU2_MODEL2 if model == 2 else 0.0
+    if energy != "neoclassical" and jm is None:
+        raise ParameterError(f"jm is needed with energy = {energy!r}: allowed jm > 0")
     material = Material(mu=mu, r=presets.R_ANISOTROPY if r is None else r,
-                        alpha=presets.ALPHA if alpha is None else alpha, model=model, mu2=mu2)
+                        alpha=presets.ALPHA if alpha is None else alpha, model=model, mu2=mu2,
+                        energy=energy, jm=math.inf if jm is None else jm)
     programme = Programme(alignment, hand=hand, twist_density=twist_density, delta=delta,
                           theta0=theta0, ns=ns)
     if tip_load is True:

@@ -92,14 +92,44 @@ def _segments(rows: list[dict], key: str):
             start = i
 
 
+def _jump_ends(j: dict) -> tuple[float, float]:
+    """From- and to-pressure (kPa) of a 3D run's jump record (either ``run.json`` format)."""
+    return (j.get("from_pressure_kPa", j.get("pressure_kPa")),
+            j.get("to_pressure_kPa", j.get("pressure_kPa")))
+
+
+def _draw_fem(ax, rows: list[dict], jumps: list[dict], key: str) -> None:
+    """A 3D run's rows: black line (broken at jumps), filled dots where stable, open red
+    squares where unstable, open dots where stability was not checked; jumps as arrows."""
+    P = np.array([r["pressure_kPa"] for r in rows])
+    v = np.array([r[key] for r in rows])
+    ends = {_jump_ends(j) for j in jumps}
+    cut = [i for i in range(1, len(rows)) if (P[i - 1], P[i]) in ends and P[i] != P[i - 1]]
+    for a, b in zip([0] + cut, cut + [len(rows)], strict=True):
+        ax.plot(P[a:b], v[a:b], "-", color="k", lw=1.4)
+    for test, style in ((lambda s: s in (True, 1.0), dict(mfc="k")),
+                        (lambda s: s in (False, 0.0), dict(mfc="none", mec="C3", marker="s")),
+                        (lambda s: s not in (True, False, 1.0, 0.0), dict(mfc="none"))):
+        idx = [i for i, r in enumerate(rows) if test(r.get("stable"))]
+        style = {"marker": "o", "mec": "k", **style}
+        ax.plot(P[idx], v[idx], ls="", ms=5, **style)
+    for j in jumps:
+        p0, p1 = _jump_ends(j)
+        ax.annotate("", xy=(p1, j["to"][key]), xytext=(p0, j["from"][key]),
+                    arrowprops=dict(arrowstyle="->", color="k", lw=1.2))
+
+
 def plot_curves(path: str | os.PathLike, sweeps: dict[str, Sweep],
                 branches: list[Branch] = (),
                 observations: list[tuple[str, float, float, str]] = (),
-                title: str = "", pmax: float | None = None) -> None:
+                title: str = "", pmax: float | None = None,
+                fem: dict[str, Sweep] | None = None, fem_jumps: list[dict] = ()) -> None:
     """Four panels (length, diameter, twist, wavelength vs pressure) written to ``path``.
 
     ``sweeps``: label -> pressure-controlled :class:`Sweep` (e.g. inflation, deflation);
-    ``branches``: equilibrium paths from :func:`~clce_fem.pathfollow.equilibrium_paths`.
+    ``branches``: equilibrium paths from :func:`~clce_fem.pathfollow.equilibrium_paths`;
+    ``fem``: label -> the rows of a 3D run (``results.csv``) as a :class:`Sweep`, with its
+    jumps ``fem_jumps`` (``run.json``), drawn in black.
     """
     fig, axes = plt.subplots(2, 2, figsize=(10, 7.5), sharex=True)
     markers = ["o", "v", "s", "^"]
@@ -122,6 +152,8 @@ def plot_curves(path: str | os.PathLike, sweeps: dict[str, Sweep],
             if sw.ballooning is not None:
                 bl = sw.ballooning
                 ax.plot(bl["p_critical"], bl["from_state"][key], "*", color="C3", ms=10)
+        for sw in (fem or {}).values():
+            _draw_fem(ax, sw.rows, list(fem_jumps), key)
         for col, p, v, _lab in observations:
             if col == key:
                 ax.plot(p, v, "*", color="k", ms=11, mfc="gold")
@@ -140,6 +172,12 @@ def plot_curves(path: str | os.PathLike, sweeps: dict[str, Sweep],
     handles += [plt.Line2D([], [], color=f"C{k + 1}", marker=markers[k % 4], mfc="none",
                            ls="", label=f"pressure control: {n}")
                 for k, n in enumerate(sweeps)]
+    for name in fem or {}:
+        handles += [plt.Line2D([], [], color="k", marker="o", mfc="k", label=f"{name}, stable"),
+                    plt.Line2D([], [], color="k", marker="s", mfc="none", mec="C3",
+                               label="unstable"),
+                    plt.Line2D([], [], color="k", marker="o", mfc="none",
+                               label="stability not checked")]
     fig.legend(handles=handles, loc="lower center", ncol=4, fontsize=8, frameon=False)
     fig.suptitle(title, fontsize=10)
     fig.tight_layout(rect=(0, 0.06, 1, 0.97))

@@ -14,6 +14,9 @@ import math
 
 ALIGNMENTS: tuple[str, ...] = ("polydomain", "longitudinal", "circumferential", "twisted")
 HANDS: tuple[str, ...] = ("right", "left")
+#: Energy variants (clce_fem.gent): the paper's neo-classical energy, its Gent-type
+#: finite-extensibility variant per helix sample, and the Gent transform of the helix average.
+ENERGIES: tuple[str, ...] = ("neoclassical", "gent", "gent-averaged")
 
 #: Polymer anisotropy r and non-ideality alpha (all samples), paper's theory section.
 R_ANISOTROPY: float = 5.5

@@ -27,6 +27,7 @@ from __future__ import annotations
 import numpy as np
 
 from .director import helix_angles, programmed_directors
+from .gent import GentDomainError
 from .material import response
 from .params import Case
 
@@ -86,15 +87,19 @@ class ReducedModel:
     # --- energy and its exact derivatives -------------------------------------------------
     def evaluate(self, q: np.ndarray, P: float, order: int = 2):
         """Total energy ``E`` (uJ) at pressure ``P`` (kPa); with ``order >= 1`` its gradient
-        ``(m,)`` and with ``order = 2`` its Hessian ``(m,m)`` in the physical unknowns."""
+        ``(m,)`` and with ``order = 2`` its Hessian ``(m,m)`` in the physical unknowns.
+        ``(inf, None, None)`` beyond a Gent energy's extensibility limit (no log is taken)."""
         q = np.asarray(q, dtype=float)
         key = (q.tobytes(), float(P))
         if self._cache is not None and self._cache[0] == key and self._cache[1] >= order:
             self.directors = self._cache[3]
             return self._cache[2]
         F, dF, d2F = self.kinematics(q)
-        res = response(F, self.n0, self.case.material, n_prev=self._n_prev,
-                       tangent=order >= 2)
+        try:
+            res = response(F, self.n0, self.case.material, n_prev=self._n_prev,
+                           tangent=order >= 2)
+        except GentDomainError:  # beyond the finite extensibility: an inadmissible state
+            return (np.inf, None, None)
         self.n_evaluations += 1
         self._n_prev = res.n
         self.directors = res.n

@@ -49,21 +49,31 @@ from .quadrature import QuadratureRule, assign, read
 #: strain is already negligible next to the fibre's.
 CAP_STIFFNESS_RATIO: float = 10.0
 
+#: Volumetric penalty over shear modulus, ``kappa / mu``, on top of the P1 multiplier (0: the
+#: plain Taylor-Hood constraint). The multiplier enforces ``J = 1`` only in the mean over each P1
+#: hat function. Measured on the coarse circumferential fibre at 20 kPa: kappa/mu = 0 gives
+#: max |J - 1| = 9.0e-2 (at the clamp and plug corners) and a mid-length diameter strain of
+#: 0.0456 (thick-wall model 0.0468); kappa/mu = 100 gives 3.7e-3 but 0.0331, i.e. it locks on
+#: that mesh, and doubles the Newton iterations. Hence off by default.
+BULK_RATIO: float = 0.0
+
 
 @dataclass
 class SolverOptions:
     """Numerical options. ``quad_degree``: quadrature degree of every volume integral;
     ``imperfection`` (rad): added to every programmed angle ``theta(s)`` to break the symmetric
-    saddle of the untwisted alignments (physics.md section 2); ``cap_ratio``: the plug's shear
-    modulus over the fibre's; ``rtol/atol``: SNES tolerances on the residual norm (atol in
-    mN)."""
+    saddle of the untwisted alignments (physics.md section 2); ``bulk_ratio``: the volumetric
+    penalty ``kappa/2 (J - 1)^2`` added to the multiplier, ``kappa`` over the local shear
+    modulus; ``cap_ratio``: the plug's shear modulus over the fibre's; ``rtol/atol``: SNES
+    tolerances on the residual norm (atol in mN)."""
 
     quad_degree: int = 2
     imperfection: float = 1e-3
+    bulk_ratio: float = BULK_RATIO
     cap_ratio: float = CAP_STIFFNESS_RATIO
     rtol: float = 1e-9
     atol: float = 1e-9
-    max_it: int = 25
+    max_it: int = 15
     linear_solver: str = "mumps"
 
 
@@ -81,7 +91,6 @@ class FibreProblem:
         self.W = fem.functionspace(msh, basix.ufl.mixed_element([Ve, Qe]))
         self.V = self.W.sub(0).collapse()[0]
         self.w = fem.Function(self.W, name="state")
-        self.w_old = fem.Function(self.W)
         self.rule = QuadratureRule(msh, self.opts.quad_degree)
         self._setup_internal_variables()
         self._setup_forms()
@@ -102,6 +111,8 @@ class FibreProblem:
         self.in_cap = np.isin(cells, cap_cells)
         self.in_fibre = ~self.in_cap
         self.cap_material = Material(mu=self.opts.cap_ratio * case.material.mu, r=1.0, alpha=0.0)
+        self.kappa = self.opts.bulk_ratio * np.where(self.in_cap, self.cap_material.mu,
+                                                     case.material.mu)  # kPa
         self.S = fem.Function(self.rule.space((3, 3)), name="stress")
         self.C = fem.Function(self.rule.space((3, 3, 3, 3)), name="tangent")
         self.cofactor = fem.Function(self.rule.space((3, 3)), name="cofactor")
@@ -121,15 +132,19 @@ class FibreProblem:
         if not np.all(J > 0):  # inverted element or NaN: poison the residual so that
             assign(self.S, np.full((len(F), 3, 3), np.nan))  # SNES fails on every rank
             return
-        p = self.rule.evaluate(self.p)
+        # volumetric part: the multiplier p plus the penalty kappa/2 (J-1)^2 (an augmented
+        # constraint: p enforces J = 1 weakly, kappa pointwise), p_eff = p + kappa (J - 1)
+        p_eff = self.rule.evaluate(self.p) + self.kappa * (J - 1)
         FiT = np.linalg.inv(F).transpose(0, 2, 1)
         cof = J[:, None, None] * FiT
-        S = p[:, None, None] * cof
+        S = p_eff[:, None, None] * cof
         C = None
-        if tangent:  # p d2J/dF_iJ dF_kL = p J (FiT_iJ FiT_kL - FiT_iL FiT_kJ)
-            C = (p * J)[:, None, None, None, None] * (
+        if tangent:  # p d2J/dF_iJ dF_kL = p J (FiT_iJ FiT_kL - FiT_iL FiT_kJ), + kappa cof cof
+            C = (p_eff * J)[:, None, None, None, None] * (
                 FiT[:, :, :, None, None] * FiT[:, None, None, :, :]
                 - FiT[:, :, None, None, :] * FiT.transpose(0, 2, 1)[:, None, :, :, None])
+            C += self.kappa[:, None, None, None, None] * (cof[:, :, :, None, None]
+                                                          * cof[:, None, None, :, :])
         n = self.n0.copy()
         n_prev = self.directors_converged
         for mask, mat in ((self.in_fibre, self.case.material), (self.in_cap, self.cap_material)):
@@ -154,7 +169,6 @@ class FibreProblem:
     def _setup_forms(self) -> None:
         msh, tags = self.fibre.mesh, self.fibre.facet_tags
         u, p = ufl.split(self.w)
-        u_old, _ = ufl.split(self.w_old)
         wt, dw = ufl.TestFunction(self.W), ufl.TrialFunction(self.W)
         v, q = ufl.split(wt)
         du, dp = ufl.split(dw)
@@ -169,23 +183,22 @@ class FibreProblem:
         area_tip = fem.assemble_scalar(fem.form(1.0 * ds(geo.TIP)))
         area_tip = self.comm.allreduce(area_tip)
         self.tip_traction = fem.Constant(msh, self.case.loading.tip_load / area_tip)
-        self.eta = fem.Constant(msh, 0.0)  # pseudo-time viscosity (kPa/mm^2), 0 = statics
         cof = J * ufl.inv(self.F).T
         loaded = ds(geo.INNER) + ds(geo.CAP_INNER)
-        self.volume_form = fem.form(-ufl.dot(X + u, cof * N) / 3 * loaded)
+        volume = -ufl.dot(X + u, cof * N) / 3 * loaded
+        self.volume_form = fem.form(volume)
+        self.dvolume_form = fem.form(ufl.derivative(volume, self.w, wt))  # dV/dw: the load
         # external potential: -P V(u) - f_tip . u_tip (follower pressure + dead tip load)
         pi_ext = (self.pressure * ufl.dot(X + u, cof * N) / 3 * loaded
                   - self.tip_traction * u[2] * ds(geo.TIP))
         i, j, k, m = ufl.indices(4)
         Cdu = ufl.as_tensor(self.C[i, j, k, m] * ufl.grad(du)[k, m], (i, j))
         residual = (ufl.inner(self.S, ufl.grad(v)) * dx + q * self.volume_change * dx
-                    + ufl.derivative(pi_ext, self.w, wt)
-                    + self.eta * ufl.inner(u - u_old, v) * dx)
+                    + ufl.derivative(pi_ext, self.w, wt))
         jacobian = (ufl.inner(Cdu, ufl.grad(v)) * dx
                     + dp * ufl.inner(self.cofactor, ufl.grad(v)) * dx
                     + q * ufl.inner(self.cofactor, ufl.grad(du)) * dx
-                    + ufl.derivative(ufl.derivative(pi_ext, self.w, wt), self.w, dw)
-                    + self.eta * ufl.inner(du, v) * dx)
+                    + ufl.derivative(ufl.derivative(pi_ext, self.w, wt), self.w, dw))
         self.residual, self.jacobian = fem.form(residual), fem.form(jacobian)
         fdim = msh.topology.dim - 1
         fixed = np.concatenate([tags.find(geo.CLAMP), tags.find(geo.CLAMP_END)])
@@ -203,7 +216,8 @@ class FibreProblem:
         snes.setJacobian(self._jacobian, self.A, self.A)
         snes.setType("newtonls")
         snes.getLineSearch().setType("cp")  # critical point: minimises along the Newton step
-        snes.setTolerances(rtol=self.opts.rtol, atol=self.opts.atol, max_it=self.opts.max_it)
+        snes.setTolerances(rtol=self.opts.rtol, atol=self.opts.atol, stol=0.0,
+                           max_it=self.opts.max_it)
         snes.setConvergenceHistory()
         ksp = snes.getKSP()
         ksp.setType("preonly")
@@ -212,6 +226,27 @@ class FibreProblem:
         pc.setFactorSolverType(self.opts.linear_solver)
         snes.setMonitor(self._monitor)
         self.snes = snes
+        self.al_snes: PETSc.SNES | None = None  # arc-length solver, made on first use
+        self._al: dict | None = None  # state of the arc-length increment being solved
+
+    def _setup_arclength(self) -> None:
+        """PETSc's arc-length solver SNESNEWTONAL on the same residual and Jacobian, with the
+        pressure ``P = P0 + dP lambda`` as load parameter and ``-df/dlambda = dP dV/dw`` as the
+        (configuration-dependent) tangent load."""
+        snes = PETSc.SNES().create(self.comm)
+        snes.setType(PETSc.SNES.Type.NEWTONAL)  # before setNewtonALFunction (type-specific)
+        snes.setFunction(self._residual, self.b.duplicate())
+        snes.setJacobian(self._jacobian, self.A, self.A)
+        snes.setNewtonALFunction(self._tangent_load)
+        snes.setOptionsPrefix("clce_al_")
+        snes.setTolerances(rtol=self.opts.rtol, atol=self.opts.atol, stol=0.0,
+                           max_it=self.opts.max_it)
+        ksp = snes.getKSP()
+        ksp.setType("preonly")
+        ksp.getPC().setType("lu")
+        ksp.getPC().setFactorSolverType(self.opts.linear_solver)
+        snes.setMonitor(self._al_monitor)
+        self.al_snes = snes
 
     def _monitor(self, snes, it: int, norm: float) -> None:
         self.iterations[-1].append(norm)
@@ -225,24 +260,43 @@ class FibreProblem:
             self.failure = f"{type(err).__name__}: {err}"
             assign(self.S, np.full((self.rule.num_points, 3, 3), np.nan))
 
+    def _al_monitor(self, snes, it: int, norm: float) -> None:
+        self.iterations[-1].append(norm)
+        if snes.getConvergedReason() in _RESIDUAL_CONVERGED:  # the increment converged (then
+            self._al["done"] = True  # PETSc says DIVERGED_MAX_IT: one increment per solve)
+            self._al["lam"] = snes.getNewtonALLoadParameter()
+
+    def _tangent_load(self, snes, x, Q) -> None:
+        x.ghostUpdate(addv=PETSc.InsertMode.INSERT, mode=PETSc.ScatterMode.FORWARD)
+        fem_petsc.assign(x, self.w)
+        with Q.localForm() as q:
+            q.set(0.0)
+        fem_petsc.assemble_vector(Q, self.dvolume_form)
+        Q.ghostUpdate(addv=PETSc.InsertMode.ADD, mode=PETSc.ScatterMode.REVERSE)
+        Q.scale(self._al["dp"])
+        fem_petsc.set_bc(Q, self.bcs, alpha=0.0)  # the clamp does not move with the load
+        Q.ghostUpdate(addv=PETSc.InsertMode.INSERT, mode=PETSc.ScatterMode.FORWARD)
+
     def _residual(self, snes, x, b) -> None:
+        if self._al is not None:  # arc length: the pressure is SNES's load parameter
+            self.pressure.value = self._al["p0"] + self._al["dp"] * snes.getNewtonALLoadParameter()
         x.ghostUpdate(addv=PETSc.InsertMode.INSERT, mode=PETSc.ScatterMode.FORWARD)
         fem_petsc.assign(x, self.w)
         self._update_guarded(tangent=False)
         fem_petsc.assemble_residual(snes, x, b, self.w, self.residual, self.jacobian, self.bcs)
 
     def _jacobian(self, snes, x, A, P) -> None:
+        if self._al is not None:
+            self.pressure.value = self._al["p0"] + self._al["dp"] * snes.getNewtonALLoadParameter()
         x.ghostUpdate(addv=PETSc.InsertMode.INSERT, mode=PETSc.ScatterMode.FORWARD)
         fem_petsc.assign(x, self.w)
         self._update_guarded(tangent=True)
         fem_petsc.assemble_jacobian(snes, x, A, P, self.w, self.jacobian, None, self.bcs)
 
-    def solve(self, pressure: float, eta: float = 0.0) -> tuple[bool, int, str]:
-        """Equilibrium at ``pressure`` (kPa) from the current state; ``eta`` > 0 adds a
-        pseudo-time viscosity (kPa/mm^2) anchored at :meth:`commit`'s state. Returns
+    def solve(self, pressure: float) -> tuple[bool, int, str]:
+        """Equilibrium at ``pressure`` (kPa) from the current state. Returns
         ``(converged, newton iterations, PETSc reason)``; the state is restored on failure."""
         self.pressure.value = pressure
-        self.eta.value = eta
         self.iterations.append([])
         self.failure = ""
         backup = self.w.x.array.copy()
@@ -250,7 +304,7 @@ class FibreProblem:
         try:
             self.snes.solve(None, self.x)
             reason = self.snes.getConvergedReason()
-            ok = reason > 0
+            ok = reason in _RESIDUAL_CONVERGED
         except PETSc.Error as err:
             reason, ok = f"PETSc error {err.ierr}", False
             self.failure = traceback.format_exc(limit=3)
@@ -267,11 +321,58 @@ class FibreProblem:
         its = self.snes.getIterationNumber()
         return ok, its, _reason_text(reason)
 
+    def arc_step(self, length: float, direction: int, p_max: float) -> tuple[bool, int, str]:
+        """One arc-length increment of size ``length`` (in the Euclidean norm of the unknowns,
+        mm and kPa) from the current state, the pressure free: ``direction`` +1 starts the
+        predictor toward higher pressure, -1 toward lower; the increment stops at ``p_max``
+        (kPa). Returns ``(converged, newton iterations, reason)``; on success the state and
+        :attr:`pressure` are the new point of the path, on failure the old ones are restored.
+        """
+        if self.al_snes is None:
+            self._setup_arclength()
+        p0 = float(self.pressure.value)
+        dp = float(direction)  # kPa per unit of PETSc's load parameter
+        lam_max = (p_max - p0) if direction > 0 else p0  # never below P = 0
+        opts = PETSc.Options()
+        for key, val in (("snes_newtonal_step_size", length),
+                         ("snes_newtonal_max_continuation_steps", 1),
+                         ("snes_newtonal_lambda_min", -1e6), ("snes_newtonal_lambda_max", lam_max),
+                         ("snes_newtonal_psisq", 1.0), ("snes_newtonal_correction_type", "exact")):
+            opts[f"clce_al_{key}"] = val
+        self.al_snes.setFromOptions()
+        self._al = {"p0": p0, "dp": dp, "done": False, "lam": 0.0}
+        self.iterations.append([])
+        self.failure = ""
+        backup = self.w.x.array.copy()
+        fem_petsc.assign(self.w, self.x)
+        try:
+            self.al_snes.solve(None, self.x)
+            reason = self.al_snes.getConvergedReason()
+        except PETSc.Error as err:
+            reason = f"PETSc error {err.ierr}"
+            self.failure = traceback.format_exc(limit=3)
+        ok = self.comm.allreduce(bool(self._al["done"]), op=_land())
+        lam, self._al = self._al["lam"], None
+        if ok:
+            fem_petsc.assign(self.x, self.w)
+            self.w.x.scatter_forward()
+            if not np.all(np.isfinite(self.w.x.array)):
+                ok, reason = False, "NaN in solution"
+        its = self.al_snes.getIterationNumber()
+        if ok:
+            self.pressure.value = p0 + dp * lam
+            self.update_material(tangent=False)
+            return True, its, "converged"
+        self.pressure.value = p0
+        self.w.x.array[:] = backup
+        self.w.x.scatter_forward()
+        self.update_material(tangent=True)
+        return False, its, _reason_text(reason)
+
     def commit(self) -> None:
-        """Accept the current state as converged (directors and pseudo-time anchor)."""
+        """Accept the current state as converged: its directors start the next local
+        minimisations."""
         self.directors_converged = read(self.directors, (self.case.programme.ns, 3)).copy()
-        self.w_old.x.array[:] = self.w.x.array
-        self.w_old.x.scatter_forward()
 
     # --- diagnostics ------------------------------------------------------------------
     def num_negative_modes(self) -> int:
@@ -310,6 +411,13 @@ class FibreProblem:
         from mpi4py import MPI
 
         return self.comm.allreduce(local, op=MPI.MAX)
+
+
+#: The only convergence reasons accepted: the residual norm test. A tiny update (SNORM) or an
+#: iteration count is not convergence: an arc-length corrector with partial updates can stall
+#: far from equilibrium and would pass a step-norm test (measured: residual stuck at 37 mN).
+_RESIDUAL_CONVERGED = (PETSc.SNES.ConvergedReason.CONVERGED_FNORM_ABS,
+                       PETSc.SNES.ConvergedReason.CONVERGED_FNORM_RELATIVE)
 
 
 def _land():

@@ -11,7 +11,8 @@
 #     python demos/inflate.py --alignment twisted [--hand left] [--twist-density 18]
 #         [--model 1|2] [--pmax 140] [--dp 10] [--mesh coarse|default|fine]
 #         [--rin --rout --length --mu --r --alpha --mu2 --delta --ns] [--no-tip-load]
-#         [--output DIR]
+#         [--output DIR] [--no-stability] [--quiet]
+#     python demos/inflate.py --resume runs/twisted                 # continue an interrupted run
 #     mpiexec -n 2 python demos/inflate.py --alignment twisted      # in parallel
 #
 # Units: mm, kPa, mN; twist in degrees (positive clockwise seen from the cap end, looking
@@ -38,7 +39,9 @@
 # symmetric. The clamp holds the bore over the needle length and the end face fixed; the plug is
 # a stiff bonded neo-Hookean solid. PETSc's SNES (Newton with a critical-point line search,
 # MUMPS LU) solves each step; steps adapt, and where the pressure-controlled branch ends (a
-# snap) a pseudo-dynamic search finds the branch the fibre jumps to.
+# limit point: the fibre snaps) PETSc's arc-length solver SNESNEWTONAL follows the path with the
+# pressure free, through the unstable part and onto the branch the fibre jumps to. Every state is
+# checkpointed, so an interrupted run continues with `--resume`.
 
 # ## Imports
 #
@@ -46,39 +49,48 @@
 
 from __future__ import annotations
 
+import json
 import sys
 import time
 from pathlib import Path
 
 from mpi4py import MPI
 
-from clce_fem import geometry
+from clce_fem import checkpoint, geometry
+from clce_fem.cli import inflate_parser
+from clce_fem.config import write_config
 from clce_fem.loading import Inflation, StepControl
-from clce_fem.options import Parser, add_case_arguments, case_from_args
+from clce_fem.options import case_from_args
+from clce_fem.params import ParameterError
+from clce_fem.progress import progress_for
 from clce_fem.solver import FibreProblem, SolverOptions
 
 # ## Command line
-
-
-def _parser() -> Parser:
-    p = Parser(description="Inflate a programmed CLCE hollow fibre (3D finite elements)")
-    add_case_arguments(p, alignment="twisted")
-    p.add_argument("--mesh", default="default", choices=tuple(geometry.LEVELS),
-                   help="mesh level (default: default)")
-    p.add_argument("--output", default=None, help="output directory (default runs/<alignment>)")
-    p.add_argument("--no-stability", action="store_true",
-                   help="skip the stability (inertia) check of each converged state")
-    p.add_argument("--quiet", action="store_true", help="no progress lines")
-    return p
+#
+# The options (with units and defaults in `--help`) are those of `clce-fem inflate`, which runs
+# this file; `--config run.toml` reads them from a TOML file.
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = _parser().parse_args(argv)
-    case = case_from_args(args)
+    parser = inflate_parser()
+    args = parser.parse_args(argv)
     comm = MPI.COMM_WORLD
-    say = (lambda msg: None) if args.quiet or comm.rank != 0 else (lambda msg: print(msg,
-                                                                                   flush=True))
-    out = Path(args.output or f"runs/{case.programme.alignment}")
+    say = progress_for(args.quiet, comm)  # plain lines, or one live line on a terminal
+    if args.resume:  # the interrupted run's own case and mesh, from its run.json
+        out = Path(args.resume)
+        try:
+            record = json.loads((out / "run.json").read_text())
+            case = checkpoint.case_from_record(record["case"])
+            args.mesh = record["mesh_level"]
+        except (OSError, KeyError, ValueError) as err:
+            print(f"error: --resume {out}: not a run folder with a run.json ({err})",
+                  file=sys.stderr)
+            return 2
+    else:
+        case = case_from_args(args)
+        out = Path(args.output or f"runs/{case.programme.alignment}")
+        if comm.rank == 0:  # the effective options, to repeat the run exactly
+            write_config(args, out, parser)
 
     # ## Mesh
     #
@@ -95,10 +107,17 @@ def main(argv: list[str] | None = None) -> int:
     # ## Problem and load stepping
     problem = FibreProblem(case, fibre, SolverOptions())
     t_setup = time.perf_counter() - t0
-    inflation = Inflation(problem, out, StepControl(stability=not args.no_stability),
-                          progress=say)
+    try:
+        inflation = Inflation(problem, out, StepControl(stability=not args.no_stability),
+                              progress=say, resume=bool(args.resume))
+    except ParameterError as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 2
+    extra = {"mesh_level": args.mesh, "setup_s": t_setup}
+    inflation.write_record(extra)  # status "running": the record exists from the start
     result = inflation.run()
-    inflation.write_record({"setup_s": t_setup})
+    inflation.write_record(extra)
+    say.close()
 
     # ## Summary
     rows = result.rows
@@ -111,8 +130,18 @@ def main(argv: list[str] | None = None) -> int:
             f"{widest['diameter_strain']:.1%}; final twist {rows[-1]['twist_deg']:+.1f} deg; "
             f"wavelength {rows[0]['wavelength_nm']:.0f} -> {rows[-1]['wavelength_nm']:.0f} nm;"
             f" {len(result.jumps)} jump(s)")
-    say(f"files: {out}/results.csv, {out}/fields.xdmf, {out}/run.json "
+    say(f"files: {out}/results.csv, {out}/fields.xdmf, {out}/run.json, {out}/run.toml "
         f"({result.timings['total_s']:.0f} s)")
+
+    # ## Pictures
+    #
+    # With `--render`, the fibre in its predicted reflection colour at several pressures, a
+    # montage, an animation and the curves against the reduced models (`clce_fem.render`; the
+    # same as `python demos/render.py RUN_DIR` afterwards).
+    if args.render and comm.rank == 0:
+        from clce_fem.render import render_after_run
+
+        render_after_run(out, say)
     return 0 if result.status == "completed" else 3
 
 

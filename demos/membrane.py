@@ -29,12 +29,13 @@
 
 from __future__ import annotations
 
-import argparse
 import sys
 import time
 
-from clce_fem.options import Parser, add_case_arguments, case_from_args
-from clce_fem.study import KINEMATICS, run, summary_text, write_outputs
+from clce_fem.cli import membrane_parser
+from clce_fem.config import write_config
+from clce_fem.options import case_from_args
+from clce_fem.study import run, summary_text, write_outputs
 
 # ## Command line
 #
@@ -42,22 +43,11 @@ from clce_fem.study import KINEMATICS, run, summary_text, write_outputs
 # traceback), whether argparse or the parameter checks of `clce_fem.params` catch it.
 
 
-def _parser() -> argparse.ArgumentParser:
-    p = Parser(description="Inflate a CLCE hollow fibre with the membrane or thick-wall model")
-    add_case_arguments(p, alignment="longitudinal")
-    p.add_argument("--kinematics", default="membrane", choices=KINEMATICS)
-    p.add_argument("--output", default="runs/membrane", help="output directory")
-    p.add_argument("--n-quad", type=int, default=8, help="thick wall: Gauss points")
-    p.add_argument("--no-paths", action="store_true", help="skip the continuation")
-    return p
-
-
 def main(argv: list[str] | None = None) -> int:
-    args = _parser().parse_args(argv)
+    parser = membrane_parser()  # the options of `clce-fem membrane`, which runs this file
+    args = parser.parse_args(argv)
     if args.n_quad < 2:
-        print(f"error: n_quad = {args.n_quad} is out of range: allowed integer >= 2",
-              file=sys.stderr)
-        return 2
+        parser.error(f"n_quad = {args.n_quad} is out of range: allowed integer >= 2")
     case = case_from_args(args)
 
     # ## Pressure control, jumps and the equilibrium paths
@@ -69,6 +59,7 @@ def main(argv: list[str] | None = None) -> int:
     t0 = time.perf_counter()
     study = run(case, args.kinematics, n_quad=args.n_quad, paths=not args.no_paths)
     files = write_outputs(study, args.output)
+    files.append(write_config(args, args.output, parser))  # run.toml: repeat it exactly
 
     # ## Summary
     print(summary_text(study))

@@ -1,19 +1,39 @@
 """Regenerate the validation material: the reduced-model comparison page and its figures,
-then the slow 3D validations of the test suite (``pytest -m slow``).
+the slow 3D validations of the test suite (``pytest -m slow``), the issue-5 validation scripts
+(``v_*.py``, 3D against exact and reduced models, each caching its tables in
+``validation/figures/v_*.csv``) and the page ``validation/REPORT.md`` built from those tables.
 
-    python validation/run_all.py
+    python validation/run_all.py            # everything (hours on a 2-core machine)
+    python validation/run_all.py --reuse    # only REPORT.md (and figures) from cached tables
+    python validation/run_all.py --quick    # coarse, few steps: minutes (the tests' version)
 """
 
+import argparse
 import subprocess
 import sys
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
+#: The issue-5 validation scripts, in the report's order.
+VALIDATIONS = ("v_rivlin.py", "v_thickwall.py", "v_membrane_limit.py", "v_discretisation.py",
+               "v_parallel.py", "v_samples.py")
 
 
 def main() -> int:
+    ap = argparse.ArgumentParser(description="regenerate the validation material")
+    ap.add_argument("--quick", action="store_true", help="coarse meshes, few steps")
+    ap.add_argument("--reuse", action="store_true",
+                    help="no computation: rebuild REPORT.md from the cached tables")
+    args = ap.parse_args()
+    flags = [f for f, on in (("--quick", args.quick), ("--reuse", args.reuse)) if on]
     steps = [[sys.executable, str(HERE / "reduced_models.py")],
              [sys.executable, "-m", "pytest", "-q", "-m", "slow", str(HERE.parent / "tests")]]
+    if args.quick or args.reuse:
+        steps = []
+    if not args.reuse:
+        steps += [[sys.executable, str(HERE / script), *flags] for script in VALIDATIONS]
+    steps.append([sys.executable, str(HERE / "report.py"), *(["--quick"] if args.quick
+                                                             else [])])
     for cmd in steps:
         print("$", " ".join(cmd), flush=True)
         rc = subprocess.call(cmd, cwd=HERE.parent)

@@ -1,0 +1,187 @@
+"""The ``clce-fem`` command: ``clce-fem inflate | membrane | render | validate [options]``.
+
+Units everywhere: lengths mm, moduli and pressures kPa, forces mN, twist deg (positive
+clockwise seen from the cap end), wavelengths nm. Every subcommand takes ``--config FILE``
+(TOML of its options, :mod:`clce_fem.config`); ``inflate`` and ``membrane`` write the effective
+options back as ``OUTPUT/run.toml``. Bad input: one line naming the parameter, exit code 2; a 3D
+run that cannot go on: exit code 3 after writing every state computed so far.
+"""
+
+from __future__ import annotations
+
+import difflib
+import runpy
+import subprocess
+import sys
+from collections.abc import Callable
+from pathlib import Path
+
+from .options import Parser, add_case_arguments, add_render_argument
+
+COMMANDS: dict[str, str] = {
+    "inflate": "3D finite-element inflation of a fibre (DOLFINx; minutes)",
+    "membrane": "membrane or thick-wall reduced model of the same case (seconds)",
+    "render": "pictures and curves of a finished 3D run folder (pyvista)",
+    "validate": "regenerate the validation page and run the slow checks",
+}
+UNITS = ("units: lengths mm, moduli and pressures kPa, forces mN, twist deg, wavelengths nm; "
+         "twist density deg/mm")
+
+
+def _mesh_levels() -> tuple[str, ...]:
+    try:
+        from .geometry import LEVELS
+    except ImportError:  # pragma: no cover - no mpi4py: the 3D solver is not installed
+        return ("coarse", "default", "fine")
+    return tuple(LEVELS)
+
+
+def inflate_parser() -> Parser:
+    """Options of ``clce-fem inflate`` and ``demos/inflate.py``."""
+    p = Parser(prog="clce-fem inflate", epilog=UNITS,
+               description="Inflate a programmed CLCE hollow fibre (3D finite elements)")
+    add_case_arguments(p, alignment="twisted")
+    p.add_argument("--mesh", default="default", choices=_mesh_levels(),
+                   help="mesh level (default: default)")
+    p.add_argument("--output", default=None, help="output directory (default runs/<alignment>)")
+    p.add_argument("--no-stability", action="store_true",
+                   help="skip the stability (inertia) check of each converged state")
+    p.add_argument("--quiet", action="store_true", help="no progress lines")
+    p.add_argument("--resume", metavar="RUN_DIR", default=None,
+                   help="continue an interrupted run from its checkpoint (the case, mesh and "
+                        "output folder are the run's own; other case options are ignored)")
+    add_render_argument(p)
+    return p
+
+
+def _demo(name: str, argv: list[str]) -> int:
+    """Run ``demos/<name>.py``'s ``main(argv)`` of the source checkout: the literate demo is
+    the one implementation of the command (the options are this module's parsers)."""
+    script = Path(__file__).resolve().parents[1] / "demos" / f"{name}.py"
+    if not script.exists():
+        print(f"error: {script} not found (clce-fem {name} runs the demo of a source "
+              f"checkout)", file=sys.stderr)
+        return 2
+    return int(runpy.run_path(str(script), run_name="clce_fem_cli")["main"](argv))
+
+
+def inflate(argv: list[str]) -> int:
+    """``clce-fem inflate``: ``demos/inflate.py`` (results.csv, fields.xdmf, run.json,
+    run.toml, checkpoint/)."""
+    return _demo("inflate", argv)
+
+
+def membrane_parser() -> Parser:
+    """Options of ``clce-fem membrane`` and ``demos/membrane.py``."""
+    from .study import KINEMATICS
+
+    p = Parser(prog="clce-fem membrane", epilog=UNITS,
+               description="Inflate a CLCE hollow fibre with the membrane or thick-wall model")
+    add_case_arguments(p, alignment="longitudinal")
+    p.add_argument("--kinematics", default="membrane", choices=KINEMATICS,
+                   help="membrane balloon or thick-wall tube (default membrane)")
+    p.add_argument("--output", default="runs/membrane", help="output directory")
+    p.add_argument("--n-quad", type=int, default=8, help="thick wall: Gauss points (>= 2)")
+    p.add_argument("--no-paths", action="store_true", help="skip the continuation")
+    return p
+
+
+def membrane(argv: list[str]) -> int:
+    """``clce-fem membrane``: ``demos/membrane.py`` (a reduced-model study)."""
+    return _demo("membrane", argv)
+
+
+def render_parser() -> Parser:
+    """Options of ``clce-fem render``."""
+    p = Parser(prog="clce-fem render", epilog=UNITS,
+               description="Render a 3D run folder: a PNG per pressure, a montage, a GIF "
+                           "(MP4 with ffmpeg), and the curves against the reduced models")
+    p.add_argument("run_dir", help="folder written by 'clce-fem inflate' / demos/inflate.py")
+    p.add_argument("--pressures", type=float, nargs="+", metavar="P",
+                   help="stored pressures to draw, kPa (default: up to seven spread over the run)")
+    p.add_argument("--output", help="output folder (default RUN_DIR/render)")
+    p.add_argument("--height", type=int, default=720, help="frame height, px (default 720)")
+    p.add_argument("--glyphs", action="store_true", help="director glyphs on the outer surface")
+    p.add_argument("--no-montage", action="store_true", help="no montage image")
+    p.add_argument("--no-animation", action="store_true", help="no GIF/MP4")
+    p.add_argument("--no-curves", action="store_true",
+                   help="no curve figure (results.csv vs thick-wall and membrane models)")
+    return p
+
+
+def render(argv: list[str]) -> int:
+    """``clce-fem render RUN_DIR``: images of the fields and the curve figure."""
+    p = render_parser()
+    args = p.parse_args(argv)
+    run_dir = Path(args.run_dir)
+    if not (run_dir / "fields.xdmf").exists():
+        p.error(f"run_dir = {run_dir}: no fields.xdmf there (a folder written by inflate)")
+    if args.height < 64:
+        p.error(f"height = {args.height} is out of range: allowed >= 64 px")
+    from .render import curve_figure, render_run
+
+    try:
+        files = render_run(run_dir, args.pressures, montage_image=not args.no_montage,
+                           animation=not args.no_animation, glyphs=args.glyphs,
+                           output=args.output, height=args.height)
+    except ValueError as err:
+        p.error(str(err))
+    if not args.no_curves and (run_dir / "run.json").exists():
+        out = Path(args.output) if args.output else run_dir / "render"
+        files.append(curve_figure(run_dir, out / "curves.png"))
+    print("files: " + ", ".join(str(f) for f in files))
+    return 0
+
+
+def validate(argv: list[str]) -> int:
+    """``clce-fem validate``: ``validation/run_all.py`` of the source checkout."""
+    script = Path(__file__).resolve().parents[1] / "validation" / "run_all.py"
+    if any(a in ("-h", "--help") for a in argv):
+        print("usage: clce-fem validate\n\nRuns validation/run_all.py of the source checkout: "
+              "the reduced-model page and figures, then pytest -m slow.")
+        return 0
+    if not script.exists():
+        print(f"error: {script} not found (validate needs a source checkout)", file=sys.stderr)
+        return 2
+    return subprocess.call([sys.executable, str(script), *argv], cwd=script.parents[1])
+
+
+HANDLERS: dict[str, Callable[[list[str]], int]] = {
+    "inflate": inflate, "membrane": membrane, "render": render, "validate": validate}
+
+
+def usage() -> str:
+    """The top-level help text."""
+    width = max(map(len, COMMANDS))
+    lines = ["usage: clce-fem COMMAND [options]   (clce-fem COMMAND --help for its options)",
+             "", "Pneumatic actuation of programmed cholesteric LCE hollow fibres.", "",
+             "commands:"]
+    lines += [f"  {name:<{width}}  {text}" for name, text in COMMANDS.items()]
+    lines += ["", UNITS + ".", "Every command takes --config FILE (TOML of its options; "
+              "command-line options override it)."]
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of ``clce-fem``; returns the exit code."""
+    argv = sys.argv[1:] if argv is None else list(argv)
+    if not argv or argv[0] in ("-h", "--help"):
+        print(usage())
+        return 0 if argv else 2
+    if argv[0] == "--version":
+        from . import __version__
+
+        print(f"clce-fem {__version__}")
+        return 0
+    command, rest = argv[0], argv[1:]
+    if command not in HANDLERS:
+        close = difflib.get_close_matches(command, HANDLERS, n=1)
+        hint = f"; did you mean '{close[0]}'?" if close else ""
+        print(f"error: unknown command '{command}'{hint} (choose "
+              f"{' | '.join(HANDLERS)})", file=sys.stderr)
+        return 2
+    return HANDLERS[command](rest)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

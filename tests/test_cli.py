@@ -1,0 +1,127 @@
+"""Tests of the ``clce-fem`` command (clce_fem.cli), its TOML configuration files
+(clce_fem.config) and the progress lines (clce_fem.progress). All fast: no 3D solve."""
+
+from __future__ import annotations
+
+import io
+
+import pytest
+
+from clce_fem import cli
+from clce_fem.config import config_text, load_config, write_config
+from clce_fem.io import read_csv
+from clce_fem.progress import Progress
+
+
+def _exit_code(argv: list[str]) -> int:
+    try:
+        return cli.main(argv)
+    except SystemExit as err:
+        return err.code
+
+
+def test_unknown_toml_key_names_it_and_suggests(tmp_path, capsys):
+    cfg = tmp_path / "bad.toml"
+    cfg.write_text('alignment = "circumferential"\npmx = 10.0\n')
+    assert _exit_code(["membrane", "--config", str(cfg)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1
+    assert "unknown key 'pmx'" in err and "did you mean 'pmax'" in err
+
+
+@pytest.mark.parametrize(("text", "words"), [
+    ('alignment = "spiral"\n', ["alignment", "circumferential"]),
+    ('pmax = "high"\n', ["pmax", "float"]),
+    ("no-tip-load = 1\n", ["no-tip-load", "true or false"]),
+    ("ns = 2.5\n", ["ns", "integer"]),
+    ("[geometry]\nrin = 1.0\n", ["geometry", "table"]),
+    ("pmax = \n", ["not valid TOML"]),
+])
+def test_bad_toml_values_exit_2(tmp_path, capsys, text, words):
+    cfg = tmp_path / "run.toml"
+    cfg.write_text(text)
+    assert _exit_code(["membrane", "--config", str(cfg)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("error: ") and all(w in err for w in words)
+
+
+def test_help_lists_units(capsys):
+    assert _exit_code(["--help"]) == 0
+    top = capsys.readouterr().out
+    assert all(c in top for c in ("inflate", "membrane", "render", "validate"))
+    assert all(u in top for u in ("mm", "kPa", "mN", "deg", "nm"))
+    for command in ("inflate", "membrane", "render"):
+        assert _exit_code([command, "--help"]) == 0
+        text = capsys.readouterr().out
+        assert "--config" in text and "kPa" in text
+        if command != "render":
+            assert "mm" in text and "deg/mm" in text
+
+
+def test_unknown_command_suggests(capsys):
+    assert _exit_code(["inflat"]) == 2
+    assert "did you mean 'inflate'" in capsys.readouterr().err
+    assert _exit_code([]) == 2
+
+
+def test_config_round_trip_and_override(tmp_path):
+    p = cli.membrane_parser()
+    args = p.parse_args(["--alignment", "twisted", "--hand", "left", "--twist-density", "9",
+                         "--pmax", "12.5", "--no-tip-load", "--kinematics", "thickwall",
+                         "--output", str(tmp_path / "out")])
+    path = write_config(args, tmp_path, p)
+    assert path.name == "run.toml"
+    again = p.parse_args(["--config", str(path)])
+    a, b = vars(args), vars(again)
+    assert b.pop("config") == str(path) and a.pop("config") is None
+    assert a == b
+    assert p.parse_args(["--config", str(path), "--pmax", "33"]).pmax == 33.0
+    # the parser's own defaults are unchanged after a --config parse
+    assert p.parse_args([]).pmax is None and p.parse_args([]).alignment == "longitudinal"
+    # keys may use underscores too
+    (tmp_path / "u.toml").write_text("twist_density = 18\nno_paths = true\n")
+    assert load_config(tmp_path / "u.toml", p) == {"twist_density": 18.0, "no_paths": True}
+    text = config_text(args, p)
+    assert "# rin = (unset: default)" in text and 'hand = "left"' in text
+
+
+def test_membrane_command_repeats_from_its_run_toml(tmp_path, capsys):
+    out = tmp_path / "m"
+    argv = ["membrane", "--alignment", "circumferential", "--pmax", "10", "--dp", "5",
+            "--no-paths", "--output", str(out)]
+    assert cli.main(argv) == 0
+    assert (out / "run.toml").exists() and (out / "curves.png").exists()
+    first = read_csv(out / "inflation.csv")
+    again = tmp_path / "again"
+    assert cli.main(["membrane", "--config", str(out / "run.toml"), "--output", str(again)]) == 0
+    assert read_csv(again / "inflation.csv") == first
+    assert "files in" in capsys.readouterr().out
+
+
+def test_render_command_errors(tmp_path, capsys):
+    assert _exit_code(["render", str(tmp_path)]) == 2
+    assert "no fields.xdmf" in capsys.readouterr().err
+
+
+def test_validate_help():
+    assert _exit_code(["validate", "--help"]) == 0
+
+
+def test_progress_lines():
+    log = io.StringIO()
+    say = Progress(stream=log, tty=False)
+    say("P =   5.00 kPa [1/2] Newton   4 | ...")
+    say("    step cut to 2.5 (diverged after 25 its)")
+    assert log.getvalue().splitlines() == ["P =   5.00 kPa [1/2] Newton   4 | ...",
+                                           "    step cut to 2.5 (diverged after 25 its)"]
+    quiet = io.StringIO()
+    Progress(quiet=True, stream=quiet)("anything")
+    assert quiet.getvalue() == ""
+    term = io.StringIO()
+    say = Progress(stream=term, tty=True)
+    say("    step cut to 2.5")
+    say("P =  10.00 kPa [2/2] Newton   5")
+    say.close()
+    text = term.getvalue()
+    assert text.startswith("\r\x1b[Kstep cut to 2.5")  # transient: overwritten in place
+    assert text.endswith("\r\x1b[KP =  10.00 kPa [2/2] Newton   5\n")

@@ -1,0 +1,138 @@
+"""Fast versions of the issue-5 validation (``validation/v_*.py``): Rivlin's exact solution
+against the thick-wall model and against itself, the helpers, the thin-wall rate, one coarse 3D
+inflation against the exact solution with the work-energy balance, and the report built from
+cached tables. The long versions are ``@pytest.mark.slow`` or ``python validation/run_all.py``.
+"""
+
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "validation"))
+
+import vlib  # noqa: E402
+
+from clce_fem.params import make_case  # noqa: E402
+from clce_fem.rivlin import Tube  # noqa: E402
+from clce_fem.thickwall import equilibrium  # noqa: E402
+
+TUBE = Tube(0.5, 0.85, 350.0)
+
+
+@pytest.fixture
+def figures(tmp_path, monkeypatch):
+    """Point the validation tables and figures at a temporary directory."""
+    fig = tmp_path / "figures"
+    monkeypatch.setattr(vlib, "FIG", fig)
+    return fig
+
+
+@pytest.mark.parametrize("fraction,tip", [(0.2, 0.0), (0.6, 0.0), (0.9, 0.0), (0.5, 5.886)])
+def test_rivlin_matches_thick_wall_model(fraction, tip):
+    """Two independent derivations (closed-form equilibrium integrals vs numerical energy
+    minimisation) of the neo-Hookean closed tube agree to 1e-8."""
+    _, p_lim = TUBE.limit_point(tip)
+    P = fraction * p_lim
+    ex = TUBE.state(P, tip)
+    case = make_case("longitudinal", r=1.0, alpha=0.0, mu=350.0, ns=2, tip_load=tip or False,
+                     pmax=P, dp=P / 4)
+    tw = equilibrium(case, P)
+    assert tw["lam"] == pytest.approx(ex["lam"], rel=1e-8)
+    assert tw["a"] == pytest.approx(ex["a"], rel=1e-8)
+    assert tw["diameter_strain"] == pytest.approx(ex["diameter_strain"], rel=1e-7)
+
+
+def test_rivlin_closed_forms_and_limit_point():
+    """The closed-form integrals against Gauss quadrature of the equilibrium integrands, the
+    limit point is a pressure maximum, and int P dV equals the stored energy."""
+    a, lam = 0.7, 1.05
+    b = TUBE.outer_radius(a, lam)
+    x, w = np.polynomial.legendre.leggauss(60)
+    r = a + 0.5 * (b - a) * (x + 1)
+    R = np.sqrt(TUBE.A**2 + lam * (r**2 - a**2))
+    lt2, lr2 = (r / R) ** 2, (R / (lam * r)) ** 2
+    P = TUBE.mu * np.sum(w * (lt2 - lr2) / r) * 0.5 * (b - a)
+    N = math.pi * TUBE.mu * np.sum(w * (2 * lam**2 - lt2 - lr2) * r) * 0.5 * (b - a)
+    assert TUBE.pressure(a, lam) == pytest.approx(P, rel=1e-12)
+    assert TUBE.reduced_axial_force(a, lam) == pytest.approx(N, rel=1e-12)
+    a_lim, p_lim = TUBE.limit_point()
+    for da in (-1e-3, 1e-3):
+        assert TUBE.path_pressure(a_lim + da) < p_lim
+    Ps = np.linspace(0.0, 0.9 * p_lim, 200)
+    V = [TUBE.state(p)["volume_per_length"] for p in Ps]
+    trap, cubic = vlib.work_integral(Ps, V)
+    E = TUBE.state(Ps[-1])["energy_per_length"]
+    assert cubic == pytest.approx(E, rel=1e-5)
+    assert trap == pytest.approx(E, rel=1e-3)
+
+
+def test_helpers():
+    h = np.array([0.2, 0.1, 0.05])
+    assert vlib.fit_rate(h, 3 * h**2) == pytest.approx(2.0)
+    assert vlib.long_length("circumferential") == 30.0
+    assert vlib.long_length("longitudinal") == 18.0
+    assert "| a |" in vlib.md_table(["a"], [[1]])
+
+
+def test_membrane_limit_rate(figures):
+    """The membrane model's error against the thick-wall model falls like t/R."""
+    import v_membrane_limit
+
+    rows = v_membrane_limit.reduced_rows()
+    w = [r["w"] for r in rows]
+    assert vlib.fit_rate(w, [r["err_dD_outer"] for r in rows]) == pytest.approx(1.0, abs=0.15)
+    assert rows[-1]["err_dD_outer"] < 5e-3
+
+
+@pytest.mark.dolfinx
+def test_coarse_3d_tube_matches_rivlin_and_conserves_energy(figures):
+    """Coarse mesh, 0.25 and 0.5 of the limit pressure: mid-length outer radius, far-field
+    stretch and thickness within 1% of the exact solution, the work of the pressure equal to
+    the stored energy up to the quadrature error of the same two-interval rule applied to the
+    exact solution, and the report section from the cached table."""
+    pytest.importorskip("dolfinx")
+    import v_rivlin
+
+    tube = v_rivlin.exact_tube()
+    _, p_lim = tube.limit_point()
+    case = v_rivlin.tube_case(0.5 * p_lim, 0.25 * p_lim)
+    run = vlib.run_3d("rivlin_coarse_quick", case, "coarse", progress=None,
+                      extra={"h_mm": case.geometry.wall / 2, "level": "coarse"})
+    assert run.status == "completed"
+    cmp = v_rivlin.compare(run.rows, tube)
+    for row in cmp:
+        assert row["err_b"] < 1e-2 and row["err_lam"] < 1e-2 and row["err_t"] < 1e-2
+    wc = v_rivlin.work_check(run.rows)
+    ex = v_rivlin.exact_work_check([r["pressure_kPa"] for r in run.rows], tube)
+    assert abs(wc["mismatch_pchip"] - ex["mismatch_pchip"]) < 2e-3
+    assert abs(wc["mismatch_trapezoid"] - ex["mismatch_trapezoid"]) < 2e-3
+    text = v_rivlin.report(quick=True)
+    assert "coarse" in text and (figures / "v_rivlin.png").exists()
+
+
+def test_report_builds_without_tables(figures):
+    """Every section renders (saying which command makes it) when nothing is cached."""
+    import report
+
+    text = report.build(quick=True)
+    for k in (1, 2, 3, 5, 6, 7):
+        assert f"## {k}." in text
+
+
+@pytest.mark.slow
+@pytest.mark.dolfinx
+def test_long_circumferential_tube_matches_thick_wall(figures):
+    """Long circumferential tube, coarse mesh, 10 kPa: 3D far field within 2% of the thick-wall
+    model (b, t, lam)."""
+    import v_thickwall
+
+    v_thickwall.run(["circumferential"], None, quick=True, reuse=False)
+    rows = vlib.read_table("thickwall_circumferential_coarse_quick")
+    case = v_thickwall.long_case("circumferential", v_thickwall.quick_pressures("circumferential"))
+    ref = v_thickwall.reference("circumferential", quick=True)
+    for r in v_thickwall.compare(rows, ref, case):
+        assert r["err_b"] < 2e-2 and r["err_t"] < 2e-2 and r["err_lam"] < 2e-2

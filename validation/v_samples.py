@@ -1,0 +1,253 @@
+"""Issue 5, item 7 (and the end-effect figure of item 2): the paper's four samples in 3D beside
+the membrane and thick-wall models and the experimental observations.
+
+Paper geometry (Table 1 lengths, clamp 1 mm, plug 0.5 mm), paper material (model 1), the 0.6 g
+tip clamp, coarse mesh, inflated as far as the 3D pressure control gets today: up to just below
+the thick-wall model's first snap or pressure maximum (polydomain 100 kPa in 20 kPa levels,
+longitudinal 40, circumferential 60, twisted 18 deg/mm right-handed 40 kPa; the twisted fibre's
+snap at ~54 kPa is not passed by the 3D solver yet). The 3D columns are what the experiment
+measures (tip-based length strain and rotation, mid-length outer diameter, outer-surface
+colour). The reduced models are run over the experiment's whole range (10 kPa steps).
+
+End effects: the 3D tip-based length strain and twist over the thick-wall values (an infinite
+tube), and the axial profile of the outer radius and of the local axial stretch at the last
+pressure (``figures/v_samples_<sample>_profile.csv``).
+
+    python validation/v_samples.py [--quick] [--reuse] [--level coarse]
+
+Outputs ``figures/v_samples_<sample>.csv``, ``figures/v_samples.png``,
+``figures/v_end_effects.png``. Runtime ~15 min on the coarse mesh (all four).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+
+import numpy as np
+import vlib
+
+from clce_fem import presets
+from clce_fem.params import make_case
+from clce_fem.plots import observation_points
+
+#: sample -> (make_case arguments, 3D pressure levels kPa)
+SAMPLES: dict[str, tuple[dict, list[float]]] = {
+    "polydomain": ({"alignment": "polydomain"}, [20.0, 40.0, 60.0, 80.0, 100.0]),
+    "longitudinal": ({"alignment": "longitudinal"}, [10.0, 20.0, 30.0, 40.0]),
+    "circumferential": ({"alignment": "circumferential"},
+                        [10.0, 20.0, 30.0, 40.0, 50.0, 60.0]),
+    "twisted18": ({"alignment": "twisted", "twist_density": 18.0}, [10.0, 20.0, 30.0, 40.0]),
+}
+PANELS = (("length_strain", "length strain dL/L0"), ("diameter_strain", "diameter strain dD/D0"),
+          ("twist_deg", "tip rotation (deg)"), ("wavelength_nm", "wavelength (nm)"))
+
+
+def sample_case(name: str, pmax: float | None = None, dp: float | None = None):
+    kw = dict(SAMPLES[name][0])
+    levels = SAMPLES[name][1]
+    return make_case(kw.pop("alignment"), pmax=pmax or levels[-1],
+                     dp=dp or (levels[1] - levels[0]), **kw)
+
+
+def run(names: list[str], level: str, quick: bool, reuse: bool) -> None:
+    for name in names:
+        levels = SAMPLES[name][1]
+        case = sample_case(name, levels[0], levels[0]) if quick else sample_case(name)
+        vlib.run_3d(f"samples_{name}" + ("_quick" if quick else ""), case, level,
+                    reuse=reuse, extra={"level": level}, profile=True)
+
+
+def references(name: str) -> dict[str, list[dict]]:
+    """Membrane and thick-wall sweeps over the experiment's range in 10 kPa steps (cached)."""
+    out = {}
+    alignment = SAMPLES[name][0]["alignment"]
+    pmax = presets.PRESSURE_MAX_KPA[alignment]
+    for kin in ("membrane", "thickwall"):
+        tag = f"samples_{name}_{kin}"
+        rows = vlib.read_table(tag)
+        if rows is None:
+            case = sample_case(name, pmax, presets.PRESSURE_STEP_KPA)
+            rows = vlib.reduced_sweep(case, kin, case.loading.pressures())
+            vlib.write_table(tag, rows)
+        out[kin] = rows
+    return out
+
+
+def _split_at_jumps(rows: list[dict]):
+    """Runs of rows between jumps (so lines are not drawn across a snap)."""
+    seg: list[dict] = []
+    for r in rows:
+        if r.get("jumped_before") and seg:
+            yield seg
+            seg = []
+        seg.append(r)
+    if seg:
+        yield seg
+
+
+def figures(tables: dict[str, list[dict]], quick: bool) -> None:
+    plt = vlib.pyplot()
+    names = list(tables)
+    fig, axes = plt.subplots(len(names), 4, figsize=(15, 3.1 * len(names)), squeeze=False)
+    for i, name in enumerate(names):
+        ref = references(name)
+        pr = sample_case(name).programme
+        obs = observation_points(pr.alignment, pr.hand, pr.twist_density)
+        for j, (key, lab) in enumerate(PANELS):
+            ax = axes[i, j]
+            for kin, style in (("membrane", "--"), ("thickwall", "-")):
+                for n, seg in enumerate(_split_at_jumps(ref[kin])):
+                    ax.plot([r["pressure_kPa"] for r in seg], [r[key] for r in seg], style,
+                            color="k" if kin == "thickwall" else "0.5", lw=1.1,
+                            label=kin.replace("thickwall", "thick wall") if n == 0 else None)
+            rows = tables[name]
+            ax.plot([r["pressure_kPa"] for r in rows], [r[key] for r in rows], "o", color="C3",
+                    ms=5, mfc="none", label="3D (coarse)")
+            for col, p, v, _ in obs:
+                if col == key:
+                    ax.plot(p, v, "*", color="k", mfc="gold", ms=11,
+                            label="experiment" if col == key else None)
+            ax.set_title(f"{name}: {lab}", fontsize=8)
+            ax.grid(alpha=0.3)
+        axes[i, 0].legend(fontsize=7)
+    for ax in axes[-1]:
+        ax.set_xlabel("pressure (kPa)")
+    fig.suptitle("paper's samples: 3D (as far as it gets) vs membrane, thick wall, experiment",
+                 fontsize=10)
+    fig.tight_layout()
+    vlib.savefig(fig, "samples")
+
+    # end effects
+    fig, axes = plt.subplots(2, 2, figsize=(12, 8))
+    for k, name in enumerate(names):
+        rows = [r for r in tables[name] if r["pressure_kPa"] > 0]
+        tw = {round(r["pressure_kPa"], 6): r for r in references(name)["thickwall"]}
+        P, rl, rt = [], [], []
+        for r in rows:
+            e = tw.get(round(r["pressure_kPa"], 6))
+            if e is None:
+                continue
+            P.append(r["pressure_kPa"])
+            rl.append(r["length_strain"] / e["length_strain"] if e["length_strain"] else math.nan)
+            rt.append(r["twist_deg"] / e["twist_deg"] if abs(e["twist_deg"]) > 1 else math.nan)
+        axes[0, 0].plot(P, rl, "o-", color=f"C{k}", label=name)
+        axes[0, 1].plot(P, rt, "o-", color=f"C{k}", label=name)
+        prof = vlib.read_table(f"samples_{name}" + ("_quick" if quick else "") + "_profile")
+        if prof:
+            p_last = max(r["pressure_kPa"] for r in prof)
+            pr = sorted((r for r in prof if r["pressure_kPa"] == p_last), key=lambda r: r["Z_mm"])
+            Z = np.array([r["Z_mm"] for r in pr])
+            L0 = sample_case(name).geometry.length
+            e = tw.get(round(p_last, 6))
+            g = sample_case(name).geometry
+            b_tw = g.rout * (1 + e["diameter_strain"]) if e else math.nan
+            axes[1, 0].plot(Z / L0, [r["r_out_mm"] / b_tw for r in pr], "-", color=f"C{k}",
+                            label=f"{name} at {p_last:g} kPa")
+            uz = np.array([r["uz_mm"] for r in pr])
+            lam_loc = 1 + np.gradient(uz, Z)
+            lam_tw = 1 + e["length_strain"] if e else math.nan
+            axes[1, 1].plot(Z / L0, lam_loc - lam_tw, "-", color=f"C{k}",
+                            label=f"{name} at {p_last:g} kPa")
+    axes[0, 0].set_ylabel("3D tip length strain / thick wall")
+    axes[0, 1].set_ylabel("3D tip rotation / thick wall")
+    axes[1, 0].set_ylabel("outer radius r(Z) / thick-wall r")
+    axes[1, 1].set_ylabel("local axial stretch - thick-wall lam")
+    for ax in axes[0]:
+        ax.set_xlabel("pressure (kPa)")
+        ax.axhline(1.0, color="k", lw=0.8, ls=":")
+    for ax in axes[1]:
+        ax.set_xlabel("Z / L0 (clamp at 0, cap at 1)")
+    for ax in axes.flat:
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7)
+    axes[1, 1].axhline(0.0, color="k", lw=0.8, ls=":")
+    fig.suptitle("end effects at the paper's lengths (clamp 1 mm, plug 0.5 mm, 0.6 g tip load; "
+                 "3D coarse)", fontsize=10)
+    fig.tight_layout()
+    vlib.savefig(fig, "end_effects")
+
+
+def load(quick: bool = False) -> dict[str, list[dict]]:
+    out = {}
+    for name in SAMPLES:
+        rows = vlib.read_table(f"samples_{name}" + ("_quick" if quick else ""))
+        if rows:
+            out[name] = rows
+    return out
+
+
+def targets(quick: bool = False) -> list[dict]:
+    """Item 7 has no numeric target: how far the 3D solver got per sample."""
+    log = vlib.run_log()
+    out = []
+    for name, rows in load(quick).items():
+        info = log.get(f"samples_{name}" + ("_quick" if quick else ""), {})
+        out.append({"item": "7", "check": f"{name} (paper length, tip load, coarse): 3D reached",
+                    "target": f"{SAMPLES[name][1][-1]:g} kPa",
+                    "measured": f"{rows[-1]['pressure_kPa']:g} kPa ({info.get('status', '-')})",
+                    "ok": None})
+    return out
+
+
+def report(quick: bool = False) -> str:
+    tables = load(quick)
+    head = "## 7. The paper's four samples (3D as far as it gets) and end effects"
+    if not tables:
+        return head + "\n\nNo cached results: run `validation/v_samples.py`.\n"
+    figures(tables, quick)
+    log = vlib.run_log()
+    lines = [head, "", "Command: `python validation/v_samples.py` (cached: `--reuse`). Paper "
+             "geometry, material and tip load, coarse mesh. 3D tip-based observables (as "
+             "measured), reduced models over the experiment's range.", ""]
+    body = []
+    for name, rows in tables.items():
+        ref = references(name)
+        last = rows[-1]
+        P = last["pressure_kPa"]
+        by = {k: {round(r["pressure_kPa"], 6): r for r in v} for k, v in ref.items()}
+        m, t = by["membrane"].get(round(P, 6), {}), by["thickwall"].get(round(P, 6), {})
+        info = log.get(f"samples_{name}" + ("_quick" if quick else ""), {})
+        body.append([name, f"{P:g}", info.get("status", "-")[:60],
+                     *[f"{vlib.fmt(last[k], '.3f')} / {vlib.fmt(t.get(k), '.3f')} / "
+                       f"{vlib.fmt(m.get(k), '.3f')}" for k in ("length_strain",
+                                                               "diameter_strain")],
+                     f"{vlib.fmt(last['twist_deg'], '.1f')} / {vlib.fmt(t.get('twist_deg'), '.1f')}"
+                     f" / {vlib.fmt(m.get('twist_deg'), '.1f')}",
+                     f"{vlib.fmt(last['wavelength_nm'], '.0f')} / "
+                     f"{vlib.fmt(t.get('wavelength_nm'), '.0f')} / "
+                     f"{vlib.fmt(m.get('wavelength_nm'), '.0f')}",
+                     vlib.fmt(last["max_J_error"], ".2e"), info.get("run_s", "-")])
+    lines += [vlib.md_table(["sample", "last P (kPa)", "3D status", "dL/L0 3D / thick / memb.",
+                             "dD/D0 3D / thick / memb.", "twist deg 3D / thick / memb.",
+                             "wavelength nm 3D / thick / memb.", "max abs(J-1)", "time (s)"],
+                            body), "",
+              "The experiments' features (longitudinal snap at ~80 kPa, twisted snap-back, "
+              "polydomain contraction maximum at 80 kPa, circumferential 200 kPa state) all lie "
+              "beyond the pressures the 3D solver reaches today, so the 3D comparison with the "
+              "observations is limited to the low-pressure branch; see the thick-wall and "
+              "membrane curves for the full range (and `validation/reduced_models.md`).", "",
+              vlib.figure_link("samples", "3D (circles) beside membrane (dashed), thick wall "
+                               "(solid) and the paper's observations (stars)"), "",
+              vlib.figure_link("end_effects", "end effects: tip-based 3D observables over the "
+                               "infinite-tube (thick-wall) values, and axial profiles"), ""]
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--reuse", action="store_true")
+    ap.add_argument("--level", default="coarse")
+    ap.add_argument("--samples", default=",".join(SAMPLES))
+    args = ap.parse_args(argv)
+    names = ["circumferential"] if args.quick else args.samples.split(",")
+    run(names, args.level, args.quick, args.reuse)
+    if vlib.is_root():
+        print(report(args.quick))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

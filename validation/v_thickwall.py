@@ -1,0 +1,238 @@
+"""Issue 5, item 2: the 3D solver against the thick-wall semi-inverse model for the LCE.
+
+Each alignment (and both hands of the twisted fibre) as a **long tube** (``L0/Rout >= 20``: the
+paper's length or ``20 Rout`` rounded up, :func:`vlib.long_length`), paper material (model 1,
+``Ns = 8``), no tip load, inflated in 3D along the thick-wall model's pressure range up to its
+first snap (polydomain: to 100 kPa, below its pressure maximum at 120 kPa; longitudinal: to 40,
+snap at 49.5 without the tip load, the 3D branch ends near 40; circumferential: to 60, pressure
+maximum at 70; twisted: to 40 kPa, snap at 54, which the 3D pressure control cannot pass yet).
+At every level the mid- length outer radius ``b``, wall thickness ``t``, the far-field axial
+stretch ``lam`` and twist density ``tau`` (two cross-sections, :class:`vlib.FarField`) are
+compared with :func:`vlib.reduced_sweep` of :class:`clce_fem.thickwall.ThickWallModel` at the
+same pressures. Target: relative error < 1% on the default mesh (for ``tau``: of the twist
+density itself).
+
+    python validation/v_thickwall.py [--quick] [--reuse] [--levels coarse,default]
+                                     [--cases polydomain,longitudinal,...]
+
+Outputs ``figures/v_thickwall_<case>_<level>.csv`` and ``figures/v_thickwall.png``. Runtime on
+the coarse mesh 1-5 min per case (twisted slowest); default ~5x.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+
+import vlib
+
+from clce_fem.params import make_case
+
+#: case name -> (make_case arguments, pressure levels kPa)
+CASES: dict[str, tuple[dict, list[float]]] = {
+    "polydomain": ({"alignment": "polydomain"}, [20.0, 40.0, 60.0, 80.0, 100.0]),
+    "longitudinal": ({"alignment": "longitudinal"}, [10.0, 20.0, 30.0, 40.0]),
+    "circumferential": ({"alignment": "circumferential"},
+                        [10.0, 20.0, 30.0, 40.0, 50.0, 60.0]),
+    "twisted_right": ({"alignment": "twisted", "hand": "right"}, [10.0, 20.0, 30.0, 40.0]),
+    "twisted_left": ({"alignment": "twisted", "hand": "left"}, [10.0, 20.0, 30.0, 40.0]),
+}
+#: Mesh levels run by default per case (default mesh where affordable).
+DEFAULT_LEVELS: dict[str, tuple[str, ...]] = {
+    "polydomain": ("coarse", "default"), "longitudinal": ("coarse", "default"),
+    "circumferential": ("coarse", "default"), "twisted_right": ("coarse",),
+    "twisted_left": ("coarse",)}
+TARGET_REL_ERR = 1e-2
+#: Twist densities below this (rad/mm) are compared in absolute terms only.
+TAU_FLOOR = 1e-3
+
+
+def long_case(name: str, pressures: list[float] | None = None):
+    """The long-tube case ``name`` with its pressure programme (levels ``dp`` apart)."""
+    kw, levels = CASES[name]
+    kw = dict(kw)
+    levels = pressures or levels
+    return make_case(kw.pop("alignment"), length=vlib.long_length(CASES[name][0]["alignment"]),
+                     tip_load=False, pmax=levels[-1], dp=levels[1] - levels[0] if len(levels) > 1
+                     else levels[0], **kw)
+
+
+def quick_pressures(name: str) -> list[float]:
+    return [CASES[name][1][0]]
+
+
+def compare(rows: list[dict], ref: list[dict], case) -> list[dict]:
+    """Relative errors of ``b, t, lam`` and of ``tau`` per common pressure."""
+    g = case.geometry
+    by_p = {round(r["pressure_kPa"], 6): r for r in ref}
+    out = []
+    for r in rows:
+        P = r["pressure_kPa"]
+        e = by_p.get(round(P, 6))
+        if P <= 0 or e is None:
+            continue
+        tau_ref = -math.radians(e["twist_deg"]) / g.length
+        row = {"pressure_kPa": P,
+               "err_b": (abs(r["diameter_strain"] - e["diameter_strain"])
+                         / (1 + e["diameter_strain"])),
+               "err_t": vlib.rel_err(r["thickness_ratio"], e["thickness_ratio"]),
+               "err_lam": abs(r["lam_ff"] - 1 - e["length_strain"]) / (1 + e["length_strain"]),
+               "err_tau": (vlib.rel_err(r["tau_ff"], tau_ref) if abs(tau_ref) > TAU_FLOOR
+                           else math.nan),
+               "tau_3d": r["tau_ff"], "tau_tw": tau_ref,
+               "dD_3d": r["diameter_strain"], "dD_tw": e["diameter_strain"],
+               "dL_3d": r["lam_ff"] - 1, "dL_tw": e["length_strain"],
+               "J_err_max": r["max_J_error"], "J_err_mid_max": r["J_err_mid_max"]}
+        out.append(row)
+    return out
+
+
+def run(cases: list[str], levels: list[str] | None, quick: bool, reuse: bool) -> None:
+    for name in cases:
+        pressures = quick_pressures(name) if quick else CASES[name][1]
+        case = long_case(name, pressures)
+        for level in (["coarse"] if quick else levels or DEFAULT_LEVELS[name]):
+            vlib.run_3d(f"thickwall_{name}_{level}" + ("_quick" if quick else ""), case, level,
+                        reuse=reuse, extra={"level": level})
+
+
+def reference(name: str, quick: bool = False) -> list[dict]:
+    """The thick-wall sweep of case ``name`` (cached in ``v_thickwall_<name>_ref.csv``)."""
+    tag = f"thickwall_{name}_ref" + ("_quick" if quick else "")
+    rows = vlib.read_table(tag)
+    if rows is None:
+        pressures = quick_pressures(name) if quick else CASES[name][1]
+        rows = vlib.reduced_sweep(long_case(name, pressures), "thickwall", pressures)
+        vlib.write_table(tag, rows)
+    return rows
+
+
+def load(quick: bool = False) -> dict[tuple[str, str], list[dict]]:
+    out = {}
+    for name in CASES:
+        for level in ("coarse", "default", "fine"):
+            rows = vlib.read_table(f"thickwall_{name}_{level}" + ("_quick" if quick else ""))
+            if rows:
+                out[(name, level)] = rows
+    return out
+
+
+PANELS = (("diameter_strain", "diameter_strain", "outer diameter strain (mid-length)"),
+          ("lam_ff", "length_strain", "far-field axial strain lam - 1"),
+          ("twist_ff_deg", "twist_deg", "far-field twist x L0 (deg)"),
+          ("thickness_ratio", "thickness_ratio", "thickness ratio (mid-length)"))
+
+
+def figure(tables, quick: bool) -> None:
+    plt = vlib.pyplot()
+    names = sorted({n for n, _ in tables}, key=list(CASES).index)
+    if not names:
+        return
+    fig, axes = plt.subplots(len(names), 4, figsize=(15, 3.0 * len(names)), squeeze=False)
+    for i, name in enumerate(names):
+        ref = reference(name, quick)
+        P = [r["pressure_kPa"] for r in ref]
+        for j, (k3, kt, lab) in enumerate(PANELS):
+            ax = axes[i, j]
+            ax.plot(P, [r[kt] for r in ref], "k-", lw=1.2, label="thick wall")
+            for m, level in enumerate(("coarse", "default", "fine")):
+                rows = tables.get((name, level))
+                if not rows:
+                    continue
+                v = [r[k3] - (1 if k3 == "lam_ff" else 0) for r in rows]
+                ax.plot([r["pressure_kPa"] for r in rows], v, "osd"[m], ms=5, mfc="none",
+                        color=f"C{m}", label=f"3D {level}")
+            ax.set_title(f"{name}: {lab}", fontsize=8)
+            ax.grid(alpha=0.3)
+            if i == len(names) - 1:
+                ax.set_xlabel("pressure (kPa)")
+        axes[i, 0].legend(fontsize=7)
+    fig.suptitle("long tubes (L0/Rout >= 20): 3D far field vs thick-wall model", fontsize=10)
+    fig.tight_layout()
+    vlib.savefig(fig, "thickwall")
+
+
+def worst_errors(name: str, level: str, rows: list[dict], quick: bool) -> dict[str, float]:
+    """Largest relative error of ``b, t, lam, tau`` over the levels of one run."""
+    case = long_case(name, quick_pressures(name) if quick else None)
+    c = compare(rows, reference(name, quick), case)
+    return {k: max((r[f"err_{k}"] for r in c if not math.isnan(r[f"err_{k}"])),
+                   default=math.nan) for k in ("b", "t", "lam", "tau")}
+
+
+def targets(quick: bool = False) -> list[dict]:
+    """Item 2: < 1% on the default mesh (coarse rows for information)."""
+    out = []
+    for (name, level), rows in load(quick).items():
+        mx = worst_errors(name, level, rows, quick)
+        worst = max(v for v in mx.values() if not math.isnan(v))
+        pmax = max(r["pressure_kPa"] for r in rows)
+        out.append({"item": "2", "check": f"thick wall vs 3D far field, {name}, {level} mesh, "
+                    f"up to {pmax:g} kPa (worst of b, t, lam, tau)",
+                    "target": "< 1% (default mesh)", "measured": f"{worst:.2e}",
+                    "ok": worst < TARGET_REL_ERR if level != "coarse" else None})
+    return out
+
+
+def report(quick: bool = False) -> str:
+    tables = load(quick)
+    head = "## 2. Thick-wall LCE model against 3D (long tubes)\n\n"
+    if not tables:
+        return head + "No cached results: run `validation/v_thickwall.py`.\n"
+    figure(tables, quick)
+    log = vlib.run_log()
+    lines = [head.strip(), "",
+             "Command: `python validation/v_thickwall.py` (cached: `--reuse`). Paper "
+             "material (model 1, r = 5.5, alpha = 0.05, Ns = 8), long tubes (L0: polydomain "
+             "22, longitudinal 18, circumferential 30, twisted 17 mm; L0/Rout >= 20), no tip "
+             "load, 3D imperfection 1e-3 rad (thick wall 1e-4). Errors relative to the "
+             "thick-wall values of b (outer radius), t (wall thickness), lam (far-field axial "
+             "stretch) and tau (far-field twist density; only where |tau| > 1e-3 rad/mm).", ""]
+    body = []
+    worst_default = 0.0
+    for (name, level), rows in tables.items():
+        case = long_case(name, quick_pressures(name) if quick else None)
+        c = compare(rows, reference(name, quick), case)
+        info = log.get(f"thickwall_{name}_{level}" + ("_quick" if quick else ""), {})
+        mx = worst_errors(name, level, rows, quick)
+        if level == "default":
+            worst_default = max([worst_default, *[v for v in mx.values() if not math.isnan(v)]])
+        pmax = max((r["pressure_kPa"] for r in rows), default=0)
+        body.append([name, level, f"{pmax:g}", info.get("status", "-")[:40],
+                     *[vlib.fmt(mx[k], ".2e") for k in ("b", "t", "lam", "tau")],
+                     vlib.fmt(max((r["J_err_max"] for r in c), default=math.nan), ".2e"),
+                     vlib.fmt(max((r["J_err_mid_max"] for r in c), default=math.nan), ".2e"),
+                     info.get("newton_its", "-"), info.get("run_s", "-")])
+    lines += [vlib.md_table(["case", "mesh", "P reached (kPa)", "status", "max err b",
+                             "max err t", "max err lam", "max err tau", "max abs(J-1)",
+                             "mid-third abs(J-1)", "Newton its", "time (s)"], body), ""]
+    has_default = any(level == "default" for _, level in tables)
+    if has_default:
+        lines.append(f"**Target** < 1% on the default mesh (cases run there): worst "
+                     f"{worst_default:.2e}: {vlib.verdict(worst_default < TARGET_REL_ERR)}.")
+    lines += ["", vlib.figure_link("thickwall", "3D far field (markers) against the thick-wall "
+                                   "model (lines), long tubes"), "",
+              "End effects at the paper's real lengths (clamp, plug, tip load): section 7, "
+              "figure `v_end_effects.png`.", ""]
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--reuse", action="store_true")
+    ap.add_argument("--levels", default=None, help="comma list (default: per case)")
+    ap.add_argument("--cases", default=",".join(CASES))
+    args = ap.parse_args(argv)
+    cases = ["circumferential"] if args.quick else args.cases.split(",")
+    run(cases, args.levels.split(",") if args.levels else None, args.quick, args.reuse)
+    if vlib.is_root():
+        for name in cases:
+            reference(name, args.quick)
+        print(report(args.quick))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
