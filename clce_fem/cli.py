@@ -1,4 +1,4 @@
-"""The ``clce-fem`` command: ``clce-fem inflate | membrane | render | validate [options]``.
+"""The ``clce-fem`` command: ``clce-fem inflate | membrane | render | validate | sweep [options]``.
 
 Units everywhere: lengths mm, moduli and pressures kPa, forces mN, twist deg (positive
 clockwise seen from the cap end), wavelengths nm. Every subcommand takes ``--config FILE``
@@ -23,6 +23,7 @@ COMMANDS: dict[str, str] = {
     "membrane": "membrane or thick-wall reduced model of the same case (seconds)",
     "render": "pictures and curves of a finished 3D run folder (pyvista)",
     "validate": "regenerate the validation page and run the slow checks",
+    "sweep": "several cases over one option (3d or reduced), one table (sweep.csv)",
 }
 UNITS = ("units: lengths mm, moduli and pressures kPa, forces mN, twist deg, wavelengths nm; "
          "twist density deg/mm")
@@ -146,8 +147,16 @@ def validate(argv: list[str]) -> int:
     return subprocess.call([sys.executable, str(script), *argv], cwd=script.parents[1])
 
 
+def sweep(argv: list[str]) -> int:
+    """``clce-fem sweep``: cases one after another over one option (:mod:`clce_fem.sweep`)."""
+    from .sweep import main as sweep_main
+
+    return sweep_main(argv)
+
+
 HANDLERS: dict[str, Callable[[list[str]], int]] = {
-    "inflate": inflate, "membrane": membrane, "render": render, "validate": validate}
+    "inflate": inflate, "membrane": membrane, "render": render, "validate": validate,
+    "sweep": sweep}
 
 
 def usage() -> str:

@@ -31,6 +31,7 @@ groups are the module constants below (names in :data:`PHYSICAL_NAMES`).
 from __future__ import annotations
 
 import math
+import os
 from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
@@ -63,8 +64,12 @@ TIP: int = 16
 PHYSICAL_NAMES: dict[str, int] = {"fibre": FIBRE, "cap": CAP, "inner": INNER,
                                   "cap_inner": CAP_INNER, "outer": OUTER, "clamp": CLAMP,
                                   "clamp_end": CLAMP_END, "tip": TIP}
-#: Refuse meshes estimated above this many tetrahedra (memory of one workstation for P2-P1).
+#: Refuse meshes estimated above this many tetrahedra on any machine (see :func:`max_cells`).
 MAX_CELLS: int = 5_000_000
+#: Memory (bytes) per tetrahedron of the 3D solve: a coarse twisted run (5376 cells, 28811
+#: unknowns, MUMPS LU) peaks at 560 MB, ~85 kB per cell above the libraries' ~100 MB; rounded
+#: up, since the LU factors per cell grow with the cross-section (~75 kB alone at ``fine``).
+BYTES_PER_CELL: int = 100_000
 
 
 @dataclass(frozen=True)
@@ -146,15 +151,22 @@ class FibreMesh:
 # --- axial layering --------------------------------------------------------------------------
 
 
+def _n_layers(span: float, h0: float, h1: float) -> int:
+    """Number of axial layers over ``span`` grading from length ``h0`` to ``h1`` (mm)."""
+    if math.isclose(h0, h1):
+        return max(1, math.ceil(span / h0 - 1e-9))
+    a = math.log(h1 / h0)  # n = integral of dz / h(z), h linear
+    return max(1, math.ceil(span * a / (h1 - h0) - 1e-9))
+
+
 def _graded(span: float, h0: float, h1: float) -> list[float]:
     """Cumulative layer heights (fractions of ``span``, last 1.0) grading geometrically from
     layer length ``h0`` at the start to ``h1`` at the end (mm); uniform when ``h0 == h1``.
     """
+    n = _n_layers(span, h0, h1)
     if math.isclose(h0, h1):
-        n = max(1, math.ceil(span / h0 - 1e-9))
         return [(k + 1) / n for k in range(n)]
     a = math.log(h1 / h0)
-    n = max(1, math.ceil(span * a / (h1 - h0) - 1e-9))  # = integral of dz / h(z), h linear
     return [math.expm1(a * (k + 1) / n) / math.expm1(a) for k in range(n)]
 
 
@@ -178,19 +190,50 @@ def _sector_counts(n_circ: int) -> list[int]:
 
 
 def estimate_cells(geometry: Geometry, sizes: MeshSizes | str) -> int:
-    """Number of tetrahedra the mesh will have (exact for the wall, ~5 % for the plug)."""
+    """Number of tetrahedra the mesh will have (exact for the wall, ~5 % for the plug),
+    counted from the sizes alone (no list of layers: cheap for any size)."""
     s = resolve_sizes(sizes)
-    segs = axial_segments(geometry, s)
-    layers = sum(len(hs) for _, _, hs in segs)
+    g, h, he = geometry, s.axial_size, s.end_size
+    zc, zm, zp = g.clamp_length, 0.5 * g.length, g.length - g.cap_length
+    cap_layers = _n_layers(g.cap_length, he, he)
+    layers = (_n_layers(zm - zc, he, h) + _n_layers(zp - zm, h, he) + cap_layers
+              + (_n_layers(zc, he, he) if zc > 0 else 0))
     disk_triangles = s.n_circ**2 / (math.sqrt(3) * math.pi)  # disk of edge 2 pi rin / n_circ
-    return int(3 * 2 * s.n_wall * s.n_circ * layers + 3 * disk_triangles * len(segs[-1][2]))
+    return int(3 * 2 * s.n_wall * s.n_circ * layers + 3 * disk_triangles * cap_layers)
 
 
-def _check_size(geometry: Geometry, sizes: MeshSizes) -> None:
-    n = estimate_cells(geometry, sizes)
-    if n > MAX_CELLS:
-        raise ParameterError(f"mesh size = ~{n} cells is out of range: allowed <= {MAX_CELLS} "
-                             "cells (reduce n_wall, n_circ or raise axial_size/end_axial_size)")
+def machine_memory() -> int:
+    """Physical memory of this machine (bytes), or its cgroup limit when lower; 0 if unknown."""
+    try:
+        total = os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    except (AttributeError, OSError, ValueError):
+        return 0
+    cgroup = Path("/sys/fs/cgroup/memory.max")
+    limit = cgroup.read_text().strip() if cgroup.is_file() else "max"
+    return min(total, int(limit)) if limit.isdigit() else total
+
+
+def max_cells() -> int:
+    """Largest mesh (tetrahedra) accepted: what fits in :func:`machine_memory` at
+    :data:`BYTES_PER_CELL` (the whole machine, whatever the number of MPI ranks on it), never
+    above :data:`MAX_CELLS`."""
+    memory = machine_memory()
+    return MAX_CELLS if memory <= 0 else min(MAX_CELLS, memory // BYTES_PER_CELL)
+
+
+def check_mesh_size(geometry: Geometry, sizes: MeshSizes | str) -> int:
+    """The estimated cell count of ``geometry`` (mm) at ``sizes``; raises
+    :class:`ParameterError` (one line) when that mesh would not fit in memory. Runs before gmsh."""
+    n, limit = estimate_cells(geometry, sizes), max_cells()
+    if n > limit:
+        memory = machine_memory()
+        where = (f"{memory / 2**30:.1f} GiB of memory at ~{BYTES_PER_CELL // 1000} kB per cell"
+                 if memory > 0 and limit < MAX_CELLS else "the hard ceiling")
+        raise ParameterError(
+            f"mesh size = ~{n} cells is out of range: allowed <= {limit} cells on this machine "
+            f"({where}; a coarser --mesh level, a shorter fibre, or fewer n_wall/n_circ and "
+            "longer axial_size/end_axial_size)")
+    return n
 
 
 # --- gmsh model ------------------------------------------------------------------------------
@@ -298,7 +341,7 @@ def build_mesh(geometry: Geometry, sizes: MeshSizes | str = "default",
     from dolfinx.io import gmsh as dgmsh
 
     s = resolve_sizes(sizes)
-    _check_size(geometry, s)
+    check_mesh_size(geometry, s)
     if comm.rank == 0:
         with _gmsh_session("clce-fibre") as gmsh:
             _build_model(gmsh, geometry, s)
@@ -316,7 +359,7 @@ def write_msh(geometry: Geometry, sizes: MeshSizes | str, path: str | Path) -> P
     returns the path.
     """
     s = resolve_sizes(sizes)
-    _check_size(geometry, s)
+    check_mesh_size(geometry, s)
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     with _gmsh_session("clce-fibre") as gmsh:

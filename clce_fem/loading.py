@@ -2,8 +2,9 @@
 
 The pressure is raised towards each level of the programme (``dp`` apart) with **adaptive
 steps**: a step that converges in few Newton iterations lets the next one grow (x1.5, never past
-the next level), a step that fails is halved; below ``min_step`` the pressure-controlled branch
-has ended (a limit point: the fibre would snap). From there the path is followed by **arc-length
+the next level), a step that fails is halved; below ``min_step`` (a fraction of ``dp``) the
+pressure-controlled branch is taken to have ended (a limit point: the fibre would snap, or a
+turn so sharp that pressure steps stall). From there the path is followed by **arc-length
 continuation** (PETSc's SNESNEWTONAL, the pressure a free load parameter), through the unstable
 part and onto the branch the fibre snaps to, until the pressure is back up at the level; the snap
 is recorded as a jump at the limit pressure. A path that never comes back up (ballooning: no
@@ -37,12 +38,15 @@ class RunStopped(RuntimeError):
 
 @dataclass
 class StepControl:
-    """Adaptive stepping (kPa): ``min_step``, the iteration count below which a step may grow
-    (``easy_its``), the growth factor; the arc-length continuation's maximum number of steps and
-    minimum step (Euclidean norm of the unknowns), and the diameter strain past which a path
-    that keeps losing pressure is declared ballooning."""
+    """Adaptive stepping: ``min_step``, a fraction of the level spacing ``dp`` (below it the
+    arc length takes over: on the coarse longitudinal fibre near its twist instability each
+    failed pressure step cost the full 15 iterations, an arc-length step 6-9), the iteration
+    count below which a step may grow (``easy_its``) and the growth factor; for the arc length
+    the maximum number of steps, the iteration count below which the arc grows
+    (``arc_easy_its``), the minimum arc length (Euclidean norm of the unknowns), and the
+    diameter strain past which a path that keeps losing pressure is declared ballooning."""
 
-    min_step: float = 0.3
+    min_step: float = 1 / 8
     easy_its: int = 6
     growth: float = 1.5
     stability: bool = True
@@ -138,7 +142,7 @@ class Inflation:
             self.progress(f"    step cut to {step:.3g} ({reason} after {its} its)"
                           + (f": {self.problem.failure.strip().splitlines()[-1]}"
                              if self.problem.failure else ""))
-            if step < self.control.min_step:
+            if step < self.control.min_step * self.problem.case.loading.dp:
                 apply(value)
                 return value, its_total
         return value, its_total

@@ -11,6 +11,9 @@ from dataclasses import asdict, dataclass, field
 
 from . import presets
 
+#: Most pressure levels ``pmax/dp`` of one programme (a 3D level takes seconds to minutes).
+MAX_PRESSURE_LEVELS: int = 10_000
+
 
 class ParameterError(ValueError):
     """A parameter outside its allowed range (message: name, value, allowed range)."""
@@ -53,8 +56,9 @@ class Geometry:
         cl, cp = _finite("clamp_length", self.clamp_length), _finite("cap_length", self.cap_length)
         _check(cl >= 0, "clamp_length", cl, "clamp_length >= 0 (mm)")
         _check(cp > 0, "cap_length", cp, "cap_length > 0 (mm)")
-        _check(cl + cp < 0.5 * length, "clamp_length + cap_length", cl + cp,
-               f"< length/2 = {0.5 * length} mm")
+        _check(cl + cp < 0.5 * length, "length", length,
+               f"length > 2 (clamp_length + cap_length) = {2 * (cl + cp):g} mm (clamp "
+               f"{cl:g} mm and cap {cp:g} mm leave the middle half of the fibre free)")
 
     @property
     def wall(self) -> float:
@@ -151,6 +155,9 @@ class Loading:
         _check(pmax > 0, "pmax", pmax, "pmax > 0 (kPa)")
         _check(dp > 0, "dp", dp, "dp > 0 (kPa)")
         _check(dp <= pmax, "dp", dp, f"0 < dp <= pmax = {pmax} kPa")
+        _check(math.ceil(pmax / dp - 1e-9) <= MAX_PRESSURE_LEVELS, "dp", dp,
+               f"pmax/{MAX_PRESSURE_LEVELS} = {pmax / MAX_PRESSURE_LEVELS:g} <= dp <= pmax = "
+               f"{pmax:g} kPa (at most {MAX_PRESSURE_LEVELS} pressure levels)")
         _check(_finite("tip_load", self.tip_load) >= 0, "tip_load", self.tip_load,
                "tip_load >= 0 (mN)")
 

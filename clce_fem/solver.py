@@ -27,6 +27,7 @@ Units: mm, kPa, mN.
 from __future__ import annotations
 
 import traceback
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import basix.ufl
@@ -37,9 +38,10 @@ from dolfinx.fem import petsc as fem_petsc
 from petsc4py import PETSc
 
 from . import geometry as geo
+from .arclength import RESIDUAL_CONVERGED, ArcLength, land, reason_text
 from .director import cylindrical_basis, helix_angles, programmed_directors
 from .material import isochoric_response
-from .params import Case, Material
+from .params import Case, Material, ParameterError
 from .quadrature import QuadratureRule, assign, read
 
 #: Shear modulus of the UV-adhesive plug over the fibre's ``mu``: a stiff isotropic solid. The
@@ -77,11 +79,17 @@ class SolverOptions:
     linear_solver: str = "mumps"
 
 
-class FibreProblem:
+class FibreProblem(ArcLength):
     """Nonlinear problem for one fibre; :meth:`solve` finds equilibrium at a pressure (kPa)."""
 
-    def __init__(self, case: Case, fibre: geo.FibreMesh, options: SolverOptions | None = None):
+    def __init__(self, case: Case, fibre: geo.FibreMesh, options: SolverOptions | None = None,
+                 director_field: Callable[[np.ndarray], np.ndarray] | None = None):
+        """``director_field``: optional user-supplied programmed directors, a function of the
+        reference points ``X (N, 3)`` (mm) returning ``n0 (N, Ns, 3)`` (one per helix sample;
+        ``(N, 3)`` for a nematic field, repeated over the samples); normalised here. Default:
+        the case's programme, ``cos(theta(s)) e_z + sin(theta(s)) e_theta``."""
         self.case, self.fibre = case, fibre
+        self._director_field = director_field
         self.opts = options or SolverOptions()
         msh = fibre.mesh
         self.comm = msh.comm
@@ -104,8 +112,11 @@ class FibreProblem:
         ns = case.programme.ns
         X = rule.evaluate(ufl.SpatialCoordinate(self.fibre.mesh))
         e_z, e_theta, _ = cylindrical_basis(X)
-        theta = helix_angles(case.programme, case.geometry.rout) + self.opts.imperfection
-        self.n0 = programmed_directors(theta, e_z, e_theta)
+        if self._director_field is None:
+            theta = helix_angles(case.programme, case.geometry.rout) + self.opts.imperfection
+            self.n0 = programmed_directors(theta, e_z, e_theta)
+        else:
+            self.n0 = _user_directors(self._director_field, X, ns)
         cells = rule.cell_of_point()
         cap_cells = self.fibre.cell_tags.find(geo.CAP)
         self.in_cap = np.isin(cells, cap_cells)
@@ -229,25 +240,6 @@ class FibreProblem:
         self.al_snes: PETSc.SNES | None = None  # arc-length solver, made on first use
         self._al: dict | None = None  # state of the arc-length increment being solved
 
-    def _setup_arclength(self) -> None:
-        """PETSc's arc-length solver SNESNEWTONAL on the same residual and Jacobian, with the
-        pressure ``P = P0 + dP lambda`` as load parameter and ``-df/dlambda = dP dV/dw`` as the
-        (configuration-dependent) tangent load."""
-        snes = PETSc.SNES().create(self.comm)
-        snes.setType(PETSc.SNES.Type.NEWTONAL)  # before setNewtonALFunction (type-specific)
-        snes.setFunction(self._residual, self.b.duplicate())
-        snes.setJacobian(self._jacobian, self.A, self.A)
-        snes.setNewtonALFunction(self._tangent_load)
-        snes.setOptionsPrefix("clce_al_")
-        snes.setTolerances(rtol=self.opts.rtol, atol=self.opts.atol, stol=0.0,
-                           max_it=self.opts.max_it)
-        ksp = snes.getKSP()
-        ksp.setType("preonly")
-        ksp.getPC().setType("lu")
-        ksp.getPC().setFactorSolverType(self.opts.linear_solver)
-        snes.setMonitor(self._al_monitor)
-        self.al_snes = snes
-
     def _monitor(self, snes, it: int, norm: float) -> None:
         self.iterations[-1].append(norm)
 
@@ -260,34 +252,15 @@ class FibreProblem:
             self.failure = f"{type(err).__name__}: {err}"
             assign(self.S, np.full((self.rule.num_points, 3, 3), np.nan))
 
-    def _al_monitor(self, snes, it: int, norm: float) -> None:
-        self.iterations[-1].append(norm)
-        if snes.getConvergedReason() in _RESIDUAL_CONVERGED:  # the increment converged (then
-            self._al["done"] = True  # PETSc says DIVERGED_MAX_IT: one increment per solve)
-            self._al["lam"] = snes.getNewtonALLoadParameter()
-
-    def _tangent_load(self, snes, x, Q) -> None:
-        x.ghostUpdate(addv=PETSc.InsertMode.INSERT, mode=PETSc.ScatterMode.FORWARD)
-        fem_petsc.assign(x, self.w)
-        with Q.localForm() as q:
-            q.set(0.0)
-        fem_petsc.assemble_vector(Q, self.dvolume_form)
-        Q.ghostUpdate(addv=PETSc.InsertMode.ADD, mode=PETSc.ScatterMode.REVERSE)
-        Q.scale(self._al["dp"])
-        fem_petsc.set_bc(Q, self.bcs, alpha=0.0)  # the clamp does not move with the load
-        Q.ghostUpdate(addv=PETSc.InsertMode.INSERT, mode=PETSc.ScatterMode.FORWARD)
-
     def _residual(self, snes, x, b) -> None:
-        if self._al is not None:  # arc length: the pressure is SNES's load parameter
-            self.pressure.value = self._al["p0"] + self._al["dp"] * snes.getNewtonALLoadParameter()
+        self._al_pressure(snes)
         x.ghostUpdate(addv=PETSc.InsertMode.INSERT, mode=PETSc.ScatterMode.FORWARD)
         fem_petsc.assign(x, self.w)
         self._update_guarded(tangent=False)
         fem_petsc.assemble_residual(snes, x, b, self.w, self.residual, self.jacobian, self.bcs)
 
     def _jacobian(self, snes, x, A, P) -> None:
-        if self._al is not None:
-            self.pressure.value = self._al["p0"] + self._al["dp"] * snes.getNewtonALLoadParameter()
+        self._al_pressure(snes)
         x.ghostUpdate(addv=PETSc.InsertMode.INSERT, mode=PETSc.ScatterMode.FORWARD)
         fem_petsc.assign(x, self.w)
         self._update_guarded(tangent=True)
@@ -304,11 +277,11 @@ class FibreProblem:
         try:
             self.snes.solve(None, self.x)
             reason = self.snes.getConvergedReason()
-            ok = reason in _RESIDUAL_CONVERGED
+            ok = reason in RESIDUAL_CONVERGED
         except PETSc.Error as err:
             reason, ok = f"PETSc error {err.ierr}", False
             self.failure = traceback.format_exc(limit=3)
-        ok = self.comm.allreduce(bool(ok), op=_land())
+        ok = self.comm.allreduce(bool(ok), op=land())
         if ok:
             fem_petsc.assign(self.x, self.w)
             self.w.x.scatter_forward()
@@ -319,55 +292,7 @@ class FibreProblem:
             self.w.x.scatter_forward()
             self.update_material(tangent=True)
         its = self.snes.getIterationNumber()
-        return ok, its, _reason_text(reason)
-
-    def arc_step(self, length: float, direction: int, p_max: float) -> tuple[bool, int, str]:
-        """One arc-length increment of size ``length`` (in the Euclidean norm of the unknowns,
-        mm and kPa) from the current state, the pressure free: ``direction`` +1 starts the
-        predictor toward higher pressure, -1 toward lower; the increment stops at ``p_max``
-        (kPa). Returns ``(converged, newton iterations, reason)``; on success the state and
-        :attr:`pressure` are the new point of the path, on failure the old ones are restored.
-        """
-        if self.al_snes is None:
-            self._setup_arclength()
-        p0 = float(self.pressure.value)
-        dp = float(direction)  # kPa per unit of PETSc's load parameter
-        lam_max = (p_max - p0) if direction > 0 else p0  # never below P = 0
-        opts = PETSc.Options()
-        for key, val in (("snes_newtonal_step_size", length),
-                         ("snes_newtonal_max_continuation_steps", 1),
-                         ("snes_newtonal_lambda_min", -1e6), ("snes_newtonal_lambda_max", lam_max),
-                         ("snes_newtonal_psisq", 1.0), ("snes_newtonal_correction_type", "exact")):
-            opts[f"clce_al_{key}"] = val
-        self.al_snes.setFromOptions()
-        self._al = {"p0": p0, "dp": dp, "done": False, "lam": 0.0}
-        self.iterations.append([])
-        self.failure = ""
-        backup = self.w.x.array.copy()
-        fem_petsc.assign(self.w, self.x)
-        try:
-            self.al_snes.solve(None, self.x)
-            reason = self.al_snes.getConvergedReason()
-        except PETSc.Error as err:
-            reason = f"PETSc error {err.ierr}"
-            self.failure = traceback.format_exc(limit=3)
-        ok = self.comm.allreduce(bool(self._al["done"]), op=_land())
-        lam, self._al = self._al["lam"], None
-        if ok:
-            fem_petsc.assign(self.x, self.w)
-            self.w.x.scatter_forward()
-            if not np.all(np.isfinite(self.w.x.array)):
-                ok, reason = False, "NaN in solution"
-        its = self.al_snes.getIterationNumber()
-        if ok:
-            self.pressure.value = p0 + dp * lam
-            self.update_material(tangent=False)
-            return True, its, "converged"
-        self.pressure.value = p0
-        self.w.x.array[:] = backup
-        self.w.x.scatter_forward()
-        self.update_material(tangent=True)
-        return False, its, _reason_text(reason)
+        return ok, its, reason_text(reason)
 
     def commit(self) -> None:
         """Accept the current state as converged: its directors start the next local
@@ -413,22 +338,17 @@ class FibreProblem:
         return self.comm.allreduce(local, op=MPI.MAX)
 
 
-#: The only convergence reasons accepted: the residual norm test. A tiny update (SNORM) or an
-#: iteration count is not convergence: an arc-length corrector with partial updates can stall
-#: far from equilibrium and would pass a step-norm test (measured: residual stuck at 37 mN).
-_RESIDUAL_CONVERGED = (PETSc.SNES.ConvergedReason.CONVERGED_FNORM_ABS,
-                       PETSc.SNES.ConvergedReason.CONVERGED_FNORM_RELATIVE)
-
-
-def _land():
-    from mpi4py import MPI
-
-    return MPI.LAND
-
-
-def _reason_text(reason) -> str:
-    if isinstance(reason, str):
-        return reason
-    names = {v: k for k, v in vars(PETSc.SNES.ConvergedReason).items() if isinstance(v, int)}
-    return names.get(reason, str(reason))
-
+def _user_directors(field: Callable[[np.ndarray], np.ndarray], X: np.ndarray,
+                    ns: int) -> np.ndarray:
+    """Evaluate and check a user director field at the quadrature points ``X (N, 3)``."""
+    n0 = np.asarray(field(X.copy()), dtype=float)
+    if n0.shape == (len(X), 3):
+        n0 = np.repeat(n0[:, None, :], ns, axis=1)
+    if n0.shape != (len(X), ns, 3):
+        raise ParameterError(f"director_field returned shape {n0.shape}: allowed (N, 3) or "
+                             f"(N, Ns, 3) = ({len(X)}, {ns}, 3) for N points")
+    norm = np.linalg.norm(n0, axis=-1, keepdims=True)
+    if not np.all(np.isfinite(n0)) or np.any(norm < 1e-12):
+        raise ParameterError("director_field returned a zero or non-finite vector: allowed "
+                             "finite non-zero vectors (normalised here)")
+    return n0 / norm

@@ -88,6 +88,11 @@ def main(argv: list[str] | None = None) -> int:
             return 2
     else:
         case = case_from_args(args)
+        try:  # the mesh-size guard (estimated cells vs memory), before any file or mesh
+            geometry.check_mesh_size(case.geometry, args.mesh)
+        except ParameterError as err:
+            print(f"error: {err}", file=sys.stderr)
+            return 2
         out = Path(args.output or f"runs/{case.programme.alignment}")
         if comm.rank == 0:  # the effective options, to repeat the run exactly
             write_config(args, out, parser)

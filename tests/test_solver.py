@@ -152,3 +152,26 @@ def test_inflate_bad_input_is_one_line_exit_2(args, name):
     assert res.returncode == 2
     lines = res.stderr.strip().splitlines()
     assert len(lines) == 1 and name in lines[0] and "Traceback" not in res.stderr
+
+
+def test_user_director_field(fibre):
+    """A user-supplied director field: the programme's own field, given as a function of the
+    reference points, reproduces the programmed directors; a nematic (N, 3) field is repeated
+    over the helix samples and normalised; a wrong shape is a clear error."""
+    from clce_fem.director import cylindrical_basis, helix_angles, programmed_directors
+    from clce_fem.params import ParameterError
+
+    case, mesh = fibre.case, fibre.fibre
+    theta = helix_angles(case.programme, case.geometry.rout) + fibre.opts.imperfection
+
+    def programme(X):
+        e_z, e_theta, _ = cylindrical_basis(X)
+        return 2.0 * programmed_directors(theta, e_z, e_theta)  # not unit: normalised
+
+    user = FibreProblem(case, mesh, director_field=programme)
+    assert np.allclose(user.n0, fibre.n0, atol=1e-14)
+    axial = FibreProblem(case, mesh, director_field=lambda X: np.tile([0, 0, 3.0], (len(X), 1)))
+    assert axial.n0.shape == fibre.n0.shape
+    assert np.allclose(axial.n0, [0, 0, 1])
+    with pytest.raises(ParameterError, match="director_field returned shape"):
+        FibreProblem(case, mesh, director_field=lambda X: np.ones((len(X), 2)))

@@ -7,13 +7,15 @@ model 1 at :data:`JM_FIGURE` (figures ``figures/gent_<sample>_<kinematics>.png``
 tables, at :data:`JM_SCAN` (model 1 and model 2 based); traces the equilibrium path from rest to
 200 kPa for its pressure limit points; measures in the thick-wall model how far the
 helix-averaged shortcut (``energy = "gent-averaged"``) is from the per-sample Gent energy; and
-bisects the largest Jm for which the circumferential fibre has no limit point below 200 kPa.
+bisects the largest Jm for which the circumferential fibre has no limit point below 200 kPa
+(model 1; model 2 with ``--threshold-m2``).
 Everything goes to ``figures/gent_summary.json``; the tables of ``validation/gent.md`` are
 printed (markdown). Paper parameters, 0.6 g tip clamp, Ns = 8, right-handed twisted 18 deg/mm.
 
-    PYTHONPATH=. python validation/gent.py [--quick]
+    PYTHONPATH=. python validation/gent.py [--quick] [--threshold-m2]
 
-Runtime ~5 min (model 2 is ~20x slower than model 1); ``--quick``: model 1 only, ~1 min.
+Runtime ~10 min (model 2 is ~20x slower than model 1; its ballooning paths dominate);
+``--quick``: model 1 only, ~1.5 min.
 """
 
 from __future__ import annotations
@@ -43,7 +45,7 @@ KINEMATICS = ("thickwall", "membrane")
 #: Jm values drawn in the figures (Gent variant of model 1) and scanned for the tables.
 JM_FIGURE: tuple[float, ...] = (1.0, 2.0, 5.0, 20.0)
 JM_SCAN: tuple[float, ...] = (0.5, 1.0, 1.5, 2.0, 3.0, 5.0, 10.0, 20.0, 50.0)
-JM_SCAN_MODEL2: tuple[float, ...] = (0.5, 1.0, 2.0, 5.0, 20.0)
+JM_SCAN_MODEL2: tuple[float, ...] = (0.5, 1.0, 2.0, 5.0, 20.0, 100.0, 1000.0)
 #: The Gent variant of model 2 drawn in the figures too.
 JM_FIGURE_MODEL2: float = 1.0
 
@@ -246,6 +248,8 @@ def table(results: dict, kinematics: str) -> str:
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true", help="model 1 based variants only")
+    ap.add_argument("--threshold-m2", action="store_true",
+                    help="also bisect the model-2 Jm threshold (slow: ~15 min per kinematics)")
     args = ap.parse_args()
     FIG.mkdir(parents=True, exist_ok=True)
     figure_variants = [variant("model 1"), variant("model 2", model=2)]
@@ -277,7 +281,7 @@ def main() -> None:
     shortcut = {sample: {f"{jm:g}": shortcut_difference(sample, jm) for jm in JM_SCAN}
                 for sample in SAMPLES}
     thresholds = {f"{kin}_m{m}": jm_threshold(kin, m) for kin in KINEMATICS
-                  for m in ((1,) if args.quick else (1, 2))}
+                  for m in ((1, 2) if args.threshold_m2 else (1,))}
     record = {"results": results, "shortcut_thickwall": shortcut,
               "jm_max_without_limit_point_circumferential": thresholds}
     out = FIG / "gent_summary.json"

@@ -28,6 +28,7 @@ import sys
 import vlib
 
 from clce_fem.params import make_case
+from clce_fem.solver import SolverOptions
 
 #: case name -> (make_case arguments, pressure levels kPa)
 CASES: dict[str, tuple[dict, list[float]]] = {
@@ -44,8 +45,9 @@ DEFAULT_LEVELS: dict[str, tuple[str, ...]] = {
     "circumferential": ("coarse", "default"), "twisted_right": ("coarse",),
     "twisted_left": ("coarse",)}
 TARGET_REL_ERR = 1e-2
-#: Twist densities below this (rad/mm) are compared in absolute terms only.
-TAU_FLOOR = 1e-3
+#: Twists below this over the whole length (rad; 5 deg) are not compared in relative terms:
+#: the untwisted alignments' imperfection-driven twist is tiny and sensitive.
+TWIST_FLOOR = math.radians(5.0)
 
 
 def long_case(name: str, pressures: list[float] | None = None):
@@ -78,8 +80,8 @@ def compare(rows: list[dict], ref: list[dict], case) -> list[dict]:
                          / (1 + e["diameter_strain"])),
                "err_t": vlib.rel_err(r["thickness_ratio"], e["thickness_ratio"]),
                "err_lam": abs(r["lam_ff"] - 1 - e["length_strain"]) / (1 + e["length_strain"]),
-               "err_tau": (vlib.rel_err(r["tau_ff"], tau_ref) if abs(tau_ref) > TAU_FLOOR
-                           else math.nan),
+               "err_tau": (vlib.rel_err(r["tau_ff"], tau_ref)
+                           if abs(tau_ref) * g.length > TWIST_FLOOR else math.nan),
                "tau_3d": r["tau_ff"], "tau_tw": tau_ref,
                "dD_3d": r["diameter_strain"], "dD_tw": e["diameter_strain"],
                "dL_3d": r["lam_ff"] - 1, "dL_tw": e["length_strain"],
@@ -103,7 +105,8 @@ def reference(name: str, quick: bool = False) -> list[dict]:
     rows = vlib.read_table(tag)
     if rows is None:
         pressures = quick_pressures(name) if quick else CASES[name][1]
-        rows = vlib.reduced_sweep(long_case(name, pressures), "thickwall", pressures)
+        rows = vlib.reduced_sweep(long_case(name, pressures), "thickwall", pressures,
+                                  imperfection=SolverOptions().imperfection)
         vlib.write_table(tag, rows)
     return rows
 
@@ -186,9 +189,11 @@ def report(quick: bool = False) -> str:
              "Command: `python validation/v_thickwall.py` (cached: `--reuse`). Paper "
              "material (model 1, r = 5.5, alpha = 0.05, Ns = 8), long tubes (L0: polydomain "
              "22, longitudinal 18, circumferential 30, twisted 17 mm; L0/Rout >= 20), no tip "
-             "load, 3D imperfection 1e-3 rad (thick wall 1e-4). Errors relative to the "
-             "thick-wall values of b (outer radius), t (wall thickness), lam (far-field axial "
-             "stretch) and tau (far-field twist density; only where |tau| > 1e-3 rad/mm).", ""]
+             "load, helix angles biased by the 3D solver's imperfection (1e-3 rad) in both "
+             "models (the twist of the untwisted alignments is imperfection-driven). Errors "
+             "relative to the thick-wall values of b (outer radius), t (wall thickness), lam "
+             "(far-field axial stretch) and tau (far-field twist density; only where "
+             "|tau| L0 > 5 deg).", ""]
     body = []
     worst_default = 0.0
     for (name, level), rows in tables.items():

@@ -346,15 +346,25 @@ def run_3d(name: str, case, sizes, options=None, reuse: bool = False,
     return Run3D(result.rows, result.status, info)
 
 
-def reduced_sweep(case, kinematics: str, pressures: Sequence[float]) -> list[dict]:
+def reduced_sweep(case, kinematics: str, pressures: Sequence[float],
+                  imperfection: float | None = None) -> list[dict]:
     """Pressure-controlled sweep of a reduced model ('membrane' or 'thickwall') through
     ``[0, *pressures]`` (kPa): one row per level (observables, ``stable``), each level reached
     from the previous one (snaps are taken as in the experiment; a jump on the way is marked
-    ``jumped_before`` = 1 on the first row after it). Stops at ballooning."""
+    ``jumped_before`` = 1 on the first row after it). Stops at ballooning. ``imperfection``
+    (rad): the bias of every helix angle *as the 3D solver applies it* (unsigned; the reduced
+    models sign theirs by the hand), default the reduced models' own."""
+    from clce_fem.membrane import MembraneModel
     from clce_fem.pathfollow import pressure_sweep
     from clce_fem.study import make_model
+    from clce_fem.thickwall import ThickWallModel
 
-    model = make_model(case, kinematics)
+    if imperfection is None:
+        model = make_model(case, kinematics)
+    else:
+        sign = -1.0 if case.programme.hand == "left" else 1.0
+        cls = {"membrane": MembraneModel, "thickwall": ThickWallModel}[kinematics]
+        model = cls(case, imperfection=sign * imperfection)
     levels = [0.0, *[float(p) for p in pressures]]
     sweep = pressure_sweep(model, levels)
     jumped = {j.p_step for j in sweep.jumps}

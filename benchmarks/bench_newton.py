@@ -1,0 +1,465 @@
+"""Cost of a Newton iteration of the 3D LCE solver against a plain neo-Hookean solve.
+
+Two parts (``--part``):
+
+* ``ratio``: the LCE fibre (model 1, ``Ns = 8``, :class:`~clce_fem.solver.FibreProblem`) and a
+  near-incompressible neo-Hookean baseline on the **same** mixed space ``problem.W`` (P2-P1), the
+  same quadrature, follower pressure from the enclosed volume, tip load, clamp BCs and SNES
+  (newtonls + cp line search + MUMPS LU). The baseline's forms are plain UFL:
+  ``Pi = int mu/2 (J^-2/3 tr C - 3) + p (J - 1) dX - P V(u) - f_tip . u_tip`` with the plug 10x
+  stiffer, as in the package. Both solve the same load path (``--pressures``) from the
+  reference state, **interleaved** (LCE, baseline, baseline, LCE, ...) ``--repeat`` times; each
+  Newton iteration is split into assembly (residual + Jacobian callbacks minus the material
+  update inside them), the local director update (``update_material``), the linear solve
+  (PETSc events PCSetUp + KSPSolve: factorisation + triangular solves) and the rest (line
+  search vector work). Reported: medians of the per-iteration times and of the per-repeat
+  paired LCE/baseline ratios, so a shared machine's load cancels to first order.
+  With ``--variants`` the same is done for the package with two measured fixes applied by
+  monkeypatching in this file (exact facet quadrature, residual without BC lifting; see
+  :func:`patched_package`).
+* ``iterations``: Newton iterations per load step along the package's own load stepping
+  (:class:`~clce_fem.loading.Inflation`, secant predictor, no stability check), with the
+  consistent tangent and with the frozen-director Jacobian (the kernel's ``relax=False``: the
+  director-relaxation term left out of ``C``; same residual, so the same solution).
+
+    PYTHONPATH=. python benchmarks/bench_newton.py [--part ratio,iterations] [--mesh coarse]
+        [--repeat 3] [--pressures 10] [--variants] [--json out.json]
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import functools
+import json
+import os
+import platform
+import statistics
+import sys
+import time
+from collections import Counter
+from datetime import datetime
+
+from mpi4py import MPI
+
+import numpy as np
+import ufl
+from dolfinx import fem
+from dolfinx.fem import petsc as fem_petsc
+from petsc4py import PETSc
+
+import clce_fem.solver as solver_mod
+from clce_fem import geometry as geo
+from clce_fem.loading import Inflation, StepControl
+from clce_fem.params import make_case
+from clce_fem.quadrature import assign
+from clce_fem.solver import FibreProblem, SolverOptions
+
+PETSc.Log.begin()  # the linear solve is read off PETSc's PCSetUp and KSPSolve events
+LINEAR_EVENTS = ("PCSetUp", "KSPSolve")
+
+
+# --- machine and versions --------------------------------------------------------------------
+def machine_info() -> dict:
+    """Versions, cores, load average and date: printed with every table."""
+    import basix
+    import dolfinx
+    import ffcx
+
+    cpu = ""
+    with contextlib.suppress(OSError):
+        for line in open("/proc/cpuinfo"):
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    return {"date": datetime.now().isoformat(timespec="seconds"), "host_cpu": cpu,
+            "cores": os.cpu_count(), "load_avg_1_5_15": [round(x, 2) for x in os.getloadavg()],
+            "mpi_ranks": MPI.COMM_WORLD.size, "python": platform.python_version(),
+            "dolfinx": dolfinx.__version__, "basix": basix.__version__,
+            "ffcx": ffcx.__version__, "ufl": ufl.__version__,
+            "petsc": ".".join(map(str, PETSc.Sys.getVersion())), "numpy": np.__version__}
+
+
+def dofs(W) -> int:
+    return W.dofmap.index_map.size_global * W.dofmap.index_map_bs
+
+
+def say(*args, **kw) -> None:
+    if MPI.COMM_WORLD.rank == 0:
+        print(*args, **kw, flush=True)
+
+
+# --- the baseline ----------------------------------------------------------------------------
+class NeoHookeanBaseline:
+    """Near-incompressible neo-Hookean fibre on ``problem.W`` with the problem's tags, BCs,
+    quadrature, follower pressure, tip load and solver: the forms are derived by UFL from
+    ``Pi = int mu/2 (J^-2/3 tr C - 3) + p (J - 1) dX - P V(u) - f_tip . u_tip``."""
+
+    def __init__(self, problem: FibreProblem, ds_metadata: dict | None = None):
+        pb = problem
+        msh, tags = pb.fibre.mesh, pb.fibre.facet_tags
+        self.comm, self.W, self.opts = pb.comm, pb.W, pb.opts
+        self.w = fem.Function(pb.W, name="baseline")
+        u, p = ufl.split(self.w)
+        wt, dw = ufl.TestFunction(pb.W), ufl.TrialFunction(pb.W)
+        Q0 = fem.functionspace(msh, ("DG", 0))
+        mu = fem.Function(Q0)
+        mu.x.array[:] = pb.case.material.mu
+        cap = pb.fibre.cell_tags.find(geo.CAP)
+        mu.x.array[Q0.dofmap.list[cap].reshape(-1)] = pb.opts.cap_ratio * pb.case.material.mu
+        F = ufl.Identity(3) + ufl.grad(u)
+        J = ufl.det(F)
+        psi = mu / 2 * (J ** (-2 / 3) * ufl.tr(F.T * F) - 3) + p * (J - 1)
+        dx = ufl.Measure("dx", domain=msh, metadata=pb.rule.measure_metadata)
+        ds = ufl.Measure("ds", domain=msh, subdomain_data=tags, metadata=ds_metadata or {})
+        X, N = ufl.SpatialCoordinate(msh), ufl.FacetNormal(msh)
+        self.pressure = fem.Constant(msh, 0.0)
+        self.tip_traction = fem.Constant(msh, float(pb.tip_traction.value))
+        cof = J * ufl.inv(F).T
+        loaded = ds(geo.INNER) + ds(geo.CAP_INNER)
+        pi = psi * dx + (self.pressure * ufl.dot(X + u, cof * N) / 3 * loaded
+                         - self.tip_traction * u[2] * ds(geo.TIP))
+        R = ufl.derivative(pi, self.w, wt)
+        self.residual = fem.form(R)
+        self.jacobian = fem.form(ufl.derivative(R, self.w, dw))
+        self.bcs = pb.bcs  # the same clamp dofs of problem.W
+        self.A = fem_petsc.create_matrix(self.jacobian)
+        self.b = fem_petsc.create_vector(pb.W)
+        self.x = fem_petsc.create_vector(pb.W)
+        snes = PETSc.SNES().create(self.comm)
+        snes.setFunction(self._residual, self.b)
+        snes.setJacobian(self._jacobian, self.A, self.A)
+        snes.setType("newtonls")
+        snes.getLineSearch().setType("cp")
+        snes.setTolerances(rtol=pb.opts.rtol, atol=pb.opts.atol, max_it=pb.opts.max_it)
+        ksp = snes.getKSP()
+        ksp.setType("preonly")
+        ksp.getPC().setType("lu")
+        ksp.getPC().setFactorSolverType(pb.opts.linear_solver)
+        self.snes = snes
+
+    def _residual(self, snes, x, b) -> None:
+        fem_petsc.assemble_residual(snes, x, b, self.w, self.residual, self.jacobian, self.bcs)
+
+    def _jacobian(self, snes, x, A, P) -> None:
+        fem_petsc.assemble_jacobian(snes, x, A, P, self.w, self.jacobian, None, self.bcs)
+
+    def solve(self, pressure: float) -> tuple[bool, int, str]:
+        self.pressure.value = pressure
+        fem_petsc.assign(self.w, self.x)
+        self.snes.solve(None, self.x)
+        reason = self.snes.getConvergedReason()
+        fem_petsc.assign(self.x, self.w)
+        self.w.x.scatter_forward()
+        return reason > 0, self.snes.getIterationNumber(), str(reason)
+
+    def commit(self) -> None:
+        pass
+
+    def reset(self) -> None:
+        self.w.x.array[:] = 0.0
+        self.w.x.scatter_forward()
+        self.pressure.value = 0.0
+
+
+def reset_problem(pb) -> None:
+    """Back to the reference state (zero displacement and multiplier, programmed directors)."""
+    if isinstance(pb, NeoHookeanBaseline):
+        pb.reset()
+        return
+    pb.w.x.array[:] = 0.0
+    pb.w.x.scatter_forward()
+    pb.pressure.value = 0.0
+    pb.directors_converged = pb.n0.copy()
+    assign(pb.directors, pb.n0)
+
+
+# --- variants of the package, in this benchmark only -----------------------------------------
+class FrozenDirectorProblem(FibreProblem):
+    """The package's problem with the frozen-director Jacobian: ``C`` without the
+    director-relaxation term (``isochoric_response(..., relax=False)``); same residual."""
+
+    def update_material(self, tangent: bool = True) -> None:
+        original = solver_mod.isochoric_response
+        solver_mod.isochoric_response = functools.partial(original, relax=False)
+        try:
+            super().update_material(tangent)
+        finally:
+            solver_mod.isochoric_response = original
+
+
+class NoLiftProblem(FibreProblem):
+    """Residual without ``apply_lifting``: the clamp BC is homogeneous and every Newton iterate
+    satisfies it, so the lifting term ``A (g - x)`` is exactly zero (set_bc still writes
+    ``x - g`` into the BC rows). Saves assembling Jacobian element matrices of the clamp cells
+    and facets at every residual."""
+
+    def _residual(self, snes, x, b) -> None:
+        if self._al is not None:
+            self.pressure.value = self._al["p0"] + self._al["dp"] * snes.getNewtonALLoadParameter()
+        x.ghostUpdate(addv=PETSc.InsertMode.INSERT, mode=PETSc.ScatterMode.FORWARD)
+        fem_petsc.assign(x, self.w)
+        self._update_guarded(tangent=False)
+        with b.localForm() as bl:
+            bl.set(0.0)
+        fem_petsc.assemble_vector(b, self.residual)
+        b.ghostUpdate(addv=PETSc.InsertMode.ADD, mode=PETSc.ScatterMode.REVERSE)
+        fem_petsc.set_bc(b, self.bcs, x0=x, alpha=-1.0)
+        b.ghostUpdate(addv=PETSc.InsertMode.INSERT, mode=PETSc.ScatterMode.FORWARD)
+
+
+#: Exact quadrature degree of the follower-pressure surface integrals: ``(X + u) . cof(F) N``
+#: is ``2 + 2`` in ``u`` (P2: cofactor entries are quadratic in ``grad u``, which is P1), and
+#: its first and second variations have the same degree; UFL estimates 22 for the Jacobian.
+FACET_DEGREE = 4
+
+
+@contextlib.contextmanager
+def patched_package(facet_degree: int | None = FACET_DEGREE):
+    """While constructing a :class:`FibreProblem` (or baseline): every ``ufl.Measure("ds")``
+    without metadata gets ``quadrature_degree = facet_degree``. Monkeypatch, this file only."""
+    original = ufl.Measure
+
+    def measure(integral_type, *args, **kw):
+        if integral_type == "ds" and facet_degree and not kw.get("metadata"):
+            kw["metadata"] = {"quadrature_degree": facet_degree}
+        return original(integral_type, *args, **kw)
+
+    ufl.Measure = measure
+    try:
+        yield
+    finally:
+        ufl.Measure = original
+
+
+# --- instrumentation -------------------------------------------------------------------------
+class Instrumented:
+    """Times the SNES callbacks of a problem (FibreProblem or baseline), its material update and
+    PETSc's linear-solve events, per :meth:`solve`."""
+
+    def __init__(self, pb, name: str):
+        self.pb, self.name = pb, name
+        self.t: Counter = Counter()
+        res_cb, jac_cb = pb._residual, pb._jacobian
+        if isinstance(pb, FibreProblem):
+            update = pb.update_material
+
+            def timed_update(tangent: bool = True):
+                t0 = time.perf_counter()
+                update(tangent=tangent)
+                self.t["update_tangent" if tangent else "update_stress"] += \
+                    time.perf_counter() - t0
+
+            pb.update_material = timed_update
+
+        def residual(snes, x, b):
+            t0 = time.perf_counter()
+            res_cb(snes, x, b)
+            self.t["residual_cb"] += time.perf_counter() - t0
+            self.t["n_residual"] += 1
+
+        def jacobian(snes, x, A, P):
+            t0 = time.perf_counter()
+            jac_cb(snes, x, A, P)
+            self.t["jacobian_cb"] += time.perf_counter() - t0
+            self.t["n_jacobian"] += 1
+
+        pb.snes.setFunction(residual, pb.b)
+        pb.snes.setJacobian(jacobian, pb.A, pb.A)
+
+    def solve(self, pressure: float) -> dict:
+        """One load step; returns its iterations and the time split (s)."""
+        before = Counter(self.t)
+        ev0 = {e: PETSc.Log.Event(e).getPerfInfo()["time"] for e in LINEAR_EVENTS}
+        self.pb.comm.barrier()
+        t0 = time.perf_counter()
+        ok, its, reason = self.pb.solve(pressure)
+        total = time.perf_counter() - t0
+        d = Counter(self.t)
+        d.subtract(before)
+        linear = sum(PETSc.Log.Event(e).getPerfInfo()["time"] - ev0[e] for e in LINEAR_EVENTS)
+        update = d["update_tangent"] + d["update_stress"]
+        assembly = d["residual_cb"] + d["jacobian_cb"] - update
+        rec = {"pressure": pressure, "ok": bool(ok), "its": int(its), "reason": reason,
+               "total": total, "assembly": assembly,
+               "assembly_residual": d["residual_cb"] - d["update_stress"],
+               "assembly_jacobian": d["jacobian_cb"] - d["update_tangent"],
+               "update": update, "update_stress": d["update_stress"],
+               "update_tangent": d["update_tangent"], "linear": linear,
+               "n_residual": int(d["n_residual"]), "n_jacobian": int(d["n_jacobian"])}
+        rec["other"] = total - assembly - update - linear
+        # the slowest rank decides the wall time
+        for k in ("total", "assembly", "assembly_residual", "assembly_jacobian", "update",
+                  "update_stress", "update_tangent", "linear", "other"):
+            rec[k] = self.pb.comm.allreduce(rec[k], op=MPI.MAX)
+        self.pb.commit()
+        return rec
+
+
+PARTS = ("assembly", "update", "linear", "other", "total")
+
+
+def per_iteration(recs: list[dict]) -> dict:
+    """Times per Newton iteration (s) over the load steps of one repeat."""
+    its = sum(r["its"] for r in recs)
+    out = {k: sum(r[k] for r in recs) / max(its, 1) for k in PARTS + (
+        "assembly_residual", "assembly_jacobian", "update_stress", "update_tangent")}
+    out["its"] = its
+    out["residuals_per_it"] = sum(r["n_residual"] for r in recs) / max(its, 1)
+    return out
+
+
+# --- part 1: LCE vs neo-Hookean per Newton iteration ------------------------------------------
+def build_pair(case, fibre, patched: bool):
+    ctx = patched_package() if patched else contextlib.nullcontext()
+    with ctx:
+        lce = (NoLiftProblem if patched else FibreProblem)(case, fibre, SolverOptions())
+        base = NeoHookeanBaseline(lce, {"quadrature_degree": FACET_DEGREE} if patched else None)
+    return lce, base
+
+
+def run_ratio(case, fibre, pressures, repeat: int, variants: bool) -> dict:
+    setups = [("package", False)] + ([("patched", True)] if variants else [])
+    results = {}
+    for label, patched in setups:
+        t0 = time.perf_counter()
+        lce, base = build_pair(case, fibre, patched)
+        say(f"[{label}] problems built in {time.perf_counter() - t0:.1f} s; "
+            f"{dofs(lce.W)} dofs, {lce.rule.num_points} quadrature points")
+        probes = {"lce": Instrumented(lce, "lce"), "neo_hookean": Instrumented(base, "nh")}
+        reps: dict[str, list] = {"lce": [], "neo_hookean": []}
+        for rep in range(repeat):
+            order = ("lce", "neo_hookean") if rep % 2 == 0 else ("neo_hookean", "lce")
+            for name in order:
+                reset_problem(probes[name].pb)
+                recs = [probes[name].solve(P) for P in pressures]
+                if not all(r["ok"] for r in recs):
+                    say(f"  {name} did not converge: {[r['reason'] for r in recs]}")
+                pit = per_iteration(recs)
+                pit["steps"] = [{k: r[k] for k in ("pressure", "its", "ok")} for r in recs]
+                reps[name].append(pit)
+                say(f"  [{label}] rep {rep} {name:11s} its {pit['its']:3d}  per it: "
+                    + "  ".join(f"{k} {pit[k]:.3f}" for k in PARTS) + " s")
+        med = {n: {k: statistics.median(r[k] for r in reps[n]) for k in reps[n][0]
+                   if k != "steps"} for n in reps}
+        ratios = {k: statistics.median(a[k] / b[k] for a, b in zip(reps["lce"],
+                                                                   reps["neo_hookean"],
+                                                                   strict=True) if b[k] > 0)
+                  for k in ("assembly", "linear", "total", "assembly_residual",
+                            "assembly_jacobian")}
+        lce_it = med["lce"]
+        results[label] = {
+            "dofs": dofs(lce.W), "quadrature_points": lce.rule.num_points,
+            "cells": fibre.num_cells, "repeats": reps, "median": med, "ratio": ratios,
+            "update_fraction": statistics.median(r["update"] / r["total"] for r in reps["lce"]),
+            "goal_ratio_met": ratios["total"] <= 1.5,
+            "goal_update_met": statistics.median(
+                r["update"] / r["total"] for r in reps["lce"]) <= 0.15,
+            "its": {n: [r["its"] for r in reps[n]] for n in reps},
+        }
+        say(f"[{label}] per Newton iteration (median of {repeat}): LCE {lce_it['total']:.3f} s,"
+            f" neo-Hookean {med['neo_hookean']['total']:.3f} s; paired ratio total "
+            f"{ratios['total']:.2f} (goal <= 1.5), assembly {ratios['assembly']:.2f}, linear "
+            f"{ratios['linear']:.2f}; director update {results[label]['update_fraction']:.1%} "
+            f"of an LCE iteration (goal <= 15%)")
+        for p in (lce, base):
+            p.snes.destroy()
+    return results
+
+
+def check_baseline(case_kw: dict, mesh, pressure: float) -> dict:
+    """The UFL baseline against the package's own solver with r = 1, alpha = 0 (the
+    neo-classical energy is then neo-Hookean): same discrete problem, so the same solution."""
+    case = make_case(**case_kw, r=1.0, alpha=0.0)
+    pb = FibreProblem(case, mesh)
+    base = NeoHookeanBaseline(pb)
+    ok1, its1, _ = pb.solve(pressure)
+    ok2, its2, _ = base.solve(pressure)
+    nu = pb.W.dofmap.index_map.size_local * pb.W.dofmap.index_map_bs
+    a, b = pb.w.x.array[:nu], base.w.x.array[:nu]
+    diff = np.sqrt(pb.comm.allreduce(float(np.sum((a - b) ** 2))))
+    norm = np.sqrt(pb.comm.allreduce(float(np.sum(a**2))))
+    out = {"pressure": pressure, "converged": [bool(ok1), bool(ok2)], "its": [its1, its2],
+           "relative_difference": diff / norm}
+    say(f"baseline check at {pressure:g} kPa: package solver with r=1, alpha=0 vs UFL "
+        f"neo-Hookean: relative difference {out['relative_difference']:.2e} "
+        f"(its {its1} vs {its2})")
+    return out
+
+
+# --- part 2: Newton iterations per load step ------------------------------------------------
+def run_iterations(alignment: str, mesh_level: str, pmax: float, dp: float, frozen_pmax: float,
+                   frozen_max_it: int) -> dict:
+    out = {"alignment": alignment, "mesh": mesh_level, "dp": dp}
+    case = make_case(alignment, pmax=pmax, dp=dp)
+    fibre = geo.build_mesh(case.geometry, mesh_level)
+    for label, cls, P, max_it in (("consistent", FibreProblem, pmax, SolverOptions().max_it),
+                                  ("frozen", FrozenDirectorProblem, frozen_pmax, frozen_max_it)):
+        if P <= 0:
+            continue
+        c = make_case(alignment, pmax=P, dp=dp)
+        pb = cls(c, fibre, SolverOptions(max_it=max_it))
+        inf = Inflation(pb, None, StepControl(stability=False), progress=None)
+        t0 = time.perf_counter()
+        result = inf.run()
+        wall = time.perf_counter() - t0
+        solves = [len(h) - 1 for h in pb.iterations]
+        rows = [{"pressure": r["pressure_kPa"], "newton_its": r["newton_its"]}
+                for r in result.rows]
+        rates = [h[-1] / h[-2] if len(h) > 2 and h[-2] > 0 else None for h in pb.iterations]
+        out[label] = {"pmax": P, "max_it": max_it, "status": result.status, "wall_s": wall,
+                      "levels": rows, "its_per_solve": solves,
+                      "total_its": int(sum(solves)), "residual_histories": pb.iterations,
+                      "last_contraction": rates}
+        say(f"{alignment} {mesh_level} {label:10s} (max_it {max_it}): {result.status}; "
+            f"levels {[(r['pressure'], r['newton_its']) for r in rows]}; iterations per SNES "
+            f"solve {solves}; {wall:.0f} s")
+        pb.snes.destroy()
+    return out
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--part", default="ratio,iterations")
+    ap.add_argument("--alignment", default="circumferential")
+    ap.add_argument("--mesh", default="coarse", help="mesh level of the ratio part")
+    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--pressures", default="10", help="load path of the ratio part (kPa)")
+    ap.add_argument("--variants", action="store_true",
+                    help="also time the package with the proposed fixes (monkeypatched)")
+    ap.add_argument("--check-baseline", action="store_true")
+    ap.add_argument("--iter-alignments", default="circumferential")
+    ap.add_argument("--iter-mesh", default="coarse")
+    ap.add_argument("--iter-pmax", type=float, default=30.0)
+    ap.add_argument("--iter-dp", type=float, default=10.0)
+    ap.add_argument("--frozen-pmax", type=float, default=10.0,
+                    help="pmax of the frozen-director run (0: skip)")
+    ap.add_argument("--frozen-max-it", type=int, default=60)
+    ap.add_argument("--json", help="write the results here")
+    args = ap.parse_args(argv)
+    parts = args.part.split(",")
+    out = {"machine": machine_info(), "command": " ".join([sys.executable] + sys.argv)}
+    say(f"machine: {out['machine']}")
+    if "ratio" in parts:
+        case = make_case(args.alignment, pmax=200.0)
+        fibre = geo.build_mesh(case.geometry, args.mesh)
+        pressures = [float(p) for p in args.pressures.split(",")]
+        out["ratio"] = {"alignment": args.alignment, "mesh": args.mesh, "pressures": pressures,
+                        "repeat": args.repeat,
+                        **run_ratio(case, fibre, pressures, args.repeat, args.variants)}
+        if args.check_baseline:
+            out["baseline_check"] = check_baseline({"alignment": args.alignment}, fibre,
+                                                   pressures[0])
+    if "iterations" in parts:
+        out["iterations"] = [run_iterations(a, args.iter_mesh, args.iter_pmax, args.iter_dp,
+                                            args.frozen_pmax, args.frozen_max_it)
+                             for a in args.iter_alignments.split(",")]
+    out["machine"]["load_avg_end"] = [round(x, 2) for x in os.getloadavg()]
+    if args.json and MPI.COMM_WORLD.rank == 0:
+        with open(args.json, "w") as fh:
+            json.dump(out, fh, indent=1, default=str)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
