@@ -15,9 +15,6 @@ arc length, records every point and checks where the path goes.
 
 from __future__ import annotations
 
-import traceback
-
-import numpy as np
 from dolfinx.fem import petsc as fem_petsc
 from petsc4py import PETSc
 
@@ -97,34 +94,12 @@ class ArcLength:
             opts[f"clce_al_{key}"] = val
         self.al_snes.setFromOptions()
         self._al = {"p0": p0, "dp": dp, "done": False, "lam": 0.0}
-        self.iterations.append([])
-        self.failure = ""
-        backup = self.w.x.array.copy()
-        fem_petsc.assign(self.w, self.x)
-        try:
-            self.al_snes.solve(None, self.x)
-            reason = self.al_snes.getConvergedReason()
-        except PETSc.Error as err:
-            reason = f"PETSc error {err.ierr}"
-            self.failure = traceback.format_exc(limit=3)
-        ok = self.comm.allreduce(bool(self._al["done"]), op=land())
+        ok, its, reason = self._run(self.al_snes, lambda reason: self._al["done"])
         lam, self._al = self._al["lam"], None
+        self.pressure.value = p0 + dp * lam if ok else p0
         if ok:
-            fem_petsc.assign(self.x, self.w)
-            self.w.x.scatter_forward()
-            if not np.all(np.isfinite(self.w.x.array)):
-                ok, reason = False, "NaN in solution"
-        its = self.al_snes.getIterationNumber()
-        if ok:
-            self.pressure.value = p0 + dp * lam
             self.update_material(tangent=False)
-            return True, its, "converged"
-        self.pressure.value = p0
-        self.w.x.array[:] = backup
-        self.w.x.scatter_forward()
-        self.update_material(tangent=True)
-        return False, its, reason_text(reason)
-
+        return ok, its, "converged" if ok else reason
 
 
 def land():

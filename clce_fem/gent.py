@@ -78,7 +78,8 @@ def gent_transform(psi: np.ndarray, P: np.ndarray, C: np.ndarray | None, mat: Ma
             raise FloatingPointError("non-finite energy in the Gent kernel")
         raise GentDomainError(
             f"Gent energy outside its domain: 2w/mu - 3 = {x.max():.6g} >= jm = {jm:g} at "
-            f"{int((~inside).sum())} of {x.size} helix samples (finite extensibility reached)")
+            f"{int((~inside).sum())} helix samples (of {x.size} in this block of points): the "
+            "finite extensibility is reached")
     f = jm / (jm - x)
     W = 1.5 * mu - (0.5 * mu * jm / k) * np.log1p(-x / jm).sum(axis=1)
     Pf = P.reshape(N, k, 9)

@@ -251,12 +251,22 @@ class Inflation:
                 continue
             step = w.array - state
             tangent = arc["tangent"]
-            if tangent is not None and self._dot(step, tangent) < 0 and flips < 2:
-                w.array[:] = state  # the predictor turned back along the path: other way
+            if tangent is not None and self._dot(step, tangent) < 0:  # went back along the path
+                w.array[:] = state
                 w.scatter_forward()
                 p.pressure.value = p_old
                 p.update_material(tangent=False)
-                arc["direction"], flips = -arc["direction"], flips + 1
+                arc["direction"] = -arc["direction"]  # past a turn in pressure: the other way
+                flips += 1
+                if flips == 2:  # both ways lead back: a sharp bend, a shorter arc
+                    arc["length"] /= 2
+                    flips = 0
+                    self.progress(f"    arc-length step cut to {arc['length']:.3g} (the "
+                                  f"corrector went back along the path)")
+                    if arc["length"] < c.arc_min_length:
+                        self.stop_reason = (f"the arc-length path turns too sharply at "
+                                            f"{p_old:g} kPa to be followed")
+                        return False
                 continue
             flips = 0
             p.commit()

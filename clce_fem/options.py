@@ -43,7 +43,7 @@ def add_case_arguments(p: argparse.ArgumentParser, alignment: str = "twisted") -
                    help="1: non-ideal neo-classical; 2: Theory-2 with mu2 (default 1)")
     p.add_argument("--energy", default="neoclassical", choices=presets.ENERGIES,
                    help="neoclassical (default); gent: finite extensibility per helix sample; "
-                        "gent-averaged: applied to the helix average (needs --jm)")
+                        "gent-averaged: applied to the helix average (both need --jm)")
     p.add_argument("--jm", type=float,
                    help="Gent extensibility limit Jm of 2w/mu - 3 (dimensionless, > 0)")
     p.add_argument("--hand", default="right", choices=presets.HANDS,

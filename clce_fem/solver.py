@@ -270,14 +270,20 @@ class FibreProblem(ArcLength):
         """Equilibrium at ``pressure`` (kPa) from the current state. Returns
         ``(converged, newton iterations, PETSc reason)``; the state is restored on failure."""
         self.pressure.value = pressure
+        return self._run(self.snes, lambda reason: reason in RESIDUAL_CONVERGED)
+
+    def _run(self, snes: PETSc.SNES, converged: Callable[[int], bool]) -> tuple[bool, int, str]:
+        """Solve with ``snes`` from the current state; ``converged(reason)`` says whether it
+        did. On every rank alike: a PETSc error, a NaN or a non-converged reason restores the
+        state; returns ``(converged, iterations, reason)``."""
         self.iterations.append([])
         self.failure = ""
         backup = self.w.x.array.copy()
         fem_petsc.assign(self.w, self.x)
         try:
-            self.snes.solve(None, self.x)
-            reason = self.snes.getConvergedReason()
-            ok = reason in RESIDUAL_CONVERGED
+            snes.solve(None, self.x)
+            reason = snes.getConvergedReason()
+            ok = converged(reason)
         except PETSc.Error as err:
             reason, ok = f"PETSc error {err.ierr}", False
             self.failure = traceback.format_exc(limit=3)
@@ -291,8 +297,7 @@ class FibreProblem(ArcLength):
             self.w.x.array[:] = backup
             self.w.x.scatter_forward()
             self.update_material(tangent=True)
-        its = self.snes.getIterationNumber()
-        return ok, its, reason_text(reason)
+        return ok, snes.getIterationNumber(), reason_text(reason)
 
     def commit(self) -> None:
         """Accept the current state as converged: its directors start the next local

@@ -60,6 +60,42 @@ def runs_table() -> str:
                           "ranks", "Newton its", "time (s)", "date", "command"], body)
 
 
+def findings(quick: bool = False) -> str:
+    """Solver observations for the lead, with the numbers from the cached tables."""
+    lines = ["## Findings on the 3D solver", ""]
+    riv = v_rivlin.load(quick)
+    if riv:
+        _, p_lim = v_rivlin.exact_tube().limit_point()
+        parts = []
+        for level, rows in riv.items():
+            r = [x for x in rows if abs(x["pressure_kPa"] / p_lim - 0.5) < 1e-6]
+            if r:
+                parts.append(f"{level}: {r[0]['max_J_error']:.2e} / {r[0]['J_err_mid_max']:.2e}")
+        lines.append("- **Incompressibility (target 1e-3 missed).** max |J - 1| at the quadrature "
+                     "points of the neo-Hookean tube at 0.5 P_max, whole fibre / middle third: "
+                     + "; ".join(parts) + ". The whole-fibre maximum sits at the re-entrant "
+                     "corners (bore next to the bonded plug, clamp edge) and does not fall with "
+                     "h (a stress singularity); the far-field value falls like h^1.6-1.7. The "
+                     "P1 multiplier only enforces J = 1 weakly (J - 1 orthogonal to P1); a "
+                     "pointwise 1e-3 needs either ~4x smaller elements in the wall or a richer "
+                     "pressure space (e.g. P2 with discontinuous P1 / P0 enrichment) or an "
+                     "augmented-Lagrangian penalty on J - 1. The energy balance is unaffected "
+                     "(section 1, conservation).")
+        lines.append("- **Geometry error.** With straight-sided (affine) tetrahedra the bore and "
+                     "the outer surface are inscribed polygons; the Rivlin error of the outer "
+                     "radius falls like h^2 and is of the size of the polygon's area defect. "
+                     "Quadratic (isoparametric) geometry would remove it.")
+    lines.append("- **Soft modes.** The untwisted longitudinal long tube twists in 3D "
+                 "(imperfection 1e-3 rad) and its pressure-controlled branch becomes hard "
+                 "near 40 kPa (coarse mesh, 107 Newton iterations with 4 step cuts for the "
+                 "30 -> 40 kPa level), below the thick-wall model's snap at 49.5 kPa; the "
+                 "twisted fibre needs 20-25 Newton iterations per 10 kPa level (74 for the "
+                 "first, from the unloaded state) and some secant-predicted steps fail at once "
+                 "with DIVERGED_FUNCTION_NANORINF (an inverted element in the predictor).")
+    lines.append("")
+    return "\n".join(lines)
+
+
 def build(quick: bool = False) -> str:
     now = datetime.now(UTC).strftime("%Y-%m-%d %H:%M UTC")
     parts = [
@@ -87,7 +123,7 @@ def build(quick: bool = False) -> str:
             parts.append(mod.report(quick))
         except Exception as err:  # a broken section must not hide the others
             parts.append(f"## {mod.__name__}\n\nSection failed: `{type(err).__name__}: {err}`\n")
-    parts += ["## All 3D runs", "", runs_table(), ""]
+    parts += [findings(quick), "## All 3D runs", "", runs_table(), ""]
     return "\n".join(parts)
 
 

@@ -27,6 +27,7 @@ def main() -> int:
     args = ap.parse_args()
     flags = [f for f, on in (("--quick", args.quick), ("--reuse", args.reuse)) if on]
     steps = [[sys.executable, str(HERE / "reduced_models.py")],
+             [sys.executable, str(HERE / "gent.py")],  # validation/gent.md (issue 10)
              [sys.executable, "-m", "pytest", "-q", "-m", "slow", str(HERE.parent / "tests")]]
     if args.quick or args.reuse:
         steps = []

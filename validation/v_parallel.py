@@ -80,8 +80,8 @@ def report(quick: bool = False) -> str:
         "2 cores are shared with other jobs, so these are no speed-up measurement).", "",
         vlib.md_table(["column", "max relative difference (abs. if value ~ 0)"], body), "",
         f"**Target** same results to the solver tolerance (1e-6 relative): worst observable "
-        f"difference {worst:.1e}: {vlib.verdict(worst < TOL)}. (max |J - 1| is a maximum over "
-        "quadrature points, the same points on both partitions.)", ""])
+        f"difference {worst:.1e}: {vlib.verdict(worst < TOL)}. The tables hold 10 "
+        "significant digits: a 0 means identical to that precision.", ""])
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -169,11 +169,16 @@ def targets(quick: bool = False) -> list[dict]:
     out = []
     for (name, level), rows in load(quick).items():
         mx = worst_errors(name, level, rows, quick)
-        worst = max(v for v in mx.values() if not math.isnan(v))
+        vals = [v for v in mx.values() if not math.isnan(v)]
+        if not vals:  # nothing beyond the reference state (a run stopped at once)
+            continue
+        worst = max(vals)
         pmax = max(r["pressure_kPa"] for r in rows)
+        shape = max(mx[k] for k in ("b", "t", "lam"))
+        tau = "" if math.isnan(mx["tau"]) else f"; tau {mx['tau']:.2e}"
         out.append({"item": "2", "check": f"thick wall vs 3D far field, {name}, {level} mesh, "
-                    f"up to {pmax:g} kPa (worst of b, t, lam, tau)",
-                    "target": "< 1% (default mesh)", "measured": f"{worst:.2e}",
+                    f"up to {pmax:g} kPa", "target": "< 1% (default mesh)",
+                    "measured": f"worst of b, t, lam {shape:.2e}{tau}",
                     "ok": worst < TARGET_REL_ERR if level != "coarse" else None})
     return out
 
