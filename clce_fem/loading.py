@@ -25,7 +25,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from . import checkpoint
+from . import checkpoint, solver
 from . import io as table_io
 from .measure import FieldWriter, Probe
 from .params import ParameterError
@@ -66,7 +66,10 @@ class RunResult:
     timings: dict = field(default_factory=dict)
 
 
-def _terminate(signum, frame):  # SIGTERM -> the same clean shutdown as Ctrl-C
+def _terminate(signum, frame):
+    """Ctrl-C or SIGTERM: a clean shutdown. Raised inside a SNES callback the exception reaches
+    Python as a PETSc error, so the solver also checks :data:`solver.INTERRUPT`."""
+    solver.INTERRUPT["signal"] = signum
     raise KeyboardInterrupt(f"signal {signum}")
 
 
@@ -315,7 +318,9 @@ class Inflation:
         """Tip load at P = 0, then the pressure levels (from the checkpoint's state when
         resumed); returns the :class:`RunResult`."""
         levels = self.problem.case.loading.pressures()
-        old = signal.signal(signal.SIGTERM, _terminate) if self.rank0 else None
+        solver.INTERRUPT["signal"] = None
+        # every rank (mpiexec forwards the signal to all), so that all of them stop together
+        old = {sig: signal.signal(sig, _terminate) for sig in (signal.SIGINT, signal.SIGTERM)}
         try:
             if not self.resumed:
                 self._tip_load()
@@ -344,8 +349,8 @@ class Inflation:
         except KeyboardInterrupt as err:
             self.result.status = f"interrupted ({err or 'Ctrl-C'})"
         finally:
-            if old is not None:
-                signal.signal(signal.SIGTERM, old)
+            for sig, handler in old.items():
+                signal.signal(sig, handler)
             if self.fields is not None:
                 self.fields.close()
             self.result.timings["total_s"] = time.perf_counter() - self.t0

@@ -60,6 +60,11 @@ CAP_STIFFNESS_RATIO: float = 10.0
 BULK_RATIO: float = 0.0
 
 
+#: Set by the run's signal handler (:mod:`clce_fem.loading`): a PETSc error raised while it is
+#: set is an interruption, not a failed step.
+INTERRUPT: dict[str, int | None] = {"signal": None}
+
+
 @dataclass
 class SolverOptions:
     """Numerical options. ``quad_degree``: quadrature degree of every volume integral;
@@ -285,6 +290,8 @@ class FibreProblem(ArcLength):
             reason = snes.getConvergedReason()
             ok = converged(reason)
         except PETSc.Error as err:
+            if INTERRUPT["signal"] is not None:  # Ctrl-C/SIGTERM inside a callback
+                raise KeyboardInterrupt(f"signal {INTERRUPT['signal']}") from err
             reason, ok = f"PETSc error {err.ierr}", False
             self.failure = traceback.format_exc(limit=3)
         ok = self.comm.allreduce(bool(ok), op=land())
