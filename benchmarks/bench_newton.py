@@ -18,9 +18,13 @@ Two parts (``--part``):
   monkeypatching in this file (exact facet quadrature, residual without BC lifting; see
   :func:`patched_package`).
 * ``iterations``: Newton iterations per load step along the package's own load stepping
-  (:class:`~clce_fem.loading.Inflation`, secant predictor, no stability check), with the
-  consistent tangent and with the frozen-director Jacobian (the kernel's ``relax=False``: the
-  director-relaxation term left out of ``C``; same residual, so the same solution).
+  (:class:`~clce_fem.loading.Inflation`, secant predictor, no stability check, consistent
+  tangent); then plain steps (tip load, then each level from the previous converged state)
+  with the consistent tangent and with the frozen-director Jacobian (the kernel's
+  ``relax=False``: the director-relaxation term left out of ``C``; same residual, so the same
+  solution; a frozen step that fails is redone with the consistent tangent).
+* ``--update-costs``, ``--linesearch`` (with ``ratio``): where ``update_material`` spends its
+  time; the LCE path with the SNES line searches cp / bt / basic.
 
     PYTHONPATH=. python benchmarks/bench_newton.py [--part ratio,iterations] [--mesh coarse]
         [--repeat 3] [--pressures 10] [--variants] [--json out.json]
@@ -95,8 +99,10 @@ class NeoHookeanBaseline:
     quadrature, follower pressure, tip load and solver: the forms are derived by UFL from
     ``Pi = int mu/2 (J^-2/3 tr C - 3) + p (J - 1) dX - P V(u) - f_tip . u_tip``."""
 
-    def __init__(self, problem: FibreProblem, ds_metadata: dict | None = None):
+    def __init__(self, problem: FibreProblem, ds_metadata: dict | None = None,
+                 lift: bool = True):
         pb = problem
+        self.lift = lift
         msh, tags = pb.fibre.mesh, pb.fibre.facet_tags
         self.comm, self.W, self.opts = pb.comm, pb.W, pb.opts
         self.w = fem.Function(pb.W, name="baseline")
@@ -139,7 +145,11 @@ class NeoHookeanBaseline:
         self.snes = snes
 
     def _residual(self, snes, x, b) -> None:
-        fem_petsc.assemble_residual(snes, x, b, self.w, self.residual, self.jacobian, self.bcs)
+        if self.lift:
+            fem_petsc.assemble_residual(snes, x, b, self.w, self.residual, self.jacobian,
+                                        self.bcs)
+        else:
+            assemble_residual_no_lift(x, b, self.w, self.residual, self.bcs)
 
     def _jacobian(self, snes, x, A, P) -> None:
         fem_petsc.assemble_jacobian(snes, x, A, P, self.w, self.jacobian, None, self.bcs)
@@ -177,15 +187,33 @@ def reset_problem(pb) -> None:
 # --- variants of the package, in this benchmark only -----------------------------------------
 class FrozenDirectorProblem(FibreProblem):
     """The package's problem with the frozen-director Jacobian: ``C`` without the
-    director-relaxation term (``isochoric_response(..., relax=False)``); same residual."""
+    director-relaxation term (``isochoric_response(..., relax=False)``); same residual.
+    ``frozen = False`` switches back to the consistent tangent."""
+
+    frozen = True
 
     def update_material(self, tangent: bool = True) -> None:
+        if not self.frozen:
+            return super().update_material(tangent)
         original = solver_mod.isochoric_response
         solver_mod.isochoric_response = functools.partial(original, relax=False)
         try:
             super().update_material(tangent)
         finally:
             solver_mod.isochoric_response = original
+
+
+def assemble_residual_no_lift(x, b, w, residual, bcs) -> None:
+    """``assemble_residual`` without ``apply_lifting`` (exact for a homogeneous BC that the
+    iterate satisfies: the lifting ``A (g - x)`` vanishes); ``set_bc`` writes ``x - g``."""
+    x.ghostUpdate(addv=PETSc.InsertMode.INSERT, mode=PETSc.ScatterMode.FORWARD)
+    fem_petsc.assign(x, w)
+    with b.localForm() as bl:
+        bl.set(0.0)
+    fem_petsc.assemble_vector(b, residual)
+    b.ghostUpdate(addv=PETSc.InsertMode.ADD, mode=PETSc.ScatterMode.REVERSE)
+    fem_petsc.set_bc(b, bcs, x0=x, alpha=-1.0)
+    b.ghostUpdate(addv=PETSc.InsertMode.INSERT, mode=PETSc.ScatterMode.FORWARD)
 
 
 class NoLiftProblem(FibreProblem):
@@ -200,12 +228,7 @@ class NoLiftProblem(FibreProblem):
         x.ghostUpdate(addv=PETSc.InsertMode.INSERT, mode=PETSc.ScatterMode.FORWARD)
         fem_petsc.assign(x, self.w)
         self._update_guarded(tangent=False)
-        with b.localForm() as bl:
-            bl.set(0.0)
-        fem_petsc.assemble_vector(b, self.residual)
-        b.ghostUpdate(addv=PETSc.InsertMode.ADD, mode=PETSc.ScatterMode.REVERSE)
-        fem_petsc.set_bc(b, self.bcs, x0=x, alpha=-1.0)
-        b.ghostUpdate(addv=PETSc.InsertMode.INSERT, mode=PETSc.ScatterMode.FORWARD)
+        assemble_residual_no_lift(x, b, self.w, self.residual, self.bcs)
 
 
 #: Exact quadrature degree of the follower-pressure surface integrals: ``(X + u) . cof(F) N``
@@ -314,18 +337,22 @@ def build_pair(case, fibre, patched: bool):
     ctx = patched_package() if patched else contextlib.nullcontext()
     with ctx:
         lce = (NoLiftProblem if patched else FibreProblem)(case, fibre, SolverOptions())
-        base = NeoHookeanBaseline(lce, {"quadrature_degree": FACET_DEGREE} if patched else None)
+        base = NeoHookeanBaseline(lce, {"quadrature_degree": FACET_DEGREE} if patched else None,
+                                  lift=not patched)
     return lce, base
 
 
 def run_ratio(case, fibre, pressures, repeat: int, variants: bool) -> dict:
     setups = [("package", False)] + ([("patched", True)] if variants else [])
-    results = {}
+    results, final = {}, {}
     for label, patched in setups:
         t0 = time.perf_counter()
         lce, base = build_pair(case, fibre, patched)
         say(f"[{label}] problems built in {time.perf_counter() - t0:.1f} s; "
             f"{dofs(lce.W)} dofs, {lce.rule.num_points} quadrature points")
+        for p in (lce, base):  # warm-up: first-use compilation of the quadrature Expressions
+            p._residual(None, p.x, p.b)
+            p._jacobian(None, p.x, p.A, p.A)
         probes = {"lce": Instrumented(lce, "lce"), "neo_hookean": Instrumented(base, "nh")}
         reps: dict[str, list] = {"lce": [], "neo_hookean": []}
         for rep in range(repeat):
@@ -362,9 +389,48 @@ def run_ratio(case, fibre, pressures, repeat: int, variants: bool) -> dict:
             f"{ratios['total']:.2f} (goal <= 1.5), assembly {ratios['assembly']:.2f}, linear "
             f"{ratios['linear']:.2f}; director update {results[label]['update_fraction']:.1%} "
             f"of an LCE iteration (goal <= 15%)")
+        final[label] = lce.w.x.array.copy()
         for p in (lce, base):
             p.snes.destroy()
+    if "patched" in final:  # the fixes must not change the solution
+        a, b = final["package"], final["patched"]
+        diff = np.sqrt(MPI.COMM_WORLD.allreduce(float(np.sum((a - b) ** 2))))
+        norm = np.sqrt(MPI.COMM_WORLD.allreduce(float(np.sum(a**2))))
+        results["patched"]["state_diff_to_package"] = diff / norm
+        say(f"[patched] final state against the package's: relative difference {diff / norm:.1e}")
     return results
+
+
+def run_linesearch(case, fibre, pressures, repeat: int) -> dict:
+    """The LCE load path with SNES line searches cp (the package's), bt and basic (full
+    Newton step), interleaved: iterations, residual evaluations and time ratio to cp."""
+    kinds = ("cp", "bt", "basic")
+    probes = {}
+    for kind in kinds:
+        pb = FibreProblem(case, fibre, SolverOptions())
+        pb.snes.getLineSearch().setType(kind)
+        pb._residual(None, pb.x, pb.b)
+        pb._jacobian(None, pb.x, pb.A, pb.A)
+        probes[kind] = Instrumented(pb, kind)
+    runs: dict[str, list] = {k: [] for k in kinds}
+    for rep in range(repeat):
+        for kind in (kinds if rep % 2 == 0 else kinds[::-1]):
+            reset_problem(probes[kind].pb)
+            recs = [probes[kind].solve(P) for P in pressures]
+            runs[kind].append({"its": [r["its"] for r in recs], "ok": all(r["ok"] for r in recs),
+                               "residuals": sum(r["n_residual"] for r in recs),
+                               "time": sum(r["total"] for r in recs)})
+    out = {}
+    for kind in kinds:
+        ratio = statistics.median(a["time"] / b["time"] for a, b in
+                                  zip(runs[kind], runs["cp"], strict=True))
+        out[kind] = {"runs": runs[kind], "time_ratio_to_cp": ratio}
+        last = runs[kind][-1]
+        say(f"line search {kind:5s}: its {last['its']}, {last['residuals']} residuals, "
+            f"converged {last['ok']}, time / cp {ratio:.2f}")
+    for p in probes.values():
+        p.pb.snes.destroy()
+    return out
 
 
 def check_baseline(case_kw: dict, mesh, pressure: float) -> dict:
@@ -388,33 +454,136 @@ def check_baseline(case_kw: dict, mesh, pressure: float) -> dict:
 
 
 # --- part 2: Newton iterations per load step ------------------------------------------------
+def _solve_logged(pb, pressure: float) -> dict:
+    t0 = time.perf_counter()
+    ok, its, reason = pb.solve(pressure)
+    hist = pb.iterations[-1]
+    return {"pressure": pressure, "ok": bool(ok), "its": int(its), "reason": reason,
+            "wall_s": time.perf_counter() - t0,
+            "contraction": hist[-1] / hist[-2] if len(hist) > 2 and hist[-2] > 0 else None,
+            "history": list(hist)}
+
+
+def manual_path(pb, levels: list[float], tip: bool = True) -> list[dict]:
+    """Tip load at P = 0 from the reference state, then each level from the previous converged
+    state (no predictor). A frozen-director step that fails is redone with the consistent
+    tangent, so that every step starts from the same converged state in both runs."""
+    steps = []
+    for P in ([0.0] if tip else []) + list(levels):
+        rec = _solve_logged(pb, P)
+        if not rec["ok"] and getattr(pb, "frozen", False):
+            pb.frozen = False
+            rec["recovered_its"] = _solve_logged(pb, P)["its"]
+            pb.frozen = True
+        steps.append(rec)
+        pb.commit()
+    return steps
+
+
 def run_iterations(alignment: str, mesh_level: str, pmax: float, dp: float, frozen_pmax: float,
                    frozen_max_it: int) -> dict:
+    """(1) the package's own stepping (Inflation, secant predictor) with the consistent tangent;
+    (2) the same levels up to ``frozen_pmax`` as plain steps from the previous converged state,
+    consistent against frozen-director Jacobian."""
     out = {"alignment": alignment, "mesh": mesh_level, "dp": dp}
     case = make_case(alignment, pmax=pmax, dp=dp)
     fibre = geo.build_mesh(case.geometry, mesh_level)
-    for label, cls, P, max_it in (("consistent", FibreProblem, pmax, SolverOptions().max_it),
-                                  ("frozen", FrozenDirectorProblem, frozen_pmax, frozen_max_it)):
-        if P <= 0:
-            continue
-        c = make_case(alignment, pmax=P, dp=dp)
-        pb = cls(c, fibre, SolverOptions(max_it=max_it))
-        inf = Inflation(pb, None, StepControl(stability=False), progress=None)
-        t0 = time.perf_counter()
-        result = inf.run()
-        wall = time.perf_counter() - t0
-        solves = [len(h) - 1 for h in pb.iterations]
-        rows = [{"pressure": r["pressure_kPa"], "newton_its": r["newton_its"]}
-                for r in result.rows]
-        rates = [h[-1] / h[-2] if len(h) > 2 and h[-2] > 0 else None for h in pb.iterations]
-        out[label] = {"pmax": P, "max_it": max_it, "status": result.status, "wall_s": wall,
-                      "levels": rows, "its_per_solve": solves,
-                      "total_its": int(sum(solves)), "residual_histories": pb.iterations,
-                      "last_contraction": rates}
-        say(f"{alignment} {mesh_level} {label:10s} (max_it {max_it}): {result.status}; "
-            f"levels {[(r['pressure'], r['newton_its']) for r in rows]}; iterations per SNES "
-            f"solve {solves}; {wall:.0f} s")
-        pb.snes.destroy()
+    pb = FibreProblem(case, fibre, SolverOptions())
+    solves: list[dict] = []
+    solve = pb.solve
+
+    def logged(pressure):  # which pressure each SNES solve of the stepping targets
+        res = solve(pressure)
+        solves.append({"pressure": round(float(pressure), 6), "ok": bool(res[0]),
+                       "its": int(res[1])})
+        return res
+
+    pb.solve = logged
+    inf = Inflation(pb, None, StepControl(stability=False), progress=None)
+    t0 = time.perf_counter()
+    result = inf.run()
+    wall = time.perf_counter() - t0
+    rows = [{"pressure": r["pressure_kPa"], "newton_its": r["newton_its"]} for r in result.rows]
+    out["stepping"] = {"pmax": pmax, "status": result.status, "wall_s": wall, "levels": rows,
+                       "solves": solves, "residual_histories": pb.iterations}
+    say(f"{alignment} {mesh_level} package stepping: {result.status}; levels "
+        f"{[(r['pressure'], r['newton_its']) for r in rows]}; SNES solves "
+        f"{[(x['pressure'], x['its']) for x in solves]}; {wall:.0f} s")
+    pb.snes.destroy()
+    if frozen_pmax >= 0:  # 0: the tip-load step only
+        levels = (make_case(alignment, pmax=frozen_pmax, dp=dp).loading.pressures()
+                  if frozen_pmax > 0 else [])
+        for label, cls, max_it in (("consistent", FibreProblem, frozen_max_it),
+                                   ("frozen", FrozenDirectorProblem, frozen_max_it)):
+            pb = cls(case, fibre, SolverOptions(max_it=max_it))
+            t0 = time.perf_counter()
+            steps = manual_path(pb, levels)
+            out[label] = {"max_it": max_it, "steps": steps, "wall_s": time.perf_counter() - t0}
+            say(f"{alignment} {mesh_level} plain steps, {label:10s} Jacobian: "
+                + ", ".join(f"{s['pressure']:g} kPa {s['its']} its"
+                            + ("" if s["ok"] else f" (FAILED {s['reason']}; consistent "
+                               f"{s.get('recovered_its')})") for s in steps)
+                + f"; {out[label]['wall_s']:.0f} s")
+            pb.snes.destroy()
+    return out
+
+
+def run_update_costs(case, fibre, pressure: float, repeat: int) -> dict:
+    """Where ``update_material`` spends its time, at a deformed state (after the step to
+    ``pressure``): the kernel alone, its director minimisation alone, and the solver-side
+    volumetric terms (including the penalty term, which is computed even at ``kappa = 0``)."""
+    from clce_fem.material import _directors, isochoric_response
+
+    pb = FibreProblem(case, fibre)
+    pb.solve(pressure)
+    pb.commit()
+    F = pb.rule.evaluate(pb.F)
+    m = pb.in_fibre
+    Ff, n0, nprev = F[m], pb.n0[m], pb.directors_converged[m]
+    J = np.linalg.det(Ff)
+    Fb = (J ** (-1 / 3))[:, None, None] * Ff
+    v = n0 @ Fb.transpose(0, 2, 1)
+
+    def vol():
+        FiT = np.linalg.inv(F).transpose(0, 2, 1)
+        Jf = np.linalg.det(F)
+        return (Jf[:, None, None, None, None] * (
+            FiT[:, :, :, None, None] * FiT[:, None, None, :, :]
+            - FiT[:, :, None, None, :] * FiT.transpose(0, 2, 1)[:, None, :, :, None]))
+
+    def kappa_term():
+        cof = np.linalg.det(F)[:, None, None] * np.linalg.inv(F).transpose(0, 2, 1)
+        return pb.kappa[:, None, None, None, None] * (cof[:, :, :, None, None]
+                                                      * cof[:, None, None, :, :])
+
+    tasks = {
+        "update_material(tangent=True)": lambda: pb.update_material(tangent=True),
+        "update_material(tangent=False)": lambda: pb.update_material(tangent=False),
+        "kernel isochoric_response, tangent": lambda: isochoric_response(
+            Ff, n0, case.material, n_prev=nprev, tangent=True),
+        "kernel isochoric_response, stress only": lambda: isochoric_response(
+            Ff, n0, case.material, n_prev=nprev, tangent=False),
+        "director minimisation (material._directors)": lambda: _directors(
+            Fb, n0, v, case.material, nprev),
+        "solver: volumetric tangent p d2J/dF2": vol,
+        "solver: penalty kappa cof (x) cof (kappa = 0)": kappa_term,
+    }
+    times: dict[str, list] = {k: [] for k in tasks}
+    for _ in range(repeat):
+        for k, fn in tasks.items():
+            t0 = time.perf_counter()
+            fn()
+            times[k].append(time.perf_counter() - t0)
+    ref = statistics.median(times["update_material(tangent=True)"])
+    out = {k: {"s": statistics.median(v), "of_tangent_update": statistics.median(v) / ref}
+           for k, v in times.items()}
+    out["points"] = int(len(F))
+    say(f"update_material at {pressure:g} kPa ({len(F)} points, median of {repeat}):")
+    for k, d in out.items():
+        if isinstance(d, dict):
+            say(f"  {k:48s} {d['s']:.3f} s  = {d['of_tangent_update']:.2f} x "
+                f"update_material(tangent=True)")
+    pb.snes.destroy()
     return out
 
 
@@ -428,13 +597,17 @@ def main(argv=None) -> int:
     ap.add_argument("--variants", action="store_true",
                     help="also time the package with the proposed fixes (monkeypatched)")
     ap.add_argument("--check-baseline", action="store_true")
+    ap.add_argument("--update-costs", action="store_true",
+                    help="also split update_material into kernel, directors, volumetric terms")
+    ap.add_argument("--linesearch", action="store_true",
+                    help="also compare the SNES line searches cp, bt, basic on the LCE path")
     ap.add_argument("--iter-alignments", default="circumferential")
     ap.add_argument("--iter-mesh", default="coarse")
     ap.add_argument("--iter-pmax", type=float, default=30.0)
     ap.add_argument("--iter-dp", type=float, default=10.0)
     ap.add_argument("--frozen-pmax", type=float, default=10.0,
-                    help="pmax of the frozen-director run (0: skip)")
-    ap.add_argument("--frozen-max-it", type=int, default=60)
+                    help="plain steps to here: consistent vs frozen (0: tip load only, <0: skip)")
+    ap.add_argument("--frozen-max-it", type=int, default=40)
     ap.add_argument("--json", help="write the results here")
     args = ap.parse_args(argv)
     parts = args.part.split(",")
@@ -447,6 +620,10 @@ def main(argv=None) -> int:
         out["ratio"] = {"alignment": args.alignment, "mesh": args.mesh, "pressures": pressures,
                         "repeat": args.repeat,
                         **run_ratio(case, fibre, pressures, args.repeat, args.variants)}
+        if args.update_costs:
+            out["update_costs"] = run_update_costs(case, fibre, pressures[0], 5)
+        if args.linesearch:
+            out["linesearch"] = run_linesearch(case, fibre, pressures, 1)
         if args.check_baseline:
             out["baseline_check"] = check_baseline({"alignment": args.alignment}, fibre,
                                                    pressures[0])

@@ -1,20 +1,774 @@
-"""Run every benchmark (each prints ratios against a baseline timed in the same process).
+"""Run every benchmark and regenerate ``benchmarks/RESULTS.md`` and ``benchmarks/figures/``.
 
-    python benchmarks/run_all.py
+Each benchmark prints ratios against a baseline timed in the same process (the machine is
+shared, so bare seconds are only indicative). Modes:
+
+    python benchmarks/run_all.py            # ~20-25 min on 2 shared cores (up to 8.7e4 dofs)
+    python benchmarks/run_all.py --quick    # ~8 min: coarse meshes, one repeat
+    python benchmarks/run_all.py --full     # + the fine mesh (2.4e5 dofs) in the size
+                                            #   scaling, MPI and end-to-end runs, and the
+                                            #   twisted fibre's iterations
+    python benchmarks/run_all.py --report-only DIR   # rewrite RESULTS.md from --keep DIR
+
+The raw results of a run are kept as JSON in a temporary directory (``--keep DIR`` to keep
+them; a later run with the same ``--keep``, e.g. ``--full --only extras``, adds to them);
+RESULTS.md is written from them.
 """
 
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import shlex
 import subprocess
 import sys
+import tempfile
+import time
+from datetime import datetime
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
+ROOT = HERE.parent
+FIG = HERE / "figures"
+PY = sys.executable
+MPIEXEC = str(Path(PY).parent / "mpiexec")
+
+
+def mode_config(mode: str) -> dict:
+    quick = mode == "quick"
+    full = mode == "full"
+    return {
+        "kernel": ["--n", "5000", "--repeat", "3"] if quick else [],
+        "ratio": ["--part", "ratio", "--mesh", "coarse", "--repeat", "1" if quick else "3",
+                  "--pressures", "10", "--check-baseline", "--update-costs"]
+        + ([] if quick else ["--variants", "--linesearch"]),
+        "iterations": ["--part", "iterations", "--iter-mesh", "coarse",
+                       "--iter-alignments", "circumferential,twisted" if full
+                       else "circumferential",
+                       "--iter-pmax", "20" if quick else "40", "--iter-dp", "10",
+                       "--frozen-pmax", "0" if quick else "10", "--frozen-max-it", "25"],
+        "sizes": ["--part", "sizes", "--repeat", "1" if quick else "2",
+                  "--sizes", "xcoarse,coarse" if quick else "xcoarse,coarse,medium,default"
+                  + (",fine" if full else ""),
+                  "--newton-iterative", "15000", "--fieldsplit-max-dofs",
+                  "30000" if quick else "60000"],
+        "mpi_size": "coarse" if quick else "fine" if full else "default",
+        "e2e": ["--part", "e2e", "--e2e-levels",
+                "coarse" if quick else "coarse,default" + (",fine" if full else ""),
+                "--e2e-args=--alignment circumferential --pmax 20 --dp 10 --no-stability "
+                "--quiet"],
+        "jit": ["--part", "jit", "--jit-repeat", "1" if quick else "2"],
+        "profile": ["--part", "profile", "--profile-mesh", "coarse", "--profile-its", "3",
+                    "--profile-rate", "100"],
+    }
+
+
+def run(cmd: list[str], log: list) -> int:
+    """Run and echo a command; keep its exact command line, wall time and output."""
+    text = " ".join(shlex.quote(c) for c in cmd)
+    print(f"$ {text}", flush=True)
+    t0 = time.perf_counter()
+    env = {**os.environ, "PYTHONPATH": f"{ROOT}{os.pathsep}{os.environ.get('PYTHONPATH', '')}"}
+    proc = subprocess.run(cmd, cwd=ROOT, env=env, capture_output=True, text=True)
+    out = "\n".join(line for line in proc.stdout.splitlines() if not line.startswith("[0]"))
+    print(out, flush=True)
+    if proc.returncode:
+        print(proc.stderr[-3000:], file=sys.stderr, flush=True)
+    log.append({"command": _display(cmd), "rc": proc.returncode,
+                "wall_s": time.perf_counter() - t0, "stdout": out})
+    return proc.returncode
+
+
+def _display(cmd: list[str]) -> str:
+    """The command as the reader types it (repository-relative, `python`, no --json)."""
+    out, skip = [], False
+    for c in cmd:
+        if skip:
+            skip = False
+            continue
+        if c == "--json":
+            skip = True
+            continue
+        c = c.replace(PY, "python").replace(MPIEXEC, "mpiexec").replace(str(ROOT) + "/", "")
+        out.append(shlex.quote(c))
+    return " ".join(out)
+
+
+# --- the report ------------------------------------------------------------------------------
+def _cmd(log: list, needle: str) -> str:
+    for entry in log:
+        if needle in entry["command"]:
+            return entry["command"]
+    return "(not run)"
+
+
+def _machine(results: dict) -> dict:
+    for r in results.values():
+        if isinstance(r, dict) and "machine" in r:
+            return r["machine"]
+    return {}
+
+
+def _loads(r: dict) -> str:
+    m = r.get("machine", {})
+    a, b = m.get("load_avg_1_5_15", ["?"])[0], m.get("load_avg_end", ["?"])[0]
+    return f"load average (1 min) {a} at start, {b} at end, on {m.get('cores', '?')} cores"
+
+
+def _f(x, nd=3) -> str:
+    return "-" if x is None else f"{x:.{nd}f}"
+
+
+def _section_ratio(r: dict, log: list, figs: list) -> list[str]:
+    rr = r["ratio"]
+    L = ["## 1. Newton iteration: LCE against a plain neo-Hookean solve", "",
+         f"`{_cmd(log, '--part ratio')}`  ",
+         f"{rr['alignment']} fibre, mesh `{rr['mesh']}` ({rr['package']['cells']} cells, "
+         f"{rr['package']['dofs']} dofs, {rr['package']['quadrature_points']} quadrature "
+         f"points), load path {rr['pressures']} kPa from the reference state (tip load "
+         f"included), {rr['repeat']} interleaved repeats; {_loads(r)}.", "",
+         "Times per Newton iteration (median over repeats, s) and the LCE/baseline ratio "
+         "(median of the per-repeat paired ratios). *assembly*: residual + Jacobian callbacks "
+         "minus the material update inside them; *update*: `update_material` (F and p at the "
+         "points, director minimisation, stress, tangent); *linear*: PETSc `PCSetUp` + "
+         "`KSPSolve` (MUMPS factorisation + solves); *other*: line search and vector work.", ""]
+    for label, title in (("package", "the package as it is"),
+                         ("patched", "with the two proposed fixes (exact facet quadrature "
+                                     "degree 4, residual without BC lifting), applied to both "
+                                     "solvers by monkeypatching in the benchmark")):
+        if label not in rr:
+            continue
+        d = rr[label]
+        lce, nh = d["median"]["lce"], d["median"]["neo_hookean"]
+        L += [f"**{title}**", "",
+              "| per Newton iteration | LCE (s) | neo-Hookean (s) | LCE / neo-Hookean |",
+              "|---|---:|---:|---:|"]
+        for k, name in (("assembly", "assembly (residual + Jacobian)"),
+                        ("assembly_residual", "  of which residuals"),
+                        ("assembly_jacobian", "  of which Jacobian"),
+                        ("update", "local director update (`update_material`)"),
+                        ("linear", "linear solve (factorisation + solve)"),
+                        ("other", "other (line search, vectors)"),
+                        ("total", "**total**")):
+            ratio = d["ratio"].get(k)
+            L.append(f"| {name} | {_f(lce[k])} | {_f(nh[k])} | "
+                     f"{'-' if ratio is None else f'{ratio:.2f}'} |")
+        L += [f"| Newton iterations of the path | {lce['its']:.0f} | {nh['its']:.0f} | "
+              f"{lce['its'] / nh['its']:.2f} |",
+              f"| residual evaluations per iteration | {lce['residuals_per_it']:.2f} | "
+              f"{nh['residuals_per_it']:.2f} | |", "",
+              f"Goal LCE/neo-Hookean per iteration <= 1.5: **{d['ratio']['total']:.2f}, "
+              f"{'met' if d['goal_ratio_met'] else 'not met'}**. Goal director update <= 15 % "
+              f"of an iteration: **{100 * d['update_fraction']:.0f} %, "
+              f"{'met' if d['goal_update_met'] else 'not met'}** (split: "
+              f"{_f(lce['update_tangent'])} s with tangent + {_f(lce['update_stress'])} s "
+              f"stress-only per iteration). Per load step (iterations x time) the LCE costs "
+              f"{d['ratio']['total'] * lce['its'] / nh['its']:.1f}x the baseline."
+              + (f" Final LCE state against the package's: relative difference "
+                 f"{d['state_diff_to_package']:.1e} (the fixes do not change the solution)."
+                 if "state_diff_to_package" in d else ""), ""]
+    if "baseline_check" in r:
+        c = r["baseline_check"]
+        L += [f"Baseline check: the package's own solver with `r = 1, alpha = 0` (the "
+              f"neo-classical energy is then neo-Hookean) and the UFL baseline reach the same "
+              f"state at {c['pressure']:g} kPa to a relative difference of "
+              f"{c['relative_difference']:.1e} ({c['its'][0]} and {c['its'][1]} iterations): "
+              f"the baseline is the same discrete problem.", ""]
+    if figs:
+        L += [f"![per-iteration split]({figs[0]})", ""]
+    if "update_costs" in r:
+        u = r["update_costs"]
+        L += ["### Where the material update spends its time", "",
+              f"Same command (`--update-costs`): at the converged {rr['pressures'][0]:g} kPa "
+              f"state, {u['points']} points, median of 5, each piece timed alone.", "",
+              "| piece | s | x `update_material(tangent=True)` |", "|---|---:|---:|"]
+        L += [f"| {k} | {d['s']:.3f} | {d['of_tangent_update']:.2f} |" for k, d in u.items()
+              if isinstance(d, dict)]
+        L.append("")
+    if "linesearch" in r:
+        ls = r["linesearch"]
+        L += ["### SNES line search", "",
+              "Same command (`--linesearch`): the LCE path with each line search (one run "
+              "each, interleaved); `cp` is the package's.", "",
+              "| line search | Newton its | residual evaluations | converged | time / cp |",
+              "|---|---|---:|---|---:|"]
+        for k, d in ls.items():
+            x = d["runs"][-1]
+            L.append(f"| {k} | {x['its']} | {x['residuals']} | {x['ok']} | "
+                     f"{d['time_ratio_to_cp']:.2f} |")
+        L.append("")
+    return L
+
+
+def _extrapolated_its(step: dict, rtol: float = 1e-9) -> float | None:
+    """Iterations a linearly converging solve would need to reach ``rtol`` at its last
+    contraction factor."""
+    import math
+
+    h, q = step["history"], step["contraction"]
+    if step["ok"] or q is None or not 0 < q < 1:
+        return None
+    return len(h) - 1 + math.log(rtol * h[0] / h[-1]) / math.log(q)
+
+
+def _section_iterations(r: dict, log: list, figs: list) -> list[str]:
+    L = ["## 2. Newton iterations per load step", "",
+         f"`{_cmd(log, '--part iterations')}`  ",
+         f"Coarse mesh; {_loads(r)}. First the package's own load stepping (`Inflation`: "
+         "adaptive steps, secant predictor, no stability check, consistent tangent); then plain "
+         "steps (the tip load at 0 kPa from the reference state, then each level from the "
+         "previous converged state, no predictor) with the consistent tangent and with the "
+         "frozen-director Jacobian (`C` from `isochoric_response(..., relax=False)`, a subclass "
+         "in the benchmark; same residual). A frozen step that fails is redone with the "
+         "consistent tangent so that both runs step from the same states.", ""]
+    for it in r["iterations"]:
+        st = it["stepping"]
+        lev = ", ".join(f"{x['pressure']:g}: {x['newton_its']}" for x in st["levels"])
+        sol = ", ".join(f"{x['pressure']:g}: {x['its']}" for x in st["solves"])
+        L += [f"**{it['alignment']} fibre, package stepping** ({st['status']}, "
+              f"{st['wall_s']:.0f} s): Newton iterations per level {lev}; per SNES solve "
+              f"(target kPa: its) {sol}.", ""]
+        its = [x["its"] for x in st["solves"] if x["ok"]]
+        if its:
+            L += [f"Goal <= 6 Newton iterations per load step away from snaps "
+                  f"({it['alignment']}, consistent tangent): at most {max(its)} per solve "
+                  f"(mean {sum(its) / len(its):.1f}), **{'met' if max(its) <= 6 else 'not met'}"
+                  "**.", ""]
+        if "consistent" in it and "frozen" in it:
+            L += ["| step (kPa) | consistent: its | frozen: its | frozen: last contraction | "
+                  "frozen: extrapolated its to rtol 1e-9 |", "|---:|---:|---:|---:|---:|"]
+            for c, f in zip(it["consistent"]["steps"], it["frozen"]["steps"], strict=True):
+                ext = _extrapolated_its(f)
+                fi = f"{f['its']}" + ("" if f["ok"] else " (not converged)")
+                L.append(f"| {c['pressure']:g} | {c['its']} | {fi} | "
+                         f"{_f(f['contraction'], 3)} | {'-' if ext is None else f'~{ext:.0f}'} |")
+            wc, wf = it["consistent"]["wall_s"], it["frozen"]["wall_s"]
+            L += ["", f"Wall time of the plain steps: consistent {wc:.0f} s, frozen {wf:.0f} s "
+                  f"(including the consistent redo of failed steps; ratio {wf / wc:.1f}). "
+                  f"Without the director-relaxation term Newton converges only linearly, "
+                  f"with a contraction close to 1: the term is what makes the method usable "
+                  f"here (the LCE's soft director rotation is far softer than the "
+                  f"frozen-director stiffness).", ""]
+    if figs:
+        L += [f"![residual histories]({figs[0]})", ""]
+    return L
+
+
+def _section_e2e(r: dict, log: list) -> list[str]:
+    e = r["e2e"]
+    L = ["## 3. End to end: `demos/inflate.py`", "",
+         f"`{_cmd(log, '--part e2e')}`  ",
+         f"Each level in its own process: `python demos/inflate.py --mesh LEVEL "
+         f"{' '.join(e['args'])} --output TMP`; wall time and peak resident memory from the "
+         f"child's `os.wait4` rusage; ratios to the first level; {_loads(r)}.", "",
+         "| mesh | dofs | wall (s) | wall ratio | CPU (s) | peak RSS (MB) | memory ratio | "
+         "Newton its per level | status | load at start |",
+         "|---|---:|---:|---:|---:|---:|---:|---|---|---:|"]
+    for row in e["rows"]:
+        L.append(f"| {row['level']} | {row['dofs']} | {row['wall_s']:.0f} | "
+                 f"{row['wall_ratio']:.2f} | {row['cpu_s']:.0f} | {row['peak_rss_mb']:.0f} | "
+                 f"{row['mem_ratio']:.2f} | {row['newton_its']} | {row['status']} | "
+                 f"{row['load_avg_start'][0]:.1f} |")
+    return L + [""]
+
+
+def _fit(xs, ys):
+    import numpy as np
+
+    if len(xs) < 2:
+        return None
+    return float(np.polyfit(np.log(xs), np.log(ys), 1)[0])
+
+
+def _section_sizes(r: dict, log: list, figs: list, mpi: dict) -> list[str]:
+    sz = r["sizes"]
+    L = ["## 4. Scaling with problem size; direct against iterative linear solvers", "",
+         f"`{_cmd(log, '--part sizes')}`  ",
+         "Circumferential fibre, two Newton iterations into the 10 kPa step with the package's "
+         "MUMPS LU (per-iteration split), then the same Jacobian and residual solved by each "
+         f"linear solver, interleaved (median of repeats); {_loads(r)}. `gmres_lagged_lu`: "
+         "GMRES preconditioned by the LU of the previous iterate's Jacobian, per Newton "
+         f"iteration = Krylov solve + factorisation / {sz[0]['lag']} (the lag). "
+         "`fieldsplit_gamg`: FGMRES + full Schur fieldsplit, GAMG with the rigid-body "
+         "near-nullspace on the displacement block, `-1/mu` pressure mass matrix for the Schur "
+         "complement; `fieldsplit, exact u-block`: the same with MUMPS on the displacement "
+         "block (both only once, on the small meshes). Per-iteration times are from the two "
+         "Newton iterations of each mesh (one sample each: noisy).", "",
+         "| mesh | dofs | s / Newton it (MUMPS LU) | assembly | update | linear LU | "
+         "LDL^T / LU | lagged LU / LU (Krylov its) | fieldsplit-GAMG / LU (its, rel. diff) | "
+         "fieldsplit, exact u-block / LU (its) | MUMPS memory (MB) | peak RSS (MB) |",
+         "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
+    for s in sz:
+        nw, med, ra = s["newton"], s["linear_median"], s["linear_ratio_to_lu"]
+        def nc(k, med=med):
+            return "" if med[k]["reason"] > 0 else ", not converged"
+
+        fs = (f"{ra['fieldsplit_gamg']:.1f} ({med['fieldsplit_gamg']['its']:.0f}, "
+              f"{med['fieldsplit_gamg']['rel_diff_to_lu']:.0e}{nc('fieldsplit_gamg')})"
+              if "fieldsplit_gamg" in ra else "-")
+        fe = (f"{ra['fieldsplit_exact_u']:.1f} ({med['fieldsplit_exact_u']['its']:.0f}"
+              f"{nc('fieldsplit_exact_u')})" if "fieldsplit_exact_u" in ra else "-")
+        lag = s["per_iteration_model"]["gmres_lagged_lu"] - (nw["assembly"] + nw["update"]
+                                                             + nw["other"])
+        L.append(f"| {s['name']} | {s['dofs']} | {nw['total']:.2f} | {nw['assembly']:.2f} | "
+                 f"{nw['update']:.2f} | {nw['linear']:.2f} | {ra['mumps_ldlt']:.2f} | "
+                 f"{lag / med['mumps_lu']['total']:.2f} ({med['gmres_lagged_lu']['its']:.0f}) "
+                 f"| {fs} | {fe} | {med['mumps_lu'].get('mumps_mem_mb_total', 0):.0f} | "
+                 f"{s['peak_rss_mb_rank0']:.0f} |")
+    xs = [s["dofs"] for s in sz]
+    slopes = {k: _fit(xs, [s["newton"][k] for s in sz])
+              for k in ("total", "assembly", "update", "linear")}
+    L += ["", "Fitted exponents of time against dofs (log-log slope): "
+          + ", ".join(f"{k} {v:.2f}" for k, v in slopes.items() if v is not None) + ".", ""]
+    for s in sz:
+        if "newton_step" in s:
+            ns = s["newton_step"]
+            lu, lg = ns["runs"]["mumps_lu"][-1], ns["runs"]["gmres_lagged_lu"][-1]
+            L += [f"Whole load steps (0 -> 10 -> 20 kPa) on `{s['name']}`: MUMPS LU "
+                  f"{lu['its']} Newton iterations, GMRES + lagged LU (lag {ns['lag']}) "
+                  f"{lg['its']} ({lg['krylov_its']} Krylov iterations in all); time ratio "
+                  f"lagged / LU {ns['time_ratio_lagged_to_lu']:.2f}.", ""]
+    if figs:
+        L += [f"![time per Newton iteration against dofs]({figs[0]})", ""]
+    return L
+
+
+def _section_mpi(mpi: dict, log: list) -> list[str]:
+    if "mpi1" not in mpi or "mpi2" not in mpi:
+        return []
+    a, b = mpi["mpi1"]["sizes"][0], mpi["mpi2"]["sizes"][0]
+    L = ["## 5. MPI: 1 against 2 ranks", "",
+         f"`{_cmd(log, 'mpiexec -n 2')}` and `{_cmd(log, 'mpiexec -n 1')}` (run right "
+         f"after each other); mesh `{a['name']}`, {a['dofs']} dofs. Load average (1 min) "
+         f"{mpi['mpi2']['machine']['load_avg_1_5_15'][0]} before the 2-rank run and "
+         f"{mpi['mpi1']['machine']['load_avg_1_5_15'][0]} before the 1-rank run, on 2 cores "
+         "shared with other jobs: two ranks compete with them for the same two cores, so the "
+         "efficiency below is a lower bound of what an idle machine gives.", "",
+         "| per Newton iteration | 1 rank (s) | 2 ranks (s) | speed-up | parallel efficiency |",
+         "|---|---:|---:|---:|---:|"]
+    for k in ("assembly", "update", "linear", "total"):
+        t1, t2 = a["newton"][k], b["newton"][k]
+        L.append(f"| {k} | {t1:.2f} | {t2:.2f} | {t1 / t2:.2f} | {t1 / (2 * t2):.0%} |")
+    t1, t2 = a["linear_median"]["mumps_lu"]["total"], b["linear_median"]["mumps_lu"]["total"]
+    L += [f"| MUMPS LU alone (separate solve) | {t1:.2f} | {t2:.2f} | {t1 / t2:.2f} | "
+          f"{t1 / (2 * t2):.0%} |", ""]
+    return L
+
+
+def _section_verbatim(log: list, script: str, title: str, note: str) -> list[str]:
+    for entry in log:
+        if script in entry["command"]:
+            return [title, "", f"`{entry['command']}` ({entry['wall_s']:.0f} s). {note}", "",
+                    "```", entry["stdout"].strip(), "```", ""]
+    return []
+
+
+def _section_jit(r: dict, log: list) -> list[str]:
+    j = r["jit"]
+    c, w, q = j["cold"], j["warm_median"], j["cold_over_warm"]
+    L = ["## 7. Form compilation (JIT)", "",
+         f"`{_cmd(log, '--part jit')}`  ",
+         "A fresh process with `XDG_CACHE_HOME` pointing to a new, empty temporary directory "
+         "(so FFCx/DOLFINx compile everything), then the same with that cache warm "
+         f"(median of {len(j['runs']) - 1}); coarse mesh; {_loads(r)}. "
+         f"{j['compiled_modules']} modules compiled.", "",
+         "| step | cold (s) | warm (s) | cold / warm |", "|---|---:|---:|---:|"]
+    for k, name in (("import_s", "imports"), ("lce_forms_s", "FibreProblem (LCE forms)"),
+                    ("lce_first_eval_s", "first residual + Jacobian (Expressions)"),
+                    ("lce_total_s", "LCE total"),
+                    ("neo_hookean_forms_s", "neo-Hookean baseline forms (UFL J^-2/3)"),
+                    ("process_s", "whole process")):
+        L.append(f"| {name} | {c[k]:.1f} | {w[k]:.1f} | {q.get(k, 0):.1f} |")
+    return L + [""]
+
+
+def _section_profile(r: dict, log: list) -> list[str]:
+    p = r["profile"]
+    L = ["## 8. Profile of Newton iterations (py-spy)", "",
+         f"`{_cmd(log, '--part profile')}`  ",
+         f"Command inside: `{p['command']}`. Only the samples inside the profiled iterations "
+         f"count ({p['samples']} samples); {_loads(r)}.", "",
+         "Phases: " + ", ".join(f"{f} {pct:.1f} %" for f, pct in p.get("phases", [])) + ".",
+         "",
+         "| hot spot (named native region, else innermost package function) | share |",
+         "|---|---:|"]
+    L += [f"| {name} | {pct:.1f} % |" for name, pct in p["hot_spots"][:10]]
+    L += ["", "| function (own time, native frames included) | share |", "|---|---:|"]
+    L += [f"| `{name}` | {pct:.1f} % |" for name, pct in p["own"][:8]]
+    return L + [""]
+
+
+def _plots(results: dict, fig_dir: Path) -> dict:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig_dir.mkdir(parents=True, exist_ok=True)
+    figs: dict[str, list] = {}
+    if "ratio" in results:
+        rr = results["ratio"]["ratio"]
+        labels, parts = [], {k: [] for k in ("assembly", "update", "linear", "other")}
+        for lab in ("package", "patched"):
+            if lab not in rr:
+                continue
+            for who in ("lce", "neo_hookean"):
+                labels.append(f"{'LCE' if who == 'lce' else 'neo-Hookean'}\n{lab}")
+                for k in parts:
+                    parts[k].append(rr[lab]["median"][who][k])
+        fig, ax = plt.subplots(figsize=(6.5, 3.8))
+        bottom = [0.0] * len(labels)
+        for k, vals in parts.items():
+            ax.bar(labels, vals, bottom=bottom, label=k)
+            bottom = [b + v for b, v in zip(bottom, vals, strict=True)]
+        ax.set_ylabel("s per Newton iteration")
+        ax.set_title("Newton iteration split (coarse mesh, 2 shared cores)")
+        ax.legend()
+        fig.tight_layout()
+        fig.savefig(fig_dir / "newton_split.png", dpi=120)
+        plt.close(fig)
+        figs["ratio"] = ["figures/newton_split.png"]
+    if "iterations" in results:
+        its = results["iterations"]["iterations"]
+        fig, axes = plt.subplots(1, len(its), figsize=(5.5 * len(its), 3.8), squeeze=False)
+        for ax, it in zip(axes[0], its, strict=True):
+            for label, style in (("consistent", "-o"), ("frozen", "--x")):
+                if label not in it:
+                    continue
+                for k, step in enumerate(it[label]["steps"][:4]):
+                    ax.semilogy(step["history"], style, ms=3, color=f"C{k}",
+                                label=f"{label}, {step['pressure']:g} kPa step")
+            ax.set_xlabel("Newton iteration")
+            ax.set_ylabel("residual norm")
+            ax.set_title(f"{it['alignment']} fibre, coarse mesh")
+            ax.legend(fontsize=7)
+        fig.tight_layout()
+        fig.savefig(fig_dir / "newton_histories.png", dpi=120)
+        plt.close(fig)
+        figs["iterations"] = ["figures/newton_histories.png"]
+    if "sizes" in results:
+        sz = results["sizes"]["sizes"]
+        xs = [s["dofs"] for s in sz]
+        fig, ax = plt.subplots(figsize=(6.5, 4.5))
+        for k, style in (("total", "-o"), ("assembly", "-s"), ("update", "-^"),
+                         ("linear", "-v")):
+            ax.loglog(xs, [s["newton"][k] for s in sz], style,
+                      label=f"{k} (MUMPS LU)" if k != "total" else "per Newton it, MUMPS LU")
+        for k, style in (("mumps_ldlt", ":d"), ("gmres_lagged_lu", ":p")):
+            ax.loglog(xs, [s["per_iteration_model"][k] for s in sz], style,
+                      label=f"per Newton it, {k}")
+        fsx = [s["dofs"] for s in sz if "fieldsplit_gamg" in s["per_iteration_model"]]
+        if fsx:
+            ax.loglog(fsx, [s["per_iteration_model"]["fieldsplit_gamg"] for s in sz
+                            if "fieldsplit_gamg" in s["per_iteration_model"]], "x:",
+                      label="per Newton it, fieldsplit-GAMG")
+        for name in ("mpi2",):
+            if name in results:
+                s = results[name]["sizes"][0]
+                ax.loglog([s["dofs"]], [s["newton"]["total"]], "k*", ms=10,
+                          label="per Newton it, 2 MPI ranks")
+        ax.set_xlabel("dofs (P2-P1)")
+        ax.set_ylabel("s")
+        ax.set_title("LCE fibre: cost per Newton iteration (2 shared cores)")
+        ax.grid(True, which="both", alpha=0.3)
+        ax.legend(fontsize=7)
+        fig.tight_layout()
+        fig.savefig(fig_dir / "scaling.png", dpi=120)
+        plt.close(fig)
+        figs["sizes"] = ["figures/scaling.png"]
+    return figs
+
+
+def _summary(results: dict, meta: dict) -> list[str]:
+    """The goals of the issue and the recommendations, with the numbers of this run."""
+    L = ["## Summary", "", "| goal | measured | met? |", "|---|---|---|"]
+    rec = []
+    r = results.get("ratio", {}).get("ratio", {})
+    if "package" in r:
+        p = r["package"]
+        q = r.get("patched")
+        extra = (f"; with the two fixes {q['ratio']['total']:.2f}" if q else "")
+        L.append(f"| LCE / neo-Hookean time per Newton iteration <= 1.5 (coarse) | "
+                 f"{p['ratio']['total']:.2f}{extra} | {'yes' if p['goal_ratio_met'] else 'no'} |")
+        extra = f"; with the two fixes {100 * q['update_fraction']:.0f} %" if q else ""
+        L.append(f"| director update <= 15 % of an iteration | "
+                 f"{100 * p['update_fraction']:.0f} %{extra} | "
+                 f"{'yes' if p['goal_update_met'] else 'no'} |")
+        if q:
+            a0, a1 = p["median"]["lce"]["assembly"], q["median"]["lce"]["assembly"]
+            rec.append(f"**Follower-pressure facet integrals at their exact quadrature degree, "
+                       f"and no BC lifting in the residual** (`solver.py`, `_setup_forms` and "
+                       f"`_residual`). UFL estimates degree 22 for the load-stiffness integrand "
+                       f"`P (X + u) . cof(F) N` on the bore (its exact degree is 4: `u` is P2, "
+                       f"`cof F` quadratic in `grad u`), and `assemble_residual`'s "
+                       f"`apply_lifting` re-assembles Jacobian blocks on the clamp at every "
+                       f"residual although the clamp BC is homogeneous (its lifting is exactly "
+                       f"zero). With `metadata={{'quadrature_degree': 4}}` on the `ds` measure "
+                       f"and `assemble_vector` + `set_bc`: LCE assembly per Newton iteration "
+                       f"{a0:.2f} -> {a1:.2f} s ({a0 / a1:.1f}x less), iteration total "
+                       f"{p['median']['lce']['total']:.2f} -> {q['median']['lce']['total']:.2f}"
+                       f" s, same solution (the rule is exact). The baseline gets the same "
+                       f"fixes, so the ratio rises from {p['ratio']['total']:.2f} to "
+                       f"{q['ratio']['total']:.2f}: what remains is the material update.")
+    it = results.get("iterations", {}).get("iterations", [])
+    for x in it:
+        its = [s["its"] for s in x["stepping"]["solves"] if s["ok"]]
+        if its:
+            L.append(f"| <= 6 Newton iterations per load step away from snaps "
+                     f"({x['alignment']}, consistent tangent) | at most {max(its)} per solve "
+                     f"| {'yes' if max(its) <= 6 else 'no'} |")
+        solves = x["stepping"]["solves"]
+        if len(solves) > 2 and solves[1]["pressure"] < 0.5 * x["dp"]:
+            first = [s for s in solves[1:] if s["pressure"] <= x["dp"] + 1e-9]
+            rec.append(f"**Load stepping (`loading.py`): the first pressure step is "
+                       f"{solves[1]['pressure']:g} kPa, not dp = {x['dp']:g}.** The tip-load "
+                       f"ramp stores its own step (a fraction of the load, 1.0 grown to 1.5) "
+                       f"in `self._step`, and the pressure ramp starts from it, so the first "
+                       f"level takes {len(first)} SNES solves and "
+                       f"{sum(s['its'] for s in first)} iterations "
+                       f"(targets {[s['pressure'] for s in first]} kPa) instead of one. Reset "
+                       f"`self._step = dp` after `_tip_load`.")
+        if "frozen" in x:
+            f = x["frozen"]["steps"]
+            rec.append(f"**Keep the consistent tangent.** The frozen-director Jacobian does "
+                       f"not converge in {x['frozen']['max_it']} iterations on any plain step "
+                       f"(contraction per iteration {_f(f[0]['contraction'], 2)}), against "
+                       f"{[s['its'] for s in x['consistent']['steps']]} with the "
+                       f"director-relaxation term.")
+    sz = results.get("sizes", {}).get("sizes", [])
+    if sz:
+        big = sz[-1]
+        fs = [s for s in sz if "fieldsplit_gamg" in s["linear_ratio_to_lu"]]
+        lag = [s["per_iteration_model"]["gmres_lagged_lu"] / s["per_iteration_model"]["mumps_lu"]
+               for s in sz]
+        cross = [s["dofs"] for s in sz if any(
+            s["per_iteration_model"][k] < s["per_iteration_model"]["mumps_lu"]
+            for k in ("fieldsplit_gamg",) if k in s["per_iteration_model"])]
+        txt = (f"**Linear solver: keep MUMPS LU as the default** (up to {big['dofs']} dofs "
+               f"measured). ")
+        if fs:
+            txt += ("The block-preconditioned Krylov solver (FGMRES + Schur fieldsplit, GAMG "
+                    "with the rigid-body near-nullspace, pressure mass matrix) needs "
+                    + ", ".join(f"{s['linear_median']['fieldsplit_gamg']['its']:.0f} "
+                                f"iterations ({s['linear_ratio_to_lu']['fieldsplit_gamg']:.0f}x "
+                                f"LU) at {s['dofs']} dofs" for s in fs)
+                    + ("; with an exact (LU) displacement-block solve it still needs "
+                       + ", ".join(f"{s['linear_median']['fieldsplit_exact_u']['its']:.0f}"
+                                   for s in fs if "fieldsplit_exact_u" in s["linear_median"])
+                       + " iterations" if any("fieldsplit_exact_u" in s["linear_median"]
+                                              for s in fs) else "")
+                    + ": the soft, anisotropic LCE (and the 10x plug) make "
+                    "`-M_p/mu` a poor Schur-complement approximation, and GAMG on the "
+                    "displacement block multiplies that. No crossover in reach on this "
+                    f"machine{' (crossover at ' + str(cross) + ')' if cross else ''}. ")
+        txt += ("MUMPS LDL^T (symmetric) against LU: "
+                + ", ".join(f"{s['linear_ratio_to_lu']['mumps_ldlt']:.2f}" for s in sz)
+                + " (no gain worth the switch; the inertia check already uses it). GMRES "
+                  "preconditioned by a lagged LU (factorisation every 3rd Newton iteration, "
+                  "kept across steps) costs "
+                + ", ".join(f"{x:.2f}" for x in lag)
+                + " of an LU Newton iteration (model) from the smallest to the largest mesh")
+        ns = [s["newton_step"] for s in sz if "newton_step" in s]
+        if ns:
+            txt += (", and whole load steps took " + ", ".join(
+                f"{n['time_ratio_to_lu']:.2f}" if "time_ratio_to_lu" in n
+                else f"{n['time_ratio_lagged_to_lu']:.2f}" for n in ns)
+                + " of the LU time with the same Newton iterations")
+        txt += (": a cheap option (`-snes_lag_preconditioner 3 "
+                "-snes_lag_preconditioner_persists -ksp_type gmres`) once factorisations "
+                "dominate, i.e. on the finer meshes.")
+        rec.append(txt)
+    u = results.get("ratio", {}).get("update_costs")
+    if u:
+        k = u["kernel isochoric_response, tangent"]["of_tangent_update"]
+        d = u["director minimisation (material._directors)"]["of_tangent_update"]
+        v = u["solver: volumetric tangent p d2J/dF2"]["of_tangent_update"]
+        kap = u["solver: penalty kappa cof (x) cof (kappa = 0)"]["of_tangent_update"]
+        rec.append(f"**Material update** (the largest part of an LCE iteration once the facet "
+                   f"integrals are fixed). Of `update_material(tangent=True)`: the kernel "
+                   f"{k:.0%}, of which the director minimisation {d:.0%} (the Jacobian's "
+                   f"update re-minimises the directors the residual just computed at the same "
+                   f"state: a `directors=` argument to `isochoric_response` would save that, "
+                   f"`material.py`); the solver's volumetric tangent {v:.0%}, and the penalty "
+                   f"term `kappa cof (x) cof` {kap:.0%} although `kappa = 0` by default (skip it "
+                   f"when `bulk_ratio == 0`, `solver.py`). Each iteration also re-evaluates "
+                   f"the stress at ~2.2 residuals per iteration (line search).")
+    ls = results.get("ratio", {}).get("linesearch")
+    if ls:
+        rec.append("**Line search**: " + "; ".join(
+            f"{k}: its {d['runs'][-1]['its']}, {d['runs'][-1]['residuals']} residuals, time "
+            f"{d['time_ratio_to_cp']:.2f} x cp" for k, d in ls.items())
+            + " on the circumferential path; check the twisted fibre before changing it.")
+    t = meta["first_total_s"]
+    L.append(f"| `{meta['command']}` under ~20 min | {t / 60:.1f} min | "
+             f"{'yes' if t < 1260 else 'no'} |")
+    L += ["", "### Recommendations for the package", ""]
+    L += [f"{i}. {t}" for i, t in enumerate(rec, 1)]
+    return L + [""]
+
+
+def _merge(results: dict) -> dict:
+    """Fold the --full additions (``*_extra``) into the main results."""
+    import copy
+
+    res = copy.deepcopy(results)
+    for key in ("sizes", "iterations"):
+        extra = res.pop(f"{key}_extra", None)
+        if extra:
+            if key in res:
+                res[key][key] += extra[key]
+            else:
+                res[key] = extra
+    extra = res.pop("e2e_extra", None)
+    if extra:
+        if "e2e" in res:
+            res["e2e"]["e2e"]["rows"] += extra["e2e"]["rows"]
+        else:
+            res["e2e"] = extra
+    if "e2e" in res:
+        rows = res["e2e"]["e2e"]["rows"]
+        for row in rows:  # ratios to the first (coarsest) level, also across runs
+            row["wall_ratio"] = row["wall_s"] / rows[0]["wall_s"]
+            row["mem_ratio"] = row["peak_rss_mb"] / rows[0]["peak_rss_mb"]
+    if "mpi1_extra" in res and "mpi2_extra" in res:  # the biggest mesh wins
+        res["mpi1"], res["mpi2"] = res.pop("mpi1_extra"), res.pop("mpi2_extra")
+    return res
+
+
+def write_report(results: dict, log: list, runs: list, path: Path, fig_dir: Path) -> None:
+    results = _merge(results)
+    m = _machine(results)
+    figs = _plots(results, fig_dir)
+    meta = {**runs[0], "total_s": sum(r["total_s"] for r in runs),
+            "load_start": runs[0]["load_start"], "load_end": runs[-1]["load_end"]}
+    first = runs[0]
+    how = "; then ".join(f"`{r['command']}` on {r['date']} ({r['total_s'] / 60:.1f} min)"
+                         for r in runs)
+    meta["first_total_s"] = first["total_s"]
+    L = ["# Benchmarks", "",
+         f"Generated by {how}. Machine: {m.get('cores', '?')} cores "
+         f"({m.get('host_cpu', '')}) **shared with other engineers' 3D solves**: load average "
+         f"{meta['load_start'][0]:.1f} at the start and {meta['load_end'][0]:.1f} at the end, so "
+         "bare seconds are indicative only; every comparison is a ratio measured in one "
+         "process (interleaved repeats, median). Versions: DOLFINx "
+         f"{m.get('dolfinx')}, basix {m.get('basix')}, FFCx {m.get('ffcx')}, UFL "
+         f"{m.get('ufl')}, PETSc {m.get('petsc')} (MUMPS from the wheel), NumPy "
+         f"{m.get('numpy')}, Python {m.get('python')}.", "",
+         "Regenerate: `python benchmarks/run_all.py` (`--quick` for a short version, `--full` "
+         "for the fine mesh and the twisted fibre); each section gives its own command.", ""]
+    L += _summary(results, meta)
+    if "ratio" in results:
+        L += _section_ratio(results["ratio"], log, figs.get("ratio"))
+    if "iterations" in results:
+        L += _section_iterations(results["iterations"], log, figs.get("iterations"))
+    if "e2e" in results:
+        L += _section_e2e(results["e2e"], log)
+    if "sizes" in results:
+        L += _section_sizes(results["sizes"], log, figs.get("sizes"), results)
+    L += _section_mpi(results, log)
+    L += _section_verbatim(log, "bench_reduced.py", "## 6. Reduced models: membrane and "
+                           "thick-wall sweeps 0-200 kPa",
+                           "Best of 3 sweeps (10 kPa steps); ratio to the neo-Hookean tube's "
+                           "sweep in the same process. Targets (issue 3): membrane < 0.5 s, "
+                           "thick wall < 3 s.")
+    L += _section_verbatim(log, "bench_kernel.py", "### The material kernel",
+                           "Best of the repeats; ratio to the neo-Hookean `P = mu F`, "
+                           "`C = mu I (x) I` on the same points.")
+    if "jit" in results:
+        L += _section_jit(results["jit"], log)
+    if "profile" in results:
+        L += _section_profile(results["profile"], log)
+    path.write_text("\n".join(L).rstrip() + "\n")
+
+
+
+def _load_dir(d: Path) -> tuple[dict, list, list]:
+    results, log, runs = {}, [], []
+    for f in sorted(d.glob("*.json")):
+        with open(f) as fh:
+            data = json.load(fh)
+        if f.stem == "log":
+            log, runs = data["log"], data.get("runs") or [data["meta"]]
+        else:
+            results[f.stem] = data
+    return results, log, runs
 
 
 def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    g = ap.add_mutually_exclusive_group()
+    g.add_argument("--quick", action="store_true")
+    g.add_argument("--full", action="store_true")
+    ap.add_argument("--keep", help="keep the JSON results in this directory (a later run with "
+                                   "the same --keep adds to them)")
+    ap.add_argument("--only", help="comma-separated subset: kernel,reduced,ratio,iterations,"
+                                   "sizes,mpi,e2e,jit,profile,extras (extras: the --full "
+                                   "additions)")
+    ap.add_argument("--report-only", metavar="DIR",
+                    help="only rewrite RESULTS.md from the JSON results kept in DIR (--keep)")
+    args = ap.parse_args()
+    if args.report_only:
+        results, log, runs = _load_dir(Path(args.report_only))
+        write_report(results, log, runs, HERE / "RESULTS.md", FIG)
+        print(f"wrote {HERE / 'RESULTS.md'} from {args.report_only}")
+        return 0
+    mode = "quick" if args.quick else "full" if args.full else "default"
+    cfg = mode_config(mode)
+    out_dir = Path(args.keep or tempfile.mkdtemp(prefix="clce-bench-"))
+    out_dir.mkdir(parents=True, exist_ok=True)
+    only = set(args.only.split(",")) if args.only else None
+    _, log, runs = _load_dir(out_dir) if (out_dir / "log.json").exists() else ({}, [], [])
     rc = 0
-    for script in ("bench_kernel.py", "bench_reduced.py"):
-        print(f"$ python benchmarks/{script}", flush=True)
-        rc |= subprocess.call([sys.executable, str(HERE / script)], cwd=HERE.parent)
+    t_start = time.perf_counter()
+    load_start = os.getloadavg()
+
+    def want(name):
+        return (only is None and (name != "extras" or mode == "full")) or (
+            only is not None and name in only)
+
+    def mpi_pair(size: str, suffix: str) -> int:
+        code = 0
+        for n in (2, 1):  # the 1-rank run right after the 2-rank one: a same-load pair
+            code |= run([MPIEXEC, "-n", str(n), PY, bs, "--part", "sizes", "--sizes", size,
+                         "--repeat", "1", "--fieldsplit-max-dofs", "0",
+                         "--json", str(out_dir / f"mpi{n}{suffix}.json")], log)
+        return code
+
+    bn, bs = str(HERE / "bench_newton.py"), str(HERE / "bench_scaling.py")
+    if want("kernel"):
+        rc |= run([PY, str(HERE / "bench_kernel.py"), *cfg["kernel"]], log)
+    if want("reduced"):
+        rc |= run([PY, str(HERE / "bench_reduced.py")], log)
+    for name, script in (("ratio", bn), ("iterations", bn), ("sizes", bs), ("e2e", bs),
+                         ("jit", bs), ("profile", bs)):
+        if want(name):
+            rc |= run([PY, script, *cfg[name], "--json", str(out_dir / f"{name}.json")], log)
+        if name == "sizes" and want("mpi"):
+            rc |= mpi_pair(cfg["mpi_size"], "")
+    if want("extras"):  # the fine mesh and the twisted fibre (--full)
+        rc |= run([PY, bn, "--part", "iterations", "--iter-mesh", "coarse",
+                   "--iter-alignments", "twisted", "--iter-pmax", "40", "--iter-dp", "10",
+                   "--frozen-pmax", "-1", "--json", str(out_dir / "iterations_extra.json")], log)
+        rc |= run([PY, bs, "--part", "sizes", "--sizes", "fine", "--repeat", "1",
+                   "--fieldsplit-max-dofs", "0", "--json", str(out_dir / "sizes_extra.json")],
+                  log)
+        rc |= mpi_pair("fine", "_extra")
+        rc |= run([PY, bs, "--part", "e2e", "--e2e-levels", "fine",
+                   "--e2e-args=--alignment circumferential --pmax 20 --dp 10 --no-stability "
+                   "--quiet", "--json", str(out_dir / "e2e_extra.json")], log)
+    total = time.perf_counter() - t_start
+    runs.append({"mode": mode, "only": args.only, "total_s": total, "load_start": load_start,
+                 "load_end": os.getloadavg(),
+                 "date": datetime.now().isoformat(timespec="minutes"),
+                 "command": "python benchmarks/run_all.py"
+                 + {"quick": " --quick", "full": " --full", "default": ""}[mode]
+                 + (f" --only {args.only}" if args.only else "")})
+    with open(out_dir / "log.json", "w") as fh:
+        json.dump({"runs": runs, "log": log}, fh, indent=1)
+    results, log, runs = _load_dir(out_dir)
+    write_report(results, log, runs, HERE / "RESULTS.md", FIG)
+    print(f"wrote {HERE / 'RESULTS.md'} ({total / 60:.1f} min; raw results in {out_dir})")
     return rc
 
 

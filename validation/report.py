@@ -85,6 +85,17 @@ def findings(quick: bool = False) -> str:
                      "the outer surface are inscribed polygons; the Rivlin error of the outer "
                      "radius falls like h^2 and is of the size of the polygon's area defect. "
                      "Quadratic (isoparametric) geometry would remove it.")
+    lines.append("- **Colour measurement defect (clce_fem.measure.Probe).** "
+                 "`outer_radial_stretch` (hence `wavelength_nm`) is 0.889 instead of 1 in the "
+                 "*undeformed* state (polydomain sample, coarse mesh, u = 0), and at rest under "
+                 "the tip load alone the circumferential sample gives 0.990 / 0.958 / 0.995 on "
+                 "the coarse / default / fine mesh, while the layer stretch at the quadrature "
+                 "points there is 0.9986-0.9992. The band average divides "
+                 "`int band * stretch dA` by `int band dA`, two forms with a discontinuous "
+                 "indicator `band` (|Z - L0/2| < 0.1 L0, not on node planes) but different "
+                 "estimated quadrature degrees, so numerator and denominator see different band "
+                 "areas. Fix: one quadrature degree for both forms (or a band bounded by node "
+                 "planes). The wavelengths in sections 5 and 7 carry this error.")
     lines.append("- **Soft modes.** The untwisted longitudinal long tube twists in 3D "
                  "(imperfection 1e-3 rad) and its pressure-controlled branch becomes hard "
                  "near 40 kPa (coarse mesh, 107 Newton iterations with 4 step cuts for the "

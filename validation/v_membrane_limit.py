@@ -101,7 +101,9 @@ def rows_3d(quick: bool) -> list[dict]:
                     "err_dD_outer": vlib.rel_err(m["memb_eta_m1"], r["diameter_strain"]),
                     "err_dD_mean": vlib.rel_err(m["memb_eta_m1"], mean_dd),
                     "err_dL": vlib.rel_err(m["memb_lam_m1"], r["lam_ff"] - 1),
-                    "tw_vs_3d_dD": vlib.rel_err(m["tw_outer_dD"], r["diameter_strain"]),
+                    # proxy check in item 2's convention: error of the outer radius
+                    "tw_vs_3d_dD": (abs(m["tw_outer_dD"] - r["diameter_strain"])
+                                    / (1 + r["diameter_strain"])),
                     "max_J_error": r["max_J_error"]})
     return out
 
@@ -121,7 +123,8 @@ def targets(quick: bool = False) -> list[dict]:
     if d3:
         worst = max(r["tw_vs_3d_dD"] for r in d3)
         out.append({"item": "3", "check": "thick wall vs 3D at t/Rin = " + ", ".join(
-            f"{r['w']:g}" for r in d3) + " (diameter strain, rel.)", "target": "proxy valid",
+            f"{r['w']:g}" for r in d3) + " (rel. error of the outer radius)",
+            "target": "proxy valid",
             "measured": f"{worst:.2e}", "ok": None})
     return out
 
@@ -146,6 +149,10 @@ def report(quick: bool = False) -> str:
         if d3:
             ax.loglog([r["w"] for r in d3], [r[key] for r in d3], "s", ms=8, mfc="none",
                       color=f"C{k}", label=f"membrane vs 3D: {lab}")
+    from matplotlib.ticker import NullFormatter
+
+    ax.xaxis.set_minor_formatter(NullFormatter())
+    ax.set_xticks(list(WALLS), [f"{x:g}" for x in WALLS])
     ax.set_xlabel("wall / inner radius  t/Rin")
     ax.set_ylabel("relative error of the membrane model")
     ax.grid(alpha=0.3, which="both")
@@ -176,7 +183,7 @@ def report(quick: bool = False) -> str:
                  vlib.fmt(r["err_dL"], ".2e"), vlib.fmt(r["tw_vs_3d_dD"], ".2e"),
                  vlib.fmt(r["max_J_error"], ".2e")] for r in d3]
         lines += [vlib.md_table(["t/Rin", "3D dD/D0 outer", "3D lam-1", "membrane err vs 3D "
-                                 "outer", "membrane err axial", "thick wall vs 3D (dD/D0)",
+                                 "outer", "membrane err axial", "thick wall vs 3D (outer radius)",
                                  "max abs(J-1)"], body), ""]
     lines += [vlib.figure_link("membrane_limit", "membrane-model error against wall/radius"), ""]
     return "\n".join(lines)

@@ -299,7 +299,10 @@ def report(quick: bool = False) -> str:
         lines.append(f"Fitted convergence rates at 0.5 P_max (log-log least squares over the "
                      f"levels present): {rate_txt}. Expected: 2 (P2 displacements on a "
                      "polygonal, straight-sided boundary: the geometric error of the "
-                     "inscribed polygon, O(h^2), dominates).")
+                     "inscribed polygon, O(h^2), dominates). Both radii come out too small "
+                     "(b and a by -0.21% and -0.37% on the coarse mesh at 0.5 P_max, each "
+                     "falling like h^2), so their errors largely cancel in t = b - a, whose "
+                     "smaller remainder falls more slowly.")
     lines += ["", vlib.figure_link("rivlin", "3D vs exact: pressure against inner radius, "
                                    "relative errors of b and lam against P/P_max"), "",
               vlib.figure_link("rivlin_convergence", "relative error at 0.5 P_max against "
