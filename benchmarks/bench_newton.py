@@ -290,13 +290,14 @@ class Instrumented:
         pb.snes.setFunction(residual, pb.b)
         pb.snes.setJacobian(jacobian, pb.A, pb.A)
 
-    def solve(self, pressure: float) -> dict:
-        """One load step; returns its iterations and the time split (s)."""
+    def solve(self, pressure: float, solve=None) -> dict:
+        """One load step (``solve(pressure)``, default the problem's own ``solve``); returns its
+        iterations and the time split (s)."""
         before = Counter(self.t)
         ev0 = {e: PETSc.Log.Event(e).getPerfInfo()["time"] for e in LINEAR_EVENTS}
         self.pb.comm.barrier()
         t0 = time.perf_counter()
-        ok, its, reason = self.pb.solve(pressure)
+        ok, its, reason = (solve or self.pb.solve)(pressure)
         total = time.perf_counter() - t0
         d = Counter(self.t)
         d.subtract(before)

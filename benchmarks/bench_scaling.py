@@ -223,17 +223,22 @@ def run_size(name: str, repeat: int, lag: int, newton_iterative: int,
     pb._residual(None, pb.x, pb.b)  # warm-up: the quadrature Expressions compile on first use
     pb._jacobian(None, pb.x, pb.A, pb.A)
     ins = Instrumented(pb, "lce")
+
+    def two_iterations(pressure):  # SNES itself, two Newton iterations, no backup/restore
+        pb.pressure.value = pressure
+        pb.iterations.append([])  # the problem's monitor records the residual history here
+        pb.snes.solve(None, pb.x)
+        return True, pb.snes.getIterationNumber(), "two iterations"
+
     # two Newton iterations into the 10 kPa step: the per-iteration split, a deformed state
-    pb.snes.setTolerances(max_it=1)
-    rec1 = ins.solve(10.0)  # not converged: pb.solve restores the state, SNES's x keeps it
-    pb.x.ghostUpdate(addv=PETSc.InsertMode.INSERT, mode=PETSc.ScatterMode.FORWARD)
-    fem_petsc.assign(pb.x, pb.w)
-    rec2 = ins.solve(10.0)  # its Jacobian is the one at the first iterate
-    A_prev = pb.A.copy()  # the lagged preconditioner: one Newton iteration old
+    pb.snes.setTolerances(max_it=2)
+    fem_petsc.assign(pb.w, pb.x)
+    rec = ins.solve(10.0, two_iterations)
+    A_prev = pb.A.copy()  # the Jacobian at the first iterate: the lagged preconditioner
     pb.x.ghostUpdate(addv=PETSc.InsertMode.INSERT, mode=PETSc.ScatterMode.FORWARD)
     fem_petsc.assign(pb.x, pb.w)
     pb.snes.setTolerances(max_it=pb.opts.max_it)
-    newton = per_iteration([rec1, rec2])
+    newton = per_iteration([rec])
     b = pb.b.copy()
     pb._residual(None, pb.x, b)
     pb._jacobian(None, pb.x, pb.A, pb.A)
@@ -314,11 +319,12 @@ def newton_step_compare(pb_lu, ins_lu, lag: int, repeat: int) -> dict:
         order = (("mumps_lu", ins_lu), ("gmres_lagged_lu", ins_lag))
         for name, ins in (order if rep % 2 == 0 else order[::-1]):
             reset_problem(ins.pb)
-            k0 = ins.pb.snes.getLinearSolveIterations()
-            recs = [ins.solve(P) for P in (10.0, 20.0)]
+            recs, krylov = [], 0
+            for P in (10.0, 20.0):
+                recs.append(ins.solve(P))
+                krylov += ins.pb.snes.getLinearSolveIterations()  # of the last SNES solve
             res[name].append({"its": [r["its"] for r in recs], "ok": [r["ok"] for r in recs],
-                              "time": sum(r["total"] for r in recs),
-                              "krylov_its": ins.pb.snes.getLinearSolveIterations() - k0,
+                              "time": sum(r["total"] for r in recs), "krylov_its": krylov,
                               "linear": sum(r["linear"] for r in recs)})
     ratio = statistics.median(a["time"] / b["time"] for a, b in
                               zip(res["gmres_lagged_lu"], res["mumps_lu"], strict=True))

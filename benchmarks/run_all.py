@@ -325,10 +325,13 @@ def _section_sizes(r: dict, log: list, figs: list, mpi: dict) -> list[str]:
         if "newton_step" in s:
             ns = s["newton_step"]
             lu, lg = ns["runs"]["mumps_lu"][-1], ns["runs"]["gmres_lagged_lu"][-1]
+            kry = (f" ({lg['krylov_its']} Krylov iterations in all)" if lg["krylov_its"] > 0
+                   else "")
             L += [f"Whole load steps (0 -> 10 -> 20 kPa) on `{s['name']}`: MUMPS LU "
                   f"{lu['its']} Newton iterations, GMRES + lagged LU (lag {ns['lag']}) "
-                  f"{lg['its']} ({lg['krylov_its']} Krylov iterations in all); time ratio "
-                  f"lagged / LU {ns['time_ratio_lagged_to_lu']:.2f}.", ""]
+                  f"{lg['its']}{kry}; time ratio lagged / LU "
+                  f"{ns['time_ratio_lagged_to_lu']:.2f} (median of the interleaved repeats).",
+                  ""]
     if figs:
         L += [f"![time per Newton iteration against dofs]({figs[0]})", ""]
     return L
@@ -489,12 +492,18 @@ def _summary(results: dict, meta: dict) -> list[str]:
         p = r["package"]
         q = r.get("patched")
         extra = (f"; with the two fixes {q['ratio']['total']:.2f}" if q else "")
+        def yn(d, key):
+            return "yes" if d[key] else "no"
+
+        met = yn(p, "goal_ratio_met") + (f" as is, {yn(q, 'goal_ratio_met')} with the fixes"
+                                         if q else "")
         L.append(f"| LCE / neo-Hookean time per Newton iteration <= 1.5 (coarse) | "
-                 f"{p['ratio']['total']:.2f}{extra} | {'yes' if p['goal_ratio_met'] else 'no'} |")
+                 f"{p['ratio']['total']:.2f} as is{extra} | {met} |")
         extra = f"; with the two fixes {100 * q['update_fraction']:.0f} %" if q else ""
+        met = yn(p, "goal_update_met") + (f" as is, {yn(q, 'goal_update_met')} with the fixes"
+                                          if q else "")
         L.append(f"| director update <= 15 % of an iteration | "
-                 f"{100 * p['update_fraction']:.0f} %{extra} | "
-                 f"{'yes' if p['goal_update_met'] else 'no'} |")
+                 f"{100 * p['update_fraction']:.0f} % as is{extra} | {met} |")
         if q:
             a0, a1 = p["median"]["lce"]["assembly"], q["median"]["lce"]["assembly"]
             rec.append(f"**Follower-pressure facet integrals at their exact quadrature degree, "
@@ -594,6 +603,27 @@ def _summary(results: dict, meta: dict) -> list[str]:
                    f"term `kappa cof (x) cof` {kap:.0%} although `kappa = 0` by default (skip it "
                    f"when `bulk_ratio == 0`, `solver.py`). Each iteration also re-evaluates "
                    f"the stress at ~2.2 residuals per iteration (line search).")
+        q = results.get("ratio", {}).get("ratio", {}).get("patched")
+        ls = results.get("ratio", {}).get("linesearch")
+        if q and ls and "bt" in ls:
+            lce, nh = q["median"]["lce"], q["median"]["neo_hookean"]
+            bt = ls["bt"]["runs"][-1]
+            r_bt = bt["residuals"] / max(sum(bt["its"]), 1)
+            t_s = lce["update_stress"] / lce["residuals_per_it"]
+            est_u = lce["update_tangent"] * (1 - d - kap) + t_s * r_bt
+            est = lce["assembly"] + est_u + lce["linear"]
+            rec[-1] += (f" Estimate from these measured parts (not run as a whole): with the "
+                        f"two assembly fixes, the `bt` line search ({r_bt:.2f} residuals per "
+                        f"iteration), the directors reused and the zero penalty skipped, the "
+                        f"update falls from {lce['update']:.2f} to ~{est_u:.2f} s per "
+                        f"iteration, the LCE iteration to ~{est:.2f} s, i.e. "
+                        f"~{est / nh['total']:.2f} x the fixed baseline and "
+                        f"~{est_u / est:.0%} update: the 1.5 goal is "
+                        f"then within reach, the 15 % goal needs the kernel itself "
+                        f"~{est_u / (0.15 / 0.85 * (lce['assembly'] + lce['linear'])):.1f}x "
+                        f"faster (compiled or fused; its tangent is "
+                        f"{results['ratio'].get('update_costs', {}).get('points', 0)} points x 8 "
+                        f"samples of rank-one 9x9 updates in NumPy).")
     ls = results.get("ratio", {}).get("linesearch")
     if ls:
         rec.append("**Line search**: " + "; ".join(

@@ -324,6 +324,8 @@ class Inflation:
         try:
             if not self.resumed:
                 self._tip_load()
+                self._step = self.problem.case.loading.dp  # the tip ramp's own step is a
+                # fraction of the load, not kPa (benchmark: first level in 4 solves, not 1)
             for k, level in enumerate(levels, start=1):
                 if level <= self._P + 1e-12:
                     continue

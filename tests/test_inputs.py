@@ -32,14 +32,15 @@ RULES: dict[str, tuple[list[str], list[str]]] = {
     "geometry finite": (["--rout", "inf"], ["rout = inf", "finite"]),
     # material (kPa)
     "mu > 0": (["--mu", "0"], ["mu = 0.0", "mu > 0 (kPa)"]),
-    "mu a number": (["--mu", "abc"], ["--mu", "'abc'", "float"]),
+    "mu a number": (["--mu", "abc"], ["--mu", "abc", "float"]),  # argparse quoting varies
     "mu finite": (["--mu", "nan"], ["mu = nan", "finite"]),
     "r > 1 or exactly 1": (["--r", "0.5"], ["r = 0.5", "r > 1, or r = 1 exactly"]),
     "alpha >= 0": (["--alpha", "-0.1"], ["alpha = -0.1", "alpha >= 0"]),
     "mu2 >= 0": (["--model", "2", "--mu2", "-1"], ["mu2 = -1.0", "mu2 >= 0 (kPa)"]),
     "mu2 needs model 2": (["--mu2", "5"], ["mu2 = 5.0", "model = 2"]),
-    "model 1 or 2": (["--model", "3"], ["--model", "3", "choose from 1, 2"]),
-    "energy name": (["--energy", "mooney"], ["--energy", "'mooney'", "'gent'"]),
+    # (argparse words its choice lists differently from one Python version to the next)
+    "model 1 or 2": (["--model", "3"], ["--model", "invalid choice", "3", "choose from"]),
+    "energy name": (["--energy", "mooney"], ["--energy", "invalid choice", "mooney", "gent"]),
     "Gent jm > 0": (["--energy", "gent", "--jm", "0"], ["jm = 0.0", "jm > 0"]),
     "Gent needs jm": (["--energy", "gent"], ["jm", "energy = 'gent'", "jm > 0"]),
     "jm needs Gent": (["--jm", "5"], ["jm = 5.0", "energy = 'gent'"]),

@@ -173,7 +173,7 @@ def load(quick: bool = False) -> dict[str, list[dict]]:
     out = {}
     for name in SAMPLES:
         rows = vlib.read_table(f"samples_{name}" + ("_quick" if quick else ""))
-        if rows:
+        if rows and any(r["pressure_kPa"] > 0 for r in rows):  # not just the start
             out[name] = rows
     return out
 

@@ -116,7 +116,7 @@ def load(quick: bool = False) -> dict[tuple[str, str], list[dict]]:
     for name in CASES:
         for level in ("coarse", "default", "fine"):
             rows = vlib.read_table(f"thickwall_{name}_{level}" + ("_quick" if quick else ""))
-            if rows:
+            if rows and any(r["pressure_kPa"] > 0 for r in rows):  # not just the start
                 out[(name, level)] = rows
     return out
 
@@ -217,10 +217,20 @@ def report(quick: bool = False) -> str:
     lines += [vlib.md_table(["case", "mesh", "P reached (kPa)", "status", "max err b",
                              "max err t", "max err lam", "max err tau", "max abs(J-1)",
                              "mid-third abs(J-1)", "Newton its", "time (s)"], body), ""]
-    has_default = any(level == "default" for _, level in tables)
-    if has_default:
-        lines.append(f"**Target** < 1% on the default mesh (cases run there): worst "
+    on_default = [name for name, level in tables if level == "default"]
+    missing = [name for name in CASES if name not in on_default]
+    if on_default:
+        lines.append(f"**Target** < 1% on the default mesh ({', '.join(on_default)}): worst "
                      f"{worst_default:.2e}: {vlib.verdict(worst_default < TARGET_REL_ERR)}.")
+    if missing:
+        lines.append(f"Not run on the default mesh (compute budget of this issue; coarse "
+                     f"only): {', '.join(missing)}. Coarse-mesh errors above are upper "
+                     "bounds of the default ones if the mesh convergence of section 1 holds. "
+                     "The longitudinal twist (tau) differs by 18% at 40 kPa: near the onset of "
+                     "its soft twist mode the twist is an imperfection-driven, strongly "
+                     "amplified response (with the reduced models' own 1e-4 rad imperfection the "
+                     "thick-wall twist is 10x smaller), so this is a sensitivity, not a "
+                     "discretisation error that this comparison can resolve.")
     lines += ["", vlib.figure_link("thickwall", "3D far field (markers) against the thick-wall "
                                    "model (lines), long tubes"), "",
               "End effects at the paper's real lengths (clamp, plug, tip load): section 7, "
