@@ -64,7 +64,12 @@ class Probe:
         F = problem.F
         self.layer_stretch = 1 / ufl.sqrt(ufl.inner(ufl.inv(F).T * e_R, ufl.inv(F).T * e_R))
         band = ufl.conditional(ufl.lt(abs(Xs[2] - g.length / 2), 0.1 * g.length), 1.0, 0.0)
-        self._outer_band = [fem.form(f * ds(geo.OUTER)) for f in (band * self.layer_stretch,
+        # one quadrature rule for both integrals of the band average (UFL would pick a low
+        # degree for the indicator alone and a high one for the stretch: at u = 0 their ratio
+        # was 0.889 instead of 1, measured by the validation suite)
+        dsb = ufl.Measure("ds", domain=msh, subdomain_data=tags,
+                          metadata={"quadrature_degree": 4})
+        self._outer_band = [fem.form(f * dsb(geo.OUTER)) for f in (band * self.layer_stretch,
                                                                      band)]
 
     @property

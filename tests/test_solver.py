@@ -175,3 +175,14 @@ def test_user_director_field(fibre):
     assert np.allclose(axial.n0, [0, 0, 1])
     with pytest.raises(ParameterError, match="director_field returned shape"):
         FibreProblem(case, mesh, director_field=lambda X: np.ones((len(X), 2)))
+
+
+def test_colour_observable_is_exact_in_the_reference_state(fibre):
+    """At u = 0 the outer layer stretch is 1, so the wavelength is the initial one (the band
+    average divides two integrals that must use one quadrature rule: it read 0.889 before)."""
+    from clce_fem.measure import Probe
+
+    prob = FibreProblem(fibre.case, fibre.fibre)
+    obs = Probe(prob).observables()
+    assert obs["outer_radial_stretch"] == pytest.approx(1.0, abs=1e-12)
+    assert obs["wavelength_nm"] == pytest.approx(fibre.case.wavelength0, rel=1e-12)

@@ -107,6 +107,30 @@ def findings(quick: bool = False) -> str:
     return "\n".join(lines)
 
 
+def not_done(quick: bool = False) -> str:
+    """The planned runs whose tables are missing, with the command that makes them."""
+    q = "_quick" if quick else ""
+    planned = [("rivlin_finer", "python validation/v_rivlin.py --levels finer"),
+               *[(f"thickwall_{c}_default",
+                  f"python validation/v_thickwall.py --cases {c} --levels default")
+                 for c in v_thickwall.CASES],
+               *[(f"disc_{c}_{v}", f"python validation/v_discretisation.py --cases {c} "
+                  f"--variants {v}") for c in v_discretisation.CASES
+                 for v in v_discretisation.DEFAULT_VARIANTS[c]],
+               *[(f"samples_{n}", f"python validation/v_samples.py --samples {n}")
+                 for n in v_samples.SAMPLES]]
+    missing = [(n, cmd) for n, cmd in planned
+               if not (vlib.table_path(n + q).exists()
+                       and any(r["pressure_kPa"] > 0 for r in vlib.read_table(n + q)))]
+    if not missing:
+        return ""
+    body = [[f"`v_{n}{q}`", f"`{cmd}`"] for n, cmd in missing]
+    return "\n".join(["## Not done (tables missing)", "",
+                      "Planned runs that were not computed within this issue's compute budget "
+                      "(2 shared cores); the sections above say what they would add.", "",
+                      vlib.md_table(["table", "command"], body), ""])
+
+
 def build(quick: bool = False) -> str:
     now = datetime.now(UTC).strftime("%Y-%m-%d %H:%M UTC")
     parts = [
@@ -134,7 +158,7 @@ def build(quick: bool = False) -> str:
             parts.append(mod.report(quick))
         except Exception as err:  # a broken section must not hide the others
             parts.append(f"## {mod.__name__}\n\nSection failed: `{type(err).__name__}: {err}`\n")
-    parts += [findings(quick), "## All 3D runs", "", runs_table(), ""]
+    parts += [findings(quick), not_done(quick), "## All 3D runs", "", runs_table(), ""]
     return "\n".join(parts)
 
 

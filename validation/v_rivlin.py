@@ -183,7 +183,8 @@ def figures(tables: dict[str, list[dict]], tube: Tube) -> dict:
     ax.set_xlabel("h = wall / n_wall (mm)")
     ax.set_ylabel("relative error")
     ax.grid(alpha=0.3, which="both")
-    ax.legend(fontsize=7)
+    if rates:
+        ax.legend(fontsize=7)
     ax.set_title("mesh convergence vs Rivlin (neo-Hookean tube)", fontsize=10)
     fig.tight_layout()
     vlib.savefig(fig, "rivlin_convergence")
