@@ -189,7 +189,9 @@ def main(argv: list[str] | None = None) -> int:
         print(f"error: unknown command '{command}'{hint} (choose "
               f"{' | '.join(HANDLERS)})", file=sys.stderr)
         return 2
-    return HANDLERS[command](rest)
+    from .parallel import run_collectively  # under MPI, one rank's failure stops all ranks
+
+    return run_collectively(HANDLERS[command], rest)
 
 
 if __name__ == "__main__":

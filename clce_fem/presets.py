@@ -54,6 +54,20 @@ BIAS_ANGLE_MEASURED: dict[float, float] = {18.0: math.pi / 12.2, 9.0: math.pi / 
 #: The paper reports the bore flattening past this twist density (deg/mm).
 TWIST_DENSITY_MAX_DEG_PER_MM: float = 18.0
 
+#: Programming (paper's methods): the polydomain fibre is stretched to twice its length
+#: (longitudinal), stretched and twisted (twisted), or a longitudinal fibre is inflated at 65 C
+#: to its length minimum (circumferential); bond exchange relaxes ~80% of the stress of the
+#: 20BDB network in 60 min (6 h are used).
+PROGRAMMING_STRETCH: float = 2.0
+STRESS_RELAXED_MEASURED: float = 0.8
+#: protocol -> (fibre it starts from, fibre it makes)
+PROTOCOLS: dict[str, tuple[str, str]] = {"stretch": ("polydomain", "longitudinal"),
+                                         "stretch-twist": ("polydomain", "twisted"),
+                                         "inflate": ("longitudinal", "circumferential")}
+#: Measured order parameters of the programmed fibres (paper; twisted keyed by deg/mm).
+ORDER_PARAMETER_MEASURED: dict[str, float] = {"longitudinal": 0.63, "circumferential": 0.60,
+                                              "twisted9": 0.61, "twisted18": 0.58}
+
 #: Initial Bragg reflection wavelengths (nm).
 WAVELENGTH0_NM: dict[str, float] = {"polydomain": 608.0, "longitudinal": 655.0,
                                     "circumferential": 611.0, "twisted": 650.0}

@@ -29,6 +29,7 @@ import numpy as np
 from .director import helix_angles, programmed_directors
 from .gent import GentDomainError
 from .material import response
+from .network import networks_response
 from .params import Case
 
 #: Default bias (rad) added to every programmed helix angle (sign follows the hand).
@@ -57,6 +58,9 @@ class ReducedModel:
         self.wall_volume = np.pi * (g.rout**2 - g.rin**2) * g.length
         #: energy scale (uJ): shear modulus times wall volume
         self.e_scale = case.material.mu * self.wall_volume
+        #: re-referenced networks at the integration points (:mod:`clce_fem.network`), set by
+        #: :func:`clce_fem.programming.programmed_model`; ``None``: the plain programme ``n0``
+        self.networks: list | None = None
         self._n_prev: np.ndarray | None = None
         self._cache: tuple | None = None
         self.directors: np.ndarray | None = None
@@ -96,8 +100,7 @@ class ReducedModel:
             return self._cache[2]
         F, dF, d2F = self.kinematics(q)
         try:
-            res = response(F, self.n0, self.case.material, n_prev=self._n_prev,
-                           tangent=order >= 2)
+            res = self._response(F, self._n_prev, tangent=order >= 2)
         except GentDomainError:  # beyond the finite extensibility: an inadmissible state
             return (np.inf, None, None)
         self.n_evaluations += 1
@@ -135,8 +138,14 @@ class ReducedModel:
     def strain_energy(self, q: np.ndarray) -> float:
         """Elastic energy (uJ) only: no pressure or tip-load work."""
         F = self.kinematics(np.asarray(q, dtype=float))[0]
-        return float(self.weights @ response(F, self.n0, self.case.material,
-                                             tangent=False).W)
+        return float(self.weights @ self._response(F, None, tangent=False).W)
+
+    def _response(self, F: np.ndarray, n_prev: np.ndarray | None, tangent: bool):
+        """The material response at the integration points: one network with the programme's
+        ``n0``, or the re-referenced networks of a programmed fibre."""
+        if self.networks is None:
+            return response(F, self.n0, self.case.material, n_prev=n_prev, tangent=tangent)
+        return networks_response(F, self.networks, self.case.material, n_prev, tangent)
 
     def pressure_derivative(self, q: np.ndarray) -> np.ndarray:
         """``d(grad E)/dP = -dV/dq`` (mm^3 per unit of each unknown)."""

@@ -41,6 +41,7 @@ from . import geometry as geo
 from .arclength import RESIDUAL_CONVERGED, ArcLength, land, reason_text
 from .director import cylindrical_basis, helix_angles, programmed_directors
 from .material import isochoric_response
+from .network import Network, networks_response
 from .params import Case, Material, ParameterError
 from .quadrature import QuadratureRule, assign, read
 
@@ -58,6 +59,9 @@ CAP_STIFFNESS_RATIO: float = 10.0
 #: 0.0456 (thick-wall model 0.0468); kappa/mu = 100 gives 3.7e-3 but 0.0331, i.e. it locks on
 #: that mesh, and doubles the Newton iterations. Hence off by default.
 BULK_RATIO: float = 0.0
+
+#: Quadrature degree of the pressure and tip-load facet integrals (exact for them, see forms).
+FACET_DEGREE: int = 4
 
 
 #: Set by the run's signal handler (:mod:`clce_fem.loading`): a PETSc error raised while it is
@@ -88,13 +92,21 @@ class FibreProblem(ArcLength):
     """Nonlinear problem for one fibre; :meth:`solve` finds equilibrium at a pressure (kPa)."""
 
     def __init__(self, case: Case, fibre: geo.FibreMesh, options: SolverOptions | None = None,
-                 director_field: Callable[[np.ndarray], np.ndarray] | None = None):
+                 director_field: Callable[[np.ndarray], np.ndarray] | None = None,
+                 networks: Callable[[np.ndarray], list[Network]] | None = None):
         """``director_field``: optional user-supplied programmed directors, a function of the
         reference points ``X (N, 3)`` (mm) returning ``n0 (N, Ns, 3)`` (one per helix sample;
         ``(N, 3)`` for a nematic field, repeated over the samples); normalised here. Default:
-        the case's programme, ``cos(theta(s)) e_z + sin(theta(s)) e_theta``."""
+        the case's programme, ``cos(theta(s)) e_z + sin(theta(s)) e_theta``. ``networks``: a
+        re-referenced (programmed) fibre instead, a function of ``X (N, 3)`` returning the
+        :class:`~clce_fem.network.Network` list at those points (Cartesian components;
+        :func:`clce_fem.programming.Programmed.networks_3d`); its first network's directors
+        are the ones written out."""
+        if director_field is not None and networks is not None:
+            raise ParameterError("give either director_field or networks, not both")
         self.case, self.fibre = case, fibre
         self._director_field = director_field
+        self._networks_of = networks
         self.opts = options or SolverOptions()
         msh = fibre.mesh
         self.comm = msh.comm
@@ -117,7 +129,11 @@ class FibreProblem(ArcLength):
         ns = case.programme.ns
         X = rule.evaluate(ufl.SpatialCoordinate(self.fibre.mesh))
         e_z, e_theta, _ = cylindrical_basis(X)
-        if self._director_field is None:
+        self.networks: list[Network] | None = None
+        if self._networks_of is not None:
+            self.networks = self._networks_of(X.copy())
+            self.n0 = self.networks[0].n0
+        elif self._director_field is None:
             theta = helix_angles(case.programme, case.geometry.rout) + self.opts.imperfection
             self.n0 = programmed_directors(theta, e_z, e_theta)
         else:
@@ -129,6 +145,7 @@ class FibreProblem(ArcLength):
         self.cap_material = Material(mu=self.opts.cap_ratio * case.material.mu, r=1.0, alpha=0.0)
         self.kappa = self.opts.bulk_ratio * np.where(self.in_cap, self.cap_material.mu,
                                                      case.material.mu)  # kPa
+        self._penalty = bool(np.any(self.kappa))
         self.S = fem.Function(self.rule.space((3, 3)), name="stress")
         self.C = fem.Function(self.rule.space((3, 3, 3, 3)), name="tangent")
         self.cofactor = fem.Function(self.rule.space((3, 3)), name="cofactor")
@@ -159,16 +176,22 @@ class FibreProblem(ArcLength):
             C = (p_eff * J)[:, None, None, None, None] * (
                 FiT[:, :, :, None, None] * FiT[:, None, None, :, :]
                 - FiT[:, :, None, None, :] * FiT.transpose(0, 2, 1)[:, None, :, :, None])
-            C += self.kappa[:, None, None, None, None] * (cof[:, :, :, None, None]
-                                                          * cof[:, None, None, :, :])
+            if self._penalty:
+                C += self.kappa[:, None, None, None, None] * (cof[:, :, :, None, None]
+                                                              * cof[:, None, None, :, :])
         n = self.n0.copy()
         n_prev = self.directors_converged
         for mask, mat in ((self.in_fibre, self.case.material), (self.in_cap, self.cap_material)):
             if not np.any(mask):
                 continue
             lce = mat is self.case.material
-            res = isochoric_response(F[mask], self.n0[mask] if lce else self.n0[mask][:, :1],
-                                     mat, n_prev=n_prev[mask] if lce else None, tangent=tangent)
+            if lce and self.networks is not None:
+                res = networks_response(F[mask], [net.restrict(mask) for net in self.networks],
+                                        mat, n_prev[mask], tangent, isochoric=True)
+            else:
+                res = isochoric_response(F[mask], self.n0[mask] if lce else self.n0[mask][:, :1],
+                                         mat, n_prev=n_prev[mask] if lce else None,
+                                         tangent=tangent)
             S[mask] += res.P
             if tangent:
                 C[mask] += res.C
@@ -193,7 +216,11 @@ class FibreProblem(ArcLength):
         self.p = p
         J = ufl.det(self.F)
         dx = ufl.Measure("dx", domain=msh, metadata=self.rule.measure_metadata)
-        ds = ufl.Measure("ds", domain=msh, subdomain_data=tags)
+        # the facet integrands (x . J F^-T N and its derivatives) are polynomials of degree
+        # <= 4 on a P2 mesh displacement: degree 4 is exact (UFL's estimate was 22; measured
+        # by the benchmark: assembly 0.56 -> 0.15 s per Newton iteration on the coarse mesh)
+        ds = ufl.Measure("ds", domain=msh, subdomain_data=tags,
+                         metadata={"quadrature_degree": FACET_DEGREE})
         X, N = ufl.SpatialCoordinate(msh), ufl.FacetNormal(msh)
         self.pressure = fem.Constant(msh, 0.0)
         area_tip = fem.assemble_scalar(fem.form(1.0 * ds(geo.TIP)))
@@ -262,7 +289,15 @@ class FibreProblem(ArcLength):
         x.ghostUpdate(addv=PETSc.InsertMode.INSERT, mode=PETSc.ScatterMode.FORWARD)
         fem_petsc.assign(x, self.w)
         self._update_guarded(tangent=False)
-        fem_petsc.assemble_residual(snes, x, b, self.w, self.residual, self.jacobian, self.bcs)
+        # the residual with b = x - g on the clamped dofs; no lifting: the clamp's prescribed
+        # displacement is zero and every iterate already satisfies it, so the lifting term
+        # J (g - x) vanishes (it would cost a Jacobian assembly over the clamp's cells)
+        with b.localForm() as b_local:
+            b_local.set(0.0)
+        fem_petsc.assemble_vector(b, self.residual)
+        b.ghostUpdate(addv=PETSc.InsertMode.ADD, mode=PETSc.ScatterMode.REVERSE)
+        fem_petsc.set_bc(b, self.bcs, x0=x, alpha=-1.0)
+        b.ghostUpdate(addv=PETSc.InsertMode.INSERT, mode=PETSc.ScatterMode.FORWARD)
 
     def _jacobian(self, snes, x, A, P) -> None:
         self._al_pressure(snes)

@@ -64,6 +64,15 @@ class ThickWallModel(ReducedModel):
         rin = self.case.geometry.rin
         return np.sqrt(a**2 + (np.asarray(R) ** 2 - rin**2) / lam)
 
+    def deformation(self, q: np.ndarray, R: np.ndarray) -> np.ndarray:
+        """``F (N,3,3)`` of state ``q`` at reference radii ``R (N,)`` (mm), (z, theta, rho)."""
+        a, lam, tau = q
+        R = np.asarray(R, dtype=float)
+        r = self.radius(q, R)
+        F = np.zeros((R.size, 3, 3))
+        F[:, 0, 0], F[:, 1, 0], F[:, 1, 1], F[:, 2, 2] = lam, r * tau, r / R, R / (lam * r)
+        return F
+
     def kinematics(self, q: np.ndarray):
         """``F (N,3,3)``, ``dF/dq``, ``d2F/dq2`` at the ``N = n_quad`` wall points."""
         a, lam, tau = q
@@ -72,8 +81,7 @@ class ThickWallModel(ReducedModel):
         rin = self.case.geometry.rin
         D = R**2 - rin**2
         r = np.sqrt(a**2 + D / lam)
-        F = np.zeros((N, 3, 3))
-        F[:, 0, 0], F[:, 1, 0], F[:, 1, 1], F[:, 2, 2] = lam, r * tau, r / R, R / (lam * r)
+        F = self.deformation(q, R)
         # derivatives in the intermediate variables y = (r, lam, tau)
         dFy = np.zeros((N, 3, 3, 3))
         dFy[:, 0, 0, 1] = 1.0

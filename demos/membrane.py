@@ -70,4 +70,6 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    from clce_fem.parallel import run_collectively  # one rank fails: all ranks stop
+
+    sys.exit(run_collectively(main))
