@@ -261,8 +261,11 @@ class Programmed:
 
 
 def source_case(protocol: Protocol, **overrides) -> Case:
-    """The paper's fibre the protocol starts from, free (no tip load), as a :class:`Case`."""
-    return make_case(protocol.source, tip_load=False, **overrides)
+    """The paper's fibre the protocol starts from, free (no tip load), as a :class:`Case`, of the
+    protocol's hand (a mirror image: it only signs the small imperfection of its programme)."""
+    kw = {"hand": protocol.hand, "tip_load": False}
+    kw.update(overrides)
+    return make_case(protocol.source, **kw)
 
 
 def program(protocol: Protocol, source: Case | None = None) -> Programmed:
