@@ -4,19 +4,31 @@ Two parts (``--part``):
 
 * ``ratio``: the LCE fibre (model 1, ``Ns = 8``, :class:`~clce_fem.solver.FibreProblem`) and a
   near-incompressible neo-Hookean baseline on the **same** mixed space ``problem.W`` (P2-P1), the
-  same quadrature, follower pressure from the enclosed volume, tip load, clamp BCs and SNES
-  (newtonls + cp line search + MUMPS LU). The baseline's forms are plain UFL:
+  same quadrature (facet integrals at the package's ``FACET_DEGREE``), follower pressure from the
+  enclosed volume, tip load, clamp BCs, residual assembly (no lifting of the homogeneous clamp)
+  and SNES (newtonls + cp line search + MUMPS LU). The baseline's forms are plain UFL:
   ``Pi = int mu/2 (J^-2/3 tr C - 3) + p (J - 1) dX - P V(u) - f_tip . u_tip`` with the plug 10x
-  stiffer, as in the package. Both solve the same load path (``--pressures``) from the
-  reference state, **interleaved** (LCE, baseline, baseline, LCE, ...) ``--repeat`` times; each
-  Newton iteration is split into assembly (residual + Jacobian callbacks minus the material
-  update inside them), the local director update (``update_material``), the linear solve
-  (PETSc events PCSetUp + KSPSolve: factorisation + triangular solves) and the rest (line
-  search vector work). Reported: medians of the per-iteration times and of the per-repeat
-  paired LCE/baseline ratios, so a shared machine's load cancels to first order.
-  With ``--variants`` the same is done for the package with two measured fixes applied by
-  monkeypatching in this file (exact facet quadrature, residual without BC lifting; see
-  :func:`patched_package`).
+  stiffer, as in the package. Each Newton iteration is split into assembly (residual + Jacobian
+  callbacks minus the material update inside them), the local director update
+  (``update_material``), the linear solve (PETSc events PCSetUp + KSPSolve: factorisation +
+  triangular solves) and the rest (line search vector work).
+
+  Setups, all built in one process on the same mesh and solved **interleaved** (the order
+  reversed every other repeat) ``--repeat`` times along the same load path (``--pressures``):
+
+  - ``package``: the package as it is, against the baseline;
+  - ``before``: the package **before its applied performance fixes**, rebuilt here by
+    monkeypatching (:class:`BeforeFixesProblem`): facet integrals at UFL's estimated degree (no
+    ``quadrature_degree`` metadata on ``ds``), the residual by
+    ``dolfinx.fem.petsc.assemble_residual`` (with the BC lifting) and the zero penalty tangent
+    term computed although ``bulk_ratio == 0``; the baseline likewise (UFL degree, lifting).
+    Reported as ``before / package`` ratios per part of an iteration;
+  - ``proposed`` (``--variants``): the package with the proposals not applied yet, in this file
+    only: the Jacobian's material update reuses the directors the residual's update found at
+    the same state (:class:`DirectorsReusedProblem`) and the ``bt`` line search (both solvers).
+
+  Reported: medians of the per-iteration times and of the per-repeat paired ratios, so a shared
+  machine's load cancels to first order.
 * ``iterations``: Newton iterations per load step along the package's own load stepping
   (:class:`~clce_fem.loading.Inflation`, secant predictor, no stability check, consistent
   tangent); then plain steps (tip load, then each level from the previous converged state)
@@ -35,74 +47,52 @@ from __future__ import annotations
 import argparse
 import contextlib
 import functools
-import json
-import os
-import platform
 import statistics
 import sys
 import time
 from collections import Counter
-from datetime import datetime
 
-from mpi4py import MPI
+from mpi4py import MPI  # noqa: F401  (before dolfinx and petsc4py)
 
 import numpy as np
 import ufl
+from bench_common import (
+    PARTS,
+    Instrumented,
+    dofs,
+    machine_info,
+    per_iteration,
+    relative_difference,
+    reset_problem,
+    say,
+    warm_up,
+    write_results,
+)
 from dolfinx import fem
 from dolfinx.fem import petsc as fem_petsc
 from petsc4py import PETSc
 
+import clce_fem.material as material_mod
 import clce_fem.solver as solver_mod
 from clce_fem import geometry as geo
 from clce_fem.loading import Inflation, StepControl
 from clce_fem.params import make_case
-from clce_fem.quadrature import assign
 from clce_fem.solver import FibreProblem, SolverOptions
-
-PETSc.Log.begin()  # the linear solve is read off PETSc's PCSetUp and KSPSolve events
-LINEAR_EVENTS = ("PCSetUp", "KSPSolve")
-
-
-# --- machine and versions --------------------------------------------------------------------
-def machine_info() -> dict:
-    """Versions, cores, load average and date: printed with every table."""
-    import basix
-    import dolfinx
-    import ffcx
-
-    cpu = ""
-    with contextlib.suppress(OSError):
-        for line in open("/proc/cpuinfo"):
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    return {"date": datetime.now().isoformat(timespec="seconds"), "host_cpu": cpu,
-            "cores": os.cpu_count(), "load_avg_1_5_15": [round(x, 2) for x in os.getloadavg()],
-            "mpi_ranks": MPI.COMM_WORLD.size, "python": platform.python_version(),
-            "dolfinx": dolfinx.__version__, "basix": basix.__version__,
-            "ffcx": ffcx.__version__, "ufl": ufl.__version__,
-            "petsc": ".".join(map(str, PETSc.Sys.getVersion())), "numpy": np.__version__}
-
-
-def dofs(W) -> int:
-    return W.dofmap.index_map.size_global * W.dofmap.index_map_bs
-
-
-def say(*args, **kw) -> None:
-    if MPI.COMM_WORLD.rank == 0:
-        print(*args, **kw, flush=True)
 
 
 # --- the baseline ----------------------------------------------------------------------------
 class NeoHookeanBaseline:
     """Near-incompressible neo-Hookean fibre on ``problem.W`` with the problem's tags, BCs,
     quadrature, follower pressure, tip load and solver: the forms are derived by UFL from
-    ``Pi = int mu/2 (J^-2/3 tr C - 3) + p (J - 1) dX - P V(u) - f_tip . u_tip``."""
+    ``Pi = int mu/2 (J^-2/3 tr C - 3) + p (J - 1) dX - P V(u) - f_tip . u_tip``.
 
-    def __init__(self, problem: FibreProblem, ds_metadata: dict | None = None,
-                 lift: bool = True):
+    As the package: facet integrals at ``clce_fem.solver.FACET_DEGREE`` and the residual
+    without BC lifting; ``before=True``: as the package was before those fixes (UFL's own
+    facet degree, ``assemble_residual`` with lifting)."""
+
+    def __init__(self, problem: FibreProblem, before: bool = False):
         pb = problem
-        self.lift = lift
+        self.lift = before
         msh, tags = pb.fibre.mesh, pb.fibre.facet_tags
         self.comm, self.W, self.opts = pb.comm, pb.W, pb.opts
         self.w = fem.Function(pb.W, name="baseline")
@@ -117,7 +107,9 @@ class NeoHookeanBaseline:
         J = ufl.det(F)
         psi = mu / 2 * (J ** (-2 / 3) * ufl.tr(F.T * F) - 3) + p * (J - 1)
         dx = ufl.Measure("dx", domain=msh, metadata=pb.rule.measure_metadata)
-        ds = ufl.Measure("ds", domain=msh, subdomain_data=tags, metadata=ds_metadata or {})
+        ds = ufl.Measure("ds", domain=msh, subdomain_data=tags,
+                         metadata={} if before else
+                         {"quadrature_degree": solver_mod.FACET_DEGREE})
         X, N = ufl.SpatialCoordinate(msh), ufl.FacetNormal(msh)
         self.pressure = fem.Constant(msh, 0.0)
         self.tip_traction = fem.Constant(msh, float(pb.tip_traction.value))
@@ -136,7 +128,7 @@ class NeoHookeanBaseline:
         snes.setFunction(self._residual, self.b)
         snes.setJacobian(self._jacobian, self.A, self.A)
         snes.setType("newtonls")
-        snes.getLineSearch().setType("cp")
+        snes.getLineSearch().setType(pb.snes.getLineSearch().getType())
         snes.setTolerances(rtol=pb.opts.rtol, atol=pb.opts.atol, max_it=pb.opts.max_it)
         ksp = snes.getKSP()
         ksp.setType("preonly")
@@ -148,8 +140,16 @@ class NeoHookeanBaseline:
         if self.lift:
             fem_petsc.assemble_residual(snes, x, b, self.w, self.residual, self.jacobian,
                                         self.bcs)
-        else:
-            assemble_residual_no_lift(x, b, self.w, self.residual, self.bcs)
+            return
+        # as the package: b = R(x), with x - g on the clamped rows (the lifting is zero)
+        x.ghostUpdate(addv=PETSc.InsertMode.INSERT, mode=PETSc.ScatterMode.FORWARD)
+        fem_petsc.assign(x, self.w)
+        with b.localForm() as bl:
+            bl.set(0.0)
+        fem_petsc.assemble_vector(b, self.residual)
+        b.ghostUpdate(addv=PETSc.InsertMode.ADD, mode=PETSc.ScatterMode.REVERSE)
+        fem_petsc.set_bc(b, self.bcs, x0=x, alpha=-1.0)
+        b.ghostUpdate(addv=PETSc.InsertMode.INSERT, mode=PETSc.ScatterMode.FORWARD)
 
     def _jacobian(self, snes, x, A, P) -> None:
         fem_petsc.assemble_jacobian(snes, x, A, P, self.w, self.jacobian, None, self.bcs)
@@ -172,19 +172,81 @@ class NeoHookeanBaseline:
         self.pressure.value = 0.0
 
 
-def reset_problem(pb) -> None:
-    """Back to the reference state (zero displacement and multiplier, programmed directors)."""
-    if isinstance(pb, NeoHookeanBaseline):
-        pb.reset()
-        return
-    pb.w.x.array[:] = 0.0
-    pb.w.x.scatter_forward()
-    pb.pressure.value = 0.0
-    pb.directors_converged = pb.n0.copy()
-    assign(pb.directors, pb.n0)
+# --- the package before its applied fixes, rebuilt in this benchmark only ----------------------
+@contextlib.contextmanager
+def ufl_facet_degree():
+    """While active, every ``ufl.Measure("ds", ...)`` loses its ``quadrature_degree``
+    metadata, so UFL estimates the facet degree itself (22 for the load stiffness), as the
+    package did before ``clce_fem.solver.FACET_DEGREE``."""
+    original = ufl.Measure
+
+    def measure(integral_type, *args, **kw):
+        if integral_type == "ds" and kw.get("metadata"):
+            kw["metadata"] = {k: v for k, v in kw["metadata"].items()
+                              if k != "quadrature_degree"}
+        return original(integral_type, *args, **kw)
+
+    ufl.Measure = measure
+    try:
+        yield
+    finally:
+        ufl.Measure = original
 
 
-# --- variants of the package, in this benchmark only -----------------------------------------
+class BeforeFixesProblem(FibreProblem):
+    """The package's problem with its applied performance fixes undone (monkeypatched here):
+    facet integrals at UFL's estimated degree, the residual by ``assemble_residual`` with the
+    BC lifting (a Jacobian assembly over the clamp's cells at every residual), and the penalty
+    tangent ``kappa cof (x) cof`` computed although ``kappa = 0``. Same solution."""
+
+    def __init__(self, *args, **kw):
+        with ufl_facet_degree():
+            super().__init__(*args, **kw)
+        self._penalty = True
+
+    def _residual(self, snes, x, b) -> None:  # the package's _residual before the fix
+        self._al_pressure(snes)
+        x.ghostUpdate(addv=PETSc.InsertMode.INSERT, mode=PETSc.ScatterMode.FORWARD)
+        fem_petsc.assign(x, self.w)
+        self._update_guarded(tangent=False)
+        fem_petsc.assemble_residual(snes, x, b, self.w, self.residual, self.jacobian, self.bcs)
+
+
+# --- proposals not in the package, in this benchmark only -------------------------------------
+class DirectorsReusedProblem(FibreProblem):
+    """Proposal: the Jacobian's material update reuses the directors that the residual's update
+    found at the same state instead of minimising them again. Emulated by a one-entry cache per
+    material around :func:`clce_fem.material._directors`: a call whose (isochoric) ``F`` and
+    previous directors equal the cached call's, bit for bit, gets the cached directors (the
+    reference directors are fixed per problem), so the result is exactly the package's."""
+
+    def __init__(self, *args, **kw):
+        super().__init__(*args, **kw)
+        self._cache: dict = {}
+        self.reuse: Counter = Counter()
+
+    def update_material(self, tangent: bool = True) -> None:
+        original = material_mod._directors
+
+        def directors(F, n0, v, mat, n_prev):
+            hit = self._cache.get(id(mat))
+            if (hit is not None and np.array_equal(hit[0], F)
+                    and (n_prev is None) == (hit[1] is None)
+                    and (n_prev is None or np.array_equal(hit[1], n_prev))):
+                self.reuse["hits"] += 1
+                return hit[2]
+            self.reuse["misses"] += 1
+            n = original(F, n0, v, mat, n_prev)
+            self._cache[id(mat)] = (F.copy(), None if n_prev is None else n_prev.copy(), n)
+            return n
+
+        material_mod._directors = directors
+        try:
+            super().update_material(tangent)
+        finally:
+            material_mod._directors = original
+
+
 class FrozenDirectorProblem(FibreProblem):
     """The package's problem with the frozen-director Jacobian: ``C`` without the
     director-relaxation term (``isochoric_response(..., relax=False)``); same residual.
@@ -203,202 +265,105 @@ class FrozenDirectorProblem(FibreProblem):
             solver_mod.isochoric_response = original
 
 
-def assemble_residual_no_lift(x, b, w, residual, bcs) -> None:
-    """``assemble_residual`` without ``apply_lifting`` (exact for a homogeneous BC that the
-    iterate satisfies: the lifting ``A (g - x)`` vanishes); ``set_bc`` writes ``x - g``."""
-    x.ghostUpdate(addv=PETSc.InsertMode.INSERT, mode=PETSc.ScatterMode.FORWARD)
-    fem_petsc.assign(x, w)
-    with b.localForm() as bl:
-        bl.set(0.0)
-    fem_petsc.assemble_vector(b, residual)
-    b.ghostUpdate(addv=PETSc.InsertMode.ADD, mode=PETSc.ScatterMode.REVERSE)
-    fem_petsc.set_bc(b, bcs, x0=x, alpha=-1.0)
-    b.ghostUpdate(addv=PETSc.InsertMode.INSERT, mode=PETSc.ScatterMode.FORWARD)
-
-
-class NoLiftProblem(FibreProblem):
-    """Residual without ``apply_lifting``: the clamp BC is homogeneous and every Newton iterate
-    satisfies it, so the lifting term ``A (g - x)`` is exactly zero (set_bc still writes
-    ``x - g`` into the BC rows). Saves assembling Jacobian element matrices of the clamp cells
-    and facets at every residual."""
-
-    def _residual(self, snes, x, b) -> None:
-        if self._al is not None:
-            self.pressure.value = self._al["p0"] + self._al["dp"] * snes.getNewtonALLoadParameter()
-        x.ghostUpdate(addv=PETSc.InsertMode.INSERT, mode=PETSc.ScatterMode.FORWARD)
-        fem_petsc.assign(x, self.w)
-        self._update_guarded(tangent=False)
-        assemble_residual_no_lift(x, b, self.w, self.residual, self.bcs)
-
-
-#: Exact quadrature degree of the follower-pressure surface integrals: ``(X + u) . cof(F) N``
-#: is ``2 + 2`` in ``u`` (P2: cofactor entries are quadratic in ``grad u``, which is P1), and
-#: its first and second variations have the same degree; UFL estimates 22 for the Jacobian.
-FACET_DEGREE = 4
-
-
-@contextlib.contextmanager
-def patched_package(facet_degree: int | None = FACET_DEGREE):
-    """While constructing a :class:`FibreProblem` (or baseline): every ``ufl.Measure("ds")``
-    without metadata gets ``quadrature_degree = facet_degree``. Monkeypatch, this file only."""
-    original = ufl.Measure
-
-    def measure(integral_type, *args, **kw):
-        if integral_type == "ds" and facet_degree and not kw.get("metadata"):
-            kw["metadata"] = {"quadrature_degree": facet_degree}
-        return original(integral_type, *args, **kw)
-
-    ufl.Measure = measure
-    try:
-        yield
-    finally:
-        ufl.Measure = original
-
-
-# --- instrumentation -------------------------------------------------------------------------
-class Instrumented:
-    """Times the SNES callbacks of a problem (FibreProblem or baseline), its material update and
-    PETSc's linear-solve events, per :meth:`solve`."""
-
-    def __init__(self, pb, name: str):
-        self.pb, self.name = pb, name
-        self.t: Counter = Counter()
-        res_cb, jac_cb = pb._residual, pb._jacobian
-        if isinstance(pb, FibreProblem):
-            update = pb.update_material
-
-            def timed_update(tangent: bool = True):
-                t0 = time.perf_counter()
-                update(tangent=tangent)
-                self.t["update_tangent" if tangent else "update_stress"] += \
-                    time.perf_counter() - t0
-
-            pb.update_material = timed_update
-
-        def residual(snes, x, b):
-            t0 = time.perf_counter()
-            res_cb(snes, x, b)
-            self.t["residual_cb"] += time.perf_counter() - t0
-            self.t["n_residual"] += 1
-
-        def jacobian(snes, x, A, P):
-            t0 = time.perf_counter()
-            jac_cb(snes, x, A, P)
-            self.t["jacobian_cb"] += time.perf_counter() - t0
-            self.t["n_jacobian"] += 1
-
-        pb.snes.setFunction(residual, pb.b)
-        pb.snes.setJacobian(jacobian, pb.A, pb.A)
-
-    def solve(self, pressure: float, solve=None) -> dict:
-        """One load step (``solve(pressure)``, default the problem's own ``solve``); returns its
-        iterations and the time split (s)."""
-        before = Counter(self.t)
-        ev0 = {e: PETSc.Log.Event(e).getPerfInfo()["time"] for e in LINEAR_EVENTS}
-        self.pb.comm.barrier()
-        t0 = time.perf_counter()
-        ok, its, reason = (solve or self.pb.solve)(pressure)
-        total = time.perf_counter() - t0
-        d = Counter(self.t)
-        d.subtract(before)
-        linear = sum(PETSc.Log.Event(e).getPerfInfo()["time"] - ev0[e] for e in LINEAR_EVENTS)
-        update = d["update_tangent"] + d["update_stress"]
-        assembly = d["residual_cb"] + d["jacobian_cb"] - update
-        rec = {"pressure": pressure, "ok": bool(ok), "its": int(its), "reason": reason,
-               "total": total, "assembly": assembly,
-               "assembly_residual": d["residual_cb"] - d["update_stress"],
-               "assembly_jacobian": d["jacobian_cb"] - d["update_tangent"],
-               "update": update, "update_stress": d["update_stress"],
-               "update_tangent": d["update_tangent"], "linear": linear,
-               "n_residual": int(d["n_residual"]), "n_jacobian": int(d["n_jacobian"])}
-        rec["other"] = total - assembly - update - linear
-        # the slowest rank decides the wall time
-        for k in ("total", "assembly", "assembly_residual", "assembly_jacobian", "update",
-                  "update_stress", "update_tangent", "linear", "other"):
-            rec[k] = self.pb.comm.allreduce(rec[k], op=MPI.MAX)
-        self.pb.commit()
-        return rec
-
-
-PARTS = ("assembly", "update", "linear", "other", "total")
-
-
-def per_iteration(recs: list[dict]) -> dict:
-    """Times per Newton iteration (s) over the load steps of one repeat."""
-    its = sum(r["its"] for r in recs)
-    out = {k: sum(r[k] for r in recs) / max(its, 1) for k in PARTS + (
-        "assembly_residual", "assembly_jacobian", "update_stress", "update_tangent")}
-    out["its"] = its
-    out["residuals_per_it"] = sum(r["n_residual"] for r in recs) / max(its, 1)
-    return out
-
-
 # --- part 1: LCE vs neo-Hookean per Newton iteration ------------------------------------------
-def build_pair(case, fibre, patched: bool):
-    ctx = patched_package() if patched else contextlib.nullcontext()
-    with ctx:
-        lce = (NoLiftProblem if patched else FibreProblem)(case, fibre, SolverOptions())
-        base = NeoHookeanBaseline(lce, {"quadrature_degree": FACET_DEGREE} if patched else None,
-                                  lift=not patched)
-    return lce, base
+SETUPS = {
+    "package": "the package as it is",
+    "before": "the package before its applied fixes (UFL's facet degree, residual with BC "
+              "lifting, zero penalty tangent computed), monkeypatched in the benchmark; the "
+              "baseline likewise",
+    "proposed": "the package with the proposals not applied yet (directors reused in the "
+                "Jacobian's update, bt line search), in the benchmark only; the baseline with "
+                "bt too",
+}
+
+
+def build_pair(case, fibre, label: str):
+    """The LCE problem and its baseline of one setup."""
+    if label == "before":
+        lce = BeforeFixesProblem(case, fibre, SolverOptions())
+        return lce, NeoHookeanBaseline(lce, before=True)
+    if label == "proposed":
+        lce = DirectorsReusedProblem(case, fibre, SolverOptions())
+        lce.snes.getLineSearch().setType("bt")
+        return lce, NeoHookeanBaseline(lce)  # takes the LCE problem's line search
+    lce = FibreProblem(case, fibre, SolverOptions())
+    return lce, NeoHookeanBaseline(lce)
+
+
+def _paired(a: list[dict], b: list[dict], keys) -> dict:
+    """Median over repeats of the per-repeat ratios ``a[k] / b[k]``."""
+    return {k: statistics.median(x[k] / y[k] for x, y in zip(a, b, strict=True) if y[k] > 0)
+            for k in keys if any(y[k] > 0 for y in b)}
 
 
 def run_ratio(case, fibre, pressures, repeat: int, variants: bool) -> dict:
-    setups = [("package", False)] + ([("patched", True)] if variants else [])
-    results, final = {}, {}
-    for label, patched in setups:
+    labels = ["package", "before"] + (["proposed"] if variants else [])
+    probes = {}
+    for label in labels:
         t0 = time.perf_counter()
-        lce, base = build_pair(case, fibre, patched)
+        lce, base = build_pair(case, fibre, label)
         say(f"[{label}] problems built in {time.perf_counter() - t0:.1f} s; "
             f"{dofs(lce.W)} dofs, {lce.rule.num_points} quadrature points")
-        for p in (lce, base):  # warm-up: first-use compilation of the quadrature Expressions
-            p._residual(None, p.x, p.b)
-            p._jacobian(None, p.x, p.A, p.A)
-        probes = {"lce": Instrumented(lce, "lce"), "neo_hookean": Instrumented(base, "nh")}
-        reps: dict[str, list] = {"lce": [], "neo_hookean": []}
-        for rep in range(repeat):
-            order = ("lce", "neo_hookean") if rep % 2 == 0 else ("neo_hookean", "lce")
-            for name in order:
-                reset_problem(probes[name].pb)
-                recs = [probes[name].solve(P) for P in pressures]
-                if not all(r["ok"] for r in recs):
-                    say(f"  {name} did not converge: {[r['reason'] for r in recs]}")
-                pit = per_iteration(recs)
-                pit["steps"] = [{k: r[k] for k in ("pressure", "its", "ok")} for r in recs]
-                reps[name].append(pit)
-                say(f"  [{label}] rep {rep} {name:11s} its {pit['its']:3d}  per it: "
-                    + "  ".join(f"{k} {pit[k]:.3f}" for k in PARTS) + " s")
-        med = {n: {k: statistics.median(r[k] for r in reps[n]) for k in reps[n][0]
-                   if k != "steps"} for n in reps}
-        ratios = {k: statistics.median(a[k] / b[k] for a, b in zip(reps["lce"],
-                                                                   reps["neo_hookean"],
-                                                                   strict=True) if b[k] > 0)
-                  for k in ("assembly", "linear", "total", "assembly_residual",
-                            "assembly_jacobian")}
-        lce_it = med["lce"]
-        results[label] = {
-            "dofs": dofs(lce.W), "quadrature_points": lce.rule.num_points,
-            "cells": fibre.num_cells, "repeats": reps, "median": med, "ratio": ratios,
-            "update_fraction": statistics.median(r["update"] / r["total"] for r in reps["lce"]),
-            "goal_ratio_met": ratios["total"] <= 1.5,
-            "goal_update_met": statistics.median(
-                r["update"] / r["total"] for r in reps["lce"]) <= 0.15,
-            "its": {n: [r["its"] for r in reps[n]] for n in reps},
-        }
-        say(f"[{label}] per Newton iteration (median of {repeat}): LCE {lce_it['total']:.3f} s,"
-            f" neo-Hookean {med['neo_hookean']['total']:.3f} s; paired ratio total "
-            f"{ratios['total']:.2f} (goal <= 1.5), assembly {ratios['assembly']:.2f}, linear "
-            f"{ratios['linear']:.2f}; director update {results[label]['update_fraction']:.1%} "
-            f"of an LCE iteration (goal <= 15%)")
-        final[label] = lce.w.x.array.copy()
         for p in (lce, base):
-            p.snes.destroy()
-    if "patched" in final:  # the fixes must not change the solution
-        a, b = final["package"], final["patched"]
-        diff = np.sqrt(MPI.COMM_WORLD.allreduce(float(np.sum((a - b) ** 2))))
-        norm = np.sqrt(MPI.COMM_WORLD.allreduce(float(np.sum(a**2))))
-        results["patched"]["state_diff_to_package"] = diff / norm
-        say(f"[patched] final state against the package's: relative difference {diff / norm:.1e}")
+            warm_up(p)
+        probes[label, "lce"] = Instrumented(lce, "lce")
+        probes[label, "neo_hookean"] = Instrumented(base, "nh")
+    reps: dict = {key: [] for key in probes}
+    order = list(probes)
+    for rep in range(repeat):
+        for key in (order if rep % 2 == 0 else order[::-1]):
+            label, name = key
+            reset_problem(probes[key].pb)
+            recs = [probes[key].solve(P) for P in pressures]
+            if not all(r["ok"] for r in recs):
+                say(f"  [{label}] {name} did not converge: {[r['reason'] for r in recs]}")
+            pit = per_iteration(recs)
+            pit["steps"] = [{k: r[k] for k in ("pressure", "its", "ok")} for r in recs]
+            reps[key].append(pit)
+            say(f"  [{label}] rep {rep} {name:11s} its {pit['its']:3d}  per it: "
+                + "  ".join(f"{k} {pit[k]:.3f}" for k in PARTS) + " s")
+    results = {}
+    split = ("assembly", "linear", "total", "assembly_residual", "assembly_jacobian")
+    for label in labels:
+        r_lce, r_nh = reps[label, "lce"], reps[label, "neo_hookean"]
+        med = {n: {k: statistics.median(r[k] for r in rr) for k in rr[0] if k != "steps"}
+               for n, rr in (("lce", r_lce), ("neo_hookean", r_nh))}
+        ratios = _paired(r_lce, r_nh, split)
+        frac = statistics.median(r["update"] / r["total"] for r in r_lce)
+        results[label] = {
+            "title": SETUPS[label], "dofs": dofs(probes[label, "lce"].pb.W),
+            "quadrature_points": probes[label, "lce"].pb.rule.num_points,
+            "cells": fibre.num_cells, "repeats": {"lce": r_lce, "neo_hookean": r_nh},
+            "median": med, "ratio": ratios, "update_fraction": frac,
+            "goal_ratio_met": ratios["total"] <= 1.5, "goal_update_met": frac <= 0.15,
+            "its": {"lce": [r["its"] for r in r_lce], "neo_hookean": [r["its"] for r in r_nh]},
+            "converged": all(s["ok"] for rr in (r_lce, r_nh) for r in rr for s in r["steps"]),
+        }
+        lce_pb = probes[label, "lce"].pb
+        if label != "package":
+            results[label]["state_diff_to_package"] = relative_difference(
+                probes["package", "lce"].pb.w.x.array, lce_pb.w.x.array)
+        if isinstance(lce_pb, DirectorsReusedProblem):
+            results[label]["directors_reuse"] = dict(lce_pb.reuse)
+        say(f"[{label}] per Newton iteration (median of {repeat}): LCE "
+            f"{med['lce']['total']:.3f} s, neo-Hookean {med['neo_hookean']['total']:.3f} s; "
+            f"paired ratio total {ratios['total']:.2f} (goal <= 1.5), assembly "
+            f"{ratios['assembly']:.2f}, linear {ratios['linear']:.2f}; director update "
+            f"{frac:.1%} of an LCE iteration (goal <= 15%)"
+            + (f"; final state vs package {results[label]['state_diff_to_package']:.1e}"
+               if label != "package" else ""))
+    # the applied fixes: before / package, paired per repeat, for both solvers
+    keys = PARTS + ("assembly_residual", "assembly_jacobian", "update_stress", "update_tangent")
+    results["fixes"] = {
+        name: _paired(reps["before", name], reps["package", name], keys)
+        for name in ("lce", "neo_hookean")}
+    fx = results["fixes"]["lce"]
+    say(f"[fixes] before / package, LCE per Newton iteration: total {fx['total']:.2f}, "
+        f"assembly {fx['assembly']:.2f} (residuals {fx['assembly_residual']:.2f}, Jacobian "
+        f"{fx['assembly_jacobian']:.2f}), update with tangent {fx['update_tangent']:.2f}; "
+        f"neo-Hookean total {results['fixes']['neo_hookean']['total']:.2f}")
+    for p in probes.values():
+        p.pb.snes.destroy()
     return results
 
 
@@ -410,8 +375,7 @@ def run_linesearch(case, fibre, pressures, repeat: int) -> dict:
     for kind in kinds:
         pb = FibreProblem(case, fibre, SolverOptions())
         pb.snes.getLineSearch().setType(kind)
-        pb._residual(None, pb.x, pb.b)
-        pb._jacobian(None, pb.x, pb.A, pb.A)
+        warm_up(pb)
         probes[kind] = Instrumented(pb, kind)
     runs: dict[str, list] = {k: [] for k in kinds}
     for rep in range(repeat):
@@ -443,11 +407,9 @@ def check_baseline(case_kw: dict, mesh, pressure: float) -> dict:
     ok1, its1, _ = pb.solve(pressure)
     ok2, its2, _ = base.solve(pressure)
     nu = pb.W.dofmap.index_map.size_local * pb.W.dofmap.index_map_bs
-    a, b = pb.w.x.array[:nu], base.w.x.array[:nu]
-    diff = np.sqrt(pb.comm.allreduce(float(np.sum((a - b) ** 2))))
-    norm = np.sqrt(pb.comm.allreduce(float(np.sum(a**2))))
     out = {"pressure": pressure, "converged": [bool(ok1), bool(ok2)], "its": [its1, its2],
-           "relative_difference": diff / norm}
+           "relative_difference": relative_difference(pb.w.x.array[:nu], base.w.x.array[:nu],
+                                                      pb.comm)}
     say(f"baseline check at {pressure:g} kPa: package solver with r=1, alpha=0 vs UFL "
         f"neo-Hookean: relative difference {out['relative_difference']:.2e} "
         f"(its {its1} vs {its2})")
@@ -531,8 +493,9 @@ def run_iterations(alignment: str, mesh_level: str, pmax: float, dp: float, froz
 
 def run_update_costs(case, fibre, pressure: float, repeat: int) -> dict:
     """Where ``update_material`` spends its time, at a deformed state (after the step to
-    ``pressure``): the kernel alone, its director minimisation alone, and the solver-side
-    volumetric terms (including the penalty term, which is computed even at ``kappa = 0``)."""
+    ``pressure``): the kernel alone, its director minimisation alone, the solver-side
+    volumetric tangent, and the penalty tangent ``kappa cof (x) cof`` alone (the package now
+    skips it when ``kappa = 0``: this is the time that saves)."""
     from clce_fem.material import _directors, isochoric_response
 
     pb = FibreProblem(case, fibre)
@@ -567,7 +530,7 @@ def run_update_costs(case, fibre, pressure: float, repeat: int) -> dict:
         "director minimisation (material._directors)": lambda: _directors(
             Fb, n0, v, case.material, nprev),
         "solver: volumetric tangent p d2J/dF2": vol,
-        "solver: penalty kappa cof (x) cof (kappa = 0)": kappa_term,
+        "solver: penalty tangent (kappa = 0: skipped now)": kappa_term,
     }
     times: dict[str, list] = {k: [] for k in tasks}
     for _ in range(repeat):
@@ -596,7 +559,8 @@ def main(argv=None) -> int:
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--pressures", default="10", help="load path of the ratio part (kPa)")
     ap.add_argument("--variants", action="store_true",
-                    help="also time the package with the proposed fixes (monkeypatched)")
+                    help="also time the proposals not in the package yet (directors reused in "
+                         "the Jacobian's update, bt line search; monkeypatched here)")
     ap.add_argument("--check-baseline", action="store_true")
     ap.add_argument("--update-costs", action="store_true",
                     help="also split update_material into kernel, directors, volumetric terms")
@@ -632,10 +596,7 @@ def main(argv=None) -> int:
         out["iterations"] = [run_iterations(a, args.iter_mesh, args.iter_pmax, args.iter_dp,
                                             args.frozen_pmax, args.frozen_max_it)
                              for a in args.iter_alignments.split(",")]
-    out["machine"]["load_avg_end"] = [round(x, 2) for x in os.getloadavg()]
-    if args.json and MPI.COMM_WORLD.rank == 0:
-        with open(args.json, "w") as fh:
-            json.dump(out, fh, indent=1, default=str)
+    write_results(out, args.json)
     return 0
 
 

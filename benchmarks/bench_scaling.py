@@ -62,13 +62,15 @@ from mpi4py import MPI
 
 import numpy as np
 import ufl
-from bench_newton import (
+from bench_common import (
     Instrumented,
     dofs,
     machine_info,
     per_iteration,
     reset_problem,
     say,
+    warm_up,
+    write_results,
 )
 from dolfinx import fem
 from dolfinx.fem import petsc as fem_petsc
@@ -220,8 +222,7 @@ def run_size(name: str, repeat: int, lag: int, newton_iterative: int,
     n = dofs(pb.W)
     say(f"[{name}] {fibre.num_cells} cells, {n} dofs, {pb.rule.num_points} quadrature points "
         f"(rank 0) on {pb.comm.size} rank(s); mesh {t_mesh:.1f} s, problem {t_setup:.1f} s")
-    pb._residual(None, pb.x, pb.b)  # warm-up: the quadrature Expressions compile on first use
-    pb._jacobian(None, pb.x, pb.A, pb.A)
+    warm_up(pb)
     ins = Instrumented(pb, "lce")
 
     def two_iterations(pressure):  # SNES itself, two Newton iterations, no backup/restore
@@ -579,10 +580,7 @@ def main(argv=None) -> int:
             out["jit"] = run_jit(args.jit_repeat)
         if "profile" in parts:
             out["profile"] = run_profile(args.profile_mesh, args.profile_its, args.profile_rate)
-    out["machine"]["load_avg_end"] = [round(x, 2) for x in os.getloadavg()]
-    if args.json and MPI.COMM_WORLD.rank == 0:
-        with open(args.json, "w") as fh:
-            json.dump(out, fh, indent=1, default=str)
+    write_results(out, args.json)
     return 0
 
 

@@ -120,54 +120,104 @@ def _f(x, nd=3) -> str:
     return "-" if x is None else f"{x:.{nd}f}"
 
 
+#: The setups of ``bench_newton.py --part ratio``, in the order of the report.
+RATIO_SETUPS = ("package", "before", "proposed")
+RATIO_TITLES = {
+    "package": "the package as it is",
+    "before": "the package before its applied fixes (facet integrals at UFL's estimated "
+              "degree, residual with BC lifting, zero penalty tangent computed; monkeypatched "
+              "in the benchmark, the baseline likewise)",
+    "proposed": "with the proposals not applied yet (directors reused in the Jacobian's "
+                "update, `bt` line search; in the benchmark only, the baseline with `bt` too)",
+}
+#: Rows of the per-iteration tables: (key, name).
+RATIO_ROWS = (("assembly", "assembly (residual + Jacobian)"),
+              ("assembly_residual", "  of which residuals"),
+              ("assembly_jacobian", "  of which Jacobian"),
+              ("update", "local director update (`update_material`)"),
+              ("update_tangent", "  of which with tangent (Jacobian)"),
+              ("update_stress", "  of which stress only (residuals)"),
+              ("linear", "linear solve (factorisation + solve)"),
+              ("other", "other (line search, vectors)"),
+              ("total", "**total**"))
+
+
+def _ratio_table(d: dict) -> list[str]:
+    lce, nh = d["median"]["lce"], d["median"]["neo_hookean"]
+    L = ["| per Newton iteration | LCE (s) | neo-Hookean (s) | LCE / neo-Hookean |",
+         "|---|---:|---:|---:|"]
+    for k, name in RATIO_ROWS:
+        ratio = d["ratio"].get(k)
+        L.append(f"| {name} | {_f(lce[k])} | {_f(nh[k])} | "
+                 f"{'-' if ratio is None else f'{ratio:.2f}'} |")
+    return L + [f"| Newton iterations of the path | {lce['its']:.0f} | {nh['its']:.0f} | "
+                f"{lce['its'] / nh['its']:.2f} |",
+                f"| residual evaluations per iteration | {lce['residuals_per_it']:.2f} | "
+                f"{nh['residuals_per_it']:.2f} | |"]
+
+
+def _fixes_table(rr: dict) -> list[str]:
+    """Before / after of the applied fixes: both setups' medians and the paired ratios."""
+    b, a, fx = rr["before"]["median"], rr["package"]["median"], rr["fixes"]
+    L = ["| per Newton iteration | LCE before (s) | LCE now (s) | LCE before / now | "
+         "neo-Hookean before (s) | neo-Hookean now (s) | neo-Hookean before / now |",
+         "|---|---:|---:|---:|---:|---:|---:|"]
+    for k, name in RATIO_ROWS:
+        if k == "other":
+            continue
+        cells = []
+        for who in ("lce", "neo_hookean"):
+            q = fx[who].get(k)
+            cells += [_f(b[who][k]), _f(a[who][k]), "-" if q is None else f"{q:.2f}"]
+        L.append(f"| {name} | " + " | ".join(cells) + " |")
+    return L
+
+
 def _section_ratio(r: dict, log: list, figs: list) -> list[str]:
     rr = r["ratio"]
+    p = rr["package"]
     L = ["## 1. Newton iteration: LCE against a plain neo-Hookean solve", "",
          f"`{_cmd(log, '--part ratio')}`  ",
-         f"{rr['alignment']} fibre, mesh `{rr['mesh']}` ({rr['package']['cells']} cells, "
-         f"{rr['package']['dofs']} dofs, {rr['package']['quadrature_points']} quadrature "
-         f"points), load path {rr['pressures']} kPa from the reference state (tip load "
-         f"included), {rr['repeat']} interleaved repeats; {_loads(r)}.", "",
-         "Times per Newton iteration (median over repeats, s) and the LCE/baseline ratio "
-         "(median of the per-repeat paired ratios). *assembly*: residual + Jacobian callbacks "
-         "minus the material update inside them; *update*: `update_material` (F and p at the "
-         "points, director minimisation, stress, tangent); *linear*: PETSc `PCSetUp` + "
-         "`KSPSolve` (MUMPS factorisation + solves); *other*: line search and vector work.", ""]
-    for label, title in (("package", "the package as it is"),
-                         ("patched", "with the two proposed fixes (exact facet quadrature "
-                                     "degree 4, residual without BC lifting), applied to both "
-                                     "solvers by monkeypatching in the benchmark")):
+         f"{rr['alignment']} fibre, mesh `{rr['mesh']}` ({p['cells']} cells, {p['dofs']} dofs, "
+         f"{p['quadrature_points']} quadrature points), load path {rr['pressures']} kPa from "
+         f"the reference state (tip load included); the setups below are built in one process "
+         f"and solved interleaved (order reversed every other repeat), {rr['repeat']} repeats; "
+         f"{_loads(r)}.", "",
+         "Times per Newton iteration (median over repeats, s) and ratios (median of the "
+         "per-repeat paired ratios). *assembly*: residual + Jacobian callbacks minus the "
+         "material update inside them; *update*: `update_material` (F and p at the points, "
+         "director minimisation, stress, tangent); *linear*: PETSc `PCSetUp` + `KSPSolve` "
+         "(MUMPS numeric factorisation + solves; the symbolic factorisation, once per run, is "
+         "done before the timing); *other*: line search and vector work. The baseline uses "
+         "the package's facet quadrature degree and residual assembly.", ""]
+    for label in RATIO_SETUPS:
         if label not in rr:
             continue
         d = rr[label]
         lce, nh = d["median"]["lce"], d["median"]["neo_hookean"]
-        L += [f"**{title}**", "",
-              "| per Newton iteration | LCE (s) | neo-Hookean (s) | LCE / neo-Hookean |",
-              "|---|---:|---:|---:|"]
-        for k, name in (("assembly", "assembly (residual + Jacobian)"),
-                        ("assembly_residual", "  of which residuals"),
-                        ("assembly_jacobian", "  of which Jacobian"),
-                        ("update", "local director update (`update_material`)"),
-                        ("linear", "linear solve (factorisation + solve)"),
-                        ("other", "other (line search, vectors)"),
-                        ("total", "**total**")):
-            ratio = d["ratio"].get(k)
-            L.append(f"| {name} | {_f(lce[k])} | {_f(nh[k])} | "
-                     f"{'-' if ratio is None else f'{ratio:.2f}'} |")
-        L += [f"| Newton iterations of the path | {lce['its']:.0f} | {nh['its']:.0f} | "
-              f"{lce['its'] / nh['its']:.2f} |",
-              f"| residual evaluations per iteration | {lce['residuals_per_it']:.2f} | "
-              f"{nh['residuals_per_it']:.2f} | |", "",
-              f"Goal LCE/neo-Hookean per iteration <= 1.5: **{d['ratio']['total']:.2f}, "
+        L += [f"**{RATIO_TITLES[label]}**", ""] + _ratio_table(d) + [""]
+        reuse = d.get("directors_reuse")
+        L += [f"Goal LCE/neo-Hookean per iteration <= 1.5: **{d['ratio']['total']:.2f}, "
               f"{'met' if d['goal_ratio_met'] else 'not met'}**. Goal director update <= 15 % "
               f"of an iteration: **{100 * d['update_fraction']:.0f} %, "
-              f"{'met' if d['goal_update_met'] else 'not met'}** (split: "
-              f"{_f(lce['update_tangent'])} s with tangent + {_f(lce['update_stress'])} s "
-              f"stress-only per iteration). Per load step (iterations x time) the LCE costs "
-              f"{d['ratio']['total'] * lce['its'] / nh['its']:.1f}x the baseline."
+              f"{'met' if d['goal_update_met'] else 'not met'}**. Per load step (iterations x "
+              f"time) the LCE costs {d['ratio']['total'] * lce['its'] / nh['its']:.1f}x the "
+              f"baseline."
+              + ("" if d.get("converged", True) else " **Some solves did not converge.**")
               + (f" Final LCE state against the package's: relative difference "
-                 f"{d['state_diff_to_package']:.1e} (the fixes do not change the solution)."
-                 if "state_diff_to_package" in d else ""), ""]
+                 f"{d['state_diff_to_package']:.1e}." if "state_diff_to_package" in d else "")
+              + (f" Director minimisations reused: {reuse.get('hits', 0)}, computed: "
+                 f"{reuse.get('misses', 0)} (fibre and plug counted separately)."
+                 if reuse else ""), ""]
+        if label == "before" and "fixes" in rr:
+            fx = rr["fixes"]["lce"]
+            L += ["Before / now, the same process, mesh and load path (paired per repeat):", ""]
+            L += _fixes_table(rr) + [""]
+            L += [f"The applied fixes make an LCE Newton iteration **{fx['total']:.2f}x** "
+                  f"faster (assembly {fx['assembly']:.2f}x: residuals "
+                  f"{fx['assembly_residual']:.1f}x, Jacobian {fx['assembly_jacobian']:.2f}x; "
+                  f"update with tangent {fx['update_tangent']:.2f}x) and a neo-Hookean one "
+                  f"{rr['fixes']['neo_hookean']['total']:.2f}x.", ""]
     if "baseline_check" in r:
         c = r["baseline_check"]
         L += [f"Baseline check: the package's own solver with `r = 1, alpha = 0` (the "
@@ -225,15 +275,19 @@ def _section_iterations(r: dict, log: list, figs: list) -> list[str]:
     for it in r["iterations"]:
         st = it["stepping"]
         lev = ", ".join(f"{x['pressure']:g}: {x['newton_its']}" for x in st["levels"])
-        sol = ", ".join(f"{x['pressure']:g}: {x['its']}" for x in st["solves"])
+        sol = ", ".join(f"{x['pressure']:g}: {x['its']}" + ("" if x["ok"] else " (failed)")
+                        for x in st["solves"])
         L += [f"**{it['alignment']} fibre, package stepping** ({st['status']}, "
               f"{st['wall_s']:.0f} s): Newton iterations per level {lev}; per SNES solve "
               f"(target kPa: its) {sol}.", ""]
         its = [x["its"] for x in st["solves"] if x["ok"]]
+        fails = [x for x in st["solves"] if not x["ok"]]
         if its:
             L += [f"Goal <= 6 Newton iterations per load step away from snaps "
-                  f"({it['alignment']}, consistent tangent): at most {max(its)} per solve "
-                  f"(mean {sum(its) / len(its):.1f}), **{'met' if max(its) <= 6 else 'not met'}"
+                  f"({it['alignment']}, consistent tangent): at most {max(its)} per converged "
+                  f"solve (mean {sum(its) / len(its):.1f}), "
+                  f"{len(fails)} failed solve(s) ({sum(x['its'] for x in fails)} iterations) "
+                  f"before step cuts, **{'met' if max(its) <= 6 and not fails else 'not met'}"
                   "**.", ""]
         if "consistent" in it and "frozen" in it:
             L += ["| step (kPa) | consistent: its | frozen: its | frozen: last contraction | "
@@ -413,14 +467,14 @@ def _plots(results: dict, fig_dir: Path) -> dict:
     if "ratio" in results:
         rr = results["ratio"]["ratio"]
         labels, parts = [], {k: [] for k in ("assembly", "update", "linear", "other")}
-        for lab in ("package", "patched"):
+        for lab in ("before", "package", "proposed"):
             if lab not in rr:
                 continue
             for who in ("lce", "neo_hookean"):
-                labels.append(f"{'LCE' if who == 'lce' else 'neo-Hookean'}\n{lab}")
+                labels.append(f"{'LCE' if who == 'lce' else 'NH'}\n{lab}")
                 for k in parts:
                     parts[k].append(rr[lab]["median"][who][k])
-        fig, ax = plt.subplots(figsize=(6.5, 3.8))
+        fig, ax = plt.subplots(figsize=(7.5, 3.8))
         bottom = [0.0] * len(labels)
         for k, vals in parts.items():
             ax.bar(labels, vals, bottom=bottom, label=k)
@@ -442,6 +496,14 @@ def _plots(results: dict, fig_dir: Path) -> dict:
                 for k, step in enumerate(it[label]["steps"][:4]):
                     ax.semilogy(step["history"], style, ms=3, color=f"C{k}",
                                 label=f"{label}, {step['pressure']:g} kPa step")
+            if "consistent" not in it:  # no plain steps: the package stepping's solves
+                st = it["stepping"]
+                for k, (h, sv) in enumerate(zip(st["residual_histories"], st["solves"],
+                                                strict=False)):
+                    if k < 10:
+                        ax.semilogy(h, "-o" if sv["ok"] else ":x", ms=3, color=f"C{k}",
+                                    label=f"to {sv['pressure']:.4g} kPa"
+                                    + ("" if sv["ok"] else " (failed)"))
             ax.set_xlabel("Newton iteration")
             ax.set_ylabel("residual norm")
             ax.set_title(f"{it['alignment']} fibre, coarse mesh")
@@ -487,46 +549,61 @@ def _summary(results: dict, meta: dict) -> list[str]:
     """The goals of the issue and the recommendations, with the numbers of this run."""
     L = ["## Summary", "", "| goal | measured | met? |", "|---|---|---|"]
     rec = []
+    applied = []
     r = results.get("ratio", {}).get("ratio", {})
     if "package" in r:
-        p = r["package"]
-        q = r.get("patched")
-        extra = (f"; with the two fixes {q['ratio']['total']:.2f}" if q else "")
+        p, q = r["package"], r.get("proposed")
+
         def yn(d, key):
             return "yes" if d[key] else "no"
 
-        met = yn(p, "goal_ratio_met") + (f" as is, {yn(q, 'goal_ratio_met')} with the fixes"
+        extra = f"; with the remaining proposals {q['ratio']['total']:.2f}" if q else ""
+        met = yn(p, "goal_ratio_met") + (f" as is, {yn(q, 'goal_ratio_met')} with them"
                                          if q else "")
         L.append(f"| LCE / neo-Hookean time per Newton iteration <= 1.5 (coarse) | "
                  f"{p['ratio']['total']:.2f} as is{extra} | {met} |")
-        extra = f"; with the two fixes {100 * q['update_fraction']:.0f} %" if q else ""
-        met = yn(p, "goal_update_met") + (f" as is, {yn(q, 'goal_update_met')} with the fixes"
+        extra = (f"; with the remaining proposals {100 * q['update_fraction']:.0f} %"
+                 if q else "")
+        met = yn(p, "goal_update_met") + (f" as is, {yn(q, 'goal_update_met')} with them"
                                           if q else "")
         L.append(f"| director update <= 15 % of an iteration | "
                  f"{100 * p['update_fraction']:.0f} % as is{extra} | {met} |")
-        if q:
-            a0, a1 = p["median"]["lce"]["assembly"], q["median"]["lce"]["assembly"]
-            rec.append(f"**Follower-pressure facet integrals at their exact quadrature degree, "
-                       f"and no BC lifting in the residual** (`solver.py`, `_setup_forms` and "
-                       f"`_residual`). UFL estimates degree 22 for the load-stiffness integrand "
-                       f"`P (X + u) . cof(F) N` on the bore (its exact degree is 4: `u` is P2, "
-                       f"`cof F` quadratic in `grad u`), and `assemble_residual`'s "
-                       f"`apply_lifting` re-assembles Jacobian blocks on the clamp at every "
-                       f"residual although the clamp BC is homogeneous (its lifting is exactly "
-                       f"zero). With `metadata={{'quadrature_degree': 4}}` on the `ds` measure "
-                       f"and `assemble_vector` + `set_bc`: LCE assembly per Newton iteration "
-                       f"{a0:.2f} -> {a1:.2f} s ({a0 / a1:.1f}x less), iteration total "
-                       f"{p['median']['lce']['total']:.2f} -> {q['median']['lce']['total']:.2f}"
-                       f" s, same solution (the rule is exact). The baseline gets the same "
-                       f"fixes, so the ratio rises from {p['ratio']['total']:.2f} to "
-                       f"{q['ratio']['total']:.2f}: what remains is the material update.")
+        if "before" in r and "fixes" in r:
+            b, fx = r["before"], r["fixes"]
+            lb, la = b["median"]["lce"], p["median"]["lce"]
+            applied.append(
+                f"**Facet integrals at `FACET_DEGREE = 4` (UFL estimated 22) and the residual "
+                f"without BC lifting** (`solver.py`): LCE assembly per Newton iteration "
+                f"{lb['assembly']:.2f} -> {la['assembly']:.2f} s, **{fx['lce']['assembly']:.2f}x** "
+                f"(residuals {fx['lce']['assembly_residual']:.1f}x, Jacobian "
+                f"{fx['lce']['assembly_jacobian']:.2f}x); neo-Hookean baseline assembly "
+                f"{fx['neo_hookean']['assembly']:.2f}x.")
+            applied.append(
+                f"**Zero penalty tangent skipped when `bulk_ratio == 0`** (`solver.py`): "
+                f"update with tangent {lb['update_tangent']:.3f} -> {la['update_tangent']:.3f} "
+                f"s per iteration, {fx['lce']['update_tangent']:.2f}x.")
+            applied.append(
+                f"Together: an LCE Newton iteration {lb['total']:.2f} -> {la['total']:.2f} s, "
+                f"**{fx['lce']['total']:.2f}x** faster (the neo-Hookean one, given the same "
+                f"facet and lifting fixes, {fx['neo_hookean']['total']:.2f}x); LCE / neo-Hookean "
+                f"{b['ratio']['total']:.2f} before, {p['ratio']['total']:.2f} now; director "
+                f"update {100 * b['update_fraction']:.0f} % -> "
+                f"{100 * p['update_fraction']:.0f} % of an iteration (it did not get slower: "
+                f"the rest got faster); same solution (relative difference "
+                f"{b['state_diff_to_package']:.0e}). Before/after ratios of one process: "
+                f"`bench_newton.py --part ratio` rebuilds the old behaviour by monkeypatching "
+                f"(section 1).")
     it = results.get("iterations", {}).get("iterations", [])
     for x in it:
         its = [s["its"] for s in x["stepping"]["solves"] if s["ok"]]
+        fails = [s for s in x["stepping"]["solves"] if not s["ok"]]
         if its:
+            lev = [r["newton_its"] for r in x["stepping"]["levels"]]
             L.append(f"| <= 6 Newton iterations per load step away from snaps "
-                     f"({x['alignment']}, consistent tangent) | at most {max(its)} per solve "
-                     f"| {'yes' if max(its) <= 6 else 'no'} |")
+                     f"({x['alignment']}, consistent tangent, coarse, up to "
+                     f"{x['stepping']['pmax']:g} kPa) | at most {max(its)} per converged solve, "
+                     f"{len(fails)} failed solves; per {x['dp']:g} kPa level {lev} | "
+                     f"{'yes' if max(its) <= 6 and not fails else 'no'} |")
         solves = x["stepping"]["solves"]
         if len(solves) > 2 and solves[1]["pressure"] < 0.5 * x["dp"]:
             first = [s for s in solves[1:] if s["pressure"] <= x["dp"] + 1e-9]
@@ -633,6 +710,36 @@ def _summary(results: dict, meta: dict) -> list[str]:
     t = meta["first_total_s"]
     L.append(f"| `{meta['command']}` under ~20 min | {t / 60:.1f} min | "
              f"{'yes' if t < 1260 else 'no'} |")
+    facts = []
+    e2e = results.get("e2e", {}).get("e2e", {}).get("rows", [])
+    if e2e:
+        facts.append("End to end (`demos/inflate.py`, circumferential, 20 kPa): " + "; ".join(
+            f"{x['level']} {x['dofs']} dofs {x['wall_s']:.0f} s ({x['wall_ratio']:.1f}x), "
+            f"{x['peak_rss_mb']:.0f} MB ({x['mem_ratio']:.1f}x)" for x in e2e) + ".")
+    if sz:
+        f0 = sz[0]["newton"]["linear"] / sz[0]["newton"]["total"]
+        f1 = sz[-1]["newton"]["linear"] / sz[-1]["newton"]["total"]
+        facts.append("Per Newton iteration with MUMPS LU: " + ", ".join(
+            f"{s['dofs']} dofs {s['newton']['total']:.2f} s" for s in sz)
+            + f"; the linear solve grows from {f0:.0%} to {f1:.0%} of an iteration.")
+    if "mpi1" in results and "mpi2" in results:
+        a, b = results["mpi1"]["sizes"][0], results["mpi2"]["sizes"][0]
+        sp = a["newton"]["total"] / b["newton"]["total"]
+        facts.append(f"MPI on {a['dofs']} dofs: 2 ranks {sp:.2f}x faster per Newton iteration "
+                     f"(parallel efficiency {sp / 2:.0%}) with load average "
+                     f"{results['mpi2']['machine']['load_avg_1_5_15'][0]} from other jobs.")
+    j = results.get("jit", {}).get("jit")
+    if j:
+        facts.append(f"First-run JIT (empty cache): the LCE problem "
+                     f"{j['cold']['lce_total_s']:.1f} s against "
+                     f"{j['warm_median']['lce_total_s']:.1f} s warm "
+                     f"({j['cold_over_warm']['lce_total_s']:.0f}x); the neo-Hookean UFL "
+                     f"baseline's forms {j['cold']['neo_hookean_forms_s']:.1f} s.")
+    pr = results.get("profile", {}).get("profile")
+    if pr:
+        facts.append("Profile (py-spy, coarse): " + ", ".join(
+            f"{name} {pct:.0f} %" for name, pct in pr["hot_spots"][:5]) + ".")
+    L += [""] + [f"- {x}" for x in facts]
     L += ["", "### Recommendations for the package", ""]
     L += [f"{i}. {t}" for i, t in enumerate(rec, 1)]
     return L + [""]

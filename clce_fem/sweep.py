@@ -277,7 +277,9 @@ class _LastLine:
 
 def run_case(case: dict, kind: str, argv: list[str]) -> dict:
     """Run one case (``RUNNERS[kind](argv)``): ``{"exit_code", "error", "interrupted",
-    "seconds"}``; exceptions are caught (one-line reason; traceback in traceback.txt)."""
+    "seconds"}``; exceptions are caught (one-line reason; traceback in traceback.txt), in
+    serial. Under MPI an exception is re-raised: it may have happened on one rank only, with
+    the others blocked in a collective, so the run is aborted on all ranks with the message."""
     tee, t0 = _LastLine(sys.stderr), time.perf_counter()
     out = {"exit_code": None, "error": None, "interrupted": False}
     try:
@@ -287,7 +289,11 @@ def run_case(case: dict, kind: str, argv: list[str]) -> dict:
         out["exit_code"] = err.code if isinstance(err.code, int) else 1
     except KeyboardInterrupt:
         out.update(error="interrupted (Ctrl-C)", interrupted=True)
-    except Exception as err:  # any failure of one case is recorded, not fatal
+    except Exception as err:  # any failure of one case is recorded, not fatal...
+        comm = _comm()
+        if comm is not None and comm.size > 1:  # ...except under MPI: the other ranks may be
+            raise  # waiting in a collective; clce_fem.parallel aborts them all (no hang), and
+        # a rerun of the sweep skips the cases already done
         first = (str(err).strip().splitlines() or [""])[0]
         out["error"] = f"{type(err).__name__}: {first}" if first else type(err).__name__
         case["folder"].mkdir(parents=True, exist_ok=True)
