@@ -357,6 +357,10 @@ def run_ratio(case, fibre, pressures, repeat: int, variants: bool) -> dict:
     results["fixes"] = {
         name: _paired(reps["before", name], reps["package", name], keys)
         for name in ("lce", "neo_hookean")}
+    if "proposed" in labels:  # the remaining proposals: package / proposed
+        results["proposals"] = {
+            name: _paired(reps["package", name], reps["proposed", name], keys)
+            for name in ("lce", "neo_hookean")}
     fx = results["fixes"]["lce"]
     say(f"[fixes] before / package, LCE per Newton iteration: total {fx['total']:.2f}, "
         f"assembly {fx['assembly']:.2f} (residuals {fx['assembly_residual']:.2f}, Jacobian "

@@ -520,6 +520,9 @@ def _short(frame: str) -> str:
 
 def run_profile(mesh: str, its: int, rate: int) -> dict:
     pyspy = shutil.which("py-spy") or str(Path(PY).parent / "py-spy")
+    if not Path(pyspy).exists():
+        say("[profile] skipped: py-spy not found (`pip install py-spy` into this environment)")
+        return {"skipped": "py-spy not installed"}
     tmp = Path(tempfile.mkdtemp(prefix="clce-prof-"))
     script = tmp / "profile_child.py"
     script.write_text(PROFILE_CHILD.format(mesh=mesh, its=its))

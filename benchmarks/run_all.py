@@ -181,7 +181,8 @@ def _section_ratio(r: dict, log: list, figs: list) -> list[str]:
          f"{rr['alignment']} fibre, mesh `{rr['mesh']}` ({p['cells']} cells, {p['dofs']} dofs, "
          f"{p['quadrature_points']} quadrature points), load path {rr['pressures']} kPa from "
          f"the reference state (tip load included); the setups below are built in one process "
-         f"and solved interleaved (order reversed every other repeat), {rr['repeat']} repeats; "
+         f"and solved interleaved (order reversed every other repeat), {rr['repeat']} "
+         f"repeat{'s' if rr['repeat'] != 1 else ''}; "
          f"{_loads(r)}.", "",
          "Times per Newton iteration (median over repeats, s) and ratios (median of the "
          "per-repeat paired ratios). *assembly*: residual + Jacobian callbacks minus the "
@@ -456,6 +457,16 @@ def _section_profile(r: dict, log: list) -> list[str]:
     return L + [""]
 
 
+def _save(fig, fig_dir: Path, name: str) -> str:
+    """Write and close a figure; its path as RESULTS.md links it."""
+    import matplotlib.pyplot as plt
+
+    fig.tight_layout()
+    fig.savefig(fig_dir / name, dpi=120)
+    plt.close(fig)
+    return f"figures/{name}"
+
+
 def _plots(results: dict, fig_dir: Path) -> dict:
     import matplotlib
 
@@ -482,10 +493,7 @@ def _plots(results: dict, fig_dir: Path) -> dict:
         ax.set_ylabel("s per Newton iteration")
         ax.set_title("Newton iteration split (coarse mesh, 2 shared cores)")
         ax.legend()
-        fig.tight_layout()
-        fig.savefig(fig_dir / "newton_split.png", dpi=120)
-        plt.close(fig)
-        figs["ratio"] = ["figures/newton_split.png"]
+        figs["ratio"] = [_save(fig, fig_dir, "newton_split.png")]
     if "iterations" in results:
         its = results["iterations"]["iterations"]
         fig, axes = plt.subplots(1, len(its), figsize=(5.5 * len(its), 3.8), squeeze=False)
@@ -508,10 +516,7 @@ def _plots(results: dict, fig_dir: Path) -> dict:
             ax.set_ylabel("residual norm")
             ax.set_title(f"{it['alignment']} fibre, coarse mesh")
             ax.legend(fontsize=7)
-        fig.tight_layout()
-        fig.savefig(fig_dir / "newton_histories.png", dpi=120)
-        plt.close(fig)
-        figs["iterations"] = ["figures/newton_histories.png"]
+        figs["iterations"] = [_save(fig, fig_dir, "newton_histories.png")]
     if "sizes" in results:
         sz = results["sizes"]["sizes"]
         xs = [s["dofs"] for s in sz]
@@ -538,10 +543,7 @@ def _plots(results: dict, fig_dir: Path) -> dict:
         ax.set_title("LCE fibre: cost per Newton iteration (2 shared cores)")
         ax.grid(True, which="both", alpha=0.3)
         ax.legend(fontsize=7)
-        fig.tight_layout()
-        fig.savefig(fig_dir / "scaling.png", dpi=120)
-        plt.close(fig)
-        figs["sizes"] = ["figures/scaling.png"]
+        figs["sizes"] = [_save(fig, fig_dir, "scaling.png")]
     return figs
 
 
@@ -578,18 +580,26 @@ def _summary(results: dict, meta: dict) -> list[str]:
                 f"(residuals {fx['lce']['assembly_residual']:.1f}x, Jacobian "
                 f"{fx['lce']['assembly_jacobian']:.2f}x); neo-Hookean baseline assembly "
                 f"{fx['neo_hookean']['assembly']:.2f}x.")
+            u = results.get("ratio", {}).get("update_costs", {})
+            kap = next((x for name, x in u.items() if "penalty" in name), None)
             applied.append(
                 f"**Zero penalty tangent skipped when `bulk_ratio == 0`** (`solver.py`): "
                 f"update with tangent {lb['update_tangent']:.3f} -> {la['update_tangent']:.3f} "
-                f"s per iteration, {fx['lce']['update_tangent']:.2f}x.")
+                f"s per iteration, {fx['lce']['update_tangent']:.2f}x, against "
+                f"{fx['lce']['update_stress']:.2f}x for the stress-only update, which the fix "
+                f"does not touch (so differences of a few % are load noise)"
+                + (f"; timed alone the term costs {kap['s']:.3f} s, "
+                   f"{kap['of_tangent_update']:.0%} of a tangent update (`--update-costs`)"
+                   if kap else "") + ".")
             applied.append(
                 f"Together: an LCE Newton iteration {lb['total']:.2f} -> {la['total']:.2f} s, "
                 f"**{fx['lce']['total']:.2f}x** faster (the neo-Hookean one, given the same "
                 f"facet and lifting fixes, {fx['neo_hookean']['total']:.2f}x); LCE / neo-Hookean "
                 f"{b['ratio']['total']:.2f} before, {p['ratio']['total']:.2f} now; director "
                 f"update {100 * b['update_fraction']:.0f} % -> "
-                f"{100 * p['update_fraction']:.0f} % of an iteration (it did not get slower: "
-                f"the rest got faster); same solution (relative difference "
+                f"{100 * p['update_fraction']:.0f} % of an iteration (the update itself "
+                f"{fx['lce']['update']:.2f}x: its share grows because the rest got faster); "
+                f"same solution (relative difference "
                 f"{b['state_diff_to_package']:.0e}). Before/after ratios of one process: "
                 f"`bench_newton.py --part ratio` rebuilds the old behaviour by monkeypatching "
                 f"(section 1).")
@@ -622,6 +632,11 @@ def _summary(results: dict, meta: dict) -> list[str]:
                        f"(contraction per iteration {_f(f[0]['contraction'], 2)}), against "
                        f"{[s['its'] for s in x['consistent']['steps']]} with the "
                        f"director-relaxation term.")
+    if "full" not in meta.get("modes", []) and it and all(x["alignment"] != "twisted"
+                                                           for x in it):
+        L.append("| <= 6 Newton iterations per load step away from snaps (twisted) | not "
+                 "measured in this run (`python benchmarks/run_all.py --full --only extras`) "
+                 "| - |")
     sz = results.get("sizes", {}).get("sizes", [])
     if sz:
         big = sz[-1]
@@ -670,37 +685,33 @@ def _summary(results: dict, meta: dict) -> list[str]:
         k = u["kernel isochoric_response, tangent"]["of_tangent_update"]
         d = u["director minimisation (material._directors)"]["of_tangent_update"]
         v = u["solver: volumetric tangent p d2J/dF2"]["of_tangent_update"]
-        kap = u["solver: penalty kappa cof (x) cof (kappa = 0)"]["of_tangent_update"]
-        rec.append(f"**Material update** (the largest part of an LCE iteration once the facet "
-                   f"integrals are fixed). Of `update_material(tangent=True)`: the kernel "
-                   f"{k:.0%}, of which the director minimisation {d:.0%} (the Jacobian's "
-                   f"update re-minimises the directors the residual just computed at the same "
-                   f"state: a `directors=` argument to `isochoric_response` would save that, "
-                   f"`material.py`); the solver's volumetric tangent {v:.0%}, and the penalty "
-                   f"term `kappa cof (x) cof` {kap:.0%} although `kappa = 0` by default (skip it "
-                   f"when `bulk_ratio == 0`, `solver.py`). Each iteration also re-evaluates "
-                   f"the stress at ~2.2 residuals per iteration (line search).")
-        q = results.get("ratio", {}).get("ratio", {}).get("patched")
-        ls = results.get("ratio", {}).get("linesearch")
-        if q and ls and "bt" in ls:
-            lce, nh = q["median"]["lce"], q["median"]["neo_hookean"]
-            bt = ls["bt"]["runs"][-1]
-            r_bt = bt["residuals"] / max(sum(bt["its"]), 1)
-            t_s = lce["update_stress"] / lce["residuals_per_it"]
-            est_u = lce["update_tangent"] * (1 - d - kap) + t_s * r_bt
-            est = lce["assembly"] + est_u + lce["linear"]
-            rec[-1] += (f" Estimate from these measured parts (not run as a whole): with the "
-                        f"two assembly fixes, the `bt` line search ({r_bt:.2f} residuals per "
-                        f"iteration), the directors reused and the zero penalty skipped, the "
-                        f"update falls from {lce['update']:.2f} to ~{est_u:.2f} s per "
-                        f"iteration, the LCE iteration to ~{est:.2f} s, i.e. "
-                        f"~{est / nh['total']:.2f} x the fixed baseline and "
-                        f"~{est_u / est:.0%} update: the 1.5 goal is "
-                        f"then within reach, the 15 % goal needs the kernel itself "
-                        f"~{est_u / (0.15 / 0.85 * (lce['assembly'] + lce['linear'])):.1f}x "
-                        f"faster (compiled or fused; its tangent is "
-                        f"{results['ratio'].get('update_costs', {}).get('points', 0)} points x 8 "
-                        f"samples of rank-one 9x9 updates in NumPy).")
+        txt = (f"**Material update: reuse the residual's directors in the Jacobian's update** "
+               f"(`material.py`, e.g. a `directors=` argument to `isochoric_response`, passed by "
+               f"`solver.py`). Of `update_material(tangent=True)`: the kernel {k:.0%}, of which "
+               f"the director minimisation {d:.0%}, recomputed although the residual's update "
+               f"has just found the directors at the same state; the solver's volumetric "
+               f"tangent {v:.0%}. ")
+        q, p = r.get("proposed"), r.get("package")
+        if q and p:
+            lq, lp = q["median"]["lce"], p["median"]["lce"]
+            gain = r.get("proposals", {}).get("lce", {})
+            rest = lq["total"] - lq["update"]
+            need = lq["update"] / (0.15 / 0.85 * rest)
+            reuse = q.get("directors_reuse", {})
+            txt += (f"Measured with the `bt` line search (setup *proposed* of section 1, "
+                    f"same process; {reuse.get('hits', 0)} minimisations reused): the tangent "
+                    f"update {lp['update_tangent']:.3f} -> {lq['update_tangent']:.3f} s per "
+                    f"iteration, the stress-only updates {lp['update_stress']:.3f} -> "
+                    f"{lq['update_stress']:.3f} s ({lp['residuals_per_it']:.2f} -> "
+                    f"{lq['residuals_per_it']:.2f} residuals per iteration), the LCE "
+                    f"iteration {lp['total']:.2f} -> {lq['total']:.2f} s"
+                    + (f" ({gain['total']:.2f}x)" if "total" in gain else "")
+                    + f"; LCE / neo-Hookean (both with `bt`) {q['ratio']['total']:.2f}, update "
+                    f"{100 * q['update_fraction']:.0f} % of an iteration. The 15 % goal needs "
+                    f"the update itself ~{need:.1f}x faster still (a compiled or fused "
+                    f"kernel: its tangent is {u.get('points', 0)} points x 8 samples of "
+                    f"rank-one 9x9 updates in NumPy).")
+        rec.append(txt)
     ls = results.get("ratio", {}).get("linesearch")
     if ls:
         rec.append("**Line search**: " + "; ".join(
@@ -736,10 +747,13 @@ def _summary(results: dict, meta: dict) -> list[str]:
                      f"({j['cold_over_warm']['lce_total_s']:.0f}x); the neo-Hookean UFL "
                      f"baseline's forms {j['cold']['neo_hookean_forms_s']:.1f} s.")
     pr = results.get("profile", {}).get("profile")
-    if pr:
+    if pr and "hot_spots" in pr:
         facts.append("Profile (py-spy, coarse): " + ", ".join(
             f"{name} {pct:.0f} %" for name, pct in pr["hot_spots"][:5]) + ".")
     L += [""] + [f"- {x}" for x in facts]
+    if applied:
+        L += ["", "### Applied fixes: before / after (one process, same mesh)", ""]
+        L += [f"- {x}" for x in applied]
     L += ["", "### Recommendations for the package", ""]
     L += [f"{i}. {t}" for i, t in enumerate(rec, 1)]
     return L + [""]
@@ -783,6 +797,7 @@ def write_report(results: dict, log: list, runs: list, path: Path, fig_dir: Path
     how = "; then ".join(f"`{r['command']}` on {r['date']} ({r['total_s'] / 60:.1f} min)"
                          for r in runs)
     meta["first_total_s"] = first["total_s"]
+    meta["modes"] = [r["mode"] for r in runs]
     L = ["# Benchmarks", "",
          f"Generated by {how}. Machine: {m.get('cores', '?')} cores "
          f"({m.get('host_cpu', '')}) **shared with other engineers' 3D solves**: load average "
@@ -814,7 +829,7 @@ def write_report(results: dict, log: list, runs: list, path: Path, fig_dir: Path
                            "`C = mu I (x) I` on the same points.")
     if "jit" in results:
         L += _section_jit(results["jit"], log)
-    if "profile" in results:
+    if "profile" in results and "hot_spots" in results["profile"].get("profile", {}):
         L += _section_profile(results["profile"], log)
     path.write_text("\n".join(L).rstrip() + "\n")
 

@@ -1,4 +1,5 @@
-"""The ``clce-fem`` command: ``clce-fem inflate | membrane | render | validate | sweep [options]``.
+"""The ``clce-fem`` command: ``clce-fem inflate | membrane | program | render | validate | sweep
+[options]``.
 
 Units everywhere: lengths mm, moduli and pressures kPa, forces mN, twist deg (positive
 clockwise seen from the cap end), wavelengths nm. Every subcommand takes ``--config FILE``
@@ -21,6 +22,7 @@ from .options import Parser, add_case_arguments, add_render_argument
 COMMANDS: dict[str, str] = {
     "inflate": "3D finite-element inflation of a fibre (DOLFINx; minutes)",
     "membrane": "membrane or thick-wall reduced model of the same case (seconds)",
+    "program": "simulate the programming (stretch, stretch-twist, inflate), then inflate",
     "render": "pictures and curves of a finished 3D run folder (pyvista)",
     "validate": "regenerate the validation page and run the slow checks",
     "sweep": "several cases over one option (3d or reduced), one table (sweep.csv)",
@@ -92,6 +94,62 @@ def membrane(argv: list[str]) -> int:
     return _demo("membrane", argv)
 
 
+def program_parser() -> Parser:
+    """Options of ``clce-fem program`` and ``demos/program.py``."""
+    from . import presets
+
+    protocols = tuple(presets.PROTOCOLS)
+    made = ", ".join(f"{k}: {s} -> {t}" for k, (s, t) in presets.PROTOCOLS.items())
+    p = Parser(prog="clce-fem program", epilog=UNITS,
+               description="Simulate the programming of a CLCE hollow fibre (stretch, "
+                           "stretch-twist, inflate and hold while bond exchange re-references "
+                           "the network), compare its director field with the paper's "
+                           "assumptions, and inflate it beside the prescribed-profile fibre "
+                           f"(thick-wall model; --3d also in 3D). Protocols: {made}.")
+    p.add_argument("--protocol", default="stretch", choices=protocols,
+                   help="programming protocol (default stretch)")
+    p.add_argument("--stretch", type=float, default=presets.PROGRAMMING_STRETCH,
+                   help="axial programming stretch, stretch and stretch-twist (default "
+                        f"{presets.PROGRAMMING_STRETCH:g}: twice the length)")
+    p.add_argument("--twist-density", type=float, default=presets.TWIST_DENSITY_DEG_PER_MM,
+                   help="stretch-twist: twist imposed after stretching, deg/mm of the "
+                        f"stretched fibre (default {presets.TWIST_DENSITY_DEG_PER_MM:g})")
+    p.add_argument("--hand", default="right", choices=presets.HANDS,
+                   help="stretch-twist: handedness of the twist (default right)")
+    p.add_argument("--pressure", type=float, default=None,
+                   help="inflate: programming pressure, kPa (default: the pressure of the "
+                        "length minimum of the longitudinal fibre)")
+    p.add_argument("--relaxed", type=float, default=1.0,
+                   help="fraction of the stress relaxed by bond exchange, 0 < relaxed <= 1 "
+                        "(default 1; the paper measures "
+                        f"{presets.STRESS_RELAXED_MEASURED:g} after 60 min)")
+    p.add_argument("--pmax", type=float, default=None,
+                   help="inflation after programming: maximum pressure, kPa (default: the "
+                        "target alignment's)")
+    p.add_argument("--dp", type=float, default=None,
+                   help=f"inflation after programming: pressure step, kPa (default "
+                        f"{presets.PRESSURE_STEP_KPA:g})")
+    p.add_argument("--length", type=float, default=None,
+                   help="length the programmed fibre is cut to, mm (default: the paper's "
+                        "sample length of the target alignment)")
+    p.add_argument("--3d", dest="three_d", action="store_true",
+                   help="also inflate the programmed fibre in 3D (minutes; OUTPUT/3d)")
+    p.add_argument("--mesh", default="default", choices=_mesh_levels(),
+                   help="--3d: mesh level (default: default)")
+    p.add_argument("--no-stability", action="store_true",
+                   help="--3d: skip the stability (inertia) check of each converged state")
+    p.add_argument("--output", default=None,
+                   help="output directory (default runs/program-<protocol>)")
+    p.add_argument("--quiet", action="store_true", help="no progress lines")
+    return p
+
+
+def program(argv: list[str]) -> int:
+    """``clce-fem program``: ``demos/program.py`` (programmed.csv, prescribed.csv,
+    programming.json, curves.png, run.toml; with --3d also OUTPUT/3d)."""
+    return _demo("program", argv)
+
+
 def render_parser() -> Parser:
     """Options of ``clce-fem render``."""
     p = Parser(prog="clce-fem render", epilog=UNITS,
@@ -155,8 +213,8 @@ def sweep(argv: list[str]) -> int:
 
 
 HANDLERS: dict[str, Callable[[list[str]], int]] = {
-    "inflate": inflate, "membrane": membrane, "render": render, "validate": validate,
-    "sweep": sweep}
+    "inflate": inflate, "membrane": membrane, "program": program, "render": render,
+    "validate": validate, "sweep": sweep}
 
 
 def usage() -> str:

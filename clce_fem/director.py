@@ -26,7 +26,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from .params import Programme
+from .params import ParameterError, Programme
 from .presets import DELTA, THETA0, bias_angle
 
 Profile = Callable[[np.ndarray], np.ndarray]
@@ -297,3 +297,20 @@ def minimise_on_sphere(f: SphereObjective, seeds: list[np.ndarray], tol: float =
     vals = f.evaluate(n, np.arange(len(n)) % N, order=0)[0].reshape(-1, N)
     best = np.argmin(vals, axis=0)
     return n.reshape(-1, N, 3)[best, np.arange(N)]
+
+
+def user_directors(field: Callable[[np.ndarray], np.ndarray], X: np.ndarray,
+                    ns: int) -> np.ndarray:
+    """Evaluate and check a user director field ``field(X) -> (N, 3) | (N, Ns, 3)`` at the
+    points ``X (N, 3)`` (mm); returns unit directors ``(N, Ns, 3)``."""
+    n0 = np.asarray(field(X.copy()), dtype=float)
+    if n0.shape == (len(X), 3):
+        n0 = np.repeat(n0[:, None, :], ns, axis=1)
+    if n0.shape != (len(X), ns, 3):
+        raise ParameterError(f"director_field returned shape {n0.shape}: allowed (N, 3) or "
+                             f"(N, Ns, 3) = ({len(X)}, {ns}, 3) for N points")
+    norm = np.linalg.norm(n0, axis=-1, keepdims=True)
+    if not np.all(np.isfinite(n0)) or np.any(norm < 1e-12):
+        raise ParameterError("director_field returned a zero or non-finite vector: allowed "
+                             "finite non-zero vectors (normalised here)")
+    return n0 / norm

@@ -196,7 +196,7 @@ class Inflation:
                                  f"{p.w.x.array.size}); use the same --mesh and geometry")
         p.w.x.array[:] = arrays["w"]
         p.w.x.scatter_forward()
-        p.directors_converged = arrays["directors"]
+        p.restore_directors(arrays["directors"])
         p.pressure.value = meta["pressure"]
         p.tip_traction.value = meta["tip_traction"]
         p.update_material(tangent=False)

@@ -310,12 +310,15 @@ def _block(F, n0, n, v, mat: Material, tangent: bool, relax: bool):
 
 
 def response(F: np.ndarray, n0: np.ndarray, mat: Material, n_prev: np.ndarray | None = None,
-             tangent: bool = True, relax: bool = True) -> Response:
+             tangent: bool = True, relax: bool = True,
+             directors: np.ndarray | None = None) -> Response:
     """Helix-averaged energy, stress and tangent at deformation gradients ``F (N,3,3)``.
 
     ``n0 (N,Ns,3)`` (or ``(Ns,3)``, shared by all points): programmed directors; ``n_prev``
     (same shape): previous directors (model 2 starts from them; model 1 aligns signs).
     ``relax = False`` gives the frozen-director Jacobian instead of the consistent one.
+    ``directors``: the minimising directors at this very ``F``, if already known (the solver's
+    Jacobian at the state of its last residual): the local minimisation is skipped.
     All samples are processed at once, in blocks of points, with the tangent assembled as
     ``delta (x) S + N (x) delta + sum_rows w A A^T`` (rank-one rows in ``(N, 9, 9)`` layout).
     A Gent ``mat.energy`` is evaluated by :func:`clce_fem.gent.gent_response`.
@@ -328,7 +331,7 @@ def response(F: np.ndarray, n0: np.ndarray, mat: Material, n_prev: np.ndarray | 
     N = F.shape[0]
     n0 = np.broadcast_to(n0, (N,) + np.shape(n0)[-2:]) if np.ndim(n0) == 2 else np.asarray(n0)
     v = n0 @ F.transpose(0, 2, 1)  # F n0
-    n_all = _directors(F, n0, v, mat, n_prev)
+    n_all = _directors(F, n0, v, mat, n_prev) if directors is None else directors
     W, P = np.empty(N), np.empty((N, 3, 3))
     C = np.empty((N, 9, 9)) if tangent else None
     for s in range(0, N, _CHUNK):
@@ -367,14 +370,15 @@ def _pullback(F: np.ndarray, Pb: np.ndarray, Cb: np.ndarray | None):
 
 def isochoric_response(F: np.ndarray, n0: np.ndarray, mat: Material,
                        n_prev: np.ndarray | None = None, tangent: bool = True,
-                       relax: bool = True) -> Response:
+                       relax: bool = True, directors: np.ndarray | None = None) -> Response:
     """:func:`response` evaluated on the isochoric part ``Fb = J^(-1/3) F``, with the stress and
     tangent pulled back to ``F`` by the chain rule (for near-incompressible mixed forms)."""
     F = np.asarray(F, dtype=float)
     J = np.linalg.det(F)
     if np.any(J <= 0):
         raise FloatingPointError(f"inverted element: det F = {J.min():.3g} <= 0")
-    res = response((J ** (-1 / 3))[:, None, None] * F, n0, mat, n_prev, tangent, relax)
+    res = response((J ** (-1 / 3))[:, None, None] * F, n0, mat, n_prev, tangent, relax,
+                   directors)
     N = len(F)
     P = np.empty((N, 3, 3))
     C = np.empty((N, 9, 9)) if tangent else None

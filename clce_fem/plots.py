@@ -1,12 +1,14 @@
 """Matplotlib figures of the reduced models: length, diameter, twist and wavelength against
 pressure, with the equilibrium paths (stable solid, unstable dashed), the pressure-controlled
 sweeps (markers), their jumps (arrows), the limit points (crosses) and the paper's observations
-(black stars, :data:`clce_fem.presets.OBSERVATIONS`).
+(black stars, :data:`clce_fem.presets.OBSERVATIONS`); :func:`plot_curve_set` draws several
+labelled curves (:class:`Curve`, e.g. a programmed fibre against the prescribed-profile one).
 """
 
 from __future__ import annotations
 
 import os
+from dataclasses import dataclass, field
 
 import matplotlib
 
@@ -15,7 +17,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from . import presets  # noqa: E402
-from .pathfollow import Branch, Sweep  # noqa: E402
+from .pathfollow import Branch, Jump, Sweep  # noqa: E402
 
 PANELS: tuple[tuple[str, str], ...] = (
     ("length_strain", "length strain dL/L0"),
@@ -181,6 +183,80 @@ def plot_curves(path: str | os.PathLike, sweeps: dict[str, Sweep],
     fig.legend(handles=handles, loc="lower center", ncol=4, fontsize=8, frameon=False)
     fig.suptitle(title, fontsize=10)
     fig.tight_layout(rect=(0, 0.06, 1, 0.97))
+    tmp = f"{os.fspath(path)}.tmp-{os.getpid()}.png"
+    fig.savefig(tmp, dpi=110)
+    plt.close(fig)
+    os.replace(tmp, path)
+
+
+@dataclass
+class Curve:
+    """One labelled curve of :func:`plot_curve_set`: ``rows`` (dicts with ``pressure_kPa`` and
+    any of the :data:`PANELS` columns; a curve is drawn only in the panels whose column its
+    rows have), matplotlib ``style`` keywords, and the snaps (``jumps``: :class:`Jump`, drawn
+    as dotted arrows) and ``ballooning`` (a red star) of a pressure-controlled sweep."""
+
+    label: str
+    rows: list[dict]
+    style: dict = field(default_factory=dict)
+    jumps: list[Jump] = field(default_factory=list)
+    ballooning: dict | None = None
+
+    @classmethod
+    def of_sweep(cls, label: str, sweep: Sweep, **style) -> Curve:
+        """A curve of a :class:`Sweep` (its rows, jumps and ballooning)."""
+        return cls(label, sweep.rows, style, list(sweep.jumps), sweep.ballooning)
+
+
+def plot_curve_set(path: str | os.PathLike, curves: list[Curve],
+                   observations: list[tuple[str, float, float, str]] = (),
+                   title: str = "", pmax: float | None = None) -> None:
+    """The four panels of :data:`PANELS` against pressure (kPa) for several labelled curves
+    (e.g. a programmed fibre against the prescribed-profile one, or a 3D run), with the
+    paper's observations as gold stars; written to ``path`` (PNG, atomically)."""
+    fig, axes = plt.subplots(2, 2, figsize=(10, 7.5), sharex=True)
+    for ax, (key, label) in zip(axes.flat, PANELS, strict=True):
+        for k, c in enumerate(curves):
+            rows = [r for r in c.rows if r.get(key) is not None]
+            if not rows:
+                continue
+            style = {"color": f"C{k}", "marker": "o", "ms": 3.5, "lw": 1.2, **c.style}
+            ax.plot([r["pressure_kPa"] for r in rows], [r[key] for r in rows],
+                    label=c.label, **style)
+            for j in c.jumps:
+                if key in j.from_state and key in j.to_state:
+                    ends = [j.from_state[key], j.to_state[key]]
+                    ax.plot([j.p_critical] * 2, ends, alpha=0)  # inside the axis limits
+                    ax.annotate("", xy=(j.p_critical, j.to_state[key]),
+                                xytext=(j.p_critical, j.from_state[key]),
+                                arrowprops=dict(arrowstyle="->", color=style["color"], lw=1.0,
+                                                ls=":"))
+            if c.ballooning is not None and key in c.ballooning["from_state"]:
+                ax.plot(c.ballooning["p_critical"], c.ballooning["from_state"][key], "*",
+                        color=style["color"], mec="C3", ms=12)
+        for col, p, v, _lab in observations:
+            if col == key:
+                ax.plot(p, v, "*", color="k", ms=11, mfc="gold")
+        ax.set_ylabel(label)
+        ax.grid(alpha=0.3)
+        if pmax is not None:
+            ax.set_xlim(-0.02 * pmax, 1.05 * pmax)
+    for ax in axes[1]:
+        ax.set_xlabel("pressure (kPa)")
+    handles, seen = [], set()
+    for ax in axes.flat:
+        for h, lab in zip(*ax.get_legend_handles_labels(), strict=True):
+            if lab not in seen:
+                seen.add(lab)
+                handles.append(h)
+    handles += [plt.Line2D([], [], color="w", mec="C3", marker="*", ms=10, ls="",
+                           label="ballooning (last stable state)"),
+                plt.Line2D([], [], color="k", ls=":", label="snap (jump)"),
+                plt.Line2D([], [], color="k", marker="*", mfc="gold", ls="",
+                           label="experiment (paper)")]
+    fig.legend(handles=handles, loc="lower center", ncol=3, fontsize=8, frameon=False)
+    fig.suptitle(title, fontsize=10)
+    fig.tight_layout(rect=(0, 0.08, 1, 0.97))
     tmp = f"{os.fspath(path)}.tmp-{os.getpid()}.png"
     fig.savefig(tmp, dpi=110)
     plt.close(fig)

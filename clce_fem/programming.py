@@ -203,7 +203,9 @@ class Programmed:
         source's material, the target's pressure programme, tip load and measured initial
         wavelength; ``overrides`` go to :func:`clce_fem.params.make_case`."""
         g, p = self.released_geometry(), self.protocol
-        kw = dict(rin=g.rin, rout=g.rout, length=length or presets.GEOMETRY[p.target]["length"],
+        if length is None:
+            length = presets.GEOMETRY[p.target]["length"]
+        kw = dict(rin=g.rin, rout=g.rout, length=length,
                   mu=self.source.material.mu, r=self.source.material.r,
                   alpha=self.source.material.alpha, model=self.source.material.model,
                   mu2=self.source.material.mu2, ns=self.source.programme.ns, hand=p.hand)
@@ -243,7 +245,7 @@ class Programmed:
             return np.arctan2(d[..., 1], d[..., 0])
 
         def fold(x: np.ndarray) -> np.ndarray:  # n and -n are one director: to (-90, 90]
-            return (x + np.pi / 2) % np.pi - np.pi / 2
+            return np.pi / 2 - (np.pi / 2 - x) % np.pi
 
         mean = float(angle(np.linalg.eigh(np.einsum("n,nij->ij", w, Qt))[1][:, -1]))
         mean = float(fold(mean))

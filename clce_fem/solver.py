@@ -39,7 +39,7 @@ from petsc4py import PETSc
 
 from . import geometry as geo
 from .arclength import RESIDUAL_CONVERGED, ArcLength, land, reason_text
-from .director import cylindrical_basis, helix_angles, programmed_directors
+from .director import cylindrical_basis, helix_angles, programmed_directors, user_directors
 from .material import isochoric_response
 from .network import Network, networks_response
 from .params import Case, Material, ParameterError
@@ -137,7 +137,7 @@ class FibreProblem(ArcLength):
             theta = helix_angles(case.programme, case.geometry.rout) + self.opts.imperfection
             self.n0 = programmed_directors(theta, e_z, e_theta)
         else:
-            self.n0 = _user_directors(self._director_field, X, ns)
+            self.n0 = user_directors(self._director_field, X, ns)
         cells = rule.cell_of_point()
         cap_cells = self.fibre.cell_tags.find(geo.CAP)
         self.in_cap = np.isin(cells, cap_cells)
@@ -153,6 +153,9 @@ class FibreProblem(ArcLength):
         self.directors = fem.Function(self.rule.space((ns, 3)), name="directors")
         assign(self.directors, self.n0)
         self.directors_converged = self.n0.copy()
+        # F and directors of the last residual evaluation, reused by the Jacobian at that state
+        self._last_F: np.ndarray | None = None
+        self._last_directors: np.ndarray | None = None
         self._state_id: np.ndarray | None = None
 
     def update_material(self, tangent: bool = True) -> None:
@@ -189,9 +192,14 @@ class FibreProblem(ArcLength):
                 res = networks_response(F[mask], [net.restrict(mask) for net in self.networks],
                                         mat, n_prev[mask], tangent, isochoric=True)
             else:
+                # the Jacobian at the state of the last residual: its directors are known
+                known = (self._last_directors if lce and tangent and self._last_F is not None
+                         and np.array_equal(self._last_F, F) else None)
                 res = isochoric_response(F[mask], self.n0[mask] if lce else self.n0[mask][:, :1],
                                          mat, n_prev=n_prev[mask] if lce else None,
-                                         tangent=tangent)
+                                         tangent=tangent, directors=known)
+                if lce and not tangent:
+                    self._last_F, self._last_directors = F.copy(), res.n
             S[mask] += res.P
             if tangent:
                 C[mask] += res.C
@@ -345,6 +353,13 @@ class FibreProblem(ArcLength):
         """Accept the current state as converged: its directors start the next local
         minimisations."""
         self.directors_converged = read(self.directors, (self.case.programme.ns, 3)).copy()
+        self._last_F = None  # the next minimisations start from the new directors
+
+    def restore_directors(self, n: np.ndarray) -> None:
+        """Set the converged directors ``(N, Ns, 3)`` (a checkpoint's), which start the next
+        local minimisations."""
+        self.directors_converged = np.asarray(n, dtype=float)
+        self._last_F = None
 
     # --- diagnostics ------------------------------------------------------------------
     def num_negative_modes(self) -> int:
@@ -384,18 +399,3 @@ class FibreProblem(ArcLength):
 
         return self.comm.allreduce(local, op=MPI.MAX)
 
-
-def _user_directors(field: Callable[[np.ndarray], np.ndarray], X: np.ndarray,
-                    ns: int) -> np.ndarray:
-    """Evaluate and check a user director field at the quadrature points ``X (N, 3)``."""
-    n0 = np.asarray(field(X.copy()), dtype=float)
-    if n0.shape == (len(X), 3):
-        n0 = np.repeat(n0[:, None, :], ns, axis=1)
-    if n0.shape != (len(X), ns, 3):
-        raise ParameterError(f"director_field returned shape {n0.shape}: allowed (N, 3) or "
-                             f"(N, Ns, 3) = ({len(X)}, {ns}, 3) for N points")
-    norm = np.linalg.norm(n0, axis=-1, keepdims=True)
-    if not np.all(np.isfinite(n0)) or np.any(norm < 1e-12):
-        raise ParameterError("director_field returned a zero or non-finite vector: allowed "
-                             "finite non-zero vectors (normalised here)")
-    return n0 / norm

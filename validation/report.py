@@ -85,17 +85,23 @@ def findings(quick: bool = False) -> str:
                      "the outer surface are inscribed polygons; the Rivlin error of the outer "
                      "radius falls like h^2 and is of the size of the polygon's area defect. "
                      "Quadratic (isoparametric) geometry would remove it.")
-    lines.append("- **Colour measurement defect (clce_fem.measure.Probe).** "
-                 "`outer_radial_stretch` (hence `wavelength_nm`) is 0.889 instead of 1 in the "
-                 "*undeformed* state (polydomain sample, coarse mesh, u = 0), and at rest under "
-                 "the tip load alone the circumferential sample gives 0.990 / 0.958 / 0.995 on "
-                 "the coarse / default / fine mesh, while the layer stretch at the quadrature "
-                 "points there is 0.9986-0.9992. The band average divides "
-                 "`int band * stretch dA` by `int band dA`, two forms with a discontinuous "
-                 "indicator `band` (|Z - L0/2| < 0.1 L0, not on node planes) but different "
-                 "estimated quadrature degrees, so numerator and denominator see different band "
-                 "areas. Fix: one quadrature degree for both forms (or a band bounded by node "
-                 "planes). The wavelengths in sections 5 and 7 carry this error.")
+    rest = []  # outer-band stretch at P = 0 (tip load only) of the current tables
+    for tag, label in (("samples_polydomain", "polydomain sample"),
+                       *[(f"disc_circumferential_mesh_{lv}", f"circumferential {lv}")
+                         for lv in ("coarse", "default", "fine")]):
+        rows = vlib.read_table(tag + ("_quick" if quick else ""))
+        r0 = [r for r in rows or [] if r["pressure_kPa"] == 0]
+        if r0 and "outer_radial_stretch" in r0[0]:
+            rest.append(f"{label} {r0[0]['outer_radial_stretch']:.4f}")
+    lines.append("- **Colour measurement defect (clce_fem.measure.Probe), fixed.** "
+                 "`outer_radial_stretch` (hence `wavelength_nm`) was 0.889 instead of 1 in the "
+                 "undeformed state: the band average divided `int band * stretch dA` by "
+                 "`int band dA` with different estimated quadrature degrees. Since the fix (one "
+                 "quadrature rule for both forms) the 3D runs of sections 5 and 7 were "
+                 "regenerated (2026-12-16); at rest under the tip load alone the outer-band "
+                 "stretch is now " + ("; ".join(rest) if rest else "(tables missing)")
+                 + " (within 0.2% of 1, the small contraction under the tip load), so the "
+                 "wavelengths of sections 5 and 7 no longer carry the measurement offset.")
     lines.append("- **Soft modes.** The untwisted longitudinal long tube twists in 3D "
                  "(imperfection 1e-3 rad) and its pressure-controlled branch becomes hard "
                  "near 40 kPa (coarse mesh, 107 Newton iterations with 4 step cuts for the "
@@ -142,7 +148,10 @@ def build(quick: bool = False) -> str:
         "CPU cores, shared with other jobs while these runs were made, so wall times are "
         "indicative only. Units: mm, kPa, mN, uJ, deg, nm.", "",
         "Every section states the command that produced it, the measured errors and whether "
-        "the issue's target is met; a missed target is marked **MISSED** with the reason.", ""]
+        "the issue's target is met; a missed target is marked **MISSED** with the reason.", "",
+        "Related page: [programming.md](programming.md), the simulated programming of the "
+        "fibres against the paper's assumed profiles (`python validation/v_programming.py`).",
+        ""]
     rows = []
     for mod in SECTIONS:
         try:

@@ -1,5 +1,6 @@
-"""Regenerate the validation material: the reduced-model comparison page and its figures,
-the slow 3D validations of the test suite (``pytest -m slow``), the issue-5 validation scripts
+"""Regenerate the validation material: the reduced-model comparison page and its figures, the
+programming page (``v_programming.py``), the slow 3D validations of the test suite
+(``pytest -m slow``), the issue-5 validation scripts
 (``v_*.py``, 3D against exact and reduced models, each caching its tables in
 ``validation/figures/v_*.csv``) and the page ``validation/REPORT.md`` built from those tables.
 
@@ -28,6 +29,8 @@ def main() -> int:
     flags = [f for f, on in (("--quick", args.quick), ("--reuse", args.reuse)) if on]
     steps = [[sys.executable, str(HERE / "reduced_models.py")],
              [sys.executable, str(HERE / "gent.py")],  # validation/gent.md (issue 10)
+             # validation/programming.md (the simulated programming; its 3D table is reused)
+             [sys.executable, str(HERE / "v_programming.py")],
              [sys.executable, "-m", "pytest", "-q", "-m", "slow", str(HERE.parent / "tests")]]
     if args.quick or args.reuse:
         steps = []

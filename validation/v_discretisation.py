@@ -190,13 +190,32 @@ def report(quick: bool = False) -> str:
                          f"{worst:.2e}; target < 2%: "
                          f"{vlib.verdict(worst < TARGET_DEFAULT_VS_FINE)}.")
             lines.append("")
-    lines += ["Ns: the helix average is a periodic integral in s, which the equally spaced "
-              "samples integrate with spectral accuracy: Ns = 8 and 16 agree to the 10 digits "
-              "stored. Quadrature degree 3 changes the strains by ~1e-4 (relative). The "
-              "outer-surface wavelength changes by ~20 nm between levels, non-monotonically: a "
-              "defect of its band average in `clce_fem.measure` (see 'Findings'), not "
-              "discretisation error.", "",
-              vlib.figure_link("discretisation", "the observables per discretisation variant"),
+    for name, last in tables.items():
+        notes = []
+        if "mesh_coarse" in last and "ns16" in last:
+            d = max(_change(last["mesh_coarse"][k], last["ns16"][k]) for k, _ in KEYS[:2])
+            notes.append(f"Ns: the helix average is a periodic integral in s, which the "
+                         f"equally spaced samples integrate with spectral accuracy (Ns = 8 vs "
+                         f"16: largest relative strain change {d:.1e}).")
+        if "mesh_coarse" in last and "quad3" in last:
+            d = max(_change(last["mesh_coarse"][k], last["quad3"][k]) for k, _ in KEYS[:2])
+            notes.append(f"Quadrature degree 3 changes the strains by {d:.1e} (relative).")
+        levels = [v for v in ("mesh_coarse", "mesh_default", "mesh_fine", "mesh_finer")
+                  if v in last]
+        if len(levels) > 1:
+            wl = [last[v]["wavelength_nm"] for v in levels]
+            dates = sorted({log.get(tag(name, v, quick), {}).get("date", "?")[:10]
+                            for v in levels})
+            notes.append("Outer-surface wavelength per mesh level ("
+                         + " / ".join(v.replace("mesh_", "") for v in levels) + "): "
+                         + " / ".join(f"{w:.1f}" for w in wl) + f" nm (spread "
+                         f"{max(wl) - min(wl):.1f} nm); runs of {', '.join(dates)}, made after "
+                         "the fix of the colour observable (outer-band average with one "
+                         "quadrature rule), which had made the wavelength change by ~20 nm "
+                         "between levels, non-monotonically.")
+        if notes:
+            lines += [f"{name}: " + " ".join(notes), ""]
+    lines += [vlib.figure_link("discretisation", "the observables per discretisation variant"),
               ""]
     return "\n".join(lines)
 

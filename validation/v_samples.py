@@ -201,6 +201,11 @@ def report(quick: bool = False) -> str:
     lines = [head, "", "Command: `python validation/v_samples.py` (cached: `--reuse`). Paper "
              "geometry, material and tip load, coarse mesh. 3D tip-based observables (as "
              "measured), reduced models over the experiment's range.", ""]
+    dates = sorted({log.get(f"samples_{n}" + ("_quick" if quick else ""), {}).get("date", "?")
+                    for n in tables})
+    lines += [f"3D runs of {', '.join(dates)}: made after the fix of the colour observable "
+              "(outer-band average with one quadrature rule; before it, the 3D wavelength at "
+              "rest was 0.889x the initial one), so the 3D wavelengths below are current.", ""]
     body = []
     for name, rows in tables.items():
         ref = references(name)
