@@ -66,6 +66,26 @@ def test_jacobian_matches_finite_differences(fibre):
     assert At.norm() < 1e-10 * prob.A.norm()  # symmetric: the load is conservative
 
 
+def test_jacobian_reusing_the_residuals_directors_is_unchanged(fibre):
+    """The Jacobian at the state of the last residual reuses its directors (no second local
+    minimisation): the matrix equals the one assembled with fresh minimisations."""
+    prob = fibre
+    prob.pressure.value = 20.0
+    rng = np.random.default_rng(5)
+    x = prob.x.copy()
+    x.array[:] = 2e-3 * rng.standard_normal(x.array.size)
+    for bc in prob.bcs:
+        bc.set(x.array, alpha=0.0)
+    prob._residual(None, x, prob.b.copy())
+    assert prob._last_F is not None
+    prob._jacobian(None, x, prob.A, prob.A)
+    reused = prob.A.copy()
+    prob._last_F = None  # no cache: the directors are minimised again
+    prob._jacobian(None, x, prob.A, prob.A)
+    reused.axpy(-1.0, prob.A)
+    assert reused.norm() <= 1e-12 * prob.A.norm()
+
+
 def test_newton_converges_quadratically_and_directors_minimise(fibre):
     prob = fibre
     prob.w.x.array[:] = 0.0
