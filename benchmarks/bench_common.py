@@ -22,6 +22,7 @@ import numpy as np
 import ufl
 from petsc4py import PETSc
 
+import clce_fem.solver as solver_mod
 from clce_fem.quadrature import assign
 from clce_fem.solver import FibreProblem
 
@@ -96,6 +97,7 @@ def reset_problem(pb) -> None:
     pb.w.x.scatter_forward()
     pb.pressure.value = 0.0
     pb.directors_converged = pb.n0.copy()
+    pb._last_F = None  # the cached directors belong to the old starting directors
     assign(pb.directors, pb.n0)
 
 
@@ -109,7 +111,9 @@ def relative_difference(a: np.ndarray, b: np.ndarray, comm=MPI.COMM_WORLD) -> fl
 # --- instrumentation -------------------------------------------------------------------------
 class Instrumented:
     """Times the SNES callbacks of a problem (FibreProblem or baseline), its material update and
-    PETSc's linear-solve events, per :meth:`solve`."""
+    PETSc's linear-solve events, per :meth:`solve`; for a FibreProblem also counts the
+    Jacobian's LCE material updates that reused the residual's directors (``directors=``
+    passed to ``isochoric_response``) and those that minimised them again."""
 
     def __init__(self, pb, name: str):
         self.pb, self.name = pb, name
@@ -119,10 +123,22 @@ class Instrumented:
             update = pb.update_material
 
             def timed_update(tangent: bool = True):
+                original = solver_mod.isochoric_response
+
+                def counted(F, n0, mat, n_prev=None, tangent=True, relax=True, directors=None):
+                    if tangent and n_prev is not None:  # the LCE fibre (the plug has none)
+                        self.t["directors_reused" if directors is not None
+                               else "directors_minimised"] += 1
+                    return original(F, n0, mat, n_prev, tangent, relax, directors)
+
+                solver_mod.isochoric_response = counted
                 t0 = time.perf_counter()
-                update(tangent=tangent)
-                self.t["update_tangent" if tangent else "update_stress"] += \
-                    time.perf_counter() - t0
+                try:
+                    update(tangent=tangent)
+                finally:
+                    self.t["update_tangent" if tangent else "update_stress"] += \
+                        time.perf_counter() - t0
+                    solver_mod.isochoric_response = original
 
             pb.update_material = timed_update
 
@@ -161,7 +177,9 @@ class Instrumented:
                "assembly_jacobian": d["jacobian_cb"] - d["update_tangent"],
                "update": update, "update_stress": d["update_stress"],
                "update_tangent": d["update_tangent"], "linear": linear,
-               "n_residual": int(d["n_residual"]), "n_jacobian": int(d["n_jacobian"])}
+               "n_residual": int(d["n_residual"]), "n_jacobian": int(d["n_jacobian"]),
+               "directors_reused": int(d["directors_reused"]),
+               "directors_minimised": int(d["directors_minimised"])}
         rec["other"] = total - assembly - update - linear
         # the slowest rank decides the wall time
         for k in ("total", "assembly", "assembly_residual", "assembly_jacobian", "update",
@@ -177,5 +195,7 @@ def per_iteration(recs: list[dict]) -> dict:
     out = {k: sum(r[k] for r in recs) / max(its, 1) for k in PARTS + (
         "assembly_residual", "assembly_jacobian", "update_stress", "update_tangent")}
     out["its"] = its
+    for k in ("directors_reused", "directors_minimised"):
+        out[k] = sum(r.get(k, 0) for r in recs)
     out["residuals_per_it"] = sum(r["n_residual"] for r in recs) / max(its, 1)
     return out

@@ -20,12 +20,18 @@ Two parts (``--part``):
   - ``before``: the package **before its applied performance fixes**, rebuilt here by
     monkeypatching (:class:`BeforeFixesProblem`): facet integrals at UFL's estimated degree (no
     ``quadrature_degree`` metadata on ``ds``), the residual by
-    ``dolfinx.fem.petsc.assemble_residual`` (with the BC lifting) and the zero penalty tangent
-    term computed although ``bulk_ratio == 0``; the baseline likewise (UFL degree, lifting).
-    Reported as ``before / package`` ratios per part of an iteration;
-  - ``proposed`` (``--variants``): the package with the proposals not applied yet, in this file
-    only: the Jacobian's material update reuses the directors the residual's update found at
-    the same state (:class:`DirectorsReusedProblem`) and the ``bt`` line search (both solvers).
+    ``dolfinx.fem.petsc.assemble_residual`` (with the BC lifting), the zero penalty tangent
+    term computed although ``bulk_ratio == 0`` and the Jacobian's material update minimising
+    the directors again instead of reusing those the residual's update found at the same
+    ``F``; the baseline likewise (UFL degree, lifting). Reported as ``before / package`` ratios
+    per part of an iteration;
+  - ``no_reuse``: the package with only the directors reuse undone (:class:`NoReuseProblem`),
+    against ``package``: the reuse alone (``no_reuse / package`` ratios);
+  - ``proposed`` (``--variants``): the package with the proposal not applied yet, in this file
+    only: the ``bt`` line search (both solvers).
+
+  Every setup counts the Jacobian's LCE material updates that reused the residual's directors
+  and those that minimised them again (``directors_reuse``).
 
   Reported: medians of the per-iteration times and of the per-repeat paired ratios, so a shared
   machine's load cancels to first order.
@@ -36,7 +42,8 @@ Two parts (``--part``):
   ``relax=False``: the director-relaxation term left out of ``C``; same residual, so the same
   solution; a frozen step that fails is redone with the consistent tangent).
 * ``--update-costs``, ``--linesearch`` (with ``ratio``): where ``update_material`` spends its
-  time; the LCE path with the SNES line searches cp / bt / basic.
+  time (including the tangent update with and without the reused directors, at the same
+  state: the reuse alone); the LCE path with the SNES line searches cp / bt / basic.
 
     PYTHONPATH=. python benchmarks/bench_newton.py [--part ratio,iterations] [--mesh coarse]
         [--repeat 3] [--pressures 10] [--variants] [--json out.json]
@@ -50,7 +57,6 @@ import functools
 import statistics
 import sys
 import time
-from collections import Counter
 
 from mpi4py import MPI  # noqa: F401  (before dolfinx and petsc4py)
 
@@ -72,7 +78,6 @@ from dolfinx import fem
 from dolfinx.fem import petsc as fem_petsc
 from petsc4py import PETSc
 
-import clce_fem.material as material_mod
 import clce_fem.solver as solver_mod
 from clce_fem import geometry as geo
 from clce_fem.loading import Inflation, StepControl
@@ -193,11 +198,23 @@ def ufl_facet_degree():
         ufl.Measure = original
 
 
-class BeforeFixesProblem(FibreProblem):
+class NoReuseProblem(FibreProblem):
+    """The package's problem with only the directors reuse undone: the residual's cache
+    ``_last_F`` is dropped before every material update, so the Jacobian's update minimises
+    the directors again (as before the reuse). Same solution."""
+
+    def update_material(self, tangent: bool = True) -> None:
+        self._last_F = None
+        super().update_material(tangent)
+
+
+class BeforeFixesProblem(NoReuseProblem):
     """The package's problem with its applied performance fixes undone (monkeypatched here):
     facet integrals at UFL's estimated degree, the residual by ``assemble_residual`` with the
-    BC lifting (a Jacobian assembly over the clamp's cells at every residual), and the penalty
-    tangent ``kappa cof (x) cof`` computed although ``kappa = 0``. Same solution."""
+    BC lifting (a Jacobian assembly over the clamp's cells at every residual), the penalty
+    tangent ``kappa cof (x) cof`` computed although ``kappa = 0``, and the Jacobian's
+    material update minimising the directors again (:class:`NoReuseProblem`). Same
+    solution."""
 
     def __init__(self, *args, **kw):
         with ufl_facet_degree():
@@ -212,41 +229,7 @@ class BeforeFixesProblem(FibreProblem):
         fem_petsc.assemble_residual(snes, x, b, self.w, self.residual, self.jacobian, self.bcs)
 
 
-# --- proposals not in the package, in this benchmark only -------------------------------------
-class DirectorsReusedProblem(FibreProblem):
-    """Proposal: the Jacobian's material update reuses the directors that the residual's update
-    found at the same state instead of minimising them again. Emulated by a one-entry cache per
-    material around :func:`clce_fem.material._directors`: a call whose (isochoric) ``F`` and
-    previous directors equal the cached call's, bit for bit, gets the cached directors (the
-    reference directors are fixed per problem), so the result is exactly the package's."""
-
-    def __init__(self, *args, **kw):
-        super().__init__(*args, **kw)
-        self._cache: dict = {}
-        self.reuse: Counter = Counter()
-
-    def update_material(self, tangent: bool = True) -> None:
-        original = material_mod._directors
-
-        def directors(F, n0, v, mat, n_prev):
-            hit = self._cache.get(id(mat))
-            if (hit is not None and np.array_equal(hit[0], F)
-                    and (n_prev is None) == (hit[1] is None)
-                    and (n_prev is None or np.array_equal(hit[1], n_prev))):
-                self.reuse["hits"] += 1
-                return hit[2]
-            self.reuse["misses"] += 1
-            n = original(F, n0, v, mat, n_prev)
-            self._cache[id(mat)] = (F.copy(), None if n_prev is None else n_prev.copy(), n)
-            return n
-
-        material_mod._directors = directors
-        try:
-            super().update_material(tangent)
-        finally:
-            material_mod._directors = original
-
-
+# --- variants of the package, in this benchmark only ------------------------------------------
 class FrozenDirectorProblem(FibreProblem):
     """The package's problem with the frozen-director Jacobian: ``C`` without the
     director-relaxation term (``isochoric_response(..., relax=False)``); same residual.
@@ -269,11 +252,12 @@ class FrozenDirectorProblem(FibreProblem):
 SETUPS = {
     "package": "the package as it is",
     "before": "the package before its applied fixes (UFL's facet degree, residual with BC "
-              "lifting, zero penalty tangent computed), monkeypatched in the benchmark; the "
-              "baseline likewise",
-    "proposed": "the package with the proposals not applied yet (directors reused in the "
-                "Jacobian's update, bt line search), in the benchmark only; the baseline with "
-                "bt too",
+              "lifting, zero penalty tangent computed, directors minimised again in the "
+              "Jacobian's update), monkeypatched in the benchmark; the baseline likewise",
+    "no_reuse": "the package with only the directors reuse undone (the Jacobian's update "
+                "minimises the directors again), monkeypatched in the benchmark",
+    "proposed": "the package with the proposal not applied yet (bt line search), in the "
+                "benchmark only; the baseline with bt too",
 }
 
 
@@ -282,8 +266,11 @@ def build_pair(case, fibre, label: str):
     if label == "before":
         lce = BeforeFixesProblem(case, fibre, SolverOptions())
         return lce, NeoHookeanBaseline(lce, before=True)
+    if label == "no_reuse":
+        lce = NoReuseProblem(case, fibre, SolverOptions())
+        return lce, NeoHookeanBaseline(lce)
     if label == "proposed":
-        lce = DirectorsReusedProblem(case, fibre, SolverOptions())
+        lce = FibreProblem(case, fibre, SolverOptions())
         lce.snes.getLineSearch().setType("bt")
         return lce, NeoHookeanBaseline(lce)  # takes the LCE problem's line search
     lce = FibreProblem(case, fibre, SolverOptions())
@@ -297,7 +284,7 @@ def _paired(a: list[dict], b: list[dict], keys) -> dict:
 
 
 def run_ratio(case, fibre, pressures, repeat: int, variants: bool) -> dict:
-    labels = ["package", "before"] + (["proposed"] if variants else [])
+    labels = ["package", "before", "no_reuse"] + (["proposed"] if variants else [])
     probes = {}
     for label in labels:
         t0 = time.perf_counter()
@@ -343,13 +330,15 @@ def run_ratio(case, fibre, pressures, repeat: int, variants: bool) -> dict:
         if label != "package":
             results[label]["state_diff_to_package"] = relative_difference(
                 probes["package", "lce"].pb.w.x.array, lce_pb.w.x.array)
-        if isinstance(lce_pb, DirectorsReusedProblem):
-            results[label]["directors_reuse"] = dict(lce_pb.reuse)
+        results[label]["directors_reuse"] = {  # Jacobian updates of the LCE, all repeats
+            k: sum(r[f"directors_{k}"] for r in r_lce) for k in ("reused", "minimised")}
         say(f"[{label}] per Newton iteration (median of {repeat}): LCE "
             f"{med['lce']['total']:.3f} s, neo-Hookean {med['neo_hookean']['total']:.3f} s; "
             f"paired ratio total {ratios['total']:.2f} (goal <= 1.5), assembly "
             f"{ratios['assembly']:.2f}, linear {ratios['linear']:.2f}; director update "
-            f"{frac:.1%} of an LCE iteration (goal <= 15%)"
+            f"{frac:.1%} of an LCE iteration (goal <= 15%); Jacobian updates with the "
+            f"directors reused {results[label]['directors_reuse']['reused']}, minimised again "
+            f"{results[label]['directors_reuse']['minimised']}"
             + (f"; final state vs package {results[label]['state_diff_to_package']:.1e}"
                if label != "package" else ""))
     # the applied fixes: before / package, paired per repeat, for both solvers
@@ -357,7 +346,10 @@ def run_ratio(case, fibre, pressures, repeat: int, variants: bool) -> dict:
     results["fixes"] = {
         name: _paired(reps["before", name], reps["package", name], keys)
         for name in ("lce", "neo_hookean")}
-    if "proposed" in labels:  # the remaining proposals: package / proposed
+    results["reuse"] = {  # the directors reuse alone: no_reuse / package
+        name: _paired(reps["no_reuse", name], reps["package", name], keys)
+        for name in ("lce", "neo_hookean")}
+    if "proposed" in labels:  # the remaining proposal: package / proposed
         results["proposals"] = {
             name: _paired(reps["package", name], reps["proposed", name], keys)
             for name in ("lce", "neo_hookean")}
@@ -366,6 +358,9 @@ def run_ratio(case, fibre, pressures, repeat: int, variants: bool) -> dict:
         f"assembly {fx['assembly']:.2f} (residuals {fx['assembly_residual']:.2f}, Jacobian "
         f"{fx['assembly_jacobian']:.2f}), update with tangent {fx['update_tangent']:.2f}; "
         f"neo-Hookean total {results['fixes']['neo_hookean']['total']:.2f}")
+    ru = results["reuse"]["lce"]
+    say(f"[reuse] no_reuse / package, LCE per Newton iteration: total {ru['total']:.2f}, "
+        f"update with tangent {ru['update_tangent']:.2f}, stress only {ru['update_stress']:.2f}")
     for p in probes.values():
         p.pb.snes.destroy()
     return results
@@ -495,11 +490,18 @@ def run_iterations(alignment: str, mesh_level: str, pmax: float, dp: float, froz
     return out
 
 
+REF_UPDATE = "update_material(tangent=True), directors reused (Newton's Jacobian)"
+NO_REUSE_UPDATE = "update_material(tangent=True), directors minimised again (before)"
+
+
 def run_update_costs(case, fibre, pressure: float, repeat: int) -> dict:
     """Where ``update_material`` spends its time, at a deformed state (after the step to
-    ``pressure``): the kernel alone, its director minimisation alone, the solver-side
-    volumetric tangent, and the penalty tangent ``kappa cof (x) cof`` alone (the package now
-    skips it when ``kappa = 0``: this is the time that saves)."""
+    ``pressure``): the tangent update as Newton calls it (after the residual's update at the
+    same ``F``: the directors reused) and with the directors minimised again (the cache
+    dropped: as before the reuse), the kernel alone with and without the known directors, its
+    director minimisation alone, the solver-side volumetric tangent, and the penalty tangent
+    ``kappa cof (x) cof`` alone (the package now skips it when ``kappa = 0``: this is the
+    time that saves)."""
     from clce_fem.material import _directors, isochoric_response
 
     pb = FibreProblem(case, fibre)
@@ -524,11 +526,19 @@ def run_update_costs(case, fibre, pressure: float, repeat: int) -> dict:
         return pb.kappa[:, None, None, None, None] * (cof[:, :, :, None, None]
                                                       * cof[:, None, None, :, :])
 
-    tasks = {
-        "update_material(tangent=True)": lambda: pb.update_material(tangent=True),
+    def minimised_again():
+        pb._last_F = None  # as before the reuse
+        pb.update_material(tangent=True)
+
+    n_min = isochoric_response(Ff, n0, case.material, n_prev=nprev, tangent=False).n
+    tasks = {  # in this order: the stress-only update leaves the directors for the next one
         "update_material(tangent=False)": lambda: pb.update_material(tangent=False),
+        REF_UPDATE: lambda: pb.update_material(tangent=True),
+        NO_REUSE_UPDATE: minimised_again,
         "kernel isochoric_response, tangent": lambda: isochoric_response(
             Ff, n0, case.material, n_prev=nprev, tangent=True),
+        "kernel isochoric_response, tangent, directors given": lambda: isochoric_response(
+            Ff, n0, case.material, n_prev=nprev, tangent=True, directors=n_min),
         "kernel isochoric_response, stress only": lambda: isochoric_response(
             Ff, n0, case.material, n_prev=nprev, tangent=False),
         "director minimisation (material._directors)": lambda: _directors(
@@ -542,15 +552,17 @@ def run_update_costs(case, fibre, pressure: float, repeat: int) -> dict:
             t0 = time.perf_counter()
             fn()
             times[k].append(time.perf_counter() - t0)
-    ref = statistics.median(times["update_material(tangent=True)"])
+    ref = statistics.median(times[REF_UPDATE])
     out = {k: {"s": statistics.median(v), "of_tangent_update": statistics.median(v) / ref}
            for k, v in times.items()}
-    out["points"] = int(len(F))
+    out["points"], out["repeat"] = int(len(F)), repeat
+    out["reuse_speedup"] = (statistics.median(times[NO_REUSE_UPDATE])
+                            / statistics.median(times[REF_UPDATE]))
     say(f"update_material at {pressure:g} kPa ({len(F)} points, median of {repeat}):")
     for k, d in out.items():
         if isinstance(d, dict):
-            say(f"  {k:48s} {d['s']:.3f} s  = {d['of_tangent_update']:.2f} x "
-                f"update_material(tangent=True)")
+            say(f"  {k:66s} {d['s']:.3f} s  = {d['of_tangent_update']:.2f} x the reused one")
+    say(f"  directors reused in the tangent update: {out['reuse_speedup']:.2f}x faster")
     pb.snes.destroy()
     return out
 
@@ -563,11 +575,12 @@ def main(argv=None) -> int:
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--pressures", default="10", help="load path of the ratio part (kPa)")
     ap.add_argument("--variants", action="store_true",
-                    help="also time the proposals not in the package yet (directors reused in "
-                         "the Jacobian's update, bt line search; monkeypatched here)")
+                    help="also time the proposal not in the package yet (the bt line search)")
     ap.add_argument("--check-baseline", action="store_true")
     ap.add_argument("--update-costs", action="store_true",
                     help="also split update_material into kernel, directors, volumetric terms")
+    ap.add_argument("--update-repeat", type=int, default=11,
+                    help="repeats of --update-costs (median)")
     ap.add_argument("--linesearch", action="store_true",
                     help="also compare the SNES line searches cp, bt, basic on the LCE path")
     ap.add_argument("--iter-alignments", default="circumferential")
@@ -590,7 +603,8 @@ def main(argv=None) -> int:
                         "repeat": args.repeat,
                         **run_ratio(case, fibre, pressures, args.repeat, args.variants)}
         if args.update_costs:
-            out["update_costs"] = run_update_costs(case, fibre, pressures[0], 5)
+            out["update_costs"] = run_update_costs(case, fibre, pressures[0],
+                                                   args.update_repeat)
         if args.linesearch:
             out["linesearch"] = run_linesearch(case, fibre, pressures, 1)
         if args.check_baseline:

@@ -125,11 +125,18 @@ RATIO_SETUPS = ("package", "before", "proposed")
 RATIO_TITLES = {
     "package": "the package as it is",
     "before": "the package before its applied fixes (facet integrals at UFL's estimated "
-              "degree, residual with BC lifting, zero penalty tangent computed; monkeypatched "
-              "in the benchmark, the baseline likewise)",
-    "proposed": "with the proposals not applied yet (directors reused in the Jacobian's "
-                "update, `bt` line search; in the benchmark only, the baseline with `bt` too)",
+              "degree, residual with BC lifting, zero penalty tangent computed, directors "
+              "minimised again in the Jacobian's update; monkeypatched in the benchmark, the "
+              "baseline likewise)",
+    "no_reuse": "the package with only the directors reuse undone, monkeypatched in the "
+                "benchmark",
+    "proposed": "with the proposal not applied yet (`bt` line search; in the benchmark only, "
+                "the baseline with `bt` too)",
 }
+#: Keys of ``bench_newton.py --update-costs``: the tangent update with the residual's
+#: directors reused (as Newton's Jacobian calls it) and with them minimised again (before).
+REF_UPDATE = "update_material(tangent=True), directors reused (Newton's Jacobian)"
+NO_REUSE_UPDATE = "update_material(tangent=True), directors minimised again (before)"
 #: Rows of the per-iteration tables: (key, name).
 RATIO_ROWS = (("assembly", "assembly (residual + Jacobian)"),
               ("assembly_residual", "  of which residuals"),
@@ -207,17 +214,29 @@ def _section_ratio(r: dict, log: list, figs: list) -> list[str]:
               + ("" if d.get("converged", True) else " **Some solves did not converge.**")
               + (f" Final LCE state against the package's: relative difference "
                  f"{d['state_diff_to_package']:.1e}." if "state_diff_to_package" in d else "")
-              + (f" Director minimisations reused: {reuse.get('hits', 0)}, computed: "
-                 f"{reuse.get('misses', 0)} (fibre and plug counted separately)."
-                 if reuse else ""), ""]
+              + (f" Jacobian updates of the LCE fibre with the residual's directors reused: "
+                 f"{reuse.get('reused', 0)}, minimised again: {reuse.get('minimised', 0)} "
+                 f"(all repeats)." if reuse else ""), ""]
         if label == "before" and "fixes" in rr:
             fx = rr["fixes"]["lce"]
             L += ["Before / now, the same process, mesh and load path (paired per repeat):", ""]
             L += _fixes_table(rr) + [""]
+            if "reuse" in rr and "no_reuse" in rr:
+                ru, nr = rr["reuse"]["lce"], rr["no_reuse"]["median"]["lce"]
+                pk = rr["package"]["median"]["lce"]
+                L += [f"The directors reuse alone (setup *no_reuse*: {RATIO_TITLES['no_reuse']}, "
+                      f"solved interleaved with the others): update with tangent "
+                      f"{nr['update_tangent']:.3f} -> {pk['update_tangent']:.3f} s per "
+                      f"iteration (**{ru['update_tangent']:.2f}x**), stress-only updates "
+                      f"{ru['update_stress']:.2f}x (untouched: load noise), the LCE iteration "
+                      f"{nr['total']:.2f} -> {pk['total']:.2f} s (**{ru['total']:.2f}x**); "
+                      f"LCE / neo-Hookean {rr['no_reuse']['ratio']['total']:.2f} without it.",
+                      ""]
             L += [f"The applied fixes make an LCE Newton iteration **{fx['total']:.2f}x** "
                   f"faster (assembly {fx['assembly']:.2f}x: residuals "
                   f"{fx['assembly_residual']:.1f}x, Jacobian {fx['assembly_jacobian']:.2f}x; "
-                  f"update with tangent {fx['update_tangent']:.2f}x) and a neo-Hookean one "
+                  f"update with tangent {fx['update_tangent']:.2f}x: directors reused and no "
+                  f"penalty term) and a neo-Hookean one "
                   f"{rr['fixes']['neo_hookean']['total']:.2f}x.", ""]
     if "baseline_check" in r:
         c = r["baseline_check"]
@@ -232,10 +251,18 @@ def _section_ratio(r: dict, log: list, figs: list) -> list[str]:
         u = r["update_costs"]
         L += ["### Where the material update spends its time", "",
               f"Same command (`--update-costs`): at the converged {rr['pressures'][0]:g} kPa "
-              f"state, {u['points']} points, median of 5, each piece timed alone.", "",
-              "| piece | s | x `update_material(tangent=True)` |", "|---|---:|---:|"]
+              f"state, {u['points']} points, median of {u.get('repeat', 5)} (interleaved), each "
+              f"piece timed alone; the tangent "
+              f"update as Newton's Jacobian calls it (right after the residual's update at "
+              f"the same `F`, whose directors it reuses) and with the cache dropped (the "
+              f"directors minimised again, as before the reuse).", "",
+              "| piece | s | x the tangent update with the directors reused |",
+              "|---|---:|---:|"]
         L += [f"| {k} | {d['s']:.3f} | {d['of_tangent_update']:.2f} |" for k, d in u.items()
               if isinstance(d, dict)]
+        if "reuse_speedup" in u:
+            L += ["", f"The reuse alone: the tangent update {u[NO_REUSE_UPDATE]['s']:.3f} -> "
+                  f"{u[REF_UPDATE]['s']:.3f} s, **{u['reuse_speedup']:.2f}x** faster."]
         L.append("")
     if "linesearch" in r:
         ls = r["linesearch"]
@@ -557,16 +584,17 @@ def _summary(results: dict, meta: dict) -> list[str]:
         p, q = r["package"], r.get("proposed")
 
         def yn(d, key):
-            return "yes" if d[key] else "no"
+            close = key == "goal_ratio_met" and abs(d["ratio"]["total"] / 1.5 - 1) < 0.05
+            return ("yes" if d[key] else "no") + (" (within the load noise)" if close else "")
 
-        extra = f"; with the remaining proposals {q['ratio']['total']:.2f}" if q else ""
-        met = yn(p, "goal_ratio_met") + (f" as is, {yn(q, 'goal_ratio_met')} with them"
+        extra = (f"; with the remaining proposal (`bt` line search) {q['ratio']['total']:.2f}"
+                 if q else "")
+        met = yn(p, "goal_ratio_met") + (f" as is, {yn(q, 'goal_ratio_met')} with `bt`"
                                          if q else "")
         L.append(f"| LCE / neo-Hookean time per Newton iteration <= 1.5 (coarse) | "
                  f"{p['ratio']['total']:.2f} as is{extra} | {met} |")
-        extra = (f"; with the remaining proposals {100 * q['update_fraction']:.0f} %"
-                 if q else "")
-        met = yn(p, "goal_update_met") + (f" as is, {yn(q, 'goal_update_met')} with them"
+        extra = (f"; with `bt` {100 * q['update_fraction']:.0f} %" if q else "")
+        met = yn(p, "goal_update_met") + (f" as is, {yn(q, 'goal_update_met')} with `bt`"
                                           if q else "")
         L.append(f"| director update <= 15 % of an iteration | "
                  f"{100 * p['update_fraction']:.0f} % as is{extra} | {met} |")
@@ -582,23 +610,46 @@ def _summary(results: dict, meta: dict) -> list[str]:
                 f"{fx['neo_hookean']['assembly']:.2f}x.")
             u = results.get("ratio", {}).get("update_costs", {})
             kap = next((x for name, x in u.items() if "penalty" in name), None)
+            rb, ra = b.get("directors_reuse", {}), p.get("directors_reuse", {})
+            alone = (f"; at one state, timed alone (`--update-costs`), the tangent update "
+                     f"{u[NO_REUSE_UPDATE]['s']:.3f} -> {u[REF_UPDATE]['s']:.3f} s, "
+                     f"{u['reuse_speedup']:.2f}x" if "reuse_speedup" in u else "")
+            solo = ""
+            if "reuse" in r and "no_reuse" in r:
+                ru, nr = r["reuse"]["lce"], r["no_reuse"]["median"]["lce"]
+                solo = (f"the reuse alone (setup *no_reuse*, same process): update with "
+                        f"tangent per iteration {nr['update_tangent']:.3f} -> "
+                        f"{la['update_tangent']:.3f} s, **{ru['update_tangent']:.2f}x**, the LCE "
+                        f"iteration **{ru['total']:.2f}x**; ")
             applied.append(
-                f"**Zero penalty tangent skipped when `bulk_ratio == 0`** (`solver.py`): "
-                f"update with tangent {lb['update_tangent']:.3f} -> {la['update_tangent']:.3f} "
-                f"s per iteration, {fx['lce']['update_tangent']:.2f}x, against "
-                f"{fx['lce']['update_stress']:.2f}x for the stress-only update, which the fix "
-                f"does not touch (so differences of a few % are load noise)"
-                + (f"; timed alone the term costs {kap['s']:.3f} s, "
+                f"**The Jacobian's material update reuses the directors the residual's update "
+                f"found at the same `F`** (`solver.py` keeps `_last_F`/`_last_directors`, "
+                f"cleared by `commit()`; `isochoric_response(..., directors=)` in "
+                f"`material.py` then skips the local minimisation): reused in "
+                f"{ra.get('reused', 0)} of {ra.get('reused', 0) + ra.get('minimised', 0)} "
+                f"LCE Jacobian updates (before: {rb.get('reused', 0)}); {solo}with the "
+                f"penalty fix below, before -> now, update with tangent "
+                f"{lb['update_tangent']:.3f} -> {la['update_tangent']:.3f} s, "
+                f"{fx['lce']['update_tangent']:.2f}x, "
+                f"against {fx['lce']['update_stress']:.2f}x for the stress-only update, which "
+                f"neither fix touches (so differences of a few % are load noise){alone}.")
+            applied.append(
+                "**Zero penalty tangent skipped when `bulk_ratio == 0`** (`solver.py`)"
+                + (f": timed alone the term costs {kap['s']:.3f} s, "
                    f"{kap['of_tangent_update']:.0%} of a tangent update (`--update-costs`)"
                    if kap else "") + ".")
+            grows = p["update_fraction"] > b["update_fraction"]
             applied.append(
-                f"Together: an LCE Newton iteration {lb['total']:.2f} -> {la['total']:.2f} s, "
+                f"Together (all three): an LCE Newton iteration {lb['total']:.2f} -> "
+                f"{la['total']:.2f} s, "
                 f"**{fx['lce']['total']:.2f}x** faster (the neo-Hookean one, given the same "
                 f"facet and lifting fixes, {fx['neo_hookean']['total']:.2f}x); LCE / neo-Hookean "
                 f"{b['ratio']['total']:.2f} before, {p['ratio']['total']:.2f} now; director "
                 f"update {100 * b['update_fraction']:.0f} % -> "
                 f"{100 * p['update_fraction']:.0f} % of an iteration (the update itself "
-                f"{fx['lce']['update']:.2f}x: its share grows because the rest got faster); "
+                f"{fx['lce']['update']:.2f}x faster"
+                + ("; its share grows because the rest sped up more" if grows else "")
+                + "); "
                 f"same solution (relative difference "
                 f"{b['state_diff_to_package']:.0e}). Before/after ratios of one process: "
                 f"`bench_newton.py --part ratio` rebuilds the old behaviour by monkeypatching "
@@ -681,43 +732,45 @@ def _summary(results: dict, meta: dict) -> list[str]:
                 "dominate, i.e. on the finer meshes.")
         rec.append(txt)
     u = results.get("ratio", {}).get("update_costs")
-    if u:
-        k = u["kernel isochoric_response, tangent"]["of_tangent_update"]
-        d = u["director minimisation (material._directors)"]["of_tangent_update"]
+    p = r.get("package")
+    if u and p and REF_UPDATE in u:
+        lp = p["median"]["lce"]
+        ks = u["kernel isochoric_response, tangent, directors given"]["of_tangent_update"]
         v = u["solver: volumetric tangent p d2J/dF2"]["of_tangent_update"]
-        txt = (f"**Material update: reuse the residual's directors in the Jacobian's update** "
-               f"(`material.py`, e.g. a `directors=` argument to `isochoric_response`, passed by "
-               f"`solver.py`). Of `update_material(tangent=True)`: the kernel {k:.0%}, of which "
-               f"the director minimisation {d:.0%}, recomputed although the residual's update "
-               f"has just found the directors at the same state; the solver's volumetric "
-               f"tangent {v:.0%}. ")
-        q, p = r.get("proposed"), r.get("package")
+        ms = u["update_material(tangent=False)"]["s"]
+        d = u["director minimisation (material._directors)"]["s"]
+        rest = lp["total"] - lp["update"]
+        need = lp["update"] / (0.15 / 0.85 * rest)
+        rec.append(
+            f"**Material update: a compiled or fused kernel** (`material.py`). With the "
+            f"directors reused the update is still {100 * p['update_fraction']:.0f} % of an "
+            f"LCE iteration ({lp['update_tangent']:.3f} s with tangent + "
+            f"{lp['update_stress']:.3f} s stress-only per iteration, "
+            f"{lp['residuals_per_it']:.2f} residuals per iteration): of the tangent update the "
+            f"kernel with known directors is {ks:.0%} and the solver's volumetric tangent "
+            f"{v:.0%}; a stress-only update ({ms:.3f} s) is mostly the director minimisation "
+            f"({d:.3f} s). The 15 % goal needs the update ~{need:.1f}x faster (its tangent is "
+            f"{u.get('points', 0)} points x 8 samples of rank-one 9x9 updates in NumPy).")
+    ls = results.get("ratio", {}).get("linesearch")
+    q = r.get("proposed")
+    if ls or q:
+        txt = "**Line search: try `bt`** (the one proposal of section 1 not applied). "
         if q and p:
             lq, lp = q["median"]["lce"], p["median"]["lce"]
             gain = r.get("proposals", {}).get("lce", {})
-            rest = lq["total"] - lq["update"]
-            need = lq["update"] / (0.15 / 0.85 * rest)
-            reuse = q.get("directors_reuse", {})
-            txt += (f"Measured with the `bt` line search (setup *proposed* of section 1, "
-                    f"same process; {reuse.get('hits', 0)} minimisations reused): the tangent "
-                    f"update {lp['update_tangent']:.3f} -> {lq['update_tangent']:.3f} s per "
-                    f"iteration, the stress-only updates {lp['update_stress']:.3f} -> "
-                    f"{lq['update_stress']:.3f} s ({lp['residuals_per_it']:.2f} -> "
-                    f"{lq['residuals_per_it']:.2f} residuals per iteration), the LCE "
-                    f"iteration {lp['total']:.2f} -> {lq['total']:.2f} s"
+            txt += (f"Setup *proposed* (same process): {lp['residuals_per_it']:.2f} -> "
+                    f"{lq['residuals_per_it']:.2f} residuals per iteration, the stress-only "
+                    f"updates {lp['update_stress']:.3f} -> {lq['update_stress']:.3f} s per "
+                    f"iteration, the LCE iteration {lp['total']:.2f} -> {lq['total']:.2f} s"
                     + (f" ({gain['total']:.2f}x)" if "total" in gain else "")
                     + f"; LCE / neo-Hookean (both with `bt`) {q['ratio']['total']:.2f}, update "
-                    f"{100 * q['update_fraction']:.0f} % of an iteration. The 15 % goal needs "
-                    f"the update itself ~{need:.1f}x faster still (a compiled or fused "
-                    f"kernel: its tangent is {u.get('points', 0)} points x 8 samples of "
-                    f"rank-one 9x9 updates in NumPy).")
-        rec.append(txt)
-    ls = results.get("ratio", {}).get("linesearch")
-    if ls:
-        rec.append("**Line search**: " + "; ".join(
-            f"{k}: its {d['runs'][-1]['its']}, {d['runs'][-1]['residuals']} residuals, time "
-            f"{d['time_ratio_to_cp']:.2f} x cp" for k, d in ls.items())
-            + " on the circumferential path; check the twisted fibre before changing it.")
+                    f"{100 * q['update_fraction']:.0f} % of an iteration. ")
+        if ls:
+            txt += ("Whole path (`--linesearch`): " + "; ".join(
+                f"{k}: its {d['runs'][-1]['its']}, {d['runs'][-1]['residuals']} residuals, "
+                f"time {d['time_ratio_to_cp']:.2f} x cp" for k, d in ls.items()) + ". ")
+        rec.append(txt + "Measured on the circumferential path only; check the twisted fibre "
+                   "before changing it.")
     t = meta["first_total_s"]
     L.append(f"| `{meta['command']}` under ~20 min | {t / 60:.1f} min | "
              f"{'yes' if t < 1260 else 'no'} |")

@@ -156,6 +156,7 @@ class FibreProblem(ArcLength):
         # F and directors of the last residual evaluation, reused by the Jacobian at that state
         self._last_F: np.ndarray | None = None
         self._last_directors: np.ndarray | None = None
+        self._last_start: np.ndarray | None = None
         self._state_id: np.ndarray | None = None
 
     def update_material(self, tangent: bool = True) -> None:
@@ -193,13 +194,16 @@ class FibreProblem(ArcLength):
                                         mat, n_prev[mask], tangent, isochoric=True)
             else:
                 # the Jacobian at the state of the last residual: its directors are known
+                # (the same F and the same starting directors: the same minimisers)
                 known = (self._last_directors if lce and tangent and self._last_F is not None
-                         and np.array_equal(self._last_F, F) else None)
+                         and self._last_start is n_prev and np.array_equal(self._last_F, F)
+                         else None)
                 res = isochoric_response(F[mask], self.n0[mask] if lce else self.n0[mask][:, :1],
                                          mat, n_prev=n_prev[mask] if lce else None,
                                          tangent=tangent, directors=known)
                 if lce and not tangent:
                     self._last_F, self._last_directors = F.copy(), res.n
+                    self._last_start = n_prev
             S[mask] += res.P
             if tangent:
                 C[mask] += res.C
