@@ -109,6 +109,46 @@ def _newton_fixed(model: ThickWallModel, q: np.ndarray, free: list[int], P: floa
     raise RuntimeError(f"programming step did not converge (state {q}, pressure {P} kPa)")
 
 
+#: Upper end (rad) of the interval ``(top - pi, top]`` the mean director angle is folded to:
+#: a little above pi/2 so that a hoop director is +90 deg whatever the sign of a tiny bias.
+_FOLD_TOP: float = math.pi / 2 + 0.01
+
+
+def _fold(x: np.ndarray, top: float = math.pi / 2) -> np.ndarray:
+    """Angles (rad) to ``(top - pi, top]``: ``n`` and ``-n`` are one director."""
+    return top - (top - x) % np.pi
+
+
+def director_statistics(n: np.ndarray, weights: np.ndarray | None = None) -> dict[str, float]:
+    """Statistics of helix-sample directors ``n (N, Ns, 3)`` (or ``(Ns, 3)``) in (z, theta,
+    rho) components at ``N`` radii with area ``weights`` (default equal), as in
+    :meth:`Programmed.statistics`: bias angle (deg, from the fibre axis
+    toward the hoop direction; mean, innermost and outermost radius), rms wobble about it and
+    the equivalent amplitude ``delta = sqrt(2) rms`` (rad), the order parameter ``S`` of the
+    samples' order tensor, and the largest radial component."""
+    n = np.asarray(n, dtype=float)
+    n = n[None] if n.ndim == 2 else n
+    w = np.ones(len(n)) if weights is None else np.asarray(weights, dtype=float)
+    w = w / w.sum()
+    Q = np.einsum("nsi,nsj->nij", n, n) / n.shape[1]
+    vals, vecs = np.linalg.eigh(Q)
+
+    def angle(d: np.ndarray) -> np.ndarray:
+        return np.arctan2(d[..., 1], d[..., 0])
+
+    mean = float(_fold(angle(np.linalg.eigh(np.einsum("n,nij->ij", w, Q))[1][:, -1]),
+                       _FOLD_TOP))
+    bias = mean + _fold(angle(vecs[:, :, -1]) - mean)
+    rms = np.sqrt((_fold(angle(n) - bias[:, None]) ** 2).mean(axis=1))
+    S = (3 * vals[:, -1] - 1) / 2
+    return {"bias_deg": math.degrees(mean), "bias_inner_deg": float(np.degrees(bias[0])),
+            "bias_outer_deg": float(np.degrees(bias[-1])), "wobble_rms_rad": float(w @ rms),
+            "delta_equivalent_rad": float(math.sqrt(2) * (w @ rms)),
+            "order_parameter": float(w @ S),
+            "max_radial_component": float(np.abs(n[..., 2]).max())}
+
+
+
 @dataclass
 class Programmed:
     """A programmed fibre: the protocol, the fibre it started from (``source``, its case), the
@@ -236,30 +276,9 @@ class Programmed:
         order parameter ``S``, the largest radial component, and the reflection wavelength
         (nm) the source's colour would shift to by the programming's wall thinning."""
         m = self._source_model()
-        R, w = m.R, m.weights / m.weights.sum()
-        n = self.programmed_directors(R)
-        Qt = np.einsum("nsi,nsj->nij", n, n) / n.shape[1]  # order tensor of the samples
-        vals, vecs = np.linalg.eigh(Qt)
-
-        def angle(d: np.ndarray) -> np.ndarray:  # in the tangent plane, from the axis
-            return np.arctan2(d[..., 1], d[..., 0])
-
-        def fold(x: np.ndarray) -> np.ndarray:  # n and -n are one director: to (-90, 90]
-            return np.pi / 2 - (np.pi / 2 - x) % np.pi
-
-        mean = float(angle(np.linalg.eigh(np.einsum("n,nij->ij", w, Qt))[1][:, -1]))
-        mean = float(fold(mean))
-        bias = mean + fold(angle(vecs[:, :, -1]) - mean)  # per radius, unwrapped near the mean
-        rms = np.sqrt((fold(angle(n) - bias[:, None]) ** 2).mean(axis=1))
-        S = (3 * vals[:, -1] - 1) / 2
-        return {"bias_deg": math.degrees(mean),
-                "bias_inner_deg": float(np.degrees(bias[0])),
-                "bias_outer_deg": float(np.degrees(bias[-1])),
-                "wobble_rms_rad": float(w @ rms),
-                "delta_equivalent_rad": float(math.sqrt(2) * (w @ rms)),
-                "order_parameter": float(w @ S),
-                "wavelength_nm": self.source.wavelength0 * self.outer_radial_stretch(),
-                "max_radial_component": float(np.abs(n[..., 2]).max())}
+        stats = director_statistics(self.programmed_directors(m.R), m.weights)
+        stats["wavelength_nm"] = self.source.wavelength0 * self.outer_radial_stretch()
+        return stats
 
 
 def source_case(protocol: Protocol, **overrides) -> Case:
@@ -327,4 +346,5 @@ def prescribed_case(protocol: Protocol, **overrides) -> Case:
     return make_case(protocol.target, **kw)
 
 
-__all__ = ["Programmed", "Protocol", "prescribed_case", "program", "source_case"]
+__all__ = ["Programmed", "Protocol", "director_statistics", "prescribed_case", "program",
+           "source_case"]

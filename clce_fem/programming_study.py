@@ -14,52 +14,12 @@ from __future__ import annotations
 import math
 from dataclasses import asdict, dataclass, field
 
-import numpy as np
-
 from . import presets
 from .params import Case, Geometry
 from .pathfollow import Sweep, pressure_sweep
-from .programming import Programmed, Protocol, prescribed_case
+from .programming import Programmed, Protocol, director_statistics, prescribed_case
 from .study import Study, summarise, summary_text
 from .thickwall import ThickWallModel
-
-#: Upper end (rad) of the interval ``(top - pi, top]`` the mean director angle is folded to:
-#: a little above pi/2 so that a hoop director is +90 deg whatever the sign of a tiny bias.
-_FOLD_TOP: float = math.pi / 2 + 0.01
-
-
-def _fold(x: np.ndarray, top: float = math.pi / 2) -> np.ndarray:
-    """Angles (rad) to ``(top - pi, top]``: ``n`` and ``-n`` are one director."""
-    return top - (top - x) % np.pi
-
-
-def director_statistics(n: np.ndarray, weights: np.ndarray | None = None) -> dict[str, float]:
-    """Statistics of helix-sample directors ``n (N, Ns, 3)`` (or ``(Ns, 3)``) in (z, theta,
-    rho) components at ``N`` radii with area ``weights`` (default equal), defined as in
-    :meth:`clce_fem.programming.Programmed.statistics`: bias angle (deg, from the fibre axis
-    toward the hoop direction; mean, innermost and outermost radius), rms wobble about it and
-    the equivalent amplitude ``delta = sqrt(2) rms`` (rad), the order parameter ``S`` of the
-    samples' order tensor, and the largest radial component."""
-    n = np.asarray(n, dtype=float)
-    n = n[None] if n.ndim == 2 else n
-    w = np.ones(len(n)) if weights is None else np.asarray(weights, dtype=float)
-    w = w / w.sum()
-    Q = np.einsum("nsi,nsj->nij", n, n) / n.shape[1]
-    vals, vecs = np.linalg.eigh(Q)
-
-    def angle(d: np.ndarray) -> np.ndarray:
-        return np.arctan2(d[..., 1], d[..., 0])
-
-    mean = float(_fold(angle(np.linalg.eigh(np.einsum("n,nij->ij", w, Q))[1][:, -1]),
-                       _FOLD_TOP))
-    bias = mean + _fold(angle(vecs[:, :, -1]) - mean)
-    rms = np.sqrt((_fold(angle(n) - bias[:, None]) ** 2).mean(axis=1))
-    S = (3 * vals[:, -1] - 1) / 2
-    return {"bias_deg": math.degrees(mean), "bias_inner_deg": float(np.degrees(bias[0])),
-            "bias_outer_deg": float(np.degrees(bias[-1])), "wobble_rms_rad": float(w @ rms),
-            "delta_equivalent_rad": float(math.sqrt(2) * (w @ rms)),
-            "order_parameter": float(w @ S),
-            "max_radial_component": float(np.abs(n[..., 2]).max())}
 
 
 def _key_of(density: float, table: dict[float, float]) -> float | None:
@@ -300,7 +260,7 @@ def record(prog: Programmed, inf: Inflations, rows: list[Comparison]) -> dict:
             "case": inf.case.to_dict(), "prescribed_case": inf.prescribed.to_dict()}
 
 
-__all__ = ["Comparison", "Inflations", "comparison", "comparison_table", "director_statistics",
+__all__ = ["Comparison", "Inflations", "comparison", "comparison_table",
            "geometry_record", "inflate_both", "paper_values", "plot_inflations",
            "prescribed_statistics", "programmed_rows", "record", "released_statistics",
            "study_of", "summary_lines"]

@@ -14,8 +14,8 @@ import pytest
 
 from clce_fem import cli, presets
 from clce_fem.io import read_csv
-from clce_fem.programming import Protocol, program
-from clce_fem.programming_study import director_statistics, paper_values
+from clce_fem.programming import Protocol, director_statistics
+from clce_fem.programming_study import paper_values
 
 DEMO = Path(__file__).resolve().parents[1] / "demos" / "program.py"
 
@@ -100,21 +100,24 @@ def test_cli_program_runs_the_demo(tmp_path):
     assert (out / "programmed.csv").exists()
 
 
-def test_director_statistics_match_the_library():
-    """The helper reproduces :meth:`Programmed.statistics` on the programmed directors, and a
-    prescribed profile theta0 + delta sin(2 pi s) gives back theta0 and delta."""
-    prog = program(Protocol("stretch-twist"))
-    m = prog._source_model()
-    ours = director_statistics(prog.programmed_directors(m.R), m.weights)
-    theirs = prog.statistics()
-    for key, value in ours.items():
-        assert value == pytest.approx(theirs[key], abs=1e-9), key
+def test_director_statistics_of_known_profiles():
+    """A prescribed profile theta0 + delta sin(2 pi s) gives back theta0 and delta; a hoop
+    profile reads +90 deg whatever the sign of a tiny bias; reversing a director changes
+    nothing (n and -n are one director)."""
     s = (np.arange(8) + 0.5) / 8
-    theta = 0.3 + 0.1 * np.sin(2 * np.pi * s)
-    n = np.stack([np.cos(theta), np.sin(theta), np.zeros(8)], axis=1)
-    st = director_statistics(n)
+
+    def directors(theta):
+        return np.stack([np.cos(theta), np.sin(theta), np.zeros(8)], axis=1)
+
+    st = director_statistics(directors(0.3 + 0.1 * np.sin(2 * np.pi * s)))
     assert st["bias_deg"] == pytest.approx(np.degrees(0.3), abs=0.05)
     assert st["delta_equivalent_rad"] == pytest.approx(0.1, rel=2e-2)
+    for eps in (1e-6, -1e-6):
+        hoop = director_statistics(directors(np.pi / 2 + eps + 0.05 * np.sin(2 * np.pi * s)))
+        assert hoop["bias_deg"] == pytest.approx(90.0, abs=1e-3)
+    n = directors(0.3 + 0.1 * np.sin(2 * np.pi * s))
+    n[::2] *= -1
+    assert director_statistics(n)["bias_deg"] == pytest.approx(st["bias_deg"], abs=1e-9)
 
 
 def test_paper_values_come_from_presets():
