@@ -4,8 +4,10 @@ Each alignment (and both hands of the twisted fibre) as a **long tube** (``L0/Ro
 paper's length or ``20 Rout`` rounded up, :func:`vlib.long_length`), paper material (model 1,
 ``Ns = 8``), no tip load, inflated in 3D along the thick-wall model's pressure range up to its
 first snap (polydomain: to 100 kPa, below its pressure maximum at 120 kPa; longitudinal: to 40,
-snap at 49.5 without the tip load, the 3D branch ends near 40; circumferential: to 60, pressure
-maximum at 70; twisted: to 40 kPa, snap at 54, which the 3D pressure control cannot pass yet).
+snap at 49.0-49.2 without the tip load, the 3D branch ends near 40; circumferential: to 60,
+pressure maximum at 69.6-69.8; twisted: to 40 kPa, snap at 52.8-53.0, which the 3D pressure
+control cannot pass yet; thick-wall values with the 3D solver's imperfection, 0.2 kPa steps,
+:func:`first_limit`).
 At every level the mid- length outer radius ``b``, wall thickness ``t``, the far-field axial
 stretch ``lam`` and twist density ``tau`` (two cross-sections, :class:`vlib.FarField`) are
 compared with :func:`vlib.reduced_sweep` of :class:`clce_fem.thickwall.ThickWallModel` at the
@@ -103,12 +105,42 @@ def reference(name: str, quick: bool = False) -> list[dict]:
     """The thick-wall sweep of case ``name`` (cached in ``v_thickwall_<name>_ref.csv``)."""
     tag = f"thickwall_{name}_ref" + ("_quick" if quick else "")
     rows = vlib.read_table(tag)
-    if rows is None:
-        pressures = quick_pressures(name) if quick else CASES[name][1]
-        rows = vlib.reduced_sweep(long_case(name, pressures), "thickwall", pressures,
+    levels = quick_pressures(name) if quick else CASES[name][1]
+    # also every pressure a 3D run of this case stopped at (e.g. the end of its branch)
+    want = {round(p, 6) for p in levels}
+    for level in ("coarse", "default", "fine"):
+        for r in vlib.read_table(f"thickwall_{name}_{level}" + ("_quick" if quick else "")) or []:
+            if r["pressure_kPa"] > 0:
+                want.add(round(r["pressure_kPa"], 6))
+    if rows is None or not want <= {round(r["pressure_kPa"], 6) for r in rows}:
+        pressures = sorted(want)
+        rows = vlib.reduced_sweep(long_case(name, levels), "thickwall", pressures,
                                   imperfection=SolverOptions().imperfection)
         vlib.write_table(tag, rows)
     return rows
+
+
+def first_limit(name: str) -> tuple[str, float, float] | None:
+    """Where the thick-wall pressure-controlled branch of case ``name`` ends, from a sweep in
+    0.2 kPa steps to 1.5x its last 3D level (cached in ``v_thickwall_<name>_sweep.csv``):
+    ``("jump", last level before the first snap, first level after it)`` or ``("maximum",
+    last level reached, next level)`` at a pressure maximum, ``None`` if neither is reached."""
+    tag = f"thickwall_{name}_sweep"
+    step = 0.2
+    rows = vlib.read_table(tag)
+    if rows is None:
+        top = 1.5 * CASES[name][1][-1]
+        pressures = [round(step * k, 6) for k in range(1, int(round(top / step)) + 1)]
+        rows = vlib.reduced_sweep(long_case(name), "thickwall", pressures,
+                                  imperfection=SolverOptions().imperfection)
+        vlib.write_table(tag, rows)
+    for a, b in zip(rows[:-1], rows[1:], strict=True):
+        if b.get("jumped_before"):
+            return "jump", a["pressure_kPa"], b["pressure_kPa"]
+    last = rows[-1]["pressure_kPa"]
+    if last < 1.5 * CASES[name][1][-1] - 1e-6:
+        return "maximum", last, round(last + step, 6)
+    return None
 
 
 def load(quick: bool = False) -> dict[tuple[str, str], list[dict]]:
@@ -180,6 +212,20 @@ def targets(quick: bool = False) -> list[dict]:
                     f"up to {pmax:g} kPa", "target": "< 1% (default mesh)",
                     "measured": f"worst of b, t, lam {shape:.2e}{tau}",
                     "ok": worst < TARGET_REL_ERR if level != "coarse" else None})
+    if quick:
+        return out
+    for name in CASES:  # the target's range: up to the thick-wall model's first jump
+        lim = first_limit(name)
+        pmax = max((max(r["pressure_kPa"] for r in rows) for (n, level), rows
+                    in load(quick).items() if n == name and level == "default"), default=None)
+        if lim is None or lim[0] != "jump":
+            continue
+        out.append({"item": "2", "check": f"range of the default-mesh comparison, {name}: up "
+                    f"to the thick-wall first jump ({lim[1]:g}-{lim[2]:g} kPa)",
+                    "target": f"3D to {lim[1]:g} kPa",
+                    "measured": ("not run on the default mesh" if pmax is None
+                                 else f"{pmax:g} kPa"),
+                    "ok": pmax is not None and pmax >= lim[1] - 1e-6})
     return out
 
 
@@ -209,7 +255,7 @@ def report(quick: bool = False) -> str:
         if level == "default":
             worst_default = max([worst_default, *[v for v in mx.values() if not math.isnan(v)]])
         pmax = max((r["pressure_kPa"] for r in rows), default=0)
-        body.append([name, level, f"{pmax:g}", info.get("status", "-")[:40],
+        body.append([name, level, f"{pmax:g}", info.get("status", "interrupted (no run log)")[:40],
                      *[vlib.fmt(mx[k], ".2e") for k in ("b", "t", "lam", "tau")],
                      vlib.fmt(max((r["J_err_max"] for r in c), default=math.nan), ".2e"),
                      vlib.fmt(max((r["J_err_mid_max"] for r in c), default=math.nan), ".2e"),
@@ -222,15 +268,69 @@ def report(quick: bool = False) -> str:
     if on_default:
         lines.append(f"**Target** < 1% on the default mesh ({', '.join(on_default)}): worst "
                      f"{worst_default:.2e}: {vlib.verdict(worst_default < TARGET_REL_ERR)}.")
+    cut = [f"{n} ({lv} mesh, last complete level "
+           f"{max(r['pressure_kPa'] for r in rows):g} kPa)" for (n, lv), rows in tables.items()
+           if f"thickwall_{n}_{lv}" + ("_quick" if quick else "") not in log]
+    if cut:
+        lines.append("Interrupted before its last level (no run-log entry; stopped on "
+                     "2026-12-16 when the machine was needed for other work): "
+                     + ", ".join(cut) + "; its rows are the levels it completed.")
     if missing:
         lines.append(f"Not run on the default mesh (compute budget of this issue; coarse "
                      f"only): {', '.join(missing)}. Coarse-mesh errors above are upper "
-                     "bounds of the default ones if the mesh convergence of section 1 holds. "
-                     "The longitudinal twist (tau) differs by 18% at 40 kPa: near the onset of "
-                     "its soft twist mode the twist is an imperfection-driven, strongly "
-                     "amplified response (with the reduced models' own 1e-4 rad imperfection the "
-                     "thick-wall twist is 10x smaller), so this is a sensitivity, not a "
-                     "discretisation error that this comparison can resolve.")
+                     "bounds of the default ones if the mesh convergence of section 1 holds.")
+        if "twisted_right" in missing and ("longitudinal", "default") in tables:
+            info = log.get("thickwall_longitudinal_default", {})
+            lines.append("On 2026-12-16 twisted_right was not started on the default mesh: at "
+                         f"the longitudinal default run's rate ({info.get('newton_its', '?')} "
+                         f"Newton iterations in {info.get('run_s', '?')} s) its coarse run's "
+                         f"{log.get('thickwall_twisted_right_coarse', {}).get('newton_its', '?')}"
+                         " iterations would not have finished before the machine was needed "
+                         "for other work.")
+    long_tau = []  # (mesh level, worst tau error, its pressure) of the longitudinal tube
+    for (name, level), rows in tables.items():
+        if name != "longitudinal":
+            continue
+        c = [r for r in compare(rows, reference(name, quick), long_case(name))
+             if not math.isnan(r["err_tau"])]
+        if c:
+            w = max(c, key=lambda r: r["err_tau"])
+            long_tau.append((level, w["err_tau"], w["pressure_kPa"]))
+    if long_tau and not quick:
+        P = CASES["longitudinal"][1][-1]
+        sweep_own = vlib.reduced_sweep(long_case("longitudinal"), "thickwall", [P])
+        ref = {round(r["pressure_kPa"], 6): r for r in reference("longitudinal")}
+        own = {round(r["pressure_kPa"], 6): r for r in sweep_own}
+        lines.append(
+            "The longitudinal twist (tau) differs by "
+            + ", ".join(f"{e:.1%} ({lv} mesh, at {p:g} kPa)" for lv, e, p in long_tau)
+            + ": near the onset of its soft twist mode the twist is an imperfection-driven, "
+            f"strongly amplified response (thick-wall twist at {P:g} kPa: "
+            f"{ref[P]['twist_deg']:.1f} deg with the 3D solver's 1e-3 rad imperfection, "
+            f"{own[P]['twist_deg']:.1f} deg with the reduced models' own 1e-4 rad), so this "
+            "is a sensitivity to the imperfection rather than a discretisation error; it is "
+            "what misses the 1% target on the default mesh where it does (b, t, lam stay "
+            "well inside it).")
+    if not quick:
+        reach = []
+        for name in CASES:
+            lim = first_limit(name)
+            got = max((max(r["pressure_kPa"] for r in rows) for (n, lv), rows in tables.items()
+                       if n == name and lv == "default"), default=None)
+            where = ("not run on the default mesh" if got is None
+                     else f"default mesh to {got:g} kPa")
+            what = ("no jump or maximum below 1.5x the last level" if lim is None else
+                    f"first {'snap' if lim[0] == 'jump' else 'pressure maximum'} between "
+                    f"{lim[1]:g} and {lim[2]:g} kPa")
+            reach.append(f"{name}: {where}; thick wall {what}")
+        lines += ["", "**Range.** The target asks for the whole pressure range up to the first "
+                  "jump. Thick-wall branch (3D solver's imperfection, 0.2 kPa steps) against "
+                  "the 3D range: " + "; ".join(reach) + ". At a pressure maximum the "
+                  "pressure-controlled 3D branch must stop short of it; the snaps of the "
+                  "longitudinal and twisted tubes lie beyond the end of the 3D "
+                  "pressure-controlled branch (twist instability near 40 kPa, 'Findings'), so "
+                  "their range from there to the snap is not covered (MISSED in the targets "
+                  "table)."]
     lines += ["", vlib.figure_link("thickwall", "3D far field (markers) against the thick-wall "
                                    "model (lines), long tubes"), "",
               "End effects at the paper's real lengths (clamp, plug, tip load): section 7, "
