@@ -80,6 +80,24 @@ def observation_points(alignment: str, hand: str = "right",
     return pts
 
 
+
+def _jump_arrow(ax, jump, key: str, color: str) -> None:
+    """A dotted arrow for a snap: from the limit state to where it lands, at its pressure."""
+    ax.annotate("", xy=(jump.p_critical, jump.to_state[key]),
+                xytext=(jump.p_critical, jump.from_state[key]),
+                arrowprops=dict(arrowstyle="->", color=color, lw=1.0, ls=":"))
+
+
+def _finish_panel(ax, key: str, label: str, observations, pmax: float | None) -> None:
+    """The experiments' points of column ``key`` (gold stars), the label, grid and range."""
+    for col, p, v, _lab in observations:
+        if col == key:
+            ax.plot(p, v, "*", color="k", ms=11, mfc="gold")
+    ax.set_ylabel(label)
+    ax.grid(alpha=0.3)
+    if pmax is not None:
+        ax.set_xlim(-0.02 * pmax, 1.05 * pmax)
+
 def _segments(rows: list[dict], key: str):
     """Split a branch into runs of equal stability: yields ``(stable, P, values)``."""
     if not rows:
@@ -147,22 +165,13 @@ def plot_curves(path: str | os.PathLike, sweeps: dict[str, Sweep],
             ax.plot(P, [r[key] for r in sw.rows], markers[k % 4], color=f"C{k + 1}", ms=4,
                     mfc="none", label=name)
             for j in sw.jumps:
-                ax.annotate("", xy=(j.p_critical, j.to_state[key]),
-                            xytext=(j.p_critical, j.from_state[key]),
-                            arrowprops=dict(arrowstyle="->", color=f"C{k + 1}", lw=1.0,
-                                            ls=":"))
+                _jump_arrow(ax, j, key, f"C{k + 1}")
             if sw.ballooning is not None:
                 bl = sw.ballooning
                 ax.plot(bl["p_critical"], bl["from_state"][key], "*", color="C3", ms=10)
         for sw in (fem or {}).values():
             _draw_fem(ax, sw.rows, list(fem_jumps), key)
-        for col, p, v, _lab in observations:
-            if col == key:
-                ax.plot(p, v, "*", color="k", ms=11, mfc="gold")
-        ax.set_ylabel(label)
-        ax.grid(alpha=0.3)
-        if pmax is not None:
-            ax.set_xlim(-0.02 * pmax, 1.05 * pmax)
+        _finish_panel(ax, key, label, observations, pmax)
     for ax in axes[1]:
         ax.set_xlabel("pressure (kPa)")
     handles = [plt.Line2D([], [], color="C0", label="equilibrium path, stable"),
@@ -227,20 +236,11 @@ def plot_curve_set(path: str | os.PathLike, curves: list[Curve],
                 if key in j.from_state and key in j.to_state:
                     ends = [j.from_state[key], j.to_state[key]]
                     ax.plot([j.p_critical] * 2, ends, alpha=0)  # inside the axis limits
-                    ax.annotate("", xy=(j.p_critical, j.to_state[key]),
-                                xytext=(j.p_critical, j.from_state[key]),
-                                arrowprops=dict(arrowstyle="->", color=style["color"], lw=1.0,
-                                                ls=":"))
+                    _jump_arrow(ax, j, key, style["color"])
             if c.ballooning is not None and key in c.ballooning["from_state"]:
                 ax.plot(c.ballooning["p_critical"], c.ballooning["from_state"][key], "*",
                         color=style["color"], mec="C3", ms=12)
-        for col, p, v, _lab in observations:
-            if col == key:
-                ax.plot(p, v, "*", color="k", ms=11, mfc="gold")
-        ax.set_ylabel(label)
-        ax.grid(alpha=0.3)
-        if pmax is not None:
-            ax.set_xlim(-0.02 * pmax, 1.05 * pmax)
+        _finish_panel(ax, key, label, observations, pmax)
     for ax in axes[1]:
         ax.set_xlabel("pressure (kPa)")
     handles, seen = [], set()
