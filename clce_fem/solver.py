@@ -157,7 +157,6 @@ class FibreProblem(ArcLength):
         self._last_F: np.ndarray | None = None
         self._last_directors: np.ndarray | None = None
         self._last_start: np.ndarray | None = None
-        self._state_id: np.ndarray | None = None
 
     def update_material(self, tangent: bool = True) -> None:
         """Evaluate ``F`` and ``p`` at the quadrature points, re-minimise the directors (started
@@ -229,8 +228,8 @@ class FibreProblem(ArcLength):
         J = ufl.det(self.F)
         dx = ufl.Measure("dx", domain=msh, metadata=self.rule.measure_metadata)
         # the facet integrands (x . J F^-T N and its derivatives) are polynomials of degree
-        # <= 4 on a P2 mesh displacement: degree 4 is exact (UFL's estimate was 22; measured
-        # by the benchmark: assembly 0.56 -> 0.15 s per Newton iteration on the coarse mesh)
+        # <= 4 on a P2 mesh displacement: degree 4 is exact (UFL's estimate was 22; with the
+        # residual's lifting dropped below, assembly 3.8x faster: benchmarks/RESULTS.md)
         ds = ufl.Measure("ds", domain=msh, subdomain_data=tags,
                          metadata={"quadrature_degree": FACET_DEGREE})
         X, N = ufl.SpatialCoordinate(msh), ufl.FacetNormal(msh)
