@@ -22,9 +22,15 @@ unchanged and Python prints its usual traceback (exit code 1).
 from __future__ import annotations
 
 import sys
+import time
 import traceback
 from collections.abc import Callable
 from types import ModuleType
+
+#: Seconds between writing the message and ``MPI_Abort``: without the pause the launcher
+#: (MPICH's hydra) sometimes killed the rank before it had forwarded the rank's stderr (seen
+#: once in CI: the abort worked, the message was lost).
+ABORT_GRACE_S: float = 0.5
 
 #: Exit code passed to ``MPI_Abort`` (that of an uncaught exception in serial Python; distinct
 #: from the project's 2 = bad input and 3 = run stopped).
@@ -77,6 +83,7 @@ def abort_all(exc: BaseException, exit_code: int = ABORT_EXIT_CODE) -> bool:
         sys.stderr.flush()
     except Exception:  # pragma: no cover
         pass
+    time.sleep(ABORT_GRACE_S)  # let the launcher forward the message before it kills us
     comm.Abort(exit_code)
     return True  # pragma: no cover - Abort does not return
 
