@@ -304,6 +304,15 @@ def report(quick: bool = False) -> str:
                      "(b and a by -0.21% and -0.37% on the coarse mesh at 0.5 P_max, each "
                      "falling like h^2), so their errors largely cancel in t = b - a, whose "
                      "smaller remainder falls more slowly.")
+    twist = {level: max(rows, key=lambda r: r["pressure_kPa"]) for level, rows in tables.items()}
+    if twist:
+        lines.append("Spurious twist (the exact tube has none): the tip turns by " + ", ".join(
+            f"{abs(r['twist_deg']):.3g} deg ({level}, {r['pressure_kPa']:.0f} kPa)"
+            for level, r in twist.items()) + ". The extruded tetrahedral mesh is not mirror "
+            "symmetric (gmsh cuts each extruded prism into three tetrahedra, choosing the face "
+            "diagonals by node order), so inflation couples to torsion at the level of the "
+            "discretisation error; it falls with the mesh size. An anisotropic fibre can "
+            "amplify it.")
     lines += ["", vlib.figure_link("rivlin", "3D vs exact: pressure against inner radius, "
                                    "relative errors of b and lam against P/P_max"), "",
               vlib.figure_link("rivlin_convergence", "relative error at 0.5 P_max against "
