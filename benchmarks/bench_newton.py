@@ -80,6 +80,7 @@ from petsc4py import PETSc
 
 import clce_fem.solver as solver_mod
 from clce_fem import geometry as geo
+from clce_fem.arclength import assemble_clamped
 from clce_fem.loading import Inflation, StepControl
 from clce_fem.params import make_case
 from clce_fem.solver import FibreProblem, SolverOptions
@@ -149,12 +150,7 @@ class NeoHookeanBaseline:
         # as the package: b = R(x), with x - g on the clamped rows (the lifting is zero)
         x.ghostUpdate(addv=PETSc.InsertMode.INSERT, mode=PETSc.ScatterMode.FORWARD)
         fem_petsc.assign(x, self.w)
-        with b.localForm() as bl:
-            bl.set(0.0)
-        fem_petsc.assemble_vector(b, self.residual)
-        b.ghostUpdate(addv=PETSc.InsertMode.ADD, mode=PETSc.ScatterMode.REVERSE)
-        fem_petsc.set_bc(b, self.bcs, x0=x, alpha=-1.0)
-        b.ghostUpdate(addv=PETSc.InsertMode.INSERT, mode=PETSc.ScatterMode.FORWARD)
+        assemble_clamped(b, self.residual, self.bcs, x0=x)
 
     def _jacobian(self, snes, x, A, P) -> None:
         fem_petsc.assemble_jacobian(snes, x, A, P, self.w, self.jacobian, None, self.bcs)

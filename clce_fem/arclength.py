@@ -25,6 +25,21 @@ RESIDUAL_CONVERGED = (PETSc.SNES.ConvergedReason.CONVERGED_FNORM_ABS,
                       PETSc.SNES.ConvergedReason.CONVERGED_FNORM_RELATIVE)
 
 
+def assemble_clamped(b, form, bcs, x0=None, alpha: float = -1.0, scale: float = 1.0) -> None:
+    """Assemble the vector ``form`` into ``b`` (zeroed first), times ``scale``, with the rows of
+    the homogeneous clamp ``bcs`` set to ``alpha (0 - x0)`` and the ghosts updated. No lifting:
+    the clamp's prescribed displacement is zero and every iterate satisfies it, so the lifting
+    term ``J (g - x)`` vanishes (it would cost a Jacobian assembly over the clamp's cells)."""
+    with b.localForm() as b_local:
+        b_local.set(0.0)
+    fem_petsc.assemble_vector(b, form)
+    b.ghostUpdate(addv=PETSc.InsertMode.ADD, mode=PETSc.ScatterMode.REVERSE)
+    if scale != 1.0:
+        b.scale(scale)
+    fem_petsc.set_bc(b, bcs, x0=x0, alpha=alpha)
+    b.ghostUpdate(addv=PETSc.InsertMode.INSERT, mode=PETSc.ScatterMode.FORWARD)
+
+
 class ArcLength:
     """Mixin of :class:`~clce_fem.solver.FibreProblem`: :meth:`arc_step`. Uses the problem's
     ``_residual``/``_jacobian`` callbacks (which read the pressure from ``_al`` while an
@@ -66,13 +81,8 @@ class ArcLength:
     def _tangent_load(self, snes, x, Q) -> None:
         x.ghostUpdate(addv=PETSc.InsertMode.INSERT, mode=PETSc.ScatterMode.FORWARD)
         fem_petsc.assign(x, self.w)
-        with Q.localForm() as q:
-            q.set(0.0)
-        fem_petsc.assemble_vector(Q, self.dvolume_form)
-        Q.ghostUpdate(addv=PETSc.InsertMode.ADD, mode=PETSc.ScatterMode.REVERSE)
-        Q.scale(self._al["dp"])
-        fem_petsc.set_bc(Q, self.bcs, alpha=0.0)  # the clamp does not move with the load
-        Q.ghostUpdate(addv=PETSc.InsertMode.INSERT, mode=PETSc.ScatterMode.FORWARD)
+        # zero on the clamped rows: the clamp does not move with the load
+        assemble_clamped(Q, self.dvolume_form, self.bcs, alpha=0.0, scale=self._al["dp"])
 
     def arc_step(self, length: float, direction: int, p_max: float) -> tuple[bool, int, str]:
         """One arc-length increment of size ``length`` (in the Euclidean norm of the unknowns,

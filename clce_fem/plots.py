@@ -81,6 +81,14 @@ def observation_points(alignment: str, hand: str = "right",
 
 
 
+def _save(fig, path) -> None:
+    """Write ``fig`` to ``path`` atomically (a temporary file, then a rename) and close it."""
+    tmp = f"{os.fspath(path)}.tmp-{os.getpid()}.png"
+    fig.savefig(tmp, dpi=110)
+    plt.close(fig)
+    os.replace(tmp, path)
+
+
 def _jump_arrow(ax, jump, key: str, color: str) -> None:
     """A dotted arrow for a snap: from the limit state to where it lands, at its pressure."""
     ax.annotate("", xy=(jump.p_critical, jump.to_state[key]),
@@ -192,10 +200,7 @@ def plot_curves(path: str | os.PathLike, sweeps: dict[str, Sweep],
     fig.legend(handles=handles, loc="lower center", ncol=4, fontsize=8, frameon=False)
     fig.suptitle(title, fontsize=10)
     fig.tight_layout(rect=(0, 0.06, 1, 0.97))
-    tmp = f"{os.fspath(path)}.tmp-{os.getpid()}.png"
-    fig.savefig(tmp, dpi=110)
-    plt.close(fig)
-    os.replace(tmp, path)
+    _save(fig, path)
 
 
 @dataclass
@@ -257,7 +262,4 @@ def plot_curve_set(path: str | os.PathLike, curves: list[Curve],
     fig.legend(handles=handles, loc="lower center", ncol=3, fontsize=8, frameon=False)
     fig.suptitle(title, fontsize=10)
     fig.tight_layout(rect=(0, 0.08, 1, 0.97))
-    tmp = f"{os.fspath(path)}.tmp-{os.getpid()}.png"
-    fig.savefig(tmp, dpi=110)
-    plt.close(fig)
-    os.replace(tmp, path)
+    _save(fig, path)

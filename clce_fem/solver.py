@@ -38,7 +38,7 @@ from dolfinx.fem import petsc as fem_petsc
 from petsc4py import PETSc
 
 from . import geometry as geo
-from .arclength import RESIDUAL_CONVERGED, ArcLength, land, reason_text
+from .arclength import RESIDUAL_CONVERGED, ArcLength, assemble_clamped, land, reason_text
 from .director import cylindrical_basis, helix_angles, programmed_directors, user_directors
 from .material import isochoric_response
 from .network import Network, networks_response
@@ -300,15 +300,7 @@ class FibreProblem(ArcLength):
         x.ghostUpdate(addv=PETSc.InsertMode.INSERT, mode=PETSc.ScatterMode.FORWARD)
         fem_petsc.assign(x, self.w)
         self._update_guarded(tangent=False)
-        # the residual with b = x - g on the clamped dofs; no lifting: the clamp's prescribed
-        # displacement is zero and every iterate already satisfies it, so the lifting term
-        # J (g - x) vanishes (it would cost a Jacobian assembly over the clamp's cells)
-        with b.localForm() as b_local:
-            b_local.set(0.0)
-        fem_petsc.assemble_vector(b, self.residual)
-        b.ghostUpdate(addv=PETSc.InsertMode.ADD, mode=PETSc.ScatterMode.REVERSE)
-        fem_petsc.set_bc(b, self.bcs, x0=x, alpha=-1.0)
-        b.ghostUpdate(addv=PETSc.InsertMode.INSERT, mode=PETSc.ScatterMode.FORWARD)
+        assemble_clamped(b, self.residual, self.bcs, x0=x)  # b = x - g on the clamped rows
 
     def _jacobian(self, snes, x, A, P) -> None:
         self._al_pressure(snes)
