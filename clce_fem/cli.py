@@ -18,6 +18,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 from .options import Parser, add_case_arguments, add_render_argument
+from .presets import SNAP_METHODS
 
 COMMANDS: dict[str, str] = {
     "inflate": "3D finite-element inflation of a fibre (DOLFINx; minutes)",
@@ -49,6 +50,10 @@ def inflate_parser() -> Parser:
     p.add_argument("--output", default=None, help="output directory (default runs/<alignment>)")
     p.add_argument("--no-stability", action="store_true",
                    help="skip the stability (inertia) check of each converged state")
+    p.add_argument("--snap", default="relax", choices=SNAP_METHODS,
+                   help="past the end of a pressure-controlled branch: relax (damped flow to "
+                        "the state the fibre jumps to; default) or arc-length (follow the "
+                        "connected path through its unstable part)")
     p.add_argument("--quiet", action="store_true", help="no progress lines")
     p.add_argument("--resume", metavar="RUN_DIR", default=None,
                    help="continue an interrupted run from its checkpoint (the case, mesh and "

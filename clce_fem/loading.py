@@ -5,12 +5,15 @@ steps**: a step that converges in few Newton iterations lets the next one grow (
 the next level), a step that fails is halved; below ``min_step`` (a fraction of ``dp``) the
 pressure-controlled branch is taken to have ended (a limit point: the fibre would snap, or a
 turn so sharp that pressure steps stall). From there the path is followed by **arc-length
-continuation** (PETSc's SNESNEWTONAL, the pressure a free load parameter), through the unstable
-part and onto the branch the fibre snaps to, until the pressure is back up at the level; the snap
-is recorded as a jump at the limit pressure. A path that never comes back up (ballooning: no
-equilibrium above a pressure maximum) stops the run with that message. Every converged state is
-appended to the CSV and the XDMF file at once, so an interrupted or failed run keeps everything
-computed so far.
+continuation** (PETSc's SNESNEWTONAL, the pressure a free load parameter). Past a pressure
+maximum, by default (``snap="relax"``), the fibre **moves as it does in the experiment**: the
+damped flow of :mod:`clce_fem.relaxation` just above the maximum, until it settles, which is
+recorded (``path`` = "relaxation") with the jump to it; pressure control then goes on. With
+``snap="arc-length"`` the arc length goes on through the unstable part, until the pressure is
+back up at the level (it cannot leave the connected path: :mod:`clce_fem.snap`). A fibre that
+balloons (no equilibrium above a pressure maximum) stops the run with that message. Every
+converged state is appended to the CSV and the XDMF file at once, so an interrupted or failed
+run keeps everything computed so far.
 
 The 0.6 g tip load is applied first, at zero pressure, with the same adaptive stepping.
 """
@@ -18,7 +21,6 @@ The 0.6 g tip load is applied first, at zero pressure, with the same adaptive st
 from __future__ import annotations
 
 import json
-import math
 import signal
 import time
 from collections.abc import Callable
@@ -29,6 +31,9 @@ from . import checkpoint, solver
 from . import io as table_io
 from .measure import FieldWriter, Probe
 from .params import ParameterError
+from .presets import SNAP_METHODS
+from .relaxation import RelaxControl
+from .snap import BranchEnds
 from .solver import FibreProblem
 
 
@@ -44,7 +49,9 @@ class StepControl:
     count below which a step may grow (``easy_its``) and the growth factor; for the arc length
     the maximum number of steps, the iteration count below which the arc grows
     (``arc_easy_its``), the minimum arc length (Euclidean norm of the unknowns), and the
-    diameter strain past which a path that keeps losing pressure is declared ballooning."""
+    diameter strain past which a path that keeps losing pressure (or a flow) is declared
+    ballooning. ``snap``: "relax" (the damped flow, with ``relax`` its control) or
+    "arc-length", how the end of a pressure-controlled branch is passed."""
 
     min_step: float = 1 / 8
     easy_its: int = 6
@@ -54,6 +61,13 @@ class StepControl:
     arc_easy_its: int = 8
     arc_min_length: float = 1e-3
     balloon_diameter_strain: float = 3.0
+    snap: str = "relax"
+    relax: RelaxControl = field(default_factory=RelaxControl)
+
+    def __post_init__(self) -> None:
+        if self.snap not in SNAP_METHODS:
+            raise ParameterError(f"snap must be one of {', '.join(SNAP_METHODS)}, "
+                                 f"got {self.snap!r}")
 
 
 @dataclass
@@ -73,7 +87,7 @@ def _terminate(signum, frame):
     raise KeyboardInterrupt(f"signal {signum}")
 
 
-class Inflation:
+class Inflation(BranchEnds):
     """Drive one :class:`FibreProblem` through the pressure programme of its case."""
 
     def __init__(self, problem: FibreProblem, output: str | Path | None = None,
@@ -96,6 +110,8 @@ class Inflation:
         self._history: tuple | None = None  # (parameter, value, state) of the last step
         self._P, self._step = 0.0, problem.case.loading.dp  # pressure reached, next step (kPa)
         self._arc: dict | None = None  # arc-length continuation in progress
+        self._stalled_at = 0.0  # pressure of the last failed step (kPa)
+        self._relaxing: dict | None = None  # damped flow in progress (clce_fem.snap)
         self._serial = 0
         self.stop_reason = ""
         self.resumed = False
@@ -140,6 +156,7 @@ class Inflation:
             w.array[:] = converged
             w.scatter_forward()
             self.problem.update_material(tangent=False)
+            self._stalled_at = pressure_of(trial)
             step /= 2
             self._step = step
             self.progress(f"    step cut to {step:.3g} ({reason} after {its} its)"
@@ -150,9 +167,11 @@ class Inflation:
                 return value, its_total
         return value, its_total
 
-    def _record(self, pressure: float, its: int, path: str = "pressure") -> dict:
+    def _record(self, pressure: float, its: int, path: str = "pressure",
+                extra: dict | None = None) -> dict:
         p = self.problem
-        row = {"pressure_kPa": pressure, **self.probe.observables(), "path": path}
+        row = {"pressure_kPa": pressure, **self.probe.observables(), "path": path,
+               **(extra or {})}
         if self.control.stability:
             neg = p.num_negative_modes()
             row["stable"], row["negative_modes"] = neg == 0, neg
@@ -170,7 +189,8 @@ class Inflation:
         return row
 
     # --- checkpoint and resume ---------------------------------------------------------
-    def _checkpoint(self) -> None:
+    def _checkpoint(self, relax: dict | None = None) -> None:
+        """Save the current state; ``relax``: the damped flow's, in the middle of one."""
         p = self.problem
         self._serial += 1
         arrays = {"w": p.w.x.array, "directors": p.directors_converged}
@@ -178,6 +198,8 @@ class Inflation:
                 "step": self._step, "tip_traction": float(p.tip_traction.value),
                 "phi_ref": self.probe.tip_rotation, "rows": self.result.rows,
                 "jumps": self.result.jumps, "elapsed_s": time.perf_counter() - self.t0}
+        if relax is not None:
+            meta["relax"] = relax
         if self._history is not None:
             meta["history"] = list(self._history[:2])
             arrays["history_state"] = self._history[2]
@@ -207,111 +229,11 @@ class Inflation:
             self._history = (*meta["history"], arrays["history_state"])
         if "arc" in meta:
             self._arc = {**meta["arc"], "tangent": arrays.get("arc_tangent")}
+        self._relaxing = meta.get("relax")
         self.t0 -= meta["elapsed_s"]
         self.resumed = True
         self.progress(f"resumed from the checkpoint at {meta['pressure']:g} kPa "
                       f"({len(self.result.rows)} states recorded)")
-
-    def _owned(self, a):
-        n = self.problem.W.dofmap.index_map.size_local * self.problem.W.dofmap.index_map_bs
-        return a[:n]
-
-    def _dot(self, a, b) -> float:
-        return self.problem.comm.allreduce(float(self._owned(a) @ self._owned(b)))
-
-    def _start_arc(self, target: float) -> dict:
-        """The arc-length state at the end of the pressure-controlled branch: the last step as
-        the path's tangent and its length as the first arc length."""
-        w = self.problem.w.x.array
-        tangent = None
-        if self._history is not None and self._history[0] == "pressure":
-            tangent = w - self._history[2]
-        self._history = None  # the pressure-controlled predictor is not valid across the path
-        length = math.sqrt(self._dot(tangent, tangent)) if tangent is not None else 1.0
-        return {"target": target, "start": float(self.problem.pressure.value),
-                "tangent": tangent, "length": length, "direction": 1, "limit": None}
-
-    def _follow(self) -> bool:
-        """Arc-length continuation (PETSc SNESNEWTONAL, the pressure free) of :attr:`_arc` until
-        the path comes back up to its ``target`` (kPa) on a new branch. Every point of the path
-        is recorded (``path`` = "arc-length"; unstable states flagged by the inertia check); a
-        snap is recorded as a jump from the limit point to where the new branch crosses the
-        limit pressure. Returns False, with the reason in :attr:`stop_reason`, when the fibre
-        balloons or the path cannot be followed."""
-        p, c, arc = self.problem, self.control, self._arc
-        w = p.w.x
-        flips = 0
-        for _ in range(c.arc_max_steps):
-            state, p_old = w.array.copy(), float(p.pressure.value)
-            ok, its, reason = p.arc_step(arc["length"], arc["direction"], p_max=arc["target"])
-            if not ok:
-                arc["length"] /= 2
-                self.progress(f"    arc-length step cut to {arc['length']:.3g} ({reason})")
-                if arc["length"] < c.arc_min_length:
-                    self.stop_reason = (f"the arc-length path could not be followed beyond "
-                                        f"{p_old:g} kPa ({reason})")
-                    return False
-                continue
-            step = w.array - state
-            tangent = arc["tangent"]
-            if tangent is not None and self._dot(step, tangent) < 0:  # went back along the path
-                w.array[:] = state
-                w.scatter_forward()
-                p.pressure.value = p_old
-                p.update_material(tangent=False)
-                arc["direction"] = -arc["direction"]  # past a turn in pressure: the other way
-                flips += 1
-                if flips == 2:  # both ways lead back: a sharp bend, a shorter arc
-                    arc["length"] /= 2
-                    flips = 0
-                    self.progress(f"    arc-length step cut to {arc['length']:.3g} (the "
-                                  f"corrector went back along the path)")
-                    if arc["length"] < c.arc_min_length:
-                        self.stop_reason = (f"the arc-length path turns too sharply at "
-                                            f"{p_old:g} kPa to be followed")
-                        return False
-                continue
-            flips = 0
-            p.commit()
-            P = float(p.pressure.value)
-            arc["direction"], arc["tangent"] = (1 if P >= p_old else -1), step
-            growth = (c.growth if its <= c.arc_easy_its
-                      else 0.7 if its > c.arc_easy_its + 4 else 1.0)
-            arc["length"] *= growth
-            if arc["limit"] is None and P < p_old:  # past the pressure maximum
-                arc["limit"] = len(self.result.rows) - 1
-            row = self._record(P, its, path="arc-length")
-            self._report(row, "arc")
-            if arc["limit"] is not None:
-                limit = self.result.rows[arc["limit"]]
-                if P >= limit["pressure_kPa"] > p_old:
-                    self._note_jump(limit, self.result.rows[-2], row)
-                    arc["limit"] = None
-            if P >= arc["target"] - 1e-9:
-                return True
-            if row["diameter_strain"] > c.balloon_diameter_strain:
-                peak = max(r["pressure_kPa"] for r in self.result.rows)
-                self.stop_reason = (f"the fibre balloons: the pressure peaks at {peak:g} kPa and "
-                                    f"the path reaches {row['diameter_strain']:.0%} diameter "
-                                    f"strain at {P:g} kPa without coming back up (no "
-                                    f"equilibrium above the peak)")
-                return False
-        self.stop_reason = (f"the arc-length path from {arc['start']:g} kPa did not reach "
-                            f"{arc['target']:g} kPa in {c.arc_max_steps} steps")
-        return False
-
-    def _note_jump(self, limit: dict, below: dict, above: dict) -> None:
-        """Record the snap at the limit pressure: from the limit state to the new branch's
-        state at the same pressure (linear interpolation between the two path points)."""
-        P = limit["pressure_kPa"]
-        t = (P - below["pressure_kPa"]) / (above["pressure_kPa"] - below["pressure_kPa"])
-        to = {k: below[k] + t * (above[k] - below[k]) for k in below
-              if isinstance(below[k], float) and isinstance(above.get(k), float)}
-        self.result.jumps.append({"pressure_kPa": P, "from": limit, "to": to})
-        self.progress(f"  JUMP at {P:g} kPa: length {limit['length_strain']:+.3f} -> "
-                      f"{to['length_strain']:+.3f}, diameter {limit['diameter_strain']:+.3f} -> "
-                      f"{to['diameter_strain']:+.3f}, twist {limit['twist_deg']:+.1f} -> "
-                      f"{to['twist_deg']:+.1f} deg")
 
     # --- the programme --------------------------------------------------------------
     def run(self) -> RunResult:
@@ -327,24 +249,26 @@ class Inflation:
                 self._step = self.problem.case.loading.dp  # the tip ramp's own step is a
                 # fraction of the load, not kPa (benchmark: first level in 4 solves, not 1)
             for k, level in enumerate(levels, start=1):
-                if level <= self._P + 1e-12:
-                    continue
-                if self._arc is None:
-                    reached, its = self._ramp(lambda v: None, self._P, level, self._step,
-                                              pressure_of=lambda v: v, name="pressure")
-                    if reached >= level - 1e-12:
-                        self._P = level
-                        self._report(self._record(level, its), f"{k}/{len(levels)}")
+                while level > self._P + 1e-12:
+                    if self._relaxing is not None:  # resumed in the middle of a flow
+                        if not self._relax():
+                            raise RunStopped(self.stop_reason)
                         continue
-                    if reached > self._P:
-                        self._P = reached
-                        self._record(reached, its)
-                    self.progress(f"  the pressure-controlled branch ends near {reached:g} kPa:"
-                                  f" following the path by arc length")
-                    self._arc = self._start_arc(level)
-                if not self._follow():
-                    raise RunStopped(self.stop_reason)
-                self._arc, self._P = None, level
+                    if self._arc is None:
+                        reached, its = self._ramp(lambda v: None, self._P, level, self._step,
+                                                  pressure_of=lambda v: v, name="pressure")
+                        if reached >= level - 1e-12:
+                            self._P = level
+                            self._report(self._record(level, its), f"{k}/{len(levels)}")
+                            break
+                        if reached > self._P:
+                            self._P = reached
+                            self._record(reached, its)
+                        self.progress(f"  the pressure-controlled branch ends near "
+                                      f"{reached:g} kPa: following the path by arc length")
+                        self._arc = self._start_arc(level)
+                    if not self._follow():  # to the level, or to where a snap lands
+                        raise RunStopped(self.stop_reason)
             self.result.status = "completed"
         except RunStopped as err:
             self.result.status = f"stopped: {err}"

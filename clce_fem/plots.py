@@ -263,3 +263,27 @@ def plot_curve_set(path: str | os.PathLike, curves: list[Curve],
     fig.suptitle(title, fontsize=10)
     fig.tight_layout(rect=(0, 0.08, 1, 0.97))
     _save(fig, path)
+
+
+def plot_relaxation(path: str | os.PathLike, steps: list[dict], title: str = "") -> None:
+    """The damped flow of a snap (:func:`clce_fem.relaxation.relax`'s rows): length,
+    diameter and twist against the pseudo-time ``sum 1/k`` (1/kPa), and the out-of-balance
+    force against the pressure load (mN, log scale)."""
+    t = np.array([s["pseudo_time"] for s in steps])
+    fig, axes = plt.subplots(2, 2, figsize=(9, 6.5), sharex=True)
+    for ax, (key, label) in zip(axes.flat[:3], PANELS[:3], strict=True):
+        ax.plot(t, [s[key] for s in steps], "o-", color="k", ms=3, lw=1.2)
+        ax.set_ylabel(label)
+        ax.grid(alpha=0.3)
+    ax = axes.flat[3]
+    ax.semilogy(t, [s["force_mN"] for s in steps], "o-", ms=3, color="C3",
+                label="out-of-balance force")
+    ax.semilogy(t, [s["load_mN"] for s in steps], "-", color="C0", label="pressure load |P dV/du|")
+    ax.set_ylabel("force (mN)")
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3, which="both")
+    for ax in axes[1]:
+        ax.set_xlabel("pseudo-time t / eta (1/kPa)")
+    fig.suptitle(title or "damped flow at fixed pressure", fontsize=10)
+    fig.tight_layout()
+    _save(fig, path)

@@ -17,6 +17,8 @@ HANDS: tuple[str, ...] = ("right", "left")
 #: Energy variants (clce_fem.gent): the paper's neo-classical energy, its Gent-type
 #: finite-extensibility variant per helix sample, and the Gent transform of the helix average.
 ENERGIES: tuple[str, ...] = ("neoclassical", "gent", "gent-averaged")
+#: How the 3D solver passes the end of a pressure-controlled branch (clce_fem.snap).
+SNAP_METHODS: tuple[str, ...] = ("relax", "arc-length")
 
 #: Polymer anisotropy r and non-ideality alpha (all samples), paper's theory section.
 R_ANISOTROPY: float = 5.5

@@ -40,10 +40,12 @@ from petsc4py import PETSc
 from . import geometry as geo
 from .arclength import RESIDUAL_CONVERGED, ArcLength, assemble_clamped, land, reason_text
 from .director import cylindrical_basis, helix_angles, programmed_directors, user_directors
+from .linsolve import configure_linear_solver
 from .material import isochoric_response
 from .network import Network, networks_response
 from .params import Case, Material, ParameterError
 from .quadrature import QuadratureRule, assign, read
+from .relaxation import Relaxation
 
 #: Shear modulus of the UV-adhesive plug over the fibre's ``mu``: a stiff isotropic solid. The
 #: real adhesive is ~1000x stiffer than the LCE, but the plug turns rigidly with the tip, and the
@@ -76,7 +78,13 @@ class SolverOptions:
     saddle of the untwisted alignments (physics.md section 2); ``bulk_ratio``: the volumetric
     penalty ``kappa/2 (J - 1)^2`` added to the multiplier, ``kappa`` over the local shear
     modulus; ``cap_ratio``: the plug's shear modulus over the fibre's; ``rtol/atol``: SNES
-    tolerances on the residual norm (atol in mN)."""
+    tolerances on the residual norm (atol in mN); ``linear_solver``: the LU factorisation
+    package; ``lag_factorisation``: 1 solves each Newton step by that LU, ``k > 1`` by GMRES
+    (to ``rtol 1e-10``) preconditioned by an LU refactorised every ``k``-th Jacobian, counted
+    across load steps (``-snes_lag_preconditioner k -snes_lag_preconditioner_persists``; the
+    Jacobian itself is assembled every iteration, so Newton's convergence is unchanged); ``None``
+    picks :data:`clce_fem.linsolve.LAGGED_LU_LAG` from
+    :data:`clce_fem.linsolve.LAGGED_LU_MIN_DOFS` global dofs on, else 1."""
 
     quad_degree: int = 2
     imperfection: float = 1e-3
@@ -86,9 +94,10 @@ class SolverOptions:
     atol: float = 1e-9
     max_it: int = 15
     linear_solver: str = "mumps"
+    lag_factorisation: int | None = None
 
 
-class FibreProblem(ArcLength):
+class FibreProblem(ArcLength, Relaxation):
     """Nonlinear problem for one fibre; :meth:`solve` finds equilibrium at a pressure (kPa)."""
 
     def __init__(self, case: Case, fibre: geo.FibreMesh, options: SolverOptions | None = None,
@@ -273,11 +282,9 @@ class FibreProblem(ArcLength):
         snes.setTolerances(rtol=self.opts.rtol, atol=self.opts.atol, stol=0.0,
                            max_it=self.opts.max_it)
         snes.setConvergenceHistory()
-        ksp = snes.getKSP()
-        ksp.setType("preonly")
-        pc = ksp.getPC()
-        pc.setType("lu")
-        pc.setFactorSolverType(self.opts.linear_solver)
+        n = self.W.dofmap.index_map.size_global * self.W.dofmap.index_map_bs
+        self.lag = configure_linear_solver(snes, self.opts.linear_solver,
+                                           self.opts.lag_factorisation, n)
         snes.setMonitor(self._monitor)
         self.snes = snes
         self.al_snes: PETSc.SNES | None = None  # arc-length solver, made on first use
@@ -301,6 +308,7 @@ class FibreProblem(ArcLength):
         fem_petsc.assign(x, self.w)
         self._update_guarded(tangent=False)
         assemble_clamped(b, self.residual, self.bcs, x0=x)  # b = x - g on the clamped rows
+        self._add_damping(x, b)
 
     def _jacobian(self, snes, x, A, P) -> None:
         self._al_pressure(snes)
@@ -308,6 +316,7 @@ class FibreProblem(ArcLength):
         fem_petsc.assign(x, self.w)
         self._update_guarded(tangent=True)
         fem_petsc.assemble_jacobian(snes, x, A, P, self.w, self.jacobian, None, self.bcs)
+        self._add_damping_matrix(A)
 
     def solve(self, pressure: float) -> tuple[bool, int, str]:
         """Equilibrium at ``pressure`` (kPa) from the current state. Returns

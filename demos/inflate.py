@@ -11,7 +11,7 @@
 #     python demos/inflate.py --alignment twisted [--hand left] [--twist-density 18]
 #         [--model 1|2] [--pmax 140] [--dp 10] [--mesh coarse|default|fine]
 #         [--rin --rout --length --mu --r --alpha --mu2 --delta --ns] [--no-tip-load]
-#         [--output DIR] [--no-stability] [--quiet]
+#         [--snap relax|arc-length] [--output DIR] [--no-stability] [--quiet]
 #     python demos/inflate.py --resume runs/twisted                 # continue an interrupted run
 #     mpiexec -n 2 python demos/inflate.py --alignment twisted      # in parallel
 #
@@ -38,10 +38,16 @@
 # inner face, derived from the enclosed volume `V(u)` so that its linearisation is exact and
 # symmetric. The clamp holds the bore over the needle length and the end face fixed; the plug is
 # a stiff bonded neo-Hookean solid. PETSc's SNES (Newton with a critical-point line search,
-# MUMPS LU) solves each step; steps adapt, and where the pressure-controlled branch ends (a
-# limit point: the fibre snaps) PETSc's arc-length solver SNESNEWTONAL follows the path with the
-# pressure free, through the unstable part and onto the branch the fibre jumps to. Every state is
-# checkpointed, so an interrupted run continues with `--resume`.
+# MUMPS LU) solves each step; steps adapt. Where the pressure-controlled branch ends (a limit
+# point: the fibre snaps) the fibre moves as in the experiment, by the damped (viscous) flow of
+# its energy at that pressure,
+#
+#     k int grad(u - u_n) : grad(v) dX + dPi/du[v] = 0,      k = eta / dt,
+#
+# one implicit-Euler step per solve, until it settles in a stable equilibrium, which is recorded
+# with the jump (`--snap relax`, the default). `--snap arc-length` follows the connected path
+# instead, with PETSc's arc-length solver SNESNEWTONAL (the pressure free), through its unstable
+# part. Every state is checkpointed, so an interrupted run continues with `--resume`.
 
 # ## Imports
 #
@@ -113,7 +119,8 @@ def main(argv: list[str] | None = None) -> int:
     problem = FibreProblem(case, fibre, SolverOptions())
     t_setup = time.perf_counter() - t0
     try:
-        inflation = Inflation(problem, out, StepControl(stability=not args.no_stability),
+        inflation = Inflation(problem, out, StepControl(stability=not args.no_stability,
+                                                         snap=args.snap),
                               progress=say, resume=bool(args.resume))
     except ParameterError as err:
         print(f"error: {err}", file=sys.stderr)

@@ -277,16 +277,16 @@ def step_control(**kw):
 
 def run_3d(name: str, case, sizes, options=None, reuse: bool = False,
            progress: Callable[[str], None] | None = print, stability: bool = False,
-           extra: dict | None = None, profile: bool = False, follow_arc: bool = False) -> Run3D:
+           extra: dict | None = None, profile: bool = False, snap: str | None = None) -> Run3D:
     """Inflate ``case`` (its loading programme: levels ``dp`` apart up to ``pmax``, kPa) on
     the mesh ``sizes`` (a level name or :class:`clce_fem.geometry.MeshSizes`) with
     :class:`clce_fem.loading.Inflation`, recording the Probe columns plus :class:`FarField`'s
     at every level, into ``v_<name>.csv``; the run is logged in ``v_runs.csv``. With
     ``reuse`` and a cached table, nothing is computed. ``extra``: constant columns added to
     every row (e.g. the mesh size). ``profile``: also the axial profiles of every level
-    (:meth:`FarField.profile`) into ``v_<name>_profile.csv``. ``follow_arc``: past the end of
-    the pressure-controlled branch, let the driver follow the path by arc length (off: the run
-    stops there, these validations compare stable branches only). The table is rewritten after
+    (:meth:`FarField.profile`) into ``v_<name>_profile.csv``. ``snap``: how the driver passes
+    the end of the pressure-controlled branch ("relax" or "arc-length"; None: the run stops
+    there, for the validations that compare stable branches only). The table is rewritten after
     every level, so a failed run keeps what it computed."""
     if reuse:
         rows = read_table(name)
@@ -326,7 +326,8 @@ def run_3d(name: str, case, sizes, options=None, reuse: bool = False,
     say(f"[{name}] {fibre.num_cells} cells, "
         f"{problem.W.dofmap.index_map.size_global * problem.W.dofmap.index_map_bs} dofs, "
         f"set-up {t_setup:.1f} s")
-    control = step_control(stability=stability, **({} if follow_arc else {"arc_max_steps": 0}))
+    stop = {"snap": "arc-length", "arc_max_steps": 0}  # no steps: the run stops there
+    control = step_control(stability=stability, **(stop if snap is None else {"snap": snap}))
     driver = _Recorded(problem, None, control, progress=lambda m: say(f"[{name}] {m}"))
     result = driver.run()
     sizes_obj = geo.resolve_sizes(sizes)

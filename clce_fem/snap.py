@@ -1,0 +1,232 @@
+"""Passing the end of a pressure-controlled branch (a snap, or a turn so sharp that pressure
+steps stall): the two ways of :class:`clce_fem.loading.Inflation`.
+
+Both start with PETSc's SNESNEWTONAL, the pressure free, which takes the fibre round sharp
+turns of a stable branch (the longitudinal fibre's twist onset).
+
+- ``relax`` (default): once the arc length has passed a pressure maximum (or cannot go on),
+  the damped flow of :mod:`clce_fem.relaxation` at 1% above the maximum, as the fibre moves in
+  the experiment, until it settles in a stable equilibrium (or comes to rest, where Newton
+  cannot close the residual); that state is recorded (``path`` = "relaxation", with its
+  ``residual_mN``; the flow itself in ``relaxation-N.csv``, checkpointed at every step) with
+  the jump to it, and pressure control goes on from there.
+- ``arc-length``: the arc length goes on along the connected path through its unstable part
+  until the pressure is back up at the level; the snap is recorded where the new branch
+  crosses the limit pressure. It traces the unstable branch but cannot leave the connected
+  path (the longitudinal fibre's post-snap state lies on another branch).
+
+Units: kPa, mm, deg.
+"""
+
+from __future__ import annotations
+
+import math
+
+from . import io as table_io
+from .relaxation import relax
+
+#: A relaxation that changes the length or diameter strain by more than this, or the twist by
+#: more than :data:`SNAP_TWIST_DEG`, is recorded as a snap; a smaller one just carried the
+#: fibre round a sharp turn of its branch.
+SNAP_STRAIN = 0.01
+SNAP_TWIST_DEG = 5.0
+
+#: Past a pressure maximum found by the arc length the damped flow runs this fraction above
+#: the maximum, where the branch has no equilibrium.
+SNAP_OVERSHOOT = 0.01
+
+
+def _interpolate(below: dict, above: dict, pressure: float) -> dict:
+    """The numeric observables at ``pressure`` (kPa) between two path points, linearly."""
+    t = (pressure - below["pressure_kPa"]) / (above["pressure_kPa"] - below["pressure_kPa"])
+    return {k: below[k] + t * (above[k] - below[k]) for k in below
+            if isinstance(below[k], float) and isinstance(above.get(k), float)}
+
+
+class BranchEnds:
+    """Mixin of :class:`~clce_fem.loading.Inflation` (uses its ``problem``, ``control``,
+    ``probe``, ``result``, ``progress``, ``output``, ``_record``, ``_report``, ``_history``,
+    ``_arc``, ``_stalled_at``, ``_P`` and ``stop_reason``)."""
+
+    def _owned(self, a):
+        n = self.problem.W.dofmap.index_map.size_local * self.problem.W.dofmap.index_map_bs
+        return a[:n]
+
+    def _dot(self, a, b) -> float:
+        return self.problem.comm.allreduce(float(self._owned(a) @ self._owned(b)))
+
+    def _start_arc(self, target: float) -> dict:
+        """The arc-length state at the end of the pressure-controlled branch: the last step as
+        the path's tangent and its length as the first arc length."""
+        w = self.problem.w.x.array
+        tangent = None
+        if self._history is not None and self._history[0] == "pressure":
+            tangent = w - self._history[2]
+        self._history = None  # the pressure-controlled predictor is not valid across the path
+        length = math.sqrt(self._dot(tangent, tangent)) if tangent is not None else 1.0
+        return {"target": target, "start": float(self.problem.pressure.value),
+                "tangent": tangent, "length": length, "direction": 1, "limit": None}
+
+    def _follow(self) -> bool:
+        """Arc-length continuation (PETSc SNESNEWTONAL, the pressure free) of :attr:`_arc` until
+        the path comes back up to its ``target`` (kPa) on a new branch. Every point of the path
+        is recorded (``path`` = "arc-length"; unstable states flagged by the inertia check); a
+        snap is recorded as a jump from the limit point to where the new branch crosses the
+        limit pressure. Returns False, with the reason in :attr:`stop_reason`, when the fibre
+        balloons or the path cannot be followed."""
+        p, c, arc = self.problem, self.control, self._arc
+        w = p.w.x
+        flips = 0
+        for _ in range(c.arc_max_steps):
+            state, p_old = w.array.copy(), float(p.pressure.value)
+            ok, its, reason = p.arc_step(arc["length"], arc["direction"], p_max=arc["target"])
+            if not ok:
+                arc["length"] /= 2
+                self.progress(f"    arc-length step cut to {arc['length']:.3g} ({reason})")
+                if arc["length"] < c.arc_min_length:
+                    return self._give_way(f"the arc-length path could not be followed beyond "
+                                          f"{p_old:g} kPa ({reason})")
+                continue
+            step = w.array - state
+            tangent = arc["tangent"]
+            if tangent is not None and self._dot(step, tangent) < 0:  # went back along the path
+                w.array[:] = state
+                w.scatter_forward()
+                p.pressure.value = p_old
+                p.update_material(tangent=False)
+                arc["direction"] = -arc["direction"]  # past a turn in pressure: the other way
+                flips += 1
+                if flips == 2:  # both ways lead back: a sharp bend, a shorter arc
+                    arc["length"] /= 2
+                    flips = 0
+                    self.progress(f"    arc-length step cut to {arc['length']:.3g} (the "
+                                  f"corrector went back along the path)")
+                    if arc["length"] < c.arc_min_length:
+                        return self._give_way(f"the arc-length path turns too sharply at "
+                                              f"{p_old:g} kPa to be followed")
+                continue
+            flips = 0
+            p.commit()
+            P = float(p.pressure.value)
+            arc["direction"], arc["tangent"] = (1 if P >= p_old else -1), step
+            growth = (c.growth if its <= c.arc_easy_its
+                      else 0.7 if its > c.arc_easy_its + 4 else 1.0)
+            arc["length"] *= growth
+            if arc["limit"] is None and P < p_old:  # past the pressure maximum
+                arc["limit"] = len(self.result.rows) - 1
+            row = self._record(P, its, path="arc-length")
+            self._report(row, "arc")
+            if arc["limit"] is not None and c.snap == "relax":  # the snap: as in the experiment
+                limit = arc["limit"]
+                self._arc = None
+                self._stalled_at = self.result.rows[limit]["pressure_kPa"] * (1 + SNAP_OVERSHOOT)
+                return self._relax(limit)
+            if arc["limit"] is not None:
+                limit = self.result.rows[arc["limit"]]
+                if P >= limit["pressure_kPa"] > p_old:
+                    self._note_jump(limit, _interpolate(self.result.rows[-2], row,
+                                                        limit["pressure_kPa"]), "arc-length")
+                    arc["limit"] = None
+            if P >= arc["target"] - 1e-9:
+                self._arc, self._P = None, arc["target"]
+                return True
+            self.stop_reason = self._ballooning(row)
+            if self.stop_reason:
+                return False
+        return self._give_way(f"the arc-length path from {arc['start']:g} kPa did not reach "
+                              f"{arc['target']:g} kPa in {c.arc_max_steps} steps")
+
+    def _give_way(self, reason: str) -> bool:
+        """The arc length cannot go on: with ``snap="relax"`` the damped flow takes over (at
+        the pressure of the step that failed if the path did not get past it, else just above
+        where it got to), else the run stops with ``reason``."""
+        if self.control.snap != "relax":
+            self.stop_reason = reason
+            return False
+        self.progress(f"    {reason}: relaxing instead")
+        last = self.result.rows[-1]["pressure_kPa"]  # where the path got to
+        if self._stalled_at <= last:
+            self._stalled_at = last * (1 + SNAP_OVERSHOOT)
+        self._arc = None
+        return self._relax()
+
+    def _ballooning(self, row: dict) -> str:
+        """The stop message when ``row``'s diameter strain is past the balloon limit, else
+        an empty string."""
+        if row["diameter_strain"] <= self.control.balloon_diameter_strain:
+            return ""
+        peak = max(r["pressure_kPa"] for r in self.result.rows)
+        return (f"the fibre balloons: the pressure peaks at {peak:g} kPa and the fibre reaches "
+                f"{row['diameter_strain']:.0%} diameter strain at "
+                f"{row.get('pressure_kPa', self.problem.pressure.value):g} kPa without finding "
+                f"an equilibrium (none above the peak)")
+
+    def _relax(self, limit_row: int | None = None) -> bool:
+        """Past the end of the pressure-controlled branch: the damped flow at the pressure of
+        the step that failed, until the fibre settles; records the state it settles in and
+        the jump to it. Returns False, with the reason in :attr:`stop_reason`, if it does not
+        settle. ``limit_row``: the row of the branch's end (default: the last one)."""
+        p = self.problem
+        n = len(self.result.jumps) + 1
+        table = self.output / f"relaxation-{n}.csv" if self.output is not None else None
+        flow = self._relaxing
+        if flow is None:  # a new flow (else one resumed from its checkpoint)
+            flow = self._relaxing = {
+                "pressure": self._stalled_at, "damping": None, "steps": 0, "pseudo_time": 0.0,
+                "limit_row": len(self.result.rows) - 1 if limit_row is None else limit_row}
+            if table is not None and self.rank0 and table.exists():
+                table.unlink()
+        limit = self.result.rows[flow["limit_row"]]
+        P = p.pressure.value = flow["pressure"]
+        self.progress(f"  the pressure-controlled branch ends near {limit['pressure_kPa']:g} kPa:"
+                      f" relaxing (damped flow) at {P:g} kPa"
+                      + (f", resumed after {flow['steps']} steps" if flow["steps"] else ""))
+        self._history = None  # the secant predictor is not valid across the flow
+        stable = (lambda: p.num_negative_modes() == 0) if self.control.stability else (lambda: True)
+
+        def record(row: dict) -> None:  # every flow step is kept, and resumable
+            row["step"] += flow["steps"]
+            row["pseudo_time"] += flow["pseudo_time"]
+            if table is not None and self.rank0:
+                table_io.append_row(table, row, columns=list(row))
+            if self.output is not None:
+                self._checkpoint(relax={**flow, "damping": row["damping_kPa"],
+                                        "steps": row["step"] + 1,
+                                        "pseudo_time": row["pseudo_time"]})
+
+        res = relax(p, self.probe.observables, stable, self.control.relax, self.progress,
+                    give_up=self._ballooning, record=record, damping=flow["damping"])
+        self._relaxing = None
+        if table is not None and self.rank0 and table.exists():
+            from .plots import plot_relaxation
+
+            plot_relaxation(table.with_suffix(".png"), table_io.read_csv(table),
+                            f"snap {n}: damped flow at {P:g} kPa from the branch's end at "
+                            f"{limit['pressure_kPa']:g} kPa ({res.message})")
+        if not res.arrived:
+            self.stop_reason = (f"at {P:g} kPa, past the branch that ended at "
+                                f"{limit['pressure_kPa']:g} kPa: {res.message}")
+            return False
+        self._P = P
+        row = self._record(P, sum(s["newton_its"] for s in res.steps), path="relaxation",
+                           extra={"residual_mN": res.residual})
+        self._report(row, f"relaxed, {len(res.steps)} steps")
+        if res.at_rest:
+            self.progress(f"    {res.message}")
+        self._note_jump(limit, row, f"relaxation-{n}")
+        return True
+
+    def _note_jump(self, limit: dict, to: dict, via: str) -> None:
+        """Record the passage from the ``limit`` state (the end of a branch) to the state
+        ``to``: a snap if the length, diameter or twist changed by more than
+        :data:`SNAP_STRAIN` / :data:`SNAP_TWIST_DEG`, else a sharp turn of the same branch."""
+        snap = (max(abs(to[k] - limit[k]) for k in ("length_strain", "diameter_strain"))
+                > SNAP_STRAIN or abs(to["twist_deg"] - limit["twist_deg"]) > SNAP_TWIST_DEG)
+        self.result.jumps.append({"pressure_kPa": limit["pressure_kPa"],
+                                  "to_pressure_kPa": to["pressure_kPa"], "snap": snap,
+                                  "via": via, "from": limit, "to": to})
+        self.progress(f"  {'JUMP' if snap else 'turn'} at {limit['pressure_kPa']:g} kPa "
+                      f"({via}): length {limit['length_strain']:+.3f} -> "
+                      f"{to['length_strain']:+.3f}, diameter {limit['diameter_strain']:+.3f} -> "
+                      f"{to['diameter_strain']:+.3f}, twist {limit['twist_deg']:+.1f} -> "
+                      f"{to['twist_deg']:+.1f} deg")
