@@ -154,8 +154,14 @@ class Instrumented:
             self.t["jacobian_cb"] += time.perf_counter() - t0
             self.t["n_jacobian"] += 1
 
-        pb.snes.setFunction(residual, pb.b)
-        pb.snes.setJacobian(jacobian, pb.A, pb.A)
+        self._callbacks = (residual, jacobian)
+        self.attach()
+
+    def attach(self) -> None:
+        """Time the callbacks of ``pb.snes`` (again: after the problem made a new SNES)."""
+        residual, jacobian = self._callbacks
+        self.pb.snes.setFunction(residual, self.pb.b)
+        self.pb.snes.setJacobian(jacobian, self.pb.A, self.pb.A)
 
     def solve(self, pressure: float, solve=None) -> dict:
         """One load step (``solve(pressure)``, default the problem's own ``solve``); returns its

@@ -23,9 +23,13 @@ Parts (``--part``, comma separated):
     iterations left are those of the Schur-complement approximation alone.
 
   Each line: time (s), Krylov iterations, relative difference to the LU solution, and the ratio
-  to ``mumps_lu`` measured in the same process. ``--newton-iterative N`` also solves the whole
-  10 kPa step with the lagged-LU solver on meshes up to N dofs (Newton iterations and time,
-  against the package's MUMPS step, interleaved).
+  to ``mumps_lu`` measured in the same process (``--kinds``: which of the first three; the
+  fieldsplit ones up to ``--fieldsplit-max-dofs``). ``--newton-iterative N`` also solves whole
+  load steps (``--step-pressures``, default 10 then 20 kPa, from the reference state) on meshes
+  up to N dofs with the package's own SNES, ``SolverOptions(lag_factorisation=1)`` (MUMPS LU)
+  and ``lag_factorisation=--lag`` (GMRES + lagged LU), interleaved, a fresh SNES per run on the
+  same problem (one factorisation in memory at a time): Newton and Krylov iterations, numeric
+  factorisations, time, and the final states' difference.
 * ``e2e``: ``demos/inflate.py`` (``--e2e-args``) on the levels of ``--e2e-levels``, each in its
   own process: wall time and peak memory (``os.wait4`` rusage), as ratios to the first level.
 * ``jit``: the first-run form compilation: a fresh process builds the problem (and the
@@ -78,7 +82,7 @@ from petsc4py import PETSc
 
 from clce_fem import geometry as geo
 from clce_fem.params import make_case
-from clce_fem.solver import FibreProblem
+from clce_fem.solver import FibreProblem, SolverOptions
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
@@ -211,15 +215,20 @@ def timed_ksp(comm, A, P, b, kind: str, fs=None) -> tuple[dict, PETSc.Vec]:
     return info, x
 
 
+ALL_KINDS = ("mumps_lu", "mumps_ldlt", "gmres_lagged_lu")
+
+
 def run_size(name: str, repeat: int, lag: int, newton_iterative: int,
-             fieldsplit_max_dofs: int) -> dict:
+             fieldsplit_max_dofs: int, kinds: tuple[str, ...] = ALL_KINDS,
+             step_pressures: tuple[float, ...] = (10.0, 20.0)) -> dict:
     case = make_case("circumferential", pmax=200.0)
     t0 = time.perf_counter()
     fibre = geo.build_mesh(case.geometry, mesh_sizes(name))
     t_mesh = time.perf_counter() - t0
-    pb = FibreProblem(case, fibre)
+    pb = FibreProblem(case, fibre, SolverOptions(lag_factorisation=1))  # LU whatever the size
     t_setup = time.perf_counter() - t0 - t_mesh
     n = dofs(pb.W)
+    load0 = [round(x, 2) for x in os.getloadavg()]
     say(f"[{name}] {fibre.num_cells} cells, {n} dofs, {pb.rule.num_points} quadrature points "
         f"(rank 0) on {pb.comm.size} rank(s); mesh {t_mesh:.1f} s, problem {t_setup:.1f} s")
     warm_up(pb)
@@ -248,7 +257,7 @@ def run_size(name: str, repeat: int, lag: int, newton_iterative: int,
     P = A.copy()
     fem_petsc.assemble_matrix(P, fs[2])
     P.assemble()
-    kinds = ("mumps_lu", "mumps_ldlt", "gmres_lagged_lu")
+    kinds = ("mumps_lu",) + tuple(k for k in kinds if k != "mumps_lu")
     if n <= fieldsplit_max_dofs:  # hundreds of Krylov iterations: once, small meshes only
         kinds += ("fieldsplit_gamg", "fieldsplit_exact_u")
     runs: dict[str, list] = {k: [] for k in kinds}
@@ -281,7 +290,7 @@ def run_size(name: str, repeat: int, lag: int, newton_iterative: int,
            "ranks": pb.comm.size, "mesh_s": t_mesh, "setup_s": t_setup, "newton": newton,
            "linear": runs, "linear_median": med, "linear_ratio_to_lu": ratio,
            "per_iteration_model": per_it, "lag": lag,
-           "peak_rss_mb_rank0": peak_rss_mb()}
+           "peak_rss_mb_rank0": peak_rss_mb(), "load_avg_start": load0}
     for k in kinds:
         say(f"  [{name}] {k:16s} {med[k]['total']:8.3f} s (setup {med[k]['setup']:.3f}, solve "
             f"{med[k]['solve']:.3f}), {med[k]['its']:4.0f} its, diff to LU "
@@ -290,51 +299,68 @@ def run_size(name: str, repeat: int, lag: int, newton_iterative: int,
         f"assembly {newton['assembly']:.3f} + update {newton['update']:.3f} + linear "
         f"{newton['linear']:.3f}; peak RSS {out['peak_rss_mb_rank0']:.0f} MB (rank 0)")
     if newton_iterative and n <= newton_iterative:
-        out["newton_step"] = newton_step_compare(pb, ins, lag, repeat)
+        out["newton_step"] = newton_step_compare(pb, ins, lag, repeat, step_pressures)
+        out["peak_rss_mb_rank0"] = peak_rss_mb()
+    out["load_avg_end"] = [round(x, 2) for x in os.getloadavg()]
     pb.snes.destroy()
     return out
 
 
-def use_lagged_lu(pb: FibreProblem, lag: int, prefix: str) -> None:
-    """The package's SNES with GMRES preconditioned by a MUMPS LU rebuilt every ``lag``
-    Newton iterations (kept across load steps)."""
-    ksp = pb.snes.getKSP()
-    ksp.setType("gmres")
-    ksp.setGMRESRestart(100)
-    ksp.setTolerances(rtol=1e-10, atol=1e-14, max_it=100)
-    pb.snes.setOptionsPrefix(prefix)
-    opts = PETSc.Options()
-    opts[prefix + "snes_lag_preconditioner"] = lag
-    opts[prefix + "snes_lag_preconditioner_persists"] = True
-    pb.snes.setFromOptions()
+def use_solver(pb: FibreProblem, ins: Instrumented, lag: int) -> None:
+    """A new SNES for ``pb`` from the package's own ``SolverOptions(lag_factorisation=lag)``
+    (1: MUMPS LU every Newton iteration; ``lag > 1``: GMRES preconditioned by a MUMPS LU rebuilt
+    every ``lag`` Jacobians, kept across load steps), timed by ``ins``, its first factorisation
+    (with MUMPS's symbolic one) done before the timing as for every other solver here."""
+    pb.snes.destroy()
+    pb.opts.lag_factorisation = lag
+    pb._setup_snes()
+    ins.attach()
+    warm_up(pb)
 
 
-def newton_step_compare(pb_lu, ins_lu, lag: int, repeat: int) -> dict:
-    """Whole load steps (tip load + 10 kPa, then 20 kPa) with the package solver and with
-    GMRES + lagged LU, interleaved."""
-    pb_lag = FibreProblem(pb_lu.case, pb_lu.fibre)
-    use_lagged_lu(pb_lag, lag, "lagged_")
-    ins_lag = Instrumented(pb_lag, "lagged")
+def _factorisations() -> int:
+    return PETSc.Log.Event("MatLUFactorNum").getPerfInfo()["count"]
+
+
+def newton_step_compare(pb, ins, lag: int, repeat: int,
+                        pressures: tuple[float, ...] = (10.0, 20.0)) -> dict:
+    """Whole load steps from the reference state (tip load + ``pressures[0]`` kPa, then the
+    next levels) with MUMPS LU and with GMRES + lagged LU, interleaved: the same problem, a
+    fresh SNES of the package for each run (one factorisation in memory at a time)."""
     res: dict[str, list] = {"mumps_lu": [], "gmres_lagged_lu": []}
     for rep in range(repeat):
-        order = (("mumps_lu", ins_lu), ("gmres_lagged_lu", ins_lag))
-        for name, ins in (order if rep % 2 == 0 else order[::-1]):
-            reset_problem(ins.pb)
-            recs, krylov = [], 0
-            for P in (10.0, 20.0):
+        order = (("mumps_lu", 1), ("gmres_lagged_lu", lag))
+        for name, k in (order if rep % 2 == 0 else order[::-1]):
+            use_solver(pb, ins, k)
+            reset_problem(pb)
+            recs, krylov, f0 = [], 0, _factorisations()
+            for P in pressures:
                 recs.append(ins.solve(P))
-                krylov += ins.pb.snes.getLinearSolveIterations()  # of the last SNES solve
+                krylov += pb.snes.getLinearSolveIterations()  # of the last SNES solve
             res[name].append({"its": [r["its"] for r in recs], "ok": [r["ok"] for r in recs],
                               "time": sum(r["total"] for r in recs), "krylov_its": krylov,
-                              "linear": sum(r["linear"] for r in recs)})
+                              "linear": sum(r["linear"] for r in recs),
+                              "assembly": sum(r["assembly"] for r in recs),
+                              "update": sum(r["update"] for r in recs),
+                              "factorisations": _factorisations() - f0,
+                              "state": pb.w.x.array.copy()})
+            say(f"  {name}: steps {pressures} kPa, Newton its {res[name][-1]['its']}, "
+                f"{res[name][-1]['time']:.1f} s, {res[name][-1]['factorisations']} "
+                f"factorisations, {krylov} Krylov its, load {os.getloadavg()[0]:.2f}")
+    diff = max(float(np.linalg.norm(a["state"] - b["state"]) / np.linalg.norm(b["state"]))
+               for a, b in zip(res["gmres_lagged_lu"], res["mumps_lu"], strict=True))
+    for runs in res.values():
+        for r in runs:
+            del r["state"]
     ratio = statistics.median(a["time"] / b["time"] for a, b in
                               zip(res["gmres_lagged_lu"], res["mumps_lu"], strict=True))
-    say(f"  Newton steps 0->10->20 kPa: MUMPS LU {res['mumps_lu'][-1]['its']} its, GMRES + "
+    say(f"  Newton steps {pressures} kPa: MUMPS LU {res['mumps_lu'][-1]['its']} its, GMRES + "
         f"lagged LU (lag {lag}) {res['gmres_lagged_lu'][-1]['its']} its "
         f"({res['gmres_lagged_lu'][-1]['krylov_its']} Krylov); time ratio lagged/LU "
-        f"{ratio:.2f}")
-    pb_lag.snes.destroy()
-    return {"runs": res, "time_ratio_lagged_to_lu": ratio, "lag": lag}
+        f"{ratio:.2f}; final states differ by {diff:.1e}")
+    use_solver(pb, ins, 1)
+    return {"runs": res, "time_ratio_lagged_to_lu": ratio, "lag": lag,
+            "pressures": list(pressures), "state_rel_diff": diff}
 
 
 # --- end to end -------------------------------------------------------------------------------
@@ -559,6 +585,10 @@ def main(argv=None) -> int:
     ap.add_argument("--lag", type=int, default=3)
     ap.add_argument("--newton-iterative", type=int, default=0,
                     help="compare whole Newton steps with GMRES + lagged LU up to this many dofs")
+    ap.add_argument("--kinds", default=",".join(ALL_KINDS),
+                    help="linear solvers timed on the assembled system (mumps_lu always)")
+    ap.add_argument("--step-pressures", default="10,20",
+                    help="load levels (kPa) of the whole-step comparison (--newton-iterative)")
     ap.add_argument("--fieldsplit-max-dofs", type=int, default=60000,
                     help="time the fieldsplit/GAMG solver on meshes up to this many dofs")
     ap.add_argument("--e2e-levels", default="coarse,default")
@@ -574,8 +604,11 @@ def main(argv=None) -> int:
     out = {"machine": machine_info(), "command": " ".join([PY] + sys.argv)}
     say(f"machine: {out['machine']}")
     if "sizes" in parts:
+        kinds = tuple(args.kinds.split(","))
+        steps = tuple(float(p) for p in args.step_pressures.split(","))
         out["sizes"] = [run_size(s, args.repeat, args.lag, args.newton_iterative,
-                                 args.fieldsplit_max_dofs) for s in args.sizes.split(",")]
+                                 args.fieldsplit_max_dofs, kinds, steps)
+                        for s in args.sizes.split(",")]
     if MPI.COMM_WORLD.size == 1:
         if "e2e" in parts:
             out["e2e"] = run_e2e(args.e2e_levels.split(","), args.e2e_args.split())

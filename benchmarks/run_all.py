@@ -8,6 +8,9 @@ shared, so bare seconds are only indicative). Modes:
     python benchmarks/run_all.py --full     # + the fine mesh (2.4e5 dofs) in the size
                                             #   scaling, MPI and end-to-end runs, and the
                                             #   twisted fibre's iterations
+    python benchmarks/run_all.py --only large --large-sizes fine   # whole load steps, MUMPS
+                                            #   LU against GMRES + lagged LU, on those meshes
+    python benchmarks/run_all.py --only twisted   # the twisted fibre's Newton iterations
     python benchmarks/run_all.py --report-only DIR   # rewrite RESULTS.md from --keep DIR
 
 The raw results of a run are kept as JSON in a temporary directory (``--keep DIR`` to keep
@@ -54,6 +57,12 @@ def mode_config(mode: str) -> dict:
                   "--newton-iterative", "15000", "--fieldsplit-max-dofs",
                   "30000" if quick else "60000"],
         "mpi_size": "coarse" if quick else "fine" if full else "default",
+        # whole load steps, MUMPS LU against GMRES + lagged LU, one process per mesh
+        "large_sizes": "xcoarse,coarse" if quick else "xcoarse,coarse,medium,default"
+        + (",fine" if full else ""),
+        "large": ["--part", "sizes", "--repeat", "1", "--kinds", "mumps_lu,gmres_lagged_lu",
+                  "--fieldsplit-max-dofs", "0", "--newton-iterative", "100000000",
+                  "--step-pressures", "10,20"],
         "e2e": ["--part", "e2e", "--e2e-levels",
                 "coarse" if quick else "coarse,default" + (",fine" if full else ""),
                 "--e2e-args=--alignment circumferential --pmax 20 --dp 10 --no-stability "
@@ -300,6 +309,10 @@ def _section_iterations(r: dict, log: list, figs: list) -> list[str]:
          "frozen-director Jacobian (`C` from `isochoric_response(..., relax=False)`, a subclass "
          "in the benchmark; same residual). A frozen step that fails is redone with the "
          "consistent tangent so that both runs step from the same states.", ""]
+    for extra in r.get("extra_runs", []):
+        L[-2:-1] = [L[-2], f"The twisted fibre: `{_cmd(log, '--iter-alignments twisted')}` "
+                    f"(package stepping only); {_loads(extra)}. Its stepping runs the working "
+                    "tree's `loading.py` of that date."]
     for it in r["iterations"]:
         st = it["stepping"]
         lev = ", ".join(f"{x['pressure']:g}: {x['newton_its']}" for x in st["levels"])
@@ -412,10 +425,138 @@ def _section_sizes(r: dict, log: list, figs: list, mpi: dict) -> list[str]:
             L += [f"Whole load steps (0 -> 10 -> 20 kPa) on `{s['name']}`: MUMPS LU "
                   f"{lu['its']} Newton iterations, GMRES + lagged LU (lag {ns['lag']}) "
                   f"{lg['its']}{kry}; time ratio lagged / LU "
-                  f"{ns['time_ratio_lagged_to_lu']:.2f} (median of the interleaved repeats).",
-                  ""]
+                  f"{ns['time_ratio_lagged_to_lu']:.2f} (median of the interleaved repeats)"
+                  + ("." if "state_rel_diff" in ns else
+                     "; that earlier version of the benchmark timed the lagged solver in a "
+                     "second problem whose first set-up (MUMPS's symbolic factorisation, the "
+                     "first use of its quadrature Expressions) fell inside its time: see "
+                     "*Whole load steps* below for the like-for-like comparison."), ""]
     if figs:
         L += [f"![time per Newton iteration against dofs]({figs[0]})", ""]
+    return L
+
+
+def _large_rows(results: dict) -> list[dict]:
+    """The whole-load-step comparisons (part `large`), one per mesh, smallest first."""
+    rows = []
+    for key, r in results.items():
+        if key.startswith("large_") and r.get("sizes") and "newton_step" in r["sizes"][0]:
+            rows.append({**r["sizes"][0], "machine": r.get("machine", {})})
+    return sorted(rows, key=lambda s: s["dofs"])
+
+
+def _step_numbers(s: dict) -> dict:
+    """Whole-step figures of one mesh: Newton its, seconds, s per Newton it, ratio."""
+    ns = s["newton_step"]
+    lu, lg = ns["runs"]["mumps_lu"][0], ns["runs"]["gmres_lagged_lu"][0]
+    n_lu, n_lg = sum(lu["its"]), sum(lg["its"])
+    return {"lu": lu, "lag": lg, "its_lu": n_lu, "its_lag": n_lg,
+            "it_lu": lu["time"] / max(n_lu, 1), "it_lag": lg["time"] / max(n_lg, 1),
+            "ratio": ns["time_ratio_lagged_to_lu"], "diff": ns.get("state_rel_diff")}
+
+
+def _memory_note(rows: list[dict]) -> str:
+    """The peak-memory growth of the two largest meshes, extrapolated to 1.3x their dofs."""
+    import math
+
+    if len(rows) < 2:
+        return ""
+    (n0, m0), (n1, m1) = [(s["dofs"], s["peak_rss_mb_rank0"]) for s in rows[-2:]]
+    e = math.log(m1 / m0) / math.log(n1 / n0)
+    return (f", ~n^{e:.1f} between the two largest meshes: 1.3x the dofs would need "
+            f"~{m1 * 1.3**e / 1024:.0f} GiB, over the ~14 GiB kept free on this shared machine")
+
+
+def _crossover(rows: list[dict]) -> tuple[str, float | None]:
+    """Where the lagged LU becomes faster per whole load step for good (ratio < 1 on that mesh
+    and every larger one), log-log interpolated between the meshes around it."""
+    import math
+
+    if not rows:
+        return "not measured", None
+    r = [_step_numbers(s)["ratio"] for s in rows]
+    k = len(r)
+    while k > 0 and r[k - 1] < 1.0:
+        k -= 1
+    if k == len(r):
+        return f"none up to {rows[-1]['dofs']} dofs", None
+    if k == 0:
+        return f"below the smallest mesh measured ({rows[0]['dofs']} dofs)", rows[0]["dofs"]
+    x0, x1 = math.log(rows[k - 1]["dofs"]), math.log(rows[k]["dofs"])
+    y0, y1 = math.log(r[k - 1]), math.log(r[k])
+    x = math.exp(x0 + (0 - y0) * (x1 - x0) / (y1 - y0))
+    return (f"~{x:.3g} dofs (between {rows[k - 1]['dofs']} and {rows[k]['dofs']}, log-log "
+            "interpolated)"), x
+
+
+def _lagged_threshold() -> int | None:
+    """``LAGGED_LU_MIN_DOFS`` of ``clce_fem/solver.py`` (read, not imported: no dolfinx here)."""
+    import re
+
+    m = re.search(r"^LAGGED_LU_MIN_DOFS: int = ([\d_]+)", (ROOT / "clce_fem" / "solver.py")
+                  .read_text(), re.M)
+    return int(m.group(1).replace("_", "")) if m else None
+
+
+def _section_large(results: dict, log: list) -> list[str]:
+    rows = _large_rows(results)
+    if not rows:
+        return []
+    cmds = [e["command"] for e in log if "--newton-iterative 100000000" in e["command"]]
+    seen, uniq = set(), []
+    for s in rows:  # the last command of each mesh (a rerun replaces the JSON)
+        c = [x for x in cmds if x.endswith(f"--sizes {s['name']}")]
+        if c and c[-1] not in seen:
+            seen.add(c[-1])
+            uniq.append(c[-1])
+    ps = rows[0]["newton_step"]["pressures"]
+    lag = rows[0]["newton_step"]["lag"]
+    cross, _ = _crossover(rows)
+    L = ["### Whole load steps: MUMPS LU against GMRES + lagged LU", "",
+         "  \n".join(f"`{c}`" for c in uniq) + "  ",
+         "Each mesh in its own process (`python benchmarks/run_all.py --only large`); the "
+         "circumferential fibre from the reference state through the load steps of the "
+         f"*steps* column (kPa; tip load included; {' -> '.join(f'{p:g}' for p in ps)} unless "
+         "the largest mesh's time did not allow), once with the "
+         "package's SNES and `SolverOptions(lag_factorisation=1)` (MUMPS LU every Newton "
+         f"iteration), once with `lag_factorisation={lag}` (GMRES to `rtol 1e-10` "
+         f"preconditioned by a MUMPS LU refactorised every {lag}rd Jacobian, the count kept "
+         "across the steps); a fresh SNES for each run, its first factorisation (with "
+         "MUMPS's symbolic one) before the timing, one factorisation in memory at a time; "
+         "LU first, then lagged (one repeat: noisy). *s / Newton it*: whole-step time over "
+         "the Newton iterations; *one-system model*: the lagged/LU ratio of the table above "
+         "(a Krylov solve + a third of a factorisation against a factorisation, plus the "
+         "measured assembly and update). Peak RSS: the whole process (`getrusage`). "
+         "Load average (1 min) at the start and end of each mesh's run in the last column, "
+         "on 2 cores shared with a 3D job.", "",
+         "| mesh | dofs | steps | Newton its LU / lagged | factorisations LU / lagged | Krylov its "
+         "(lagged) | s / Newton it LU | s / Newton it lagged | **lagged / LU, whole steps** | "
+         "lagged / LU, one-system model | final states, rel. diff | MUMPS LU memory (MB) | "
+         "peak RSS (MB) | load |",
+         "|---|---:|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---|"]
+    for s in rows:
+        n = _step_numbers(s)
+        model = (s["per_iteration_model"]["gmres_lagged_lu"]
+                 / s["per_iteration_model"]["mumps_lu"])
+        la, lb = s.get("load_avg_start", ["?"])[0], s.get("load_avg_end", ["?"])[0]
+        diff = "-" if n["diff"] is None else f"{n['diff']:.1e}"
+        steps = ", ".join(f"{p:g}" for p in s["newton_step"]["pressures"])
+        L.append(f"| {s['name']} | {s['dofs']} | {steps} | {n['lu']['its']} / {n['lag']['its']} | "
+                 f"{n['lu']['factorisations']} / {n['lag']['factorisations']} | "
+                 f"{n['lag']['krylov_its']} | {n['it_lu']:.2f} | {n['it_lag']:.2f} | "
+                 f"**{n['ratio']:.2f}** | {model:.2f} | {diff} | "
+                 f"{s['linear_median']['mumps_lu'].get('mumps_mem_mb_total', 0):.0f} | "
+                 f"{s['peak_rss_mb_rank0']:.0f} | {la} - {lb} |")
+    r = [_step_numbers(s)["ratio"] for s in rows]
+    k = len(r)
+    while k > 0 and r[k - 1] <= 0.9:
+        k -= 1
+    gain = (f"a gain of at least 10 % from {rows[k]['dofs']} dofs on" if k < len(r)
+            else "no gain of 10 % on any mesh")
+    L += ["", f"Crossover (lagged LU faster per whole load step on that mesh and every larger "
+          f"one): {cross}; {gain} (one repeat: a few % are load noise). The package's "
+          f"automatic choice (`SolverOptions(lag_factorisation=None)`) takes the lagged LU "
+          f"from `LAGGED_LU_MIN_DOFS` = {_lagged_threshold()} global dofs.", ""]
     return L
 
 
@@ -560,6 +701,18 @@ def _plots(results: dict, fig_dir: Path) -> dict:
             ax.loglog(fsx, [s["per_iteration_model"]["fieldsplit_gamg"] for s in sz
                             if "fieldsplit_gamg" in s["per_iteration_model"]], "x:",
                       label="per Newton it, fieldsplit-GAMG")
+        big = _large_rows(results)
+        if big:
+            for key, style, lab in (("it_lu", "-o", "MUMPS LU"),
+                                    ("it_lag", "-p", "GMRES + lagged LU")):
+                ax.loglog([s["dofs"] for s in big], [_step_numbers(s)[key] for s in big],
+                          style, mfc="none", ms=9, lw=2,
+                          label=f"whole load steps, {lab} (s / Newton it)")
+            thr = _lagged_threshold()
+            if thr:
+                ax.axvline(thr, color="0.5", ls="--", lw=1)
+                ax.text(thr * 1.05, ax.get_ylim()[0] * 1.5, "package: lagged LU from here",
+                        fontsize=7, color="0.3", rotation=90)
         for name in ("mpi2",):
             if name in results:
                 s = results[name]["sizes"][0]
@@ -686,8 +839,19 @@ def _summary(results: dict, meta: dict) -> list[str]:
     if "full" not in meta.get("modes", []) and it and all(x["alignment"] != "twisted"
                                                            for x in it):
         L.append("| <= 6 Newton iterations per load step away from snaps (twisted) | not "
-                 "measured in this run (`python benchmarks/run_all.py --full --only extras`) "
+                 "measured in this run (`python benchmarks/run_all.py --only twisted`) "
                  "| - |")
+    large = _large_rows(results)
+    if large:
+        top = large[-1]["dofs"]
+        L.append("| scaling ~1e4 -> ~1e6 dofs, direct (MUMPS LU) against iterative, crossover, "
+                 "the faster one the default above it | whole load steps lagged-LU GMRES / LU "
+                 + ", ".join(f"{_step_numbers(x)['ratio']:.2f} at {x['dofs']}" for x in large)
+                 + f" dofs (section 4); crossover {_crossover(large)[0]}; package default "
+                 f"from {_lagged_threshold()} dofs | "
+                 + ("yes" if top >= 9e5 else f"partly: up to {top} dofs (peak RSS "
+                    f"{large[-1]['peak_rss_mb_rank0'] / 1024:.1f} GiB{_memory_note(large)})")
+                 + " |")
     sz = results.get("sizes", {}).get("sizes", [])
     if sz:
         big = sz[-1]
@@ -697,8 +861,15 @@ def _summary(results: dict, meta: dict) -> list[str]:
         cross = [s["dofs"] for s in sz if any(
             s["per_iteration_model"][k] < s["per_iteration_model"]["mumps_lu"]
             for k in ("fieldsplit_gamg",) if k in s["per_iteration_model"])]
-        txt = (f"**Linear solver: keep MUMPS LU as the default** (up to {big['dofs']} dofs "
-               f"measured). ")
+        large, thr = _large_rows(results), _lagged_threshold()
+        if large and thr:
+            txt = (f"**Linear solver: MUMPS LU below {thr} dofs, GMRES + lagged LU from there** "
+                   "(the package's automatic choice, `SolverOptions(lag_factorisation=None)`, "
+                   f"`LAGGED_LU_MIN_DOFS` in `solver.py`; whole load steps measured up to "
+                   f"{large[-1]['dofs']} dofs). ")
+        else:
+            txt = (f"**Linear solver: keep MUMPS LU as the default** (up to {big['dofs']} dofs "
+                   f"measured). ")
         if fs:
             txt += ("The block-preconditioned Krylov solver (FGMRES + Schur fieldsplit, GAMG "
                     "with the rigid-body near-nullspace, pressure mass matrix) needs "
@@ -726,10 +897,22 @@ def _summary(results: dict, meta: dict) -> list[str]:
             txt += (", and whole load steps took " + ", ".join(
                 f"{n['time_ratio_to_lu']:.2f}" if "time_ratio_to_lu" in n
                 else f"{n['time_ratio_lagged_to_lu']:.2f}" for n in ns)
-                + " of the LU time with the same Newton iterations")
-        txt += (": a cheap option (`-snes_lag_preconditioner 3 "
-                "-snes_lag_preconditioner_persists -ksp_type gmres`) once factorisations "
-                "dominate, i.e. on the finer meshes.")
+                + " of the LU time with the same Newton iterations"
+                + (" (an earlier version of the benchmark, its lagged run's first set-up "
+                   "timed)" if large else ""))
+        if large:
+            txt += (". Whole load steps "
+                    "(section 4, *Whole load steps*, one process per mesh): lagged / LU "
+                    + ", ".join(f"{_step_numbers(x)['ratio']:.2f} at {x['dofs']}"
+                                for x in large)
+                    + " dofs, the same Newton iterations on every mesh: "
+                    + ("yes" if all(_step_numbers(x)["its_lu"] == _step_numbers(x)["its_lag"]
+                               for x in large) else "no")
+                    + f"; crossover {_crossover(large)[0]}.")
+        else:
+            txt += (": a cheap option (`-snes_lag_preconditioner 3 "
+                    "-snes_lag_preconditioner_persists -ksp_type gmres`) once factorisations "
+                    "dominate, i.e. on the finer meshes.")
         rec.append(txt)
     u = results.get("ratio", {}).get("update_costs")
     p = r.get("package")
@@ -822,6 +1005,7 @@ def _merge(results: dict) -> dict:
         if extra:
             if key in res:
                 res[key][key] += extra[key]
+                res[key].setdefault("extra_runs", []).append({"machine": extra["machine"]})
             else:
                 res[key] = extra
     extra = res.pop("e2e_extra", None)
@@ -871,6 +1055,7 @@ def write_report(results: dict, log: list, runs: list, path: Path, fig_dir: Path
         L += _section_e2e(results["e2e"], log)
     if "sizes" in results:
         L += _section_sizes(results["sizes"], log, figs.get("sizes"), results)
+    L += _section_large(results, log)
     L += _section_mpi(results, log)
     L += _section_verbatim(log, "bench_reduced.py", "## 6. Reduced models: membrane and "
                            "thick-wall sweeps 0-200 kPa",
@@ -908,8 +1093,12 @@ def main() -> int:
     ap.add_argument("--keep", help="keep the JSON results in this directory (a later run with "
                                    "the same --keep adds to them)")
     ap.add_argument("--only", help="comma-separated subset: kernel,reduced,ratio,iterations,"
-                                   "sizes,mpi,e2e,jit,profile,extras (extras: the --full "
-                                   "additions)")
+                                   "sizes,large,mpi,e2e,jit,profile,twisted,extras (extras: "
+                                   "the --full additions, twisted included)")
+    ap.add_argument("--large-sizes", help="the meshes of the `large` part (whole load steps, "
+                                          "LU against lagged LU), comma separated")
+    ap.add_argument("--large-steps", help="the load levels (kPa) of the `large` part's steps "
+                                          "(default 10,20)")
     ap.add_argument("--report-only", metavar="DIR",
                     help="only rewrite RESULTS.md from the JSON results kept in DIR (--keep)")
     args = ap.parse_args()
@@ -929,7 +1118,7 @@ def main() -> int:
     load_start = os.getloadavg()
 
     def want(name):
-        return (only is None and (name != "extras" or mode == "full")) or (
+        return (only is None and (name not in ("extras", "twisted") or mode == "full")) or (
             only is not None and name in only)
 
     def mpi_pair(size: str, suffix: str) -> int:
@@ -951,10 +1140,16 @@ def main() -> int:
             rc |= run([PY, script, *cfg[name], "--json", str(out_dir / f"{name}.json")], log)
         if name == "sizes" and want("mpi"):
             rc |= mpi_pair(cfg["mpi_size"], "")
-    if want("extras"):  # the fine mesh and the twisted fibre (--full)
+        if name == "sizes" and want("large"):
+            for size in (args.large_sizes or cfg["large_sizes"]).split(","):
+                steps = ["--step-pressures", args.large_steps] if args.large_steps else []
+                rc |= run([PY, bs, *cfg["large"], *steps, "--sizes", size,
+                           "--json", str(out_dir / f"large_{size.replace(':', '-')}.json")], log)
+    if want("extras") or want("twisted"):  # the twisted fibre's iterations (--full)
         rc |= run([PY, bn, "--part", "iterations", "--iter-mesh", "coarse",
                    "--iter-alignments", "twisted", "--iter-pmax", "40", "--iter-dp", "10",
                    "--frozen-pmax", "-1", "--json", str(out_dir / "iterations_extra.json")], log)
+    if want("extras"):  # the fine mesh (--full)
         rc |= run([PY, bs, "--part", "sizes", "--sizes", "fine", "--repeat", "1",
                    "--fieldsplit-max-dofs", "0", "--json", str(out_dir / "sizes_extra.json")],
                   log)
@@ -968,7 +1163,9 @@ def main() -> int:
                  "date": datetime.now().isoformat(timespec="minutes"),
                  "command": "python benchmarks/run_all.py"
                  + {"quick": " --quick", "full": " --full", "default": ""}[mode]
-                 + (f" --only {args.only}" if args.only else "")})
+                 + (f" --only {args.only}" if args.only else "")
+                 + (f" --large-sizes {args.large_sizes}" if args.large_sizes else "")
+                 + (f" --large-steps {args.large_steps}" if args.large_steps else "")})
     with open(out_dir / "log.json", "w") as fh:
         json.dump({"runs": runs, "log": log}, fh, indent=1)
     results, log, runs = _load_dir(out_dir)
