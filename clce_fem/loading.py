@@ -155,6 +155,7 @@ class Inflation(BranchEnds):
                 continue
             w.array[:] = converged
             w.scatter_forward()
+            self.problem.pressure.value = pressure_of(value)  # the converged state's own
             self.problem.update_material(tangent=False)
             self._stalled_at = pressure_of(trial)
             step /= 2
@@ -252,6 +253,11 @@ class Inflation(BranchEnds):
                 while level > self._P + 1e-12:
                     if self._relaxing is not None:  # resumed in the middle of a flow
                         if not self._relax():
+                            raise RunStopped(self.stop_reason)
+                        continue
+                    if self._arc is None and self._at_rest():  # Newton cannot close it
+                        self._stalled_at = min(level, self._P + self._step)
+                        if not self._relax(kind="step"):
                             raise RunStopped(self.stop_reason)
                         continue
                     if self._arc is None:

@@ -221,8 +221,12 @@ def relax(problem, observe: Callable[[], dict], stable: Callable[[], bool],
         if force < c.rest * load:
             res.arrived = res.at_rest = True
             res.residual = force
+            last = res.steps[-min(len(res.steps), 5):]  # what still creeps
+            rates = ", ".join(f"{k.split('_')[0]} {(last[-1][k] - last[0][k]) / len(last):+.2g}"
+                              for k in ("length_strain", "diameter_strain", "twist_deg"))
             res.message = (f"at rest after {step + 1} flow steps: out-of-balance force "
-                           f"{force:.3g} mN, {force / load:.1e} of the pressure load")
+                           f"{force:.3g} mN, {force / load:.1e} of the pressure load; change "
+                           f"per step over the last {len(last)}: {rates}")
             return res
         if its <= c.easy_its:
             k = max(k / 2, c.min_damping * mu)

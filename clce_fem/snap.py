@@ -120,7 +120,7 @@ class BranchEnds:
                 limit = arc["limit"]
                 self._arc = None
                 self._stalled_at = self.result.rows[limit]["pressure_kPa"] * (1 + SNAP_OVERSHOOT)
-                return self._relax(limit)
+                return self._relax(limit, kind="snap")
             if arc["limit"] is not None:
                 limit = self.result.rows[arc["limit"]]
                 if P >= limit["pressure_kPa"] > p_old:
@@ -161,26 +161,41 @@ class BranchEnds:
                 f"{row.get('pressure_kPa', self.problem.pressure.value):g} kPa without finding "
                 f"an equilibrium (none above the peak)")
 
-    def _relax(self, limit_row: int | None = None) -> bool:
-        """Past the end of the pressure-controlled branch: the damped flow at the pressure of
-        the step that failed, until the fibre settles; records the state it settles in and
-        the jump to it. Returns False, with the reason in :attr:`stop_reason`, if it does not
-        settle. ``limit_row``: the row of the branch's end (default: the last one)."""
+    def _at_rest(self) -> bool:
+        """Whether the last state is a flow's state at rest (not an equilibrium to solver
+        tolerance): from there Newton cannot close the residual, so the next pressure is also
+        reached by the flow (:meth:`_relax` with ``kind="step"``)."""
+        last = self.result.rows[-1] if self.result.rows else {}
+        return (last.get("path") == "relaxation"
+                and (last.get("residual_mN") or 0.0) > 1e3 * self.problem.opts.atol)
+
+    def _relax(self, limit_row: int | None = None, kind: str = "stall") -> bool:
+        """The damped flow at :attr:`_stalled_at` until the fibre settles; records the state it
+        settles in and the passage to it. ``kind``: "snap" (past a pressure maximum: a jump),
+        "stall" (the path could not be followed: a jump if the state changed by more than
+        :data:`SNAP_STRAIN` / :data:`SNAP_TWIST_DEG`), "step" (the next pressure from a state
+        at rest: no jump). Returns False, with the reason in :attr:`stop_reason`, if it does
+        not settle. ``limit_row``: the row the flow starts from (default: the last one)."""
         p = self.problem
-        n = len(self.result.jumps) + 1
+        n = sum(r.get("path") == "relaxation" for r in self.result.rows) + 1
         table = self.output / f"relaxation-{n}.csv" if self.output is not None else None
         flow = self._relaxing
-        if flow is None:  # a new flow (else one resumed from its checkpoint)
+        if flow is not None:  # resumed from its checkpoint
+            flow.setdefault("kind", kind)
+        else:  # a new flow
             flow = self._relaxing = {
                 "pressure": self._stalled_at, "damping": None, "steps": 0, "pseudo_time": 0.0,
-                "limit_row": len(self.result.rows) - 1 if limit_row is None else limit_row}
+                "limit_row": len(self.result.rows) - 1 if limit_row is None else limit_row,
+                "kind": kind}
             if table is not None and self.rank0 and table.exists():
                 table.unlink()
         limit = self.result.rows[flow["limit_row"]]
         P = p.pressure.value = flow["pressure"]
-        self.progress(f"  the pressure-controlled branch ends near {limit['pressure_kPa']:g} kPa:"
-                      f" relaxing (damped flow) at {P:g} kPa"
-                      + (f", resumed after {flow['steps']} steps" if flow["steps"] else ""))
+        start = ("from the state at rest" if flow["kind"] == "step"
+                 else "the pressure-controlled branch ends near")
+        self.progress(f"  {start} {limit['pressure_kPa']:g} kPa: relaxing (damped flow) at "
+                      f"{P:g} kPa" + (f", resumed after {flow['steps']} steps"
+                                      if flow["steps"] else ""))
         self._history = None  # the secant predictor is not valid across the flow
         stable = (lambda: p.num_negative_modes() == 0) if self.control.stability else (lambda: True)
 
@@ -213,15 +228,21 @@ class BranchEnds:
         self._report(row, f"relaxed, {len(res.steps)} steps")
         if res.at_rest:
             self.progress(f"    {res.message}")
-        self._note_jump(limit, row, f"relaxation-{n}")
+        if flow["kind"] == "step":
+            if len(res.steps) <= self.control.easy_its:  # an easy flow: a longer next step
+                self._step = min(self._step * self.control.growth, p.case.loading.dp)
+        else:
+            self._note_jump(limit, row, f"relaxation-{n}",
+                            snap=True if flow["kind"] == "snap" else None)
         return True
 
-    def _note_jump(self, limit: dict, to: dict, via: str) -> None:
+    def _note_jump(self, limit: dict, to: dict, via: str, snap: bool | None = None) -> None:
         """Record the passage from the ``limit`` state (the end of a branch) to the state
-        ``to``: a snap if the length, diameter or twist changed by more than
-        :data:`SNAP_STRAIN` / :data:`SNAP_TWIST_DEG`, else a sharp turn of the same branch."""
-        snap = (max(abs(to[k] - limit[k]) for k in ("length_strain", "diameter_strain"))
-                > SNAP_STRAIN or abs(to["twist_deg"] - limit["twist_deg"]) > SNAP_TWIST_DEG)
+        ``to``: a snap if ``snap``, or (``None``) if the length, diameter or twist changed by
+        more than :data:`SNAP_STRAIN` / :data:`SNAP_TWIST_DEG`, else a sharp turn."""
+        if snap is None:
+            snap = (max(abs(to[k] - limit[k]) for k in ("length_strain", "diameter_strain"))
+                    > SNAP_STRAIN or abs(to["twist_deg"] - limit["twist_deg"]) > SNAP_TWIST_DEG)
         self.result.jumps.append({"pressure_kPa": limit["pressure_kPa"],
                                   "to_pressure_kPa": to["pressure_kPa"], "snap": snap,
                                   "via": via, "from": limit, "to": to})

@@ -130,3 +130,30 @@ def test_a_flow_interrupted_resumes_from_its_last_step(setup, tmp_path):
     assert steps == list(range(len(steps))) and len(steps) > 3
     assert [r["path"] for r in result.rows] == ["pressure", "relaxation"]
     assert np.abs(prob.w.x.array - u_eq).max() < 1e-6 * np.abs(u_eq).max()
+
+
+def test_from_a_state_at_rest_the_next_level_is_reached_by_the_flow(tmp_path):
+    """Newton is never allowed to close the residual (2 iterations, no settling): the first
+    flow ends at rest, and the next pressure level is reached by a flow too (no Newton
+    attempts from a state that is not an equilibrium), recorded as a relaxation but not as a
+    second jump; each flow has its own table."""
+    case = make_case("circumferential", pmax=4.0, dp=2.0, tip_load=False)
+    fibre = geo.build_mesh(case.geometry, "coarse")
+    prob = FibreProblem(case, fibre, SolverOptions(max_it=2))
+    control = StepControl(stability=False, min_step=0.6, arc_max_steps=0,
+                          relax=RelaxControl(settle_its=0, rest=1e-2))
+    messages: list[str] = []
+    result = Inflation(prob, tmp_path, control, progress=messages.append).run()
+    assert result.status == "completed", result.status
+    paths = [r["path"] for r in result.rows]
+    assert paths[0] == "pressure" and len(paths) >= 3 and set(paths[1:]) == {"relaxation"}
+    P = [r["pressure_kPa"] for r in result.rows]
+    assert P[1] == pytest.approx(2.0) and P[-1] == pytest.approx(4.0)
+    assert np.all(np.diff(P) > 0)  # the flow's pressure steps (the ramp's last step on)
+    assert all(r["residual_mN"] > 0 for r in result.rows[1:])
+    assert len(result.jumps) == 1
+    assert any("from the state at rest 2 kPa" in m for m in messages)
+    for n in range(1, len(paths)):
+        assert (tmp_path / f"relaxation-{n}.csv").exists()
+    D = [r["diameter_strain"] for r in result.rows]
+    assert np.all(np.diff(D) > 0)
