@@ -226,8 +226,7 @@ class BranchEnds:
         row = self._record(P, sum(s["newton_its"] for s in res.steps), path="relaxation",
                            extra={"residual_mN": res.residual})
         self._report(row, f"relaxed, {len(res.steps)} steps")
-        if res.at_rest:
-            self.progress(f"    {res.message}")
+        self.progress(f"    {res.message}")
         if flow["kind"] == "step":
             if len(res.steps) <= self.control.easy_its:  # an easy flow: a longer next step
                 self._step = min(self._step * self.control.growth, p.case.loading.dp)
