@@ -87,7 +87,6 @@ class Relaxation:
         of the flow's rest criterion."""
         if self._metric is None:
             self._setup_relaxation()
-        fem_petsc.assign(self.w, self._work)
         assemble_clamped(self._load, self.dvolume_form, self.bcs, alpha=0.0,
                          scale=float(self.pressure.value))
         return self._load.norm()
