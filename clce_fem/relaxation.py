@@ -42,6 +42,7 @@ from dolfinx.fem import petsc as fem_petsc
 from petsc4py import PETSc
 
 from .arclength import RESIDUAL_CONVERGED, assemble_clamped
+from .params import ParameterError
 
 
 class Relaxation:
@@ -97,7 +98,7 @@ class Relaxation:
         reason, force)``, ``force`` the out-of-balance force ``|k D (u - u_n)|`` left in the
         plain equilibrium equations (mN); on failure the state is restored."""
         if not damping > 0.0:
-            raise ValueError(f"damping must be > 0 kPa, got {damping}")
+            raise ParameterError(f"damping = {damping} kPa is out of range: allowed > 0")
         if self._metric is None:
             self._setup_relaxation()
         fem_petsc.assign(self.w, self._anchor)
