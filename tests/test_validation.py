@@ -136,3 +136,52 @@ def test_long_circumferential_tube_matches_thick_wall(figures):
     ref = v_thickwall.reference("circumferential", quick=True)
     for r in v_thickwall.compare(rows, ref, case):
         assert r["err_b"] < 2e-2 and r["err_t"] < 2e-2 and r["err_lam"] < 2e-2
+
+
+def _fake_run(path: Path, case, rows: list[dict], jumps: list[dict], **solver) -> Path:
+    """A run folder as ``demos/inflate.py`` writes it (only what :func:`vlib.import_run` reads)."""
+    import json
+
+    from clce_fem.io import write_csv
+    from clce_fem.solver import SolverOptions
+
+    path.mkdir(parents=True)
+    meta = {"case": case.to_dict(), "solver": {**vars(SolverOptions()), **solver},
+            "mesh_level": "coarse", "mesh": {"cells": 10, "dofs": 20}, "mpi_ranks": 1,
+            "status": "completed", "timings": {"total_s": 12.0}, "jumps": jumps}
+    (path / "run.json").write_text(json.dumps(meta))
+    (path / "run.toml").write_text('alignment = "longitudinal"\n')
+    write_csv(path / "results.csv", rows)
+    return path
+
+
+def test_import_run_checks_the_case_and_keeps_the_pressure_controlled_path(figures, tmp_path):
+    """A demo run is adopted only if it is the sample's case, mesh and solver options; the
+    arc-length states past a pressure maximum are dropped and the landing row is marked."""
+    pytest.importorskip("dolfinx")
+    import v_samples
+
+    case = v_samples.sample_case("longitudinal")
+    state = {"length_strain": 0.0, "diameter_strain": 0.1, "twist_deg": 0.0,
+             "wavelength_nm": 630.0, "newton_its": 3}
+    rows = [dict(state, pressure_kPa=p, path=path, twist_deg=t)
+            for p, path, t in ((0.0, "pressure", 0.0), (52.0, "arc-length", -400.0),
+                               (51.0, "arc-length", -390.0), (52.5, "relaxation", -120.0),
+                               (53.0, "relaxation", -119.0))]
+    jumps = [{"snap": True, "from": rows[1], "to": rows[3]},
+             {"snap": False, "from": rows[3], "to": rows[4]}]
+    good = _fake_run(tmp_path / "good", case, rows, jumps)
+    run = vlib.import_run("samples_longitudinal", good, case, "coarse")
+    assert [r["pressure_kPa"] for r in run.rows] == [0.0, 52.0, 52.5, 53.0]
+    assert [r.get("jumped_before") for r in run.rows] == [None, None, 1, None]
+    assert vlib.read_table("samples_longitudinal")[2]["jumped_before"] == 1
+    assert "v_samples_longitudinal.toml" in vlib.run_log()["samples_longitudinal"]["command"]
+    assert "landing state" in v_samples._jump_line("longitudinal", run.rows)
+    bad = _fake_run(tmp_path / "bad", case, rows, jumps, imperfection=1e-4)
+    with pytest.raises(ValueError, match="solver.imperfection"):
+        vlib.import_run("samples_longitudinal", bad, case, "coarse")
+    other = v_samples.sample_case("circumferential")
+    with pytest.raises(ValueError, match="case.geometry.rin"):
+        vlib.import_run("samples_longitudinal", good, other, "coarse")
+    with pytest.raises(ValueError, match="mesh_level"):
+        vlib.import_run("samples_longitudinal", good, case, "default")

@@ -2,21 +2,27 @@
 the membrane and thick-wall models and the experimental observations.
 
 Paper geometry (Table 1 lengths, clamp 1 mm, plug 0.5 mm), paper material (model 1), the 0.6 g
-tip clamp, coarse mesh, inflated as far as the 3D pressure control gets today: up to just below
-the thick-wall model's first snap or pressure maximum (polydomain 100 kPa in 20 kPa levels,
-longitudinal 40, circumferential 60, twisted 18 deg/mm right-handed 40 kPa; the twisted fibre's
-snap at ~54 kPa is not passed by the 3D solver yet). The 3D columns are what the experiment
-measures (tip-based length strain and rotation, mid-length outer diameter, outer-surface
-colour). The reduced models are run over the experiment's whole range (10 kPa steps).
+tip clamp, coarse mesh, 10 kPa levels. The polydomain and circumferential fibres are inflated
+up to just below the thick-wall model's pressure maximum (100 and 60 kPa); the longitudinal and
+the twisted (18 deg/mm, left-handed as in the paper) fibres go through their snaps
+(``snap="relax"``: arc length to the pressure maximum, then the damped flow to the branch the
+fibre jumps to), up to 60 and 80 kPa. Those two take hours on the coarse mesh, so they are
+usually made with ``demos/inflate.py`` (resumable) and adopted here with ``--import
+NAME=DIR`` (:func:`vlib.import_run` checks that the run is this sample's case, mesh and solver
+options). The 3D columns are what the experiment measures (tip-based length strain and
+rotation, mid-length outer diameter, outer-surface colour). The reduced models are run over the
+experiment's whole range (10 kPa steps).
 
 End effects: the 3D tip-based length strain and twist over the thick-wall values (an infinite
 tube), and the axial profile of the outer radius and of the local axial stretch at the last
-pressure (``figures/v_samples_<sample>_profile.csv``).
+pressure (``figures/v_samples_<sample>_profile.csv``, native runs only).
 
-    python validation/v_samples.py [--quick] [--reuse] [--level coarse]
+    python validation/v_samples.py [--quick] [--reuse] [--level coarse] [--samples A,B]
+    python validation/v_samples.py --import longitudinal=DIR --import twisted18=DIR
 
 Outputs ``figures/v_samples_<sample>.csv``, ``figures/v_samples.png``,
-``figures/v_end_effects.png``. Runtime ~15 min on the coarse mesh (all four).
+``figures/v_end_effects.png``. Runtime ~2 min for the polydomain and circumferential samples;
+hours for the other two (see above).
 """
 
 from __future__ import annotations
@@ -32,13 +38,15 @@ from clce_fem import presets
 from clce_fem.params import make_case
 from clce_fem.plots import observation_points
 
-#: sample -> (make_case arguments, 3D pressure levels kPa)
-SAMPLES: dict[str, tuple[dict, list[float]]] = {
-    "polydomain": ({"alignment": "polydomain"}, [20.0, 40.0, 60.0, 80.0, 100.0]),
-    "longitudinal": ({"alignment": "longitudinal"}, [10.0, 20.0, 30.0, 40.0]),
+#: sample -> (make_case arguments, 3D pressure levels kPa, how the end of a branch is passed:
+#: None stops there, "relax" goes through the snap)
+SAMPLES: dict[str, tuple[dict, list[float], str | None]] = {
+    "polydomain": ({"alignment": "polydomain"}, [20.0, 40.0, 60.0, 80.0, 100.0], None),
+    "longitudinal": ({"alignment": "longitudinal"}, [10.0 * k for k in range(1, 7)], "relax"),
     "circumferential": ({"alignment": "circumferential"},
-                        [10.0, 20.0, 30.0, 40.0, 50.0, 60.0]),
-    "twisted18": ({"alignment": "twisted", "twist_density": 18.0}, [10.0, 20.0, 30.0, 40.0]),
+                        [10.0, 20.0, 30.0, 40.0, 50.0, 60.0], None),
+    "twisted18": ({"alignment": "twisted", "twist_density": 18.0, "hand": "left"},
+                  [10.0 * k for k in range(1, 9)], "relax"),
 }
 PANELS = (("length_strain", "length strain dL/L0"), ("diameter_strain", "diameter strain dD/D0"),
           ("twist_deg", "tip rotation (deg)"), ("wavelength_nm", "wavelength (nm)"))
@@ -56,7 +64,8 @@ def run(names: list[str], level: str, quick: bool, reuse: bool) -> None:
         levels = SAMPLES[name][1]
         case = sample_case(name, levels[0], levels[0]) if quick else sample_case(name)
         vlib.run_3d(f"samples_{name}" + ("_quick" if quick else ""), case, level,
-                    reuse=reuse, extra={"level": level}, profile=True)
+                    reuse=reuse, extra={"level": level}, profile=True,
+                    snap=None if quick else SAMPLES[name][2])
 
 
 def references(name: str) -> dict[str, list[dict]]:
@@ -87,6 +96,27 @@ def _split_at_jumps(rows: list[dict]):
         yield seg
 
 
+#: the experiment's features a sample's 3D run does not reach unless it passes its snap
+BEYOND = {"polydomain": "contraction maximum at 80 kPa: the thick wall balloons at 120 kPa",
+          "longitudinal": "snap at ~80 kPa", "twisted18": "snap-back at ~80 kPa",
+          "circumferential": "200 kPa state: model 1 balloons at 70 kPa (thick wall)"}
+
+
+def _jump_line(name: str, rows: list[dict]) -> str:
+    """``- name: JUMP at P: length a -> b, ...`` for the snaps of a 3D table ('' if none)."""
+    out = []
+    for i, r in enumerate(rows):
+        if i and r.get("jumped_before"):
+            a, res = rows[i - 1], vlib.fmt(r.get("residual_mN"), ".1g")
+            out.append(f"- **{name}**: at {a['pressure_kPa']:.1f} kPa, length strain "
+                       f"{a['length_strain']:+.3f} -> {r['length_strain']:+.3f}, diameter strain "
+                       f"{a['diameter_strain']:+.3f} -> {r['diameter_strain']:+.3f}, twist "
+                       f"{a['twist_deg']:+.0f} -> {r['twist_deg']:+.0f} deg, wavelength "
+                       f"{a['wavelength_nm']:.0f} -> {r['wavelength_nm']:.0f} nm; "
+                       f"out-of-balance force of the landing state {res} mN")
+    return "\n".join(out)
+
+
 def figures(tables: dict[str, list[dict]], quick: bool) -> None:
     plt = vlib.pyplot()
     names = list(tables)
@@ -102,9 +132,15 @@ def figures(tables: dict[str, list[dict]], quick: bool) -> None:
                     ax.plot([r["pressure_kPa"] for r in seg], [r[key] for r in seg], style,
                             color="k" if kin == "thickwall" else "0.5", lw=1.1,
                             label=kin.replace("thickwall", "thick wall") if n == 0 else None)
-            rows = tables[name]
-            ax.plot([r["pressure_kPa"] for r in rows], [r[key] for r in rows], "o", color="C3",
-                    ms=5, mfc="none", label="3D (coarse)")
+            segs = list(_split_at_jumps(tables[name]))
+            for n, seg in enumerate(segs):
+                ax.plot([r["pressure_kPa"] for r in seg], [r[key] for r in seg], "o-",
+                        color="C3", ms=4 if len(seg) < 20 else 2, mfc="none", lw=0.8,
+                        label="3D (coarse)" if n == 0 else None)
+                if n:  # the jump: from the last state before it to the one it lands on
+                    a, b = segs[n - 1][-1], seg[0]
+                    ax.annotate("", (b["pressure_kPa"], b[key]), (a["pressure_kPa"], a[key]),
+                                arrowprops={"arrowstyle": "->", "ls": ":", "color": "C3"})
             for col, p, v, _ in obs:
                 if col == key:
                     ax.plot(p, v, "*", color="k", mfc="gold", ms=11,
@@ -114,7 +150,7 @@ def figures(tables: dict[str, list[dict]], quick: bool) -> None:
         axes[i, 0].legend(fontsize=7)
     for ax in axes[-1]:
         ax.set_xlabel("pressure (kPa)")
-    fig.suptitle("paper's samples: 3D (as far as it gets) vs membrane, thick wall, experiment",
+    fig.suptitle("paper's samples: 3D (dotted arrows: snaps) vs membrane, thick wall, experiment",
                  fontsize=10)
     fig.tight_layout()
     vlib.savefig(fig, "samples")
@@ -224,15 +260,18 @@ def report(quick: bool = False) -> str:
                      f"{vlib.fmt(t.get('wavelength_nm'), '.0f')} / "
                      f"{vlib.fmt(m.get('wavelength_nm'), '.0f')}",
                      vlib.fmt(last["max_J_error"], ".2e"), info.get("run_s", "-")])
+    jumps = [_jump_line(name, rows) for name, rows in tables.items()]
     lines += [vlib.md_table(["sample", "last P (kPa)", "3D status", "dL/L0 3D / thick / memb.",
                              "dD/D0 3D / thick / memb.", "twist deg 3D / thick / memb.",
                              "wavelength nm 3D / thick / memb.", "max abs(J-1)", "time (s)"],
                             body), "",
-              "The experiments' features (longitudinal snap at ~80 kPa, twisted snap-back, "
-              "polydomain contraction maximum at 80 kPa, circumferential 200 kPa state) all lie "
-              "beyond the pressures the 3D solver reaches today, so the 3D comparison with the "
-              "observations is limited to the low-pressure branch; see the thick-wall and "
-              "membrane curves for the full range (and `validation/reduced_models.md`).", "",
+              *([ "Snaps in 3D (the damped flow at 1% above the pressure maximum; from / to):",
+                  "", *[j for j in jumps if j], ""] if any(jumps) else []),
+              "Beyond the 3D runs: " + ", ".join(
+                  f"{n} ({BEYOND[n]})" for n in tables if BEYOND.get(n)
+                  and not any(r.get("jumped_before") for r in tables[n]))
+              + "; see the thick-wall and membrane curves for the full range (and "
+              "`validation/reduced_models.md`).", "",
               vlib.figure_link("samples", "3D (circles) beside membrane (dashed), thick wall "
                                "(solid) and the paper's observations (stars)"), "",
               vlib.figure_link("end_effects", "end effects: tip-based 3D observables over the "
@@ -246,7 +285,19 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--reuse", action="store_true")
     ap.add_argument("--level", default="coarse")
     ap.add_argument("--samples", default=",".join(SAMPLES))
+    ap.add_argument("--import", dest="imports", action="append", default=[],
+                    metavar="NAME=DIR", help="adopt the demos/inflate.py run in DIR as the 3D "
+                    "table of sample NAME (checked: same case, mesh level, solver options)")
     args = ap.parse_args(argv)
+    if args.imports:
+        for item in args.imports:
+            name, _, path = item.partition("=")
+            if name not in SAMPLES or not path:
+                ap.error(f"--import {item!r}: expected NAME=DIR with NAME one of "
+                         f"{', '.join(SAMPLES)}")
+            vlib.import_run(f"samples_{name}", path, sample_case(name), args.level)
+        print(report())
+        return 0
     names = ["circumferential"] if args.quick else args.samples.split(",")
     run(names, args.level, args.quick, args.reuse)
     if vlib.is_root():
