@@ -11,6 +11,7 @@ shared, so bare seconds are only indicative). Modes:
     python benchmarks/run_all.py --only large --large-sizes fine   # whole load steps, MUMPS
                                             #   LU against GMRES + lagged LU, on those meshes
     python benchmarks/run_all.py --only twisted   # the twisted fibre's Newton iterations
+    python benchmarks/run_all.py --only linesearch   # SNES line searches along whole paths
     python benchmarks/run_all.py --report-only DIR   # rewrite RESULTS.md from --keep DIR
 
 The raw results of a run are kept as JSON in a temporary directory (``--keep DIR`` to keep
@@ -1065,6 +1066,10 @@ def write_report(results: dict, log: list, runs: list, path: Path, fig_dir: Path
     L += _section_verbatim(log, "bench_kernel.py", "### The material kernel",
                            "Best of the repeats; ratio to the neo-Hookean `P = mu F`, "
                            "`C = mu I (x) I` on the same points.")
+    L += _section_verbatim(log, "bench_linesearch.py", "### Line searches along whole load "
+                           "paths", "The package's driver to 40 kPa (coarse mesh), each SNES "
+                           "line search in turn in one process; counts are exact, time ratios "
+                           "see the machine's load.")
     if "jit" in results:
         L += _section_jit(results["jit"], log)
     if "profile" in results and "hot_spots" in results["profile"].get("profile", {}):
@@ -1093,8 +1098,9 @@ def main() -> int:
     ap.add_argument("--keep", help="keep the JSON results in this directory (a later run with "
                                    "the same --keep adds to them)")
     ap.add_argument("--only", help="comma-separated subset: kernel,reduced,ratio,iterations,"
-                                   "sizes,large,mpi,e2e,jit,profile,twisted,extras (extras: "
-                                   "the --full additions, twisted included)")
+                                   "sizes,large,mpi,e2e,jit,profile,twisted,linesearch,extras "
+                                   "(extras: the --full additions, twisted and linesearch "
+                                   "included)")
     ap.add_argument("--large-sizes", help="the meshes of the `large` part (whole load steps, "
                                           "LU against lagged LU), comma separated")
     ap.add_argument("--large-steps", help="the load levels (kPa) of the `large` part's steps "
@@ -1118,7 +1124,8 @@ def main() -> int:
     load_start = os.getloadavg()
 
     def want(name):
-        return (only is None and (name not in ("extras", "twisted") or mode == "full")) or (
+        return (only is None and (name not in ("extras", "twisted", "linesearch")
+                                  or mode == "full")) or (
             only is not None and name in only)
 
     def mpi_pair(size: str, suffix: str) -> int:
@@ -1149,6 +1156,9 @@ def main() -> int:
         rc |= run([PY, bn, "--part", "iterations", "--iter-mesh", "coarse",
                    "--iter-alignments", "twisted", "--iter-pmax", "40", "--iter-dp", "10",
                    "--frozen-pmax", "-1", "--json", str(out_dir / "iterations_extra.json")], log)
+    if want("extras") or want("linesearch"):  # line searches along whole paths (--full)
+        rc |= run([PY, str(HERE / "bench_linesearch.py"), "--alignments",
+                   "circumferential,twisted", "--pmax", "40", "--dp", "10"], log)
     if want("extras"):  # the fine mesh (--full)
         rc |= run([PY, bs, "--part", "sizes", "--sizes", "fine", "--repeat", "1",
                    "--fieldsplit-max-dofs", "0", "--json", str(out_dir / "sizes_extra.json")],

@@ -71,6 +71,10 @@ FACET_DEGREE: int = 4
 INTERRUPT: dict[str, int | None] = {"signal": None}
 
 
+#: SNES line searches the solver accepts (``SolverOptions.line_search``)
+LINE_SEARCHES: tuple[str, ...] = ("cp", "bt", "basic")
+
+
 @dataclass
 class SolverOptions:
     """Numerical options. ``quad_degree``: quadrature degree of every volume integral;
@@ -84,7 +88,10 @@ class SolverOptions:
     across load steps (``-snes_lag_preconditioner k -snes_lag_preconditioner_persists``; the
     Jacobian itself is assembled every iteration, so Newton's convergence is unchanged); ``None``
     picks :data:`clce_fem.linsolve.LAGGED_LU_LAG` from
-    :data:`clce_fem.linsolve.LAGGED_LU_MIN_DOFS` global dofs on, else 1."""
+    :data:`clce_fem.linsolve.LAGGED_LU_MIN_DOFS` global dofs on, else 1; ``line_search``: the
+    SNES line search, one of :data:`LINE_SEARCHES` (``cp`` minimises the energy along the Newton
+    step: two residuals per iteration; ``bt`` backtracks on the residual norm: one, unless it
+    cuts; ``basic``: the full step)."""
 
     quad_degree: int = 2
     imperfection: float = 1e-3
@@ -95,6 +102,12 @@ class SolverOptions:
     max_it: int = 15
     linear_solver: str = "mumps"
     lag_factorisation: int | None = None
+    line_search: str = "cp"
+
+    def __post_init__(self) -> None:
+        if self.line_search not in LINE_SEARCHES:
+            raise ParameterError(f"line_search = {self.line_search!r} is not allowed: one of "
+                                 f"{', '.join(LINE_SEARCHES)}")
 
 
 class FibreProblem(ArcLength, Relaxation):
@@ -278,7 +291,7 @@ class FibreProblem(ArcLength, Relaxation):
         snes.setFunction(self._residual, self.b)
         snes.setJacobian(self._jacobian, self.A, self.A)
         snes.setType("newtonls")
-        snes.getLineSearch().setType("cp")  # critical point: minimises along the Newton step
+        snes.getLineSearch().setType(self.opts.line_search)
         snes.setTolerances(rtol=self.opts.rtol, atol=self.opts.atol, stol=0.0,
                            max_it=self.opts.max_it)
         snes.setConvergenceHistory()

@@ -41,3 +41,24 @@ def test_lagged_lu_reaches_the_lu_solution():
     diff = np.linalg.norm(states[3] - states[1]) / np.linalg.norm(states[1])
     assert diff < 1e-8
 
+
+
+def test_line_search_option_reaches_the_same_state():
+    """``SolverOptions(line_search=...)`` sets the SNES line search; cp and bt converge to the
+    same equilibrium (to 1e-8 relative); an unknown name is refused naming the option."""
+    from clce_fem.params import ParameterError
+
+    case = make_case("circumferential", pmax=2.0, dp=2.0, tip_load=False)
+    fibre = geo.build_mesh(case.geometry, "coarse")
+    states = {}
+    for kind in ("cp", "bt"):
+        prob = FibreProblem(case, fibre, SolverOptions(line_search=kind))
+        assert prob.snes.getLineSearch().getType() == kind
+        ok, _, reason = prob.solve(2.0)
+        assert ok, reason
+        states[kind] = prob.w.x.array.copy()
+        prob.snes.destroy()
+    diff = np.linalg.norm(states["bt"] - states["cp"]) / np.linalg.norm(states["cp"])
+    assert diff < 1e-8
+    with pytest.raises(ParameterError, match="line_search"):
+        SolverOptions(line_search="newton")

@@ -1,0 +1,102 @@
+"""The SNES line search along whole load paths: cp (the package's default) against bt and basic.
+
+The ``cp`` (critical point) line search minimises the energy along each Newton step and costs
+two residual evaluations per iteration; ``bt`` backtracks on the residual norm and costs one
+unless it has to cut; ``basic`` takes the full step. Each residual evaluation runs the local
+director update, so a line search that evaluates fewer residuals makes an LCE iteration cheaper
+(section 1 of RESULTS.md, *proposed*). Whether it also keeps Newton's iteration count and the
+load stepping's robustness is a property of the whole path, which is measured here: the
+package's own driver (:class:`~clce_fem.loading.Inflation`: secant predictor, adaptive steps,
+no stability check) to ``--pmax`` in ``--dp`` levels, one fibre per alignment, each line search
+in turn in one process on the same mesh.
+
+Printed per line search: the driver's status, Newton iterations (total, and per converged
+SNES solve: max and mean), SNES solves and how many failed (each failure is a step cut),
+residual evaluations, and the wall time as a ratio to cp's (the runs are sequential, so a
+change of the machine's load between them enters the ratio; the counts do not depend on it).
+The final states are compared (length, diameter strain, twist), so a faster path that lands
+elsewhere is seen.
+
+    python benchmarks/bench_linesearch.py [--alignments circumferential,twisted] [--mesh coarse]
+        [--pmax 40] [--dp 10] [--json out.json]
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+
+from bench_common import machine_info, say, write_results
+
+from clce_fem import geometry as geo
+from clce_fem.loading import Inflation, StepControl
+from clce_fem.params import make_case
+from clce_fem.solver import LINE_SEARCHES, FibreProblem, SolverOptions
+
+OBSERVED = ("length_strain", "diameter_strain", "twist_deg")
+
+
+def run_path(alignment: str, fibre, pmax: float, dp: float, kind: str) -> dict:
+    """One load path with line search ``kind``: counts, wall time and the final state."""
+    case = make_case(alignment, pmax=pmax, dp=dp)
+    pb = FibreProblem(case, fibre, SolverOptions(line_search=kind))
+    solves: list[dict] = []
+    counts = {"residuals": 0}
+    solve, update = pb.solve, pb.update_material
+
+    def logged(pressure):
+        res = solve(pressure)
+        solves.append({"pressure": float(pressure), "ok": bool(res[0]), "its": int(res[1])})
+        return res
+
+    def counted(tangent: bool = True):
+        counts["residuals"] += not tangent
+        return update(tangent)
+
+    pb.solve, pb.update_material = logged, counted
+    t0 = time.perf_counter()
+    result = Inflation(pb, None, StepControl(stability=False), progress=None).run()
+    wall = time.perf_counter() - t0
+    pb.snes.destroy()
+    ok = [s["its"] for s in solves if s["ok"]]
+    last = result.rows[-1]
+    return {"status": result.status, "wall_s": wall, "newton_its": sum(s["its"] for s in solves),
+            "solves": len(solves), "failed": sum(not s["ok"] for s in solves),
+            "max_its": max(ok, default=0), "mean_its": sum(ok) / max(len(ok), 1),
+            "residuals": counts["residuals"], "last_pressure": last["pressure_kPa"],
+            "final": {k: last[k] for k in OBSERVED}}
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--alignments", default="circumferential,twisted")
+    ap.add_argument("--mesh", default="coarse")
+    ap.add_argument("--pmax", type=float, default=40.0)
+    ap.add_argument("--dp", type=float, default=10.0)
+    ap.add_argument("--kinds", default=",".join(LINE_SEARCHES))
+    ap.add_argument("--json", help="write the results here")
+    args = ap.parse_args(argv)
+    out = {"machine": machine_info(), "command": " ".join([sys.executable] + sys.argv),
+           "paths": {}}
+    say(f"machine: {out['machine']}")
+    kinds = args.kinds.split(",")
+    for alignment in args.alignments.split(","):
+        fibre = geo.build_mesh(make_case(alignment).geometry, args.mesh)
+        runs = {kind: run_path(alignment, fibre, args.pmax, args.dp, kind) for kind in kinds}
+        out["paths"][alignment] = runs
+        ref = runs[kinds[0]]
+        say(f"{alignment}, mesh {args.mesh}, 0 -> {args.pmax:g} kPa in {args.dp:g} kPa levels:")
+        for kind, r in runs.items():
+            diff = max(abs(r["final"][k] - ref["final"][k]) for k in OBSERVED)
+            say(f"  {kind:5s}: {r['newton_its']:3d} Newton its in {r['solves']:2d} SNES solves "
+                f"({r['failed']} failed; per converged solve max {r['max_its']}, mean "
+                f"{r['mean_its']:.1f}), {r['residuals']:3d} residuals, time / {kinds[0]} "
+                f"{r['wall_s'] / ref['wall_s']:.2f}; reached {r['last_pressure']:g} kPa "
+                f"({r['status']}); final state - {kinds[0]}'s: {diff:.1e}")
+    write_results(out, args.json)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
