@@ -24,6 +24,7 @@ elsewhere is seen.
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 import time
 
@@ -32,7 +33,8 @@ from bench_common import machine_info, say, write_results
 from clce_fem import geometry as geo
 from clce_fem.loading import Inflation, StepControl
 from clce_fem.params import make_case
-from clce_fem.solver import LINE_SEARCHES, FibreProblem, SolverOptions
+from clce_fem.presets import LINE_SEARCHES
+from clce_fem.solver import FibreProblem, SolverOptions
 
 OBSERVED = ("length_strain", "diameter_strain", "twist_deg")
 
@@ -60,7 +62,7 @@ def run_path(alignment: str, fibre, pmax: float, dp: float, kind: str) -> dict:
     wall = time.perf_counter() - t0
     pb.snes.destroy()
     ok = [s["its"] for s in solves if s["ok"]]
-    last = result.rows[-1]
+    last = result.rows[-1] if result.rows else {k: math.nan for k in ("pressure_kPa", *OBSERVED)}
     return {"status": result.status, "wall_s": wall, "newton_its": sum(s["its"] for s in solves),
             "solves": len(solves), "failed": sum(not s["ok"] for s in solves),
             "max_its": max(ok, default=0), "mean_its": sum(ok) / max(len(ok), 1),

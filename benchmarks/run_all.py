@@ -491,10 +491,10 @@ def _crossover(rows: list[dict]) -> tuple[str, float | None]:
 
 
 def _lagged_threshold() -> int | None:
-    """``LAGGED_LU_MIN_DOFS`` of ``clce_fem/solver.py`` (read, not imported: no dolfinx here)."""
+    """``LAGGED_LU_MIN_DOFS`` of ``clce_fem/linsolve.py`` (read, not imported: no PETSc here)."""
     import re
 
-    m = re.search(r"^LAGGED_LU_MIN_DOFS: int = ([\d_]+)", (ROOT / "clce_fem" / "solver.py")
+    m = re.search(r"^LAGGED_LU_MIN_DOFS: int = ([\d_]+)", (ROOT / "clce_fem" / "linsolve.py")
                   .read_text(), re.M)
     return int(m.group(1).replace("_", "")) if m else None
 
@@ -728,6 +728,26 @@ def _plots(results: dict, fig_dir: Path) -> dict:
     return figs
 
 
+def _linesearch_paths(paths: dict) -> str:
+    """Recommendation text from ``bench_linesearch.py``'s whole load paths."""
+    parts = []
+    for alignment, runs in paths.items():
+        parts.append(f"{alignment}: " + ", ".join(
+            f"{k} {r['newton_its']} its / {r['residuals']} residuals / {r['failed']} failed "
+            f"solves / time {r['wall_s'] / runs['cp']['wall_s']:.2f} x cp"
+            + ("" if r["status"] == "completed" else f" (**{r['status']}**)")
+            for k, r in runs.items()))
+    kinds = next(iter(paths.values())).keys()
+    done = [k for k in kinds if all(runs[k]["status"] == "completed" for runs in paths.values())]
+    fails = [k for k in kinds if k not in done]
+    return ("Whole load paths to 40 kPa (section *Line searches along whole load paths*): "
+            + "; ".join(parts) + ". "
+            + (f"{', '.join(fails)} did not complete every path, so it is no default. "
+               if fails else "")
+            + f"Completed every path: {', '.join(done)}; cp stays the default until the others "
+            "are measured through the snaps (`--line-search` selects one per run).")
+
+
 def _summary(results: dict, meta: dict) -> list[str]:
     """The goals of the issue and the recommendations, with the numbers of this run."""
     L = ["## Summary", "", "| goal | measured | met? |", "|---|---|---|"]
@@ -866,7 +886,7 @@ def _summary(results: dict, meta: dict) -> list[str]:
         if large and thr:
             txt = (f"**Linear solver: MUMPS LU below {thr} dofs, GMRES + lagged LU from there** "
                    "(the package's automatic choice, `SolverOptions(lag_factorisation=None)`, "
-                   f"`LAGGED_LU_MIN_DOFS` in `solver.py`; whole load steps measured up to "
+                   f"`LAGGED_LU_MIN_DOFS` in `linsolve.py`; whole load steps measured up to "
                    f"{large[-1]['dofs']} dofs). ")
         else:
             txt = (f"**Linear solver: keep MUMPS LU as the default** (up to {big['dofs']} dofs "
@@ -938,7 +958,7 @@ def _summary(results: dict, meta: dict) -> list[str]:
     ls = results.get("ratio", {}).get("linesearch")
     q = r.get("proposed")
     if ls or q:
-        txt = "**Line search: try `bt`** (the one proposal of section 1 not applied). "
+        txt = "**Line search** (the one proposal of section 1 not applied: `bt`). "
         if q and p:
             lq, lp = q["median"]["lce"], p["median"]["lce"]
             gain = r.get("proposals", {}).get("lce", {})
@@ -953,8 +973,12 @@ def _summary(results: dict, meta: dict) -> list[str]:
             txt += ("Whole path (`--linesearch`): " + "; ".join(
                 f"{k}: its {d['runs'][-1]['its']}, {d['runs'][-1]['residuals']} residuals, "
                 f"time {d['time_ratio_to_cp']:.2f} x cp" for k, d in ls.items()) + ". ")
-        rec.append(txt + "Measured on the circumferential path only; check the twisted fibre "
-                   "before changing it.")
+        paths = results.get("linesearch", {}).get("paths")
+        if not paths:
+            rec.append(txt + "Measured on the circumferential path only; check the twisted "
+                       "fibre before changing it.")
+        else:
+            rec.append(txt + _linesearch_paths(paths))
     t = meta["first_total_s"]
     L.append(f"| `{meta['command']}` under ~20 min | {t / 60:.1f} min | "
              f"{'yes' if t < 1260 else 'no'} |")
@@ -1158,7 +1182,8 @@ def main() -> int:
                    "--frozen-pmax", "-1", "--json", str(out_dir / "iterations_extra.json")], log)
     if want("extras") or want("linesearch"):  # line searches along whole paths (--full)
         rc |= run([PY, str(HERE / "bench_linesearch.py"), "--alignments",
-                   "circumferential,twisted", "--pmax", "40", "--dp", "10"], log)
+                   "circumferential,twisted", "--pmax", "40", "--dp", "10",
+                   "--json", str(out_dir / "linesearch.json")], log)
     if want("extras"):  # the fine mesh (--full)
         rc |= run([PY, bs, "--part", "sizes", "--sizes", "fine", "--repeat", "1",
                    "--fieldsplit-max-dofs", "0", "--json", str(out_dir / "sizes_extra.json")],

@@ -20,6 +20,11 @@ ENERGIES: tuple[str, ...] = ("neoclassical", "gent", "gent-averaged")
 #: How the 3D solver passes the end of a pressure-controlled branch (clce_fem.snap).
 SNAP_METHODS: tuple[str, ...] = ("relax", "arc-length")
 
+#: SNES line searches of the 3D solver (``SolverOptions.line_search``, ``--line-search``):
+#: cp minimises the energy along the Newton step (two residuals per iteration, the default), bt
+#: backtracks on the residual norm, basic takes the full step (benchmarks/RESULTS.md)
+LINE_SEARCHES: tuple[str, ...] = ("cp", "bt", "basic")
+
 #: Polymer anisotropy r and non-ideality alpha (all samples), paper's theory section.
 R_ANISOTROPY: float = 5.5
 ALPHA: float = 0.05

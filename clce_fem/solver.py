@@ -44,6 +44,7 @@ from .linsolve import configure_linear_solver
 from .material import isochoric_response
 from .network import Network, networks_response
 from .params import Case, Material, ParameterError
+from .presets import LINE_SEARCHES
 from .quadrature import QuadratureRule, assign, read
 from .relaxation import Relaxation
 
@@ -71,10 +72,6 @@ FACET_DEGREE: int = 4
 INTERRUPT: dict[str, int | None] = {"signal": None}
 
 
-#: SNES line searches the solver accepts (``SolverOptions.line_search``)
-LINE_SEARCHES: tuple[str, ...] = ("cp", "bt", "basic")
-
-
 @dataclass
 class SolverOptions:
     """Numerical options. ``quad_degree``: quadrature degree of every volume integral;
@@ -89,9 +86,9 @@ class SolverOptions:
     Jacobian itself is assembled every iteration, so Newton's convergence is unchanged); ``None``
     picks :data:`clce_fem.linsolve.LAGGED_LU_LAG` from
     :data:`clce_fem.linsolve.LAGGED_LU_MIN_DOFS` global dofs on, else 1; ``line_search``: the
-    SNES line search, one of :data:`LINE_SEARCHES` (``cp`` minimises the energy along the Newton
-    step: two residuals per iteration; ``bt`` backtracks on the residual norm: one, unless it
-    cuts; ``basic``: the full step)."""
+    SNES line search, one of :data:`clce_fem.presets.LINE_SEARCHES` (``cp`` minimises the
+    energy along the Newton step: two residuals per iteration; ``bt`` backtracks on the
+    residual norm: one, unless it cuts; ``basic``: the full step)."""
 
     quad_degree: int = 2
     imperfection: float = 1e-3

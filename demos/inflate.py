@@ -116,7 +116,7 @@ def main(argv: list[str] | None = None) -> int:
         f"{comm.size} rank(s)")
 
     # ## Problem and load stepping
-    problem = FibreProblem(case, fibre, SolverOptions())
+    problem = FibreProblem(case, fibre, SolverOptions(line_search=args.line_search))
     t_setup = time.perf_counter() - t0
     try:
         inflation = Inflation(problem, out, StepControl(stability=not args.no_stability,

@@ -84,6 +84,31 @@ def references(name: str) -> dict[str, list[dict]]:
     return out
 
 
+def _observed_snaps() -> str:
+    """The experiment's snaps (``presets.OBSERVATIONS``), for the lines above."""
+    lo, tw = presets.OBSERVATIONS["longitudinal"], presets.OBSERVATIONS["twisted"]
+    return (f"Experiment (physics.md section 7): the longitudinal fibre jumps at "
+            f"~{lo['p_jump_kPa']:g} kPa to {lo['contraction_after_jump']:.0%} contraction and "
+            f"{lo['diameter_strain_after_jump']:.0%} diameter strain; the 18 deg/mm twisted one "
+            f"turns {abs(tw['twist_before_jump_deg']):g} deg by ~{tw['p_jump_kPa']:g} kPa, then "
+            f"reverses by {tw['twist_reversal_deg']:g} deg and contracts by "
+            f"{tw['max_contraction']:.0%}. The reduced models' snaps: "
+            "`validation/reduced_models.md`.")
+
+
+def _reference_at(name: str, kin: str, rows: list[dict], pressure: float) -> dict:
+    """The reduced model ``kin``'s state at ``pressure`` (kPa) on its pressure-controlled path:
+    the cached 10 kPa level if it is one, else the sweep through the levels below it and then
+    ``pressure`` (a few seconds; snaps on the way are taken as in the experiment)."""
+    for r in rows:
+        if math.isclose(r["pressure_kPa"], pressure, abs_tol=1e-6):
+            return r
+    levels = [r["pressure_kPa"] for r in rows if 0 < r["pressure_kPa"] < pressure]
+    out = vlib.reduced_sweep(sample_case(name), kin, [*levels, pressure])
+    last = out[-1] if out else {}
+    return last if math.isclose(last.get("pressure_kPa", math.nan), pressure) else {}
+
+
 def _split_at_jumps(rows: list[dict]):
     """Runs of rows between jumps (so lines are not drawn across a snap)."""
     seg: list[dict] = []
@@ -114,6 +139,13 @@ def _jump_line(name: str, rows: list[dict]) -> str:
                        f"{a['twist_deg']:+.0f} -> {r['twist_deg']:+.0f} deg, wavelength "
                        f"{a['wavelength_nm']:.0f} -> {r['wavelength_nm']:.0f} nm; "
                        f"out-of-balance force of the landing state {res} mN")
+    first = next((i for i, r in enumerate(rows) if i and r.get("jumped_before")), None)
+    if first is not None and abs(rows[-1]["twist_deg"]) > 1:
+        top = max(rows[:first], key=lambda r: abs(r["twist_deg"]))
+        out.append(f"- **{name}**: largest twist before the first snap {top['twist_deg']:+.0f} "
+                   f"deg ({top['pressure_kPa']:.1f} kPa); reversal from it to the last state "
+                   f"({rows[-1]['twist_deg']:+.0f} deg at {rows[-1]['pressure_kPa']:.1f} kPa): "
+                   f"{abs(top['twist_deg'] - rows[-1]['twist_deg']):.0f} deg")
     return "\n".join(out)
 
 
@@ -247,8 +279,7 @@ def report(quick: bool = False) -> str:
         ref = references(name)
         last = rows[-1]
         P = last["pressure_kPa"]
-        by = {k: {round(r["pressure_kPa"], 6): r for r in v} for k, v in ref.items()}
-        m, t = by["membrane"].get(round(P, 6), {}), by["thickwall"].get(round(P, 6), {})
+        m, t = (_reference_at(name, kin, ref[kin], P) for kin in ("membrane", "thickwall"))
         info = log.get(f"samples_{name}" + ("_quick" if quick else ""), {})
         body.append([name, f"{P:g}", info.get("status", "-")[:60],
                      *[f"{vlib.fmt(last[k], '.3f')} / {vlib.fmt(t.get(k), '.3f')} / "
@@ -266,7 +297,8 @@ def report(quick: bool = False) -> str:
                              "wavelength nm 3D / thick / memb.", "max abs(J-1)", "time (s)"],
                             body), "",
               *([ "Snaps in 3D (the damped flow at 1% above the pressure maximum; from / to):",
-                  "", *[j for j in jumps if j], ""] if any(jumps) else []),
+                  "", *[j for j in jumps if j], "", _observed_snaps(), ""]
+                if any(jumps) else []),
               "Beyond the 3D runs: " + ", ".join(
                   f"{n} ({BEYOND[n]})" for n in tables if BEYOND.get(n)
                   and not any(r.get("jumped_before") for r in tables[n]))
