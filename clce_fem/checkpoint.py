@@ -70,6 +70,25 @@ def load(directory: str | os.PathLike, comm) -> tuple[dict[str, np.ndarray], dic
     return arrays, meta
 
 
+def restore(problem, directory: str | os.PathLike) -> tuple[dict[str, np.ndarray], dict]:
+    """Put the checkpointed state in ``directory`` into ``problem`` (a
+    :class:`~clce_fem.solver.FibreProblem` on the run's mesh): the unknowns, the converged
+    directors, the pressure (kPa) and the tip traction; the material is updated at that state.
+    Returns the checkpoint's arrays and metadata (:func:`load`), for the driver's own state."""
+    arrays, meta = load(directory, problem.comm)
+    if arrays["w"].shape != problem.w.x.array.shape:
+        raise ParameterError("resume: the checkpoint was written for another mesh "
+                             f"({arrays['w'].size} local unknowns, this mesh has "
+                             f"{problem.w.x.array.size}); use the same --mesh and geometry")
+    problem.w.x.array[:] = arrays["w"]
+    problem.w.x.scatter_forward()
+    problem.restore_directors(arrays["directors"])
+    problem.pressure.value = meta["pressure"]
+    problem.tip_traction.value = meta["tip_traction"]
+    problem.update_material(tangent=False)
+    return arrays, meta
+
+
 def case_from_record(record: dict) -> Case:
     """The :class:`Case` of a run record's ``case`` entry (``Case.to_dict`` output)."""
     return Case(Geometry(**record["geometry"]), Material(**record["material"]),

@@ -211,18 +211,7 @@ class Inflation(BranchEnds):
         checkpoint.save(self.output / "checkpoint", p.comm, arrays, meta)
 
     def _restore(self) -> None:
-        p = self.problem
-        arrays, meta = checkpoint.load(self.output / "checkpoint", p.comm)
-        if arrays["w"].shape != p.w.x.array.shape:
-            raise ParameterError("resume: the checkpoint was written for another mesh "
-                                 f"({arrays['w'].size} local unknowns, this mesh has "
-                                 f"{p.w.x.array.size}); use the same --mesh and geometry")
-        p.w.x.array[:] = arrays["w"]
-        p.w.x.scatter_forward()
-        p.restore_directors(arrays["directors"])
-        p.pressure.value = meta["pressure"]
-        p.tip_traction.value = meta["tip_traction"]
-        p.update_material(tangent=False)
+        arrays, meta = checkpoint.restore(self.problem, self.output / "checkpoint")
         self.probe.tip_rotation = meta["phi_ref"]
         self.result.rows, self.result.jumps = meta["rows"], meta["jumps"]
         self._P, self._step, self._serial = meta["P"], meta["step"], meta["serial"]

@@ -185,3 +185,30 @@ def test_import_run_checks_the_case_and_keeps_the_pressure_controlled_path(figur
         vlib.import_run("samples_longitudinal", good, other, "coarse")
     with pytest.raises(ValueError, match="mesh_level"):
         vlib.import_run("samples_longitudinal", good, case, "default")
+
+
+@pytest.mark.dolfinx
+def test_import_run_adds_the_far_field_of_the_checkpointed_state(figures, tmp_path):
+    """A real run folder (coarse circumferential fibre to 4 kPa): the import adds the far-field
+    columns of its last state from the checkpoint and writes that state's axial profile."""
+    pytest.importorskip("dolfinx")
+    from clce_fem import geometry as geo
+    from clce_fem.loading import Inflation, StepControl
+    from clce_fem.solver import FibreProblem
+
+    case = make_case("circumferential", pmax=4.0, dp=4.0)
+    fibre = geo.build_mesh(case.geometry, "coarse")
+    inf = Inflation(FibreProblem(case, fibre), tmp_path / "run", StepControl(stability=False),
+                    progress=None)
+    inf.write_record({"mesh_level": "coarse"})
+    inf.run()
+    inf.write_record({"mesh_level": "coarse"})
+    run = vlib.import_run("samples_circumferential", tmp_path / "run", case, "coarse")
+    last = run.rows[-1]
+    assert last["pressure_kPa"] == pytest.approx(4.0)
+    assert 1.0 < last["lam_ff"] < 1.01  # the circumferential fibre lengthens a little
+    # the middle third's stretch and the tip's differ only by the ends' share
+    assert last["lam_ff"] - 1 == pytest.approx(last["length_strain"], rel=0.5)
+    prof = vlib.read_table("samples_circumferential_profile")
+    assert prof and all(r["pressure_kPa"] == pytest.approx(4.0) for r in prof)
+    assert max(r["r_out_mm"] for r in prof) > case.geometry.rout

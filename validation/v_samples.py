@@ -96,6 +96,11 @@ def _observed_snaps() -> str:
             "`validation/reduced_models.md`.")
 
 
+def _rel(a: float, b: float) -> str:
+    """Relative difference of ``a`` from ``b`` as a percentage string."""
+    return f"{100 * (a - b) / abs(b):+.1f}%" if b else "-"
+
+
 def _reference_at(name: str, kin: str, rows: list[dict], pressure: float) -> dict:
     """The reduced model ``kin``'s state at ``pressure`` (kPa) on its pressure-controlled path:
     the cached 10 kPa level if it is one, else the sweep through the levels below it and then
@@ -208,7 +213,7 @@ def figures(tables: dict[str, list[dict]], quick: bool) -> None:
             pr = sorted((r for r in prof if r["pressure_kPa"] == p_last), key=lambda r: r["Z_mm"])
             Z = np.array([r["Z_mm"] for r in pr])
             L0 = sample_case(name).geometry.length
-            e = tw.get(round(p_last, 6))
+            e = _reference_at(name, "thickwall", references(name)["thickwall"], p_last) or None
             g = sample_case(name).geometry
             b_tw = g.rout * (1 + e["diameter_strain"]) if e else math.nan
             axes[1, 0].plot(Z / L0, [r["r_out_mm"] / b_tw for r in pr], "-", color=f"C{k}",
@@ -274,12 +279,20 @@ def report(quick: bool = False) -> str:
     lines += [f"3D runs of {', '.join(dates)}: made after the fix of the colour observable "
               "(outer-band average with one quadrature rule; before it, the 3D wavelength at "
               "rest was 0.889x the initial one), so the 3D wavelengths below are current.", ""]
-    body = []
+    body, far = [], []
     for name, rows in tables.items():
         ref = references(name)
         last = rows[-1]
         P = last["pressure_kPa"]
         m, t = (_reference_at(name, kin, ref[kin], P) for kin in ("membrane", "thickwall"))
+        if isinstance(last.get("lam_ff"), float) and t:
+            far.append(f"- **{name}** at {P:.1f} kPa: middle third length strain "
+                       f"{last['lam_ff'] - 1:+.3f} (thick wall {t['length_strain']:+.3f}; tip "
+                       f"{last['length_strain']:+.3f}), its twist density times L0 "
+                       f"{last['twist_ff_deg']:+.0f} deg (thick wall {t['twist_deg']:+.0f} deg; "
+                       f"tip {last['twist_deg']:+.0f} deg); middle third against thick wall: "
+                       f"length strain {_rel(last['lam_ff'] - 1, t['length_strain'])}, twist "
+                       f"{last['twist_ff_deg'] - t['twist_deg']:+.0f} deg")
         info = log.get(f"samples_{name}" + ("_quick" if quick else ""), {})
         body.append([name, f"{P:g}", info.get("status", "-")[:60],
                      *[f"{vlib.fmt(last[k], '.3f')} / {vlib.fmt(t.get(k), '.3f')} / "
@@ -299,6 +312,11 @@ def report(quick: bool = False) -> str:
               *([ "Snaps in 3D (the damped flow at 1% above the pressure maximum; from / to):",
                   "", *[j for j in jumps if j], "", _observed_snaps(), ""]
                 if any(jumps) else []),
+              *(["Far field of the last state (its checkpoint, `vlib.FarField`: the sections "
+                 "at L0/2 -+ L0/6) against the thick-wall tube, which has no ends:", "", *far,
+                 "", "The tip-based values include the ends, where the clamp and the plug "
+                 "hold the radius (axial profiles: the end-effects figure).", ""]
+                if far else []),
               "Beyond the 3D runs: " + ", ".join(
                   f"{n} ({BEYOND[n]})" for n in tables if BEYOND.get(n)
                   and not any(r.get("jumped_before") for r in tables[n]))

@@ -365,6 +365,28 @@ def _mismatch(a, b, where: str) -> str | None:
     return None if a == b else f"{where}: {a} != {b}"
 
 
+def _far_field_at_checkpoint(run_dir: Path, case, level: str, options, last: dict) -> list[dict]:
+    """:class:`FarField` at a run's checkpointed state, if it is the state of its last row:
+    adds ``lam_ff, tau_ff, twist_ff_deg, J_err_mid_*`` to ``last`` and returns the axial
+    profile rows (``pressure_kPa`` first); ``[]`` (nothing added) for another state."""
+    from mpi4py import MPI
+
+    from clce_fem import checkpoint
+    from clce_fem import geometry as geo
+    from clce_fem.solver import FibreProblem
+
+    fibre = geo.build_mesh(case.geometry, level, comm=MPI.COMM_WORLD)
+    problem = FibreProblem(case, fibre, options)
+    far = FarField(problem)  # its sections and energy offset from the reference state
+    _, meta = checkpoint.restore(problem, run_dir / "checkpoint")
+    problem.snes.destroy()
+    if not math.isclose(meta["pressure"], last["pressure_kPa"], rel_tol=1e-9):
+        return []
+    obs = far.observables()
+    last.update({k: v for k, v in obs.items() if k != "stored_energy_uJ"})
+    return [{"pressure_kPa": last["pressure_kPa"], **r} for r in far.profile() or []]
+
+
 def import_run(name: str, run_dir: str | os.PathLike, case, level: str, options=None) -> Run3D:
     """Adopt a finished (or interrupted) ``demos/inflate.py`` run as the 3D table ``name``.
 
@@ -377,7 +399,9 @@ def import_run(name: str, run_dir: str | os.PathLike, case, level: str, options=
     states past the pressure maximum: not on the pressure-controlled path) are dropped. Its
     ``run.toml`` is kept as ``v_<name>.toml`` (the command
     that repeats it: ``demos/inflate.py --config validation/figures/v_<name>.toml``) and the
-    run is logged. Raises ``ValueError`` naming the first field that differs."""
+    run is logged. If the run's checkpoint holds its last state, the far-field columns and the
+    axial profile (``v_<name>_profile.csv``) of that state are added (:class:`FarField`).
+    Raises ``ValueError`` naming the first field that differs."""
     from clce_fem.io import read_csv
     from clce_fem.solver import SolverOptions
 
@@ -414,6 +438,10 @@ def import_run(name: str, run_dir: str | os.PathLike, case, level: str, options=
     stale = table_path(f"{name}_profile")  # profiles of an earlier native run of `name`
     if stale.exists():
         stale.unlink()
+    if (run_dir / "checkpoint").exists():
+        profile = _far_field_at_checkpoint(run_dir, case, level, options, rows[-1])
+        if profile:
+            write_table(f"{name}_profile", profile)
     toml = run_dir / "run.toml"
     FIG.mkdir(parents=True, exist_ok=True)
     if toml.exists():
