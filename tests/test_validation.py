@@ -14,6 +14,7 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "validation"))
 
+import vimport  # noqa: E402
 import vlib  # noqa: E402
 
 from clce_fem.params import make_case  # noqa: E402
@@ -171,7 +172,7 @@ def test_import_run_checks_the_case_and_keeps_the_pressure_controlled_path(figur
     jumps = [{"snap": True, "from": rows[1], "to": rows[3]},
              {"snap": False, "from": rows[3], "to": rows[4]}]
     good = _fake_run(tmp_path / "good", case, rows, jumps)
-    run = vlib.import_run("samples_longitudinal", good, case, "coarse")
+    run = vimport.import_run("samples_longitudinal", good, case, "coarse")
     assert [r["pressure_kPa"] for r in run.rows] == [0.0, 52.0, 52.5, 53.0]
     assert [r.get("jumped_before") for r in run.rows] == [None, None, 1, None]
     assert vlib.read_table("samples_longitudinal")[2]["jumped_before"] == 1
@@ -179,12 +180,12 @@ def test_import_run_checks_the_case_and_keeps_the_pressure_controlled_path(figur
     assert "landing state" in v_samples._jump_line("longitudinal", run.rows)
     bad = _fake_run(tmp_path / "bad", case, rows, jumps, imperfection=1e-4)
     with pytest.raises(ValueError, match="solver.imperfection"):
-        vlib.import_run("samples_longitudinal", bad, case, "coarse")
+        vimport.import_run("samples_longitudinal", bad, case, "coarse")
     other = v_samples.sample_case("circumferential")
     with pytest.raises(ValueError, match="case.geometry.rin"):
-        vlib.import_run("samples_longitudinal", good, other, "coarse")
+        vimport.import_run("samples_longitudinal", good, other, "coarse")
     with pytest.raises(ValueError, match="mesh_level"):
-        vlib.import_run("samples_longitudinal", good, case, "default")
+        vimport.import_run("samples_longitudinal", good, case, "default")
 
 
 @pytest.mark.dolfinx
@@ -203,7 +204,7 @@ def test_import_run_adds_the_far_field_of_the_checkpointed_state(figures, tmp_pa
     inf.write_record({"mesh_level": "coarse"})
     inf.run()
     inf.write_record({"mesh_level": "coarse"})
-    run = vlib.import_run("samples_circumferential", tmp_path / "run", case, "coarse")
+    run = vimport.import_run("samples_circumferential", tmp_path / "run", case, "coarse")
     last = run.rows[-1]
     assert last["pressure_kPa"] == pytest.approx(4.0)
     assert 1.0 < last["lam_ff"] < 1.01  # the circumferential fibre lengthens a little

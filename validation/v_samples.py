@@ -8,7 +8,7 @@ the twisted (18 deg/mm, left-handed as in the paper) fibres go through their sna
 (``snap="relax"``: arc length to the pressure maximum, then the damped flow to the branch the
 fibre jumps to), up to 60 and 80 kPa. Those two take hours on the coarse mesh, so they are
 usually made with ``demos/inflate.py`` (resumable) and adopted here with ``--import
-NAME=DIR`` (:func:`vlib.import_run` checks that the run is this sample's case, mesh and solver
+NAME=DIR`` (:func:`vimport.import_run` checks that the run is this sample's case, mesh and solver
 options). The 3D columns are what the experiment measures (tip-based length strain and
 rotation, mid-length outer diameter, outer-surface colour). The reduced models are run over the
 experiment's whole range (10 kPa steps).
@@ -32,6 +32,7 @@ import math
 import sys
 
 import numpy as np
+import vimport
 import vlib
 
 from clce_fem import presets
@@ -345,7 +346,7 @@ def main(argv: list[str] | None = None) -> int:
             if name not in SAMPLES or not path:
                 ap.error(f"--import {item!r}: expected NAME=DIR with NAME one of "
                          f"{', '.join(SAMPLES)}")
-            vlib.import_run(f"samples_{name}", path, sample_case(name), args.level)
+            vimport.import_run(f"samples_{name}", path, sample_case(name), args.level)
         print(report())
         return 0
     names = ["circumferential"] if args.quick else args.samples.split(",")
