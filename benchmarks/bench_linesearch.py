@@ -1,4 +1,4 @@
-"""The SNES line search along whole load paths: cp (the package's default) against bt and basic.
+"""The SNES line search along whole load paths: cp (the reference) against bt and basic.
 
 The ``cp`` (critical point) line search minimises the energy along each Newton step and costs
 two residual evaluations per iteration; ``bt`` backtracks on the residual norm and costs one
@@ -76,7 +76,8 @@ def main(argv=None) -> int:
     ap.add_argument("--mesh", default="coarse")
     ap.add_argument("--pmax", type=float, default=40.0)
     ap.add_argument("--dp", type=float, default=10.0)
-    ap.add_argument("--kinds", default=",".join(LINE_SEARCHES))
+    ap.add_argument("--kinds", default="cp,bt,basic",
+                    help=f"line searches, the first the reference (of {', '.join(LINE_SEARCHES)})")
     ap.add_argument("--json", help="write the results here")
     args = ap.parse_args(argv)
     out = {"machine": machine_info(), "command": " ".join([sys.executable] + sys.argv),

@@ -6,7 +6,7 @@ Two parts (``--part``):
   near-incompressible neo-Hookean baseline on the **same** mixed space ``problem.W`` (P2-P1), the
   same quadrature (facet integrals at the package's ``FACET_DEGREE``), follower pressure from the
   enclosed volume, tip load, clamp BCs, residual assembly (no lifting of the homogeneous clamp)
-  and SNES (newtonls + cp line search + MUMPS LU). The baseline's forms are plain UFL:
+  and SNES (newtonls + the package's line search + MUMPS LU). The baseline's forms are plain UFL:
   ``Pi = int mu/2 (J^-2/3 tr C - 3) + p (J - 1) dX - P V(u) - f_tip . u_tip`` with the plug 10x
   stiffer, as in the package. Each Newton iteration is split into assembly (residual + Jacobian
   callbacks minus the material update inside them), the local director update

@@ -728,6 +728,15 @@ def _plots(results: dict, fig_dir: Path) -> dict:
     return figs
 
 
+def _default_line_search() -> str | None:
+    """``DEFAULT_LINE_SEARCH`` of ``clce_fem/presets.py`` (read, like :func:`_lagged_threshold`)."""
+    import re
+
+    m = re.search(r'^DEFAULT_LINE_SEARCH: str = "(\w+)"', (ROOT / "clce_fem" / "presets.py")
+                  .read_text(), re.M)
+    return m.group(1) if m else None
+
+
 def _linesearch_paths(paths: dict) -> str:
     """Recommendation text from ``bench_linesearch.py``'s whole load paths."""
     parts = []
@@ -744,8 +753,9 @@ def _linesearch_paths(paths: dict) -> str:
             + "; ".join(parts) + ". "
             + (f"{', '.join(fails)} did not complete every path, so it is no default. "
                if fails else "")
-            + f"Completed every path: {', '.join(done)}; cp stays the default until the others "
-            "are measured through the snaps (`--line-search` selects one per run).")
+            + f"Completed every path: {', '.join(done)}. The package's default is "
+            f"`{_default_line_search()}` (`clce_fem.presets.DEFAULT_LINE_SEARCH`; `--line-search` "
+            "selects another per run).")
 
 
 def _summary(results: dict, meta: dict) -> list[str]:

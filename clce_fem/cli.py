@@ -18,7 +18,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 from .options import Parser, add_case_arguments, add_render_argument
-from .presets import LINE_SEARCHES, SNAP_METHODS
+from .presets import DEFAULT_LINE_SEARCH, LINE_SEARCHES, SNAP_METHODS
 
 COMMANDS: dict[str, str] = {
     "inflate": "3D finite-element inflation of a fibre (DOLFINx; minutes)",
@@ -54,10 +54,10 @@ def inflate_parser() -> Parser:
                    help="past the end of a pressure-controlled branch: relax (damped flow to "
                         "the state the fibre jumps to; default) or arc-length (follow the "
                         "connected path through its unstable part)")
-    p.add_argument("--line-search", default="cp", choices=LINE_SEARCHES,
-                   help="SNES line search: cp (minimises the energy along each Newton step; "
-                        "default), bt (backtracking), basic (full Newton steps: fewer residual "
-                        "evaluations; see benchmarks/RESULTS.md)")
+    p.add_argument("--line-search", default=DEFAULT_LINE_SEARCH, choices=LINE_SEARCHES,
+                   help="SNES line search: basic (full Newton steps, one residual per "
+                        "iteration), cp (minimises the energy along each step), bt "
+                        f"(backtracking); default {DEFAULT_LINE_SEARCH} (benchmarks/RESULTS.md)")
     p.add_argument("--quiet", action="store_true", help="no progress lines")
     p.add_argument("--resume", metavar="RUN_DIR", default=None,
                    help="continue an interrupted run from its checkpoint (the case, mesh and "

@@ -21,9 +21,13 @@ ENERGIES: tuple[str, ...] = ("neoclassical", "gent", "gent-averaged")
 SNAP_METHODS: tuple[str, ...] = ("relax", "arc-length")
 
 #: SNES line searches of the 3D solver (``SolverOptions.line_search``, ``--line-search``):
-#: cp minimises the energy along the Newton step (two residuals per iteration, the default), bt
-#: backtracks on the residual norm, basic takes the full step (benchmarks/RESULTS.md)
-LINE_SEARCHES: tuple[str, ...] = ("cp", "bt", "basic")
+#: basic takes the full Newton step (one residual per iteration), cp minimises the energy along
+#: it (two), bt backtracks on the residual norm. The default is basic: along whole load paths
+#: of the four alignments it reaches the same states as cp in 0.53-1.02x the time (the twisted
+#: fibre 0.53x, with fewer step cuts), and through the twisted snap the same landing state,
+#: while bt fails the twisted fibre's tip-load step (benchmarks/RESULTS.md, line searches).
+LINE_SEARCHES: tuple[str, ...] = ("basic", "cp", "bt")
+DEFAULT_LINE_SEARCH: str = "basic"
 
 #: Polymer anisotropy r and non-ideality alpha (all samples), paper's theory section.
 R_ANISOTROPY: float = 5.5

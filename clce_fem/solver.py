@@ -44,7 +44,7 @@ from .linsolve import configure_linear_solver
 from .material import isochoric_response
 from .network import Network, networks_response
 from .params import Case, Material, ParameterError
-from .presets import LINE_SEARCHES
+from .presets import DEFAULT_LINE_SEARCH, LINE_SEARCHES
 from .quadrature import QuadratureRule, assign, read
 from .relaxation import Relaxation
 
@@ -86,9 +86,9 @@ class SolverOptions:
     Jacobian itself is assembled every iteration, so Newton's convergence is unchanged); ``None``
     picks :data:`clce_fem.linsolve.LAGGED_LU_LAG` from
     :data:`clce_fem.linsolve.LAGGED_LU_MIN_DOFS` global dofs on, else 1; ``line_search``: the
-    SNES line search, one of :data:`clce_fem.presets.LINE_SEARCHES` (``cp`` minimises the
-    energy along the Newton step: two residuals per iteration; ``bt`` backtracks on the
-    residual norm: one, unless it cuts; ``basic``: the full step)."""
+    SNES line search, one of :data:`clce_fem.presets.LINE_SEARCHES` (``basic``, the default: the
+    full Newton step, one residual per iteration; ``cp`` minimises the energy along the step:
+    two; ``bt`` backtracks on the residual norm)."""
 
     quad_degree: int = 2
     imperfection: float = 1e-3
@@ -99,7 +99,7 @@ class SolverOptions:
     max_it: int = 15
     linear_solver: str = "mumps"
     lag_factorisation: int | None = None
-    line_search: str = "cp"
+    line_search: str = DEFAULT_LINE_SEARCH
 
     def __post_init__(self) -> None:
         if self.line_search not in LINE_SEARCHES:

@@ -44,21 +44,24 @@ def test_lagged_lu_reaches_the_lu_solution():
 
 
 def test_line_search_option_reaches_the_same_state():
-    """``SolverOptions(line_search=...)`` sets the SNES line search; cp and bt converge to the
+    """``SolverOptions(line_search=...)`` sets the SNES line search; every one converges to the
     same equilibrium (to 1e-8 relative); an unknown name is refused naming the option."""
     from clce_fem.params import ParameterError
+    from clce_fem.presets import DEFAULT_LINE_SEARCH, LINE_SEARCHES
 
+    assert SolverOptions().line_search == DEFAULT_LINE_SEARCH
     case = make_case("circumferential", pmax=2.0, dp=2.0, tip_load=False)
     fibre = geo.build_mesh(case.geometry, "coarse")
     states = {}
-    for kind in ("cp", "bt"):
+    for kind in LINE_SEARCHES:
         prob = FibreProblem(case, fibre, SolverOptions(line_search=kind))
         assert prob.snes.getLineSearch().getType() == kind
         ok, _, reason = prob.solve(2.0)
         assert ok, reason
         states[kind] = prob.w.x.array.copy()
         prob.snes.destroy()
-    diff = np.linalg.norm(states["bt"] - states["cp"]) / np.linalg.norm(states["cp"])
-    assert diff < 1e-8
+    for kind in LINE_SEARCHES:
+        diff = np.linalg.norm(states[kind] - states["cp"]) / np.linalg.norm(states["cp"])
+        assert diff < 1e-8, kind
     with pytest.raises(ParameterError, match="line_search"):
         SolverOptions(line_search="newton")

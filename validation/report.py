@@ -152,7 +152,11 @@ def build(quick: bool = False) -> str:
         "`--reuse` regenerates this page from the cached tables in `validation/figures/v_*.csv`"
         " without recomputing). Software: " + versions() + f". Machine: {os.cpu_count()} "
         "CPU cores, shared with other jobs while these runs were made, so wall times are "
-        "indicative only. Units: mm, kPa, mN, uJ, deg, nm.", "",
+        "indicative only. Units: mm, kPa, mN, uJ, deg, nm. The cached 3D runs dated up to "
+        "2026-12-16 used the SNES line search `cp`, the solver's default until then; the "
+        "default is now `basic`, which reaches the same states to solver tolerance "
+        "(`benchmarks/RESULTS.md`, line searches), so a recomputation can differ by that "
+        "and, near a pressure maximum, in where the arc length's points fall.", "",
         "Every section states the command that produced it, the measured errors and whether "
         "the issue's target is met; a missed target is marked **MISSED** with the reason.", "",
         "Related page: [programming.md](programming.md), the simulated programming of the "
