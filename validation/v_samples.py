@@ -53,6 +53,17 @@ PANELS = (("length_strain", "length strain dL/L0"), ("diameter_strain", "diamete
           ("twist_deg", "tip rotation (deg)"), ("wavelength_nm", "wavelength (nm)"))
 
 
+#: the mesh level of the section's runs, and the one drawn beside it when a sample has a run
+#: there (``--level default``): a mesh check
+LEVEL, CHECK_LEVEL = "coarse", "default"
+
+
+def table(name: str, quick: bool = False, level: str = LEVEL) -> str:
+    """Cache name of a sample's 3D table: ``samples_<name>[_quick][_<level>]``."""
+    return f"samples_{name}" + ("_quick" if quick else "") + ("" if level == LEVEL else
+                                                              f"_{level}")
+
+
 def sample_case(name: str, pmax: float | None = None, dp: float | None = None):
     kw = dict(SAMPLES[name][0])
     levels = SAMPLES[name][1]
@@ -64,7 +75,7 @@ def run(names: list[str], level: str, quick: bool, reuse: bool) -> None:
     for name in names:
         levels = SAMPLES[name][1]
         case = sample_case(name, levels[0], levels[0]) if quick else sample_case(name)
-        vlib.run_3d(f"samples_{name}" + ("_quick" if quick else ""), case, level,
+        vlib.run_3d(table(name, quick, level), case, level,
                     reuse=reuse, extra={"level": level}, profile=True,
                     snap=None if quick else SAMPLES[name][2])
 
@@ -157,6 +168,7 @@ def _jump_line(name: str, rows: list[dict]) -> str:
 
 def figures(tables: dict[str, list[dict]], quick: bool) -> None:
     plt = vlib.pyplot()
+    checks = load(quick, CHECK_LEVEL)
     names = list(tables)
     fig, axes = plt.subplots(len(names), 4, figsize=(15, 3.1 * len(names)), squeeze=False)
     for i, name in enumerate(names):
@@ -170,15 +182,20 @@ def figures(tables: dict[str, list[dict]], quick: bool) -> None:
                     ax.plot([r["pressure_kPa"] for r in seg], [r[key] for r in seg], style,
                             color="k" if kin == "thickwall" else "0.5", lw=1.1,
                             label=kin.replace("thickwall", "thick wall") if n == 0 else None)
-            segs = list(_split_at_jumps(tables[name]))
-            for n, seg in enumerate(segs):
-                ax.plot([r["pressure_kPa"] for r in seg], [r[key] for r in seg], "o-",
-                        color="C3", ms=4 if len(seg) < 20 else 2, mfc="none", lw=0.8,
-                        label="3D (coarse)" if n == 0 else None)
-                if n:  # the jump: from the last state before it to the one it lands on
-                    a, b = segs[n - 1][-1], seg[0]
-                    ax.annotate("", (b["pressure_kPa"], b[key]), (a["pressure_kPa"], a[key]),
-                                arrowprops={"arrowstyle": "->", "ls": ":", "color": "C3"})
+            runs = [(tables[name], "C3", "o", f"3D ({LEVEL})")]
+            if name in checks:
+                runs.append((checks[name], "C0", "s", f"3D ({CHECK_LEVEL} mesh)"))
+            for rows, colour, marker, label in runs:
+                segs = list(_split_at_jumps(rows))
+                for n, seg in enumerate(segs):
+                    ax.plot([r["pressure_kPa"] for r in seg], [r[key] for r in seg],
+                            f"{marker}-", color=colour, ms=4 if len(seg) < 20 else 2,
+                            mfc="none", lw=0.8, label=label if n == 0 else None)
+                    if n:  # the jump: from the last state before it to the one it lands on
+                        a, b = segs[n - 1][-1], seg[0]
+                        ax.annotate("", (b["pressure_kPa"], b[key]),
+                                    (a["pressure_kPa"], a[key]),
+                                    arrowprops={"arrowstyle": "->", "ls": ":", "color": colour})
             for col, p, v, _ in obs:
                 if col == key:
                     ax.plot(p, v, "*", color="k", mfc="gold", ms=11,
@@ -208,7 +225,7 @@ def figures(tables: dict[str, list[dict]], quick: bool) -> None:
             rt.append(r["twist_deg"] / e["twist_deg"] if abs(e["twist_deg"]) > 1 else math.nan)
         axes[0, 0].plot(P, rl, "o-", color=f"C{k}", label=name)
         axes[0, 1].plot(P, rt, "o-", color=f"C{k}", label=name)
-        prof = vlib.read_table(f"samples_{name}" + ("_quick" if quick else "") + "_profile")
+        prof = vlib.read_table(table(name, quick) + "_profile")
         if prof:
             p_last = max(r["pressure_kPa"] for r in prof)
             pr = sorted((r for r in prof if r["pressure_kPa"] == p_last), key=lambda r: r["Z_mm"])
@@ -243,10 +260,11 @@ def figures(tables: dict[str, list[dict]], quick: bool) -> None:
     vlib.savefig(fig, "end_effects")
 
 
-def load(quick: bool = False) -> dict[str, list[dict]]:
+def load(quick: bool = False, level: str = LEVEL) -> dict[str, list[dict]]:
+    """The cached 3D tables of the samples on mesh ``level`` that went past the start."""
     out = {}
     for name in SAMPLES:
-        rows = vlib.read_table(f"samples_{name}" + ("_quick" if quick else ""))
+        rows = vlib.read_table(table(name, quick, level))
         if rows and any(r["pressure_kPa"] > 0 for r in rows):  # not just the start
             out[name] = rows
     return out
@@ -257,7 +275,7 @@ def targets(quick: bool = False) -> list[dict]:
     log = vlib.run_log()
     out = []
     for name, rows in load(quick).items():
-        info = log.get(f"samples_{name}" + ("_quick" if quick else ""), {})
+        info = log.get(table(name, quick), {})
         out.append({"item": "7", "check": f"{name} (paper length, tip load, coarse): 3D reached",
                     "target": f"{SAMPLES[name][1][-1]:g} kPa",
                     "measured": f"{rows[-1]['pressure_kPa']:g} kPa ({info.get('status', '-')})",
@@ -275,27 +293,30 @@ def report(quick: bool = False) -> str:
     lines = [head, "", "Command: `python validation/v_samples.py` (cached: `--reuse`). Paper "
              "geometry, material and tip load, coarse mesh. 3D tip-based observables (as "
              "measured), reduced models over the experiment's range.", ""]
-    dates = sorted({log.get(f"samples_{n}" + ("_quick" if quick else ""), {}).get("date", "?")
+    dates = sorted({log.get(table(n, quick), {}).get("date", "?")
                     for n in tables})
     lines += [f"3D runs of {', '.join(dates)}: made after the fix of the colour observable "
               "(outer-band average with one quadrature rule; before it, the 3D wavelength at "
               "rest was 0.889x the initial one), so the 3D wavelengths below are current.", ""]
     body, far = [], []
-    for name, rows in tables.items():
+    entries = [(name, rows, name, table(name, quick)) for name, rows in tables.items()]
+    entries += [(name, rows, f"{name} ({CHECK_LEVEL} mesh)", table(name, quick, CHECK_LEVEL))
+                for name, rows in load(quick, CHECK_LEVEL).items()]
+    for name, rows, label, tag in entries:
         ref = references(name)
         last = rows[-1]
         P = last["pressure_kPa"]
         m, t = (_reference_at(name, kin, ref[kin], P) for kin in ("membrane", "thickwall"))
         if isinstance(last.get("lam_ff"), float) and t:
-            far.append(f"- **{name}** at {P:.1f} kPa: middle third length strain "
+            far.append(f"- **{label}** at {P:.1f} kPa: middle third length strain "
                        f"{last['lam_ff'] - 1:+.3f} (thick wall {t['length_strain']:+.3f}; tip "
                        f"{last['length_strain']:+.3f}), its twist density times L0 "
                        f"{last['twist_ff_deg']:+.0f} deg (thick wall {t['twist_deg']:+.0f} deg; "
                        f"tip {last['twist_deg']:+.0f} deg); middle third against thick wall: "
                        f"length strain {_rel(last['lam_ff'] - 1, t['length_strain'])}, twist "
                        f"{last['twist_ff_deg'] - t['twist_deg']:+.0f} deg")
-        info = log.get(f"samples_{name}" + ("_quick" if quick else ""), {})
-        body.append([name, f"{P:g}", info.get("status", "-")[:60],
+        info = log.get(tag, {})
+        body.append([label, f"{P:g}", info.get("status", "-")[:60],
                      *[f"{vlib.fmt(last[k], '.3f')} / {vlib.fmt(t.get(k), '.3f')} / "
                        f"{vlib.fmt(m.get(k), '.3f')}" for k in ("length_strain",
                                                                "diameter_strain")],
@@ -305,7 +326,7 @@ def report(quick: bool = False) -> str:
                      f"{vlib.fmt(t.get('wavelength_nm'), '.0f')} / "
                      f"{vlib.fmt(m.get('wavelength_nm'), '.0f')}",
                      vlib.fmt(last["max_J_error"], ".2e"), info.get("run_s", "-")])
-    jumps = [_jump_line(name, rows) for name, rows in tables.items()]
+    jumps = [_jump_line(label, rows) for _, rows, label, _ in entries]
     lines += [vlib.md_table(["sample", "last P (kPa)", "3D status", "dL/L0 3D / thick / memb.",
                              "dD/D0 3D / thick / memb.", "twist deg 3D / thick / memb.",
                              "wavelength nm 3D / thick / memb.", "max abs(J-1)", "time (s)"],
@@ -346,7 +367,8 @@ def main(argv: list[str] | None = None) -> int:
             if name not in SAMPLES or not path:
                 ap.error(f"--import {item!r}: expected NAME=DIR with NAME one of "
                          f"{', '.join(SAMPLES)}")
-            vimport.import_run(f"samples_{name}", path, sample_case(name), args.level)
+            vimport.import_run(table(name, level=args.level), path, sample_case(name),
+                               args.level)
         print(report())
         return 0
     names = ["circumferential"] if args.quick else args.samples.split(",")
