@@ -28,6 +28,7 @@ hours for the other two (see above).
 from __future__ import annotations
 
 import argparse
+import functools
 import math
 import sys
 
@@ -113,10 +114,13 @@ def _rel(a: float, b: float) -> str:
     return f"{100 * (a - b) / abs(b):+.1f}%" if b else "-"
 
 
-def _reference_at(name: str, kin: str, rows: list[dict], pressure: float) -> dict:
+@functools.cache
+def _reference_at(name: str, kin: str, pressure: float) -> dict:
     """The reduced model ``kin``'s state at ``pressure`` (kPa) on its pressure-controlled path:
     the cached 10 kPa level if it is one, else the sweep through the levels below it and then
-    ``pressure`` (a few seconds; snaps on the way are taken as in the experiment)."""
+    ``pressure`` (a few seconds, once per process; snaps on the way are taken as in the
+    experiment)."""
+    rows = references(name)[kin]
     for r in rows:
         if math.isclose(r["pressure_kPa"], pressure, abs_tol=1e-6):
             return r
@@ -231,7 +235,7 @@ def figures(tables: dict[str, list[dict]], quick: bool) -> None:
             pr = sorted((r for r in prof if r["pressure_kPa"] == p_last), key=lambda r: r["Z_mm"])
             Z = np.array([r["Z_mm"] for r in pr])
             L0 = sample_case(name).geometry.length
-            e = _reference_at(name, "thickwall", references(name)["thickwall"], p_last) or None
+            e = _reference_at(name, "thickwall", p_last) or None
             g = sample_case(name).geometry
             b_tw = g.rout * (1 + e["diameter_strain"]) if e else math.nan
             axes[1, 0].plot(Z / L0, [r["r_out_mm"] / b_tw for r in pr], "-", color=f"C{k}",
@@ -303,10 +307,9 @@ def report(quick: bool = False) -> str:
     entries += [(name, rows, f"{name} ({CHECK_LEVEL} mesh)", table(name, quick, CHECK_LEVEL))
                 for name, rows in load(quick, CHECK_LEVEL).items()]
     for name, rows, label, tag in entries:
-        ref = references(name)
         last = rows[-1]
         P = last["pressure_kPa"]
-        m, t = (_reference_at(name, kin, ref[kin], P) for kin in ("membrane", "thickwall"))
+        m, t = (_reference_at(name, kin, P) for kin in ("membrane", "thickwall"))
         if isinstance(last.get("lam_ff"), float) and t:
             far.append(f"- **{label}** at {P:.1f} kPa: middle third length strain "
                        f"{last['lam_ff'] - 1:+.3f} (thick wall {t['length_strain']:+.3f}; tip "
