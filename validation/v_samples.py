@@ -142,27 +142,36 @@ def _split_at_jumps(rows: list[dict]):
         yield seg
 
 
-#: the experiment's features a sample's 3D run does not reach unless it passes its snap
-BEYOND = {"polydomain": "contraction maximum at 80 kPa: the thick wall balloons at 120 kPa",
-          "longitudinal": "snap at ~80 kPa", "twisted18": "snap-back at ~80 kPa",
-          "circumferential": "200 kPa state: model 1 balloons at 70 kPa (thick wall)"}
+#: the experiment's features a sample's 3D run does not reach unless it passes its snap (their
+#: pressures: presets.OBSERVATIONS)
+BEYOND = {"polydomain": ("contraction maximum", "polydomain", "p_max_contraction_kPa"),
+          "longitudinal": ("snap", "longitudinal", "p_jump_kPa"),
+          "twisted18": ("snap-back", "twisted", "p_jump_kPa"),
+          "circumferential": ("final state", "circumferential", "p_final_kPa")}
+
+
+def _beyond(name: str) -> str:
+    """What of the experiment lies beyond a sample's 3D run, and where the thick wall ends."""
+    what, sample, key = BEYOND[name]
+    last = references(name)["thickwall"][-1]["pressure_kPa"]
+    return (f"{name} ({what} at {presets.OBSERVATIONS[sample][key]:g} kPa; the thick-wall "
+            f"sweep's last state {last:g} kPa)")
 
 
 def _jump_line(name: str, rows: list[dict]) -> str:
     """``- name: JUMP at P: length a -> b, ...`` for the snaps of a 3D table ('' if none)."""
     out = []
-    for i, r in enumerate(rows):
-        if i and r.get("jumped_before"):
-            a, res = rows[i - 1], vlib.fmt(r.get("residual_mN"), ".1g")
-            out.append(f"- **{name}**: at {a['pressure_kPa']:.1f} kPa, length strain "
-                       f"{a['length_strain']:+.3f} -> {r['length_strain']:+.3f}, diameter strain "
-                       f"{a['diameter_strain']:+.3f} -> {r['diameter_strain']:+.3f}, twist "
-                       f"{a['twist_deg']:+.0f} -> {r['twist_deg']:+.0f} deg, wavelength "
-                       f"{a['wavelength_nm']:.0f} -> {r['wavelength_nm']:.0f} nm; "
-                       f"out-of-balance force of the landing state {res} mN")
-    first = next((i for i, r in enumerate(rows) if i and r.get("jumped_before")), None)
-    if first is not None and abs(rows[-1]["twist_deg"]) > 1:
-        top = max(rows[:first], key=lambda r: abs(r["twist_deg"]))
+    landings = [i for i, r in enumerate(rows) if i and r.get("jumped_before")]
+    for i in landings:
+        r, a, res = rows[i], rows[i - 1], vlib.fmt(rows[i].get("residual_mN"), ".1g")
+        out.append(f"- **{name}**: at {a['pressure_kPa']:.1f} kPa, length strain "
+                   f"{a['length_strain']:+.3f} -> {r['length_strain']:+.3f}, diameter strain "
+                   f"{a['diameter_strain']:+.3f} -> {r['diameter_strain']:+.3f}, twist "
+                   f"{a['twist_deg']:+.0f} -> {r['twist_deg']:+.0f} deg, wavelength "
+                   f"{a['wavelength_nm']:.0f} -> {r['wavelength_nm']:.0f} nm; "
+                   f"out-of-balance force of the landing state {res} mN")
+    if landings and abs(rows[-1]["twist_deg"]) > 1:
+        top = max(rows[:landings[0]], key=lambda r: abs(r["twist_deg"]))
         out.append(f"- **{name}**: largest twist before the first snap {top['twist_deg']:+.0f} "
                    f"deg ({top['pressure_kPa']:.1f} kPa); reversal from it to the last state "
                    f"({rows[-1]['twist_deg']:+.0f} deg at {rows[-1]['pressure_kPa']:.1f} kPa): "
@@ -343,8 +352,8 @@ def report(quick: bool = False) -> str:
                  "hold the radius (axial profiles: the end-effects figure).", ""]
                 if far else []),
               "Beyond the 3D runs: " + ", ".join(
-                  f"{n} ({BEYOND[n]})" for n in tables if BEYOND.get(n)
-                  and not any(r.get("jumped_before") for r in tables[n]))
+                  _beyond(n) for n in tables
+                  if not any(r.get("jumped_before") for r in tables[n]))
               + "; see the thick-wall and membrane curves for the full range (and "
               "`validation/reduced_models.md`).", "",
               vlib.figure_link("samples", "3D (circles) beside membrane (dashed), thick wall "
