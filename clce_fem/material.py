@@ -29,6 +29,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import ckernel
 from .director import (
     SphereObjective,
     minimise_on_sphere,
@@ -180,20 +181,26 @@ def _coefficients(mat: Material) -> tuple[float, float]:
     return mat.alpha - c, -mat.alpha - c * (mat.r - 1)
 
 
-def _directors(F: np.ndarray, n0: np.ndarray, v: np.ndarray, mat: Material,
+def _directors(F: np.ndarray, n0: np.ndarray, v: np.ndarray | None, mat: Material,
                n_prev: np.ndarray | None) -> np.ndarray:
-    """Minimising directors ``(N,Ns,3)`` of all samples at once; ``v = F n0 (N,Ns,3)``.
+    """Minimising directors ``(N,Ns,3)`` of all samples at once; ``v = F n0 (N,Ns,3)`` (computed
+    here if ``None``).
 
-    ``M = F G F^T = g1 F F^T + gd v v``; model 1: its smallest eigenvector; model 2: the sphere
-    minimiser seeded as in :func:`minimise_director`.
+    ``M = F G F^T = g1 F F^T + gd v v``; model 1: its smallest eigenvector (the compiled kernel
+    when available); model 2: the sphere minimiser seeded as in :func:`minimise_director`.
     """
     g1, gd = _coefficients(mat)
     N, ns = n0.shape[:2]
+    model1 = mat.model == 1 or mat.mu2 == 0
+    if model1 and ckernel.available():
+        return ckernel.directors_model1(F, n0, n0 if n_prev is None else n_prev, g1, gd,
+                                        iso=False)
+    v = n0 @ F.transpose(0, 2, 1) if v is None else v
     M = (g1 * np.einsum("nij,nkj->nik", F, F))[:, None] + gd * v[..., :, None] * v[..., None, :]
     M = M.reshape(-1, 3, 3)
     ref = (n0 if n_prev is None else n_prev).reshape(-1, 3)
     n1 = smallest_eigenvector(M, ref)
-    if mat.model == 1 or mat.mu2 == 0:
+    if model1:
         return n1.reshape(N, ns, 3)
     f = _Model2Objective(M, v.reshape(-1, 3), mat)
     # Newton from the first seed only; points it does not certify as the global minimum get the
@@ -330,6 +337,8 @@ def response(F: np.ndarray, n0: np.ndarray, mat: Material, n_prev: np.ndarray | 
     F = np.asarray(F, dtype=float)
     N = F.shape[0]
     n0 = np.broadcast_to(n0, (N,) + np.shape(n0)[-2:]) if np.ndim(n0) == 2 else np.asarray(n0)
+    if ckernel.available():
+        return _compiled(F, F, n0, mat, n_prev, tangent, relax, directors, iso=False)
     v = n0 @ F.transpose(0, 2, 1)  # F n0
     n_all = _directors(F, n0, v, mat, n_prev) if directors is None else directors
     W, P = np.empty(N), np.empty((N, 3, 3))
@@ -377,6 +386,11 @@ def isochoric_response(F: np.ndarray, n0: np.ndarray, mat: Material,
     J = np.linalg.det(F)
     if np.any(J <= 0):
         raise FloatingPointError(f"inverted element: det F = {J.min():.3g} <= 0")
+    if mat.energy == "neoclassical" and ckernel.available():
+        N = len(F)
+        n0 = np.broadcast_to(n0, (N,) + np.shape(n0)[-2:]) if np.ndim(n0) == 2 else n0
+        return _compiled((J ** (-1 / 3))[:, None, None] * F, F, n0, mat, n_prev, tangent, relax,
+                         directors, iso=True)
     res = response((J ** (-1 / 3))[:, None, None] * F, n0, mat, n_prev, tangent, relax,
                    directors)
     N = len(F)
@@ -389,6 +403,17 @@ def isochoric_response(F: np.ndarray, n0: np.ndarray, mat: Material,
         if tangent:
             C[sl] = Ck
     return Response(res.W, P, None if C is None else C.reshape(N, 3, 3, 3, 3), res.n)
+
+
+def _compiled(Fb: np.ndarray, F: np.ndarray, n0: np.ndarray, mat: Material,
+              n_prev: np.ndarray | None, tangent: bool, relax: bool,
+              directors: np.ndarray | None, iso: bool) -> Response:
+    """:func:`response` (``iso = False``, ``Fb = F``) or :func:`isochoric_response` (``iso``,
+    ``Fb = J^(-1/3) F``) by the compiled kernel (:mod:`clce_fem.ckernel`)."""
+    n_all = _directors(Fb, n0, None, mat, n_prev) if directors is None else directors
+    W, P, C = ckernel.response(F, n0, n_all, mat.mu, mat.r, mat.alpha, mat.mu2,
+                               mat.model == 2 and mat.mu2 > 0, tangent, relax, iso)
+    return Response(W, P, None if C is None else C.reshape(-1, 3, 3, 3, 3), n_all)
 
 
 def ufl_sample_energy(F, n0, n, mat: Material):
