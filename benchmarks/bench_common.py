@@ -125,11 +125,12 @@ class Instrumented:
             def timed_update(tangent: bool = True):
                 original = solver_mod.isochoric_response
 
-                def counted(F, n0, mat, n_prev=None, tangent=True, relax=True, directors=None):
+                def counted(F, n0, mat, n_prev=None, tangent=True, relax=True, directors=None,
+                            into=None):
                     if tangent and n_prev is not None:  # the LCE fibre (the plug has none)
                         self.t["directors_reused" if directors is not None
                                else "directors_minimised"] += 1
-                    return original(F, n0, mat, n_prev, tangent, relax, directors)
+                    return original(F, n0, mat, n_prev, tangent, relax, directors, into)
 
                 solver_mod.isochoric_response = counted
                 t0 = time.perf_counter()

@@ -33,16 +33,19 @@ from bench_common import machine_info, say, write_results
 from clce_fem import geometry as geo
 from clce_fem.loading import Inflation, StepControl
 from clce_fem.params import make_case
-from clce_fem.presets import LINE_SEARCHES
+from clce_fem.presets import DEFAULT_PREDICTOR, LINE_SEARCHES
 from clce_fem.solver import FibreProblem, SolverOptions
 
 OBSERVED = ("length_strain", "diameter_strain", "twist_deg")
 
 
 def run_path(alignment: str, fibre, pmax: float, dp: float, kind: str) -> dict:
-    """One load path with line search ``kind``: counts, wall time and the final state."""
+    """One load path with ``kind`` = a line search, or ``line search/predictor`` (e.g.
+    ``basic/tangent``; the predictor of :class:`~clce_fem.loading.StepControl`, default
+    :data:`~clce_fem.presets.DEFAULT_PREDICTOR`): counts, wall time and the final state."""
     case = make_case(alignment, pmax=pmax, dp=dp)
-    pb = FibreProblem(case, fibre, SolverOptions(line_search=kind))
+    line_search, _, predictor = kind.partition("/")
+    pb = FibreProblem(case, fibre, SolverOptions(line_search=line_search))
     solves: list[dict] = []
     counts = {"residuals": 0}
     solve, update = pb.solve, pb.update_material
@@ -58,7 +61,8 @@ def run_path(alignment: str, fibre, pmax: float, dp: float, kind: str) -> dict:
 
     pb.solve, pb.update_material = logged, counted
     t0 = time.perf_counter()
-    result = Inflation(pb, None, StepControl(stability=False), progress=None).run()
+    control = StepControl(stability=False, predictor=predictor or DEFAULT_PREDICTOR)
+    result = Inflation(pb, None, control, progress=None).run()
     wall = time.perf_counter() - t0
     pb.snes.destroy()
     ok = [s["its"] for s in solves if s["ok"]]
@@ -77,7 +81,8 @@ def main(argv=None) -> int:
     ap.add_argument("--pmax", type=float, default=40.0)
     ap.add_argument("--dp", type=float, default=10.0)
     ap.add_argument("--kinds", default="cp,bt,basic",
-                    help=f"line searches, the first the reference (of {', '.join(LINE_SEARCHES)})")
+                    help=f"line searches, the first the reference (of {', '.join(LINE_SEARCHES)}"
+                         "), each optionally with a predictor: basic/tangent")
     ap.add_argument("--json", help="write the results here")
     args = ap.parse_args(argv)
     out = {"machine": machine_info(), "command": " ".join([sys.executable] + sys.argv),
@@ -92,7 +97,7 @@ def main(argv=None) -> int:
         say(f"{alignment}, mesh {args.mesh}, 0 -> {args.pmax:g} kPa in {args.dp:g} kPa levels:")
         for kind, r in runs.items():
             diff = max(abs(r["final"][k] - ref["final"][k]) for k in OBSERVED)
-            say(f"  {kind:5s}: {r['newton_its']:3d} Newton its in {r['solves']:2d} SNES solves "
+            say(f"  {kind:13s}: {r['newton_its']:3d} Newton its in {r['solves']:2d} SNES solves "
                 f"({r['failed']} failed; per converged solve max {r['max_its']}, mean "
                 f"{r['mean_its']:.1f}), {r['residuals']:3d} residuals, time / {kinds[0]} "
                 f"{r['wall_s'] / ref['wall_s']:.2f}; reached {r['last_pressure']:g} kPa "

@@ -27,6 +27,8 @@ Two parts (``--part``):
     per part of an iteration;
   - ``no_reuse``: the package with only the directors reuse undone (:class:`NoReuseProblem`),
     against ``package``: the reuse alone (``no_reuse / package`` ratios);
+  - ``numpy_kernel``: the package with the NumPy reference kernel instead of the compiled one
+    (:class:`NumpyKernelProblem`): the compiled kernel alone (``numpy_kernel / package``);
   - ``proposed`` (``--variants``): the package with the proposal not applied yet, in this file
     only: the ``bt`` line search (both solvers).
 
@@ -79,6 +81,7 @@ from dolfinx.fem import petsc as fem_petsc
 from petsc4py import PETSc
 
 import clce_fem.solver as solver_mod
+from clce_fem import ckernel
 from clce_fem import geometry as geo
 from clce_fem.arclength import assemble_clamped
 from clce_fem.loading import Inflation, StepControl
@@ -204,18 +207,44 @@ class NoReuseProblem(FibreProblem):
         super().update_material(tangent)
 
 
+@contextlib.contextmanager
+def numpy_kernel():
+    """The NumPy material kernel instead of the compiled one, inside this block."""
+    saved = dict(ckernel._state)
+    ckernel._state["lib"] = None
+    try:
+        yield
+    finally:
+        ckernel._state.clear()
+        ckernel._state.update(saved)
+
+
+class NumpyKernelProblem(FibreProblem):
+    """The package's problem with the NumPy reference kernel (material update and volumetric
+    terms) instead of the compiled one (:mod:`clce_fem.ckernel`): the compiled kernel alone."""
+
+    def update_material(self, tangent: bool = True) -> None:
+        with numpy_kernel():
+            super().update_material(tangent)
+
+
 class BeforeFixesProblem(NoReuseProblem):
     """The package's problem with its applied performance fixes undone (monkeypatched here):
     facet integrals at UFL's estimated degree, the residual by ``assemble_residual`` with the
     BC lifting (a Jacobian assembly over the clamp's cells at every residual), the penalty
     tangent ``kappa cof (x) cof`` computed although ``kappa = 0``, and the Jacobian's
-    material update minimising the directors again (:class:`NoReuseProblem`). Same
+    material update minimising the directors again (:class:`NoReuseProblem`), the NumPy
+    material kernel instead of the compiled one (:class:`NumpyKernelProblem`). Same
     solution."""
 
     def __init__(self, *args, **kw):
         with ufl_facet_degree():
             super().__init__(*args, **kw)
         self._penalty = True
+
+    def update_material(self, tangent: bool = True) -> None:
+        with numpy_kernel():
+            super().update_material(tangent)
 
     def _residual(self, snes, x, b) -> None:  # the package's _residual before the fix
         self._al_pressure(snes)
@@ -249,9 +278,12 @@ SETUPS = {
     "package": "the package as it is",
     "before": "the package before its applied fixes (UFL's facet degree, residual with BC "
               "lifting, zero penalty tangent computed, directors minimised again in the "
-              "Jacobian's update), monkeypatched in the benchmark; the baseline likewise",
+              "Jacobian's update, NumPy material kernel), monkeypatched in the benchmark; the "
+              "baseline likewise",
     "no_reuse": "the package with only the directors reuse undone (the Jacobian's update "
                 "minimises the directors again), monkeypatched in the benchmark",
+    "numpy_kernel": "the package with only the compiled material kernel undone (the NumPy "
+                    "reference kernel), monkeypatched in the benchmark",
     "proposed": "the package with the proposal not applied yet (bt line search), in the "
                 "benchmark only; the baseline with bt too",
 }
@@ -264,6 +296,9 @@ def build_pair(case, fibre, label: str):
         return lce, NeoHookeanBaseline(lce, before=True)
     if label == "no_reuse":
         lce = NoReuseProblem(case, fibre, SolverOptions())
+        return lce, NeoHookeanBaseline(lce)
+    if label == "numpy_kernel":
+        lce = NumpyKernelProblem(case, fibre, SolverOptions())
         return lce, NeoHookeanBaseline(lce)
     if label == "proposed":
         lce = FibreProblem(case, fibre, SolverOptions())
@@ -280,7 +315,8 @@ def _paired(a: list[dict], b: list[dict], keys) -> dict:
 
 
 def run_ratio(case, fibre, pressures, repeat: int, variants: bool) -> dict:
-    labels = ["package", "before", "no_reuse"] + (["proposed"] if variants else [])
+    labels = (["package", "before", "no_reuse", "numpy_kernel"]
+              + (["proposed"] if variants else []))
     probes = {}
     for label in labels:
         t0 = time.perf_counter()
@@ -345,6 +381,9 @@ def run_ratio(case, fibre, pressures, repeat: int, variants: bool) -> dict:
     results["reuse"] = {  # the directors reuse alone: no_reuse / package
         name: _paired(reps["no_reuse", name], reps["package", name], keys)
         for name in ("lce", "neo_hookean")}
+    results["kernel"] = {  # the compiled kernel alone: numpy_kernel / package
+        name: _paired(reps["numpy_kernel", name], reps["package", name], keys)
+        for name in ("lce", "neo_hookean")}
     if "proposed" in labels:  # the remaining proposal: package / proposed
         results["proposals"] = {
             name: _paired(reps["package", name], reps["proposed", name], keys)
@@ -357,6 +396,9 @@ def run_ratio(case, fibre, pressures, repeat: int, variants: bool) -> dict:
     ru = results["reuse"]["lce"]
     say(f"[reuse] no_reuse / package, LCE per Newton iteration: total {ru['total']:.2f}, "
         f"update with tangent {ru['update_tangent']:.2f}, stress only {ru['update_stress']:.2f}")
+    rk = results["kernel"]["lce"]
+    say(f"[kernel] numpy_kernel / package, LCE per Newton iteration: total {rk['total']:.2f}, "
+        f"update with tangent {rk['update_tangent']:.2f}, stress only {rk['update_stress']:.2f}")
     for p in probes.values():
         p.pb.snes.destroy()
     return results
@@ -490,14 +532,19 @@ REF_UPDATE = "update_material(tangent=True), directors reused (Newton's Jacobian
 NO_REUSE_UPDATE = "update_material(tangent=True), directors minimised again (before)"
 
 
+PENALTY_WITH = "solver: volumetric terms with a penalty tangent (kappa = 100 mu)"
+PENALTY = "solver: penalty tangent (kappa = 0: skipped now)"
+
+
 def run_update_costs(case, fibre, pressure: float, repeat: int) -> dict:
     """Where ``update_material`` spends its time, at a deformed state (after the step to
     ``pressure``): the tangent update as Newton calls it (after the residual's update at the
     same ``F``: the directors reused) and with the directors minimised again (the cache
     dropped: as before the reuse), the kernel alone with and without the known directors, its
-    director minimisation alone, the solver-side volumetric tangent, and the penalty tangent
-    ``kappa cof (x) cof`` alone (the package now skips it when ``kappa = 0``: this is the
-    time that saves)."""
+    director minimisation alone, the solver-side volumetric terms (:func:`solver.volumetric`),
+    and the penalty tangent ``kappa cof (x) cof`` alone, as the difference of the volumetric
+    terms with and without it (the package skips it when ``kappa = 0``: this is the time that
+    saves)."""
     from clce_fem.material import _directors, isochoric_response
 
     pb = FibreProblem(case, fibre)
@@ -510,17 +557,13 @@ def run_update_costs(case, fibre, pressure: float, repeat: int) -> dict:
     Fb = (J ** (-1 / 3))[:, None, None] * Ff
     v = n0 @ Fb.transpose(0, 2, 1)
 
-    def vol():
-        FiT = np.linalg.inv(F).transpose(0, 2, 1)
-        Jf = np.linalg.det(F)
-        return (Jf[:, None, None, None, None] * (
-            FiT[:, :, :, None, None] * FiT[:, None, None, :, :]
-            - FiT[:, :, None, None, :] * FiT.transpose(0, 2, 1)[:, None, :, :, None]))
+    p_eff = pb.rule.evaluate(pb.p)
 
-    def kappa_term():
-        cof = np.linalg.det(F)[:, None, None] * np.linalg.inv(F).transpose(0, 2, 1)
-        return pb.kappa[:, None, None, None, None] * (cof[:, :, :, None, None]
-                                                      * cof[:, None, None, :, :])
+    def vol():  # the package's volumetric terms (compiled when available)
+        return solver_mod.volumetric(F, p_eff, None, True)
+
+    def vol_penalty():  # the same with the penalty tangent kappa cof (x) cof
+        return solver_mod.volumetric(F, p_eff, np.full(len(F), 100.0 * case.material.mu), True)
 
     def minimised_again():
         pb._last_F = None  # as before the reuse
@@ -540,7 +583,7 @@ def run_update_costs(case, fibre, pressure: float, repeat: int) -> dict:
         "director minimisation (material._directors)": lambda: _directors(
             Fb, n0, v, case.material, nprev),
         "solver: volumetric tangent p d2J/dF2": vol,
-        "solver: penalty tangent (kappa = 0: skipped now)": kappa_term,
+        PENALTY_WITH: vol_penalty,
     }
     times: dict[str, list] = {k: [] for k in tasks}
     for _ in range(repeat):
@@ -551,6 +594,11 @@ def run_update_costs(case, fibre, pressure: float, repeat: int) -> dict:
     ref = statistics.median(times[REF_UPDATE])
     out = {k: {"s": statistics.median(v), "of_tangent_update": statistics.median(v) / ref}
            for k, v in times.items()}
+    # the penalty term alone: the volumetric terms with it minus without (paired per repeat)
+    extra = statistics.median(a - b for a, b in zip(times[PENALTY_WITH],
+                                                    times["solver: volumetric tangent p d2J/dF2"],
+                                                    strict=True))
+    out[PENALTY] = {"s": max(extra, 0.0), "of_tangent_update": max(extra, 0.0) / ref}
     out["points"], out["repeat"] = int(len(F)), repeat
     out["reuse_speedup"] = (statistics.median(times[NO_REUSE_UPDATE])
                             / statistics.median(times[REF_UPDATE]))

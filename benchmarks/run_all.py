@@ -131,15 +131,17 @@ def _f(x, nd=3) -> str:
 
 
 #: The setups of ``bench_newton.py --part ratio``, in the order of the report.
-RATIO_SETUPS = ("package", "before", "proposed")
+RATIO_SETUPS = ("package", "before", "numpy_kernel", "proposed")
 RATIO_TITLES = {
     "package": "the package as it is",
     "before": "the package before its applied fixes (facet integrals at UFL's estimated "
               "degree, residual with BC lifting, zero penalty tangent computed, directors "
-              "minimised again in the Jacobian's update; monkeypatched in the benchmark, the "
-              "baseline likewise)",
+              "minimised again in the Jacobian's update, NumPy material kernel; monkeypatched "
+              "in the benchmark, the baseline likewise)",
     "no_reuse": "the package with only the directors reuse undone, monkeypatched in the "
                 "benchmark",
+    "numpy_kernel": "the package with only the compiled material kernel undone (the NumPy "
+                    "reference kernel), monkeypatched in the benchmark",
     "proposed": "with the proposal not applied yet (`bt` line search; in the benchmark only, "
                 "the baseline with `bt` too)",
 }
@@ -583,6 +585,11 @@ def _section_mpi(mpi: dict, log: list) -> list[str]:
     return L
 
 
+def ckernel_used(results: dict) -> bool:
+    """Whether the ratio part ran the compiled kernel (it has the *numpy_kernel* setup)."""
+    return "numpy_kernel" in results.get("ratio", {})
+
+
 def _section_verbatim(log: list, script: str, title: str, note: str) -> list[str]:
     for entry in log:
         if script in entry["command"]:
@@ -812,19 +819,40 @@ def _summary(results: dict, meta: dict) -> list[str]:
                 f"`material.py` then skips the local minimisation): reused in "
                 f"{ra.get('reused', 0)} of {ra.get('reused', 0) + ra.get('minimised', 0)} "
                 f"LCE Jacobian updates (before: {rb.get('reused', 0)}); {solo}with the "
-                f"penalty fix below, before -> now, update with tangent "
+                f"penalty fix {'and the compiled kernel ' if 'kernel' in r else ''}below, "
+                f"before -> now, update with tangent "
                 f"{lb['update_tangent']:.3f} -> {la['update_tangent']:.3f} s, "
                 f"{fx['lce']['update_tangent']:.2f}x, "
                 f"against {fx['lce']['update_stress']:.2f}x for the stress-only update, which "
-                f"neither fix touches (so differences of a few % are load noise){alone}.")
+                + ("only the kernel touches" if "kernel" in r else
+                   "neither fix touches (so differences of a few % are load noise)")
+                + f"{alone}.")
             applied.append(
                 "**Zero penalty tangent skipped when `bulk_ratio == 0`** (`solver.py`)"
                 + (f": timed alone the term costs {kap['s']:.3f} s, "
                    f"{kap['of_tangent_update']:.0%} of a tangent update (`--update-costs`)"
                    if kap else "") + ".")
+            if "kernel" in r and "numpy_kernel" in r:
+                rk, nk = r["kernel"]["lce"], r["numpy_kernel"]["median"]["lce"]
+                applied.append(
+                    f"**Compiled material kernel** (`clce_fem/kernel.c`, loaded by "
+                    f"`clce_fem/ckernel.py`: stress, consistent tangent, isochoric pull-back, "
+                    f"model 1's director and the volumetric terms in C, equal to the NumPy "
+                    f"reference to ~1e-14, `tests/test_ckernel.py`); the kernel alone (setup "
+                    f"*numpy_kernel*, same process): update with tangent per iteration "
+                    f"{nk['update_tangent']:.3f} -> {la['update_tangent']:.3f} s "
+                    f"(**{rk['update_tangent']:.2f}x**), stress only "
+                    f"{nk['update_stress']:.3f} -> {la['update_stress']:.3f} s "
+                    f"(**{rk['update_stress']:.2f}x**), the LCE iteration "
+                    f"{nk['total']:.3f} -> {la['total']:.3f} s (**{rk['total']:.2f}x**); "
+                    f"with it LCE / neo-Hookean {r['numpy_kernel']['ratio']['total']:.2f} -> "
+                    f"{p['ratio']['total']:.2f}, director update "
+                    f"{100 * r['numpy_kernel']['update_fraction']:.0f} % -> "
+                    f"{100 * p['update_fraction']:.0f} % of an iteration; final state vs the "
+                    f"NumPy kernel's {r['numpy_kernel']['state_diff_to_package']:.0e}.")
             grows = p["update_fraction"] > b["update_fraction"]
             applied.append(
-                f"Together (all three): an LCE Newton iteration {lb['total']:.2f} -> "
+                f"Together (all four): an LCE Newton iteration {lb['total']:.2f} -> "
                 f"{la['total']:.2f} s, "
                 f"**{fx['lce']['total']:.2f}x** faster (the neo-Hookean one, given the same "
                 f"facet and lifting fixes, {fx['neo_hookean']['total']:.2f}x); LCE / neo-Hookean "
@@ -955,16 +983,21 @@ def _summary(results: dict, meta: dict) -> list[str]:
         d = u["director minimisation (material._directors)"]["s"]
         rest = lp["total"] - lp["update"]
         need = lp["update"] / (0.15 / 0.85 * rest)
+        head = ("**Material update: the compiled kernel** (`clce_fem/kernel.c`, the default "
+                "where a C compiler is found; `CLCE_FEM_KERNEL=numpy` selects the NumPy "
+                "reference). " if ckernel_used(results) else
+                "**Material update: a compiled or fused kernel** (`material.py`). ")
         rec.append(
-            f"**Material update: a compiled or fused kernel** (`material.py`). With the "
-            f"directors reused the update is still {100 * p['update_fraction']:.0f} % of an "
+            head + f"With the "
+            f"directors reused the update is {100 * p['update_fraction']:.0f} % of an "
             f"LCE iteration ({lp['update_tangent']:.3f} s with tangent + "
             f"{lp['update_stress']:.3f} s stress-only per iteration, "
             f"{lp['residuals_per_it']:.2f} residuals per iteration): of the tangent update the "
             f"kernel with known directors is {ks:.0%} and the solver's volumetric tangent "
             f"{v:.0%}; a stress-only update ({ms:.3f} s) is mostly the director minimisation "
-            f"({d:.3f} s). The 15 % goal needs the update ~{need:.1f}x faster (its tangent is "
-            f"{u.get('points', 0)} points x 8 samples of rank-one 9x9 updates in NumPy).")
+            f"({d:.3f} s). "
+            + (f"The 15 % goal needs the update ~{need:.1f}x faster." if need > 1 else
+               "The 15 % goal is met."))
     ls = results.get("ratio", {}).get("linesearch")
     q = r.get("proposed")
     if ls or q:
@@ -1098,8 +1131,12 @@ def write_report(results: dict, log: list, runs: list, path: Path, fig_dir: Path
                            "sweep in the same process. Targets (issue 3): membrane < 0.5 s, "
                            "thick wall < 3 s.")
     L += _section_verbatim(log, "bench_kernel.py", "### The material kernel",
-                           "Best of the repeats; ratio to the neo-Hookean `P = mu F`, "
-                           "`C = mu I (x) I` on the same points.")
+                           "Best of the repeats, the NumPy reference kernel and the compiled "
+                           "one (`clce_fem/kernel.c`) on the same points in one process; "
+                           "ratios to the neo-Hookean `P = mu F`, `C = mu I (x) I` there, and "
+                           "C's speed-up over NumPy. Model 2's director minimisation (a "
+                           "Riemannian Newton search in NumPy) is not compiled, so its rows "
+                           "gain little.")
     L += _section_verbatim(log, "bench_linesearch.py", "### Line searches along whole load "
                            "paths", "The package's driver to 40 kPa (coarse mesh), each SNES "
                            "line search in turn in one process; counts are exact, time ratios "

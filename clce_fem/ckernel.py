@@ -97,9 +97,12 @@ def _load():
     if lib is not None:
         dp = np.ctypeslib.ndpointer(dtype=np.float64, flags="C_CONTIGUOUS")
         lib.clce_response.restype = ctypes.c_long
+        vp = ctypes.c_void_p
         lib.clce_response.argtypes = ([ctypes.c_long, ctypes.c_int, dp, dp, dp]
                                       + [ctypes.c_double] * 4 + [ctypes.c_int] * 4
-                                      + [dp, dp, ctypes.c_void_p])
+                                      + [vp, dp, dp, vp])
+        lib.clce_volumetric.restype = ctypes.c_long
+        lib.clce_volumetric.argtypes = [ctypes.c_long, dp, dp, vp, ctypes.c_int, dp, dp, dp, vp]
         lib.clce_directors1.restype = ctypes.c_long
         lib.clce_directors1.argtypes = ([ctypes.c_long, ctypes.c_int, dp, dp, dp]
                                         + [ctypes.c_double] * 3 + [ctypes.c_int, dp])
@@ -121,24 +124,53 @@ def _c(a: np.ndarray) -> np.ndarray:
     return np.ascontiguousarray(a, dtype=np.float64)
 
 
+def _ptr(a: np.ndarray | None) -> int | None:
+    return None if a is None else a.ctypes.data
+
+
 def response(F: np.ndarray, n0: np.ndarray, n: np.ndarray, mu: float, r: float, alpha: float,
-             mu2: float, model2: bool, tangent: bool, relax: bool, iso: bool
-             ) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+             mu2: float, model2: bool, tangent: bool, relax: bool, iso: bool,
+             into: tuple[np.ndarray, np.ndarray | None, np.ndarray] | None = None
+             ) -> tuple[np.ndarray, np.ndarray | None, np.ndarray | None]:
     """Helix-averaged energy ``W (N,)``, stress ``P (N,3,3)`` and tangent ``C (N,9,9)`` (kPa) at
     ``F (N,3,3)`` with programmed and current directors ``n0, n (N,Ns,3)``; moduli ``mu, mu2``
     kPa. ``iso``: on ``J^(-1/3) F``, pulled back to ``F`` (raises FloatingPointError for
-    ``det F <= 0``). The compiled twin of ``material.response`` / ``isochoric_response``."""
+    ``det F <= 0``). The compiled twin of ``material.response`` / ``isochoric_response``.
+    ``into = (P_all, C_all, rows)``: add point ``k``'s stress and tangent to row ``rows[k]`` of
+    the C-contiguous ``P_all (M,3,3)`` and ``C_all (M,3,3,3,3)`` instead (then ``P, C`` are
+    returned as ``None``)."""
     lib = _load()
     F, n0, n = _c(F), _c(n0), _c(n)
     N, ns = n.shape[:2]
-    W, P = np.empty(N), np.empty((N, 3, 3))
-    C = np.empty((N, 9, 9)) if tangent else None
+    W = np.empty(N)
+    if into is None:
+        P, C, rows = np.empty((N, 3, 3)), np.empty((N, 9, 9)) if tangent else None, None
+    else:
+        P, C, rows = into
+        rows = np.ascontiguousarray(rows, dtype=np.int64)
+        for a in (P, C) if tangent else (P,):
+            if not (a.flags.c_contiguous and a.dtype == np.float64):
+                raise ValueError("into: P_all and C_all must be C-contiguous float64 arrays")
     bad = lib.clce_response(N, ns, F, n0, n, mu, r, alpha, mu2, int(model2), int(tangent),
-                            int(relax), int(iso), W, P,
-                            None if C is None else C.ctypes.data)
+                            int(relax), int(iso), _ptr(rows), W, P, _ptr(C) if tangent else None)
     if bad >= 0:
         raise FloatingPointError(f"inverted element: det F = {np.linalg.det(F[bad]):.3g} <= 0")
-    return W, P, C
+    return (W, P, C) if into is None else (W, None, None)
+
+
+def volumetric(F: np.ndarray, p: np.ndarray, kappa: np.ndarray | None, tangent: bool):
+    """The mixed form's volumetric part at ``F (N,3,3)`` with pressure-like ``p (N,)`` (kPa):
+    ``(J (N,), cof = J F^-T, S = p cof (N,3,3), C = p d2J/dF2 + kappa cof (x) cof
+    (N,3,3,3,3) or None)``; ``None`` instead of the whole tuple where ``det F <= 0``."""
+    lib = _load()
+    F, p = _c(F), _c(p)
+    N = len(F)
+    J, cof, S = np.empty(N), np.empty((N, 3, 3)), np.empty((N, 3, 3))
+    C = np.empty((N, 3, 3, 3, 3)) if tangent else None
+    kappa = None if kappa is None else _c(kappa)
+    if lib.clce_volumetric(N, F, p, _ptr(kappa), int(tangent), J, cof, S, _ptr(C)) >= 0:
+        return None
+    return J, cof, S, C
 
 
 def directors_model1(F: np.ndarray, n0: np.ndarray, ref: np.ndarray, g1: float, gd: float,

@@ -224,14 +224,16 @@ static void pullback(const double *F, double J, double *P, double *C, int tangen
                 }
 }
 
-/* Helix-averaged energy, stress and tangent of N points (see the header). Returns the index
- * of the first point with det F <= 0 (iso only; nothing is written for it and after), or -1. */
+/* Helix-averaged energy, stress and tangent of N points (see the header). With `rows`
+ * (may be NULL) point k's stress and tangent are added to row rows[k] of P and C instead of
+ * written to row k. Returns the index of the first point with det F <= 0 (iso only; the points
+ * before it are done), or -1. */
 long clce_response(long N, int ns, const double *F, const double *n0, const double *n,
                    double mu, double r, double alpha, double mu2, int model2, int tangent,
-                   int relax, int iso, double *W, double *P, double *C) {
+                   int relax, int iso, const long *rows, double *W, double *P, double *C) {
     for (long k = 0; k < N; ++k) {
         const double *Fk = F + 9 * k;
-        double Fb[9], J = 1;
+        double Fb[9], J = 1, Pk[9], Ck[81];
         if (iso) {
             J = det3(Fk);
             if (!(J > 0)) return k;
@@ -240,10 +242,52 @@ long clce_response(long N, int ns, const double *F, const double *n0, const doub
         } else {
             memcpy(Fb, Fk, sizeof Fb);
         }
-        double *Ck = tangent ? C + 81 * k : 0;
         block_point(ns, Fb, n0 + 3 * ns * k, n + 3 * ns * k, mu, r, alpha, mu2, model2,
-                    tangent, relax, W + k, P + 9 * k, Ck);
-        if (iso) pullback(Fk, J, P + 9 * k, Ck, tangent);
+                    tangent, relax, W + k, Pk, Ck);
+        if (iso) pullback(Fk, J, Pk, Ck, tangent);
+        const long row = rows ? rows[k] : k;
+        double *Po = P + 9 * row, *Co = tangent ? C + 81 * row : 0;
+        if (rows) {
+            for (int p = 0; p < 9; ++p) Po[p] += Pk[p];
+            if (tangent)
+                for (int p = 0; p < 81; ++p) Co[p] += Ck[p];
+        } else {
+            memcpy(Po, Pk, sizeof Pk);
+            if (tangent) memcpy(Co, Ck, sizeof Ck);
+        }
+    }
+    return -1;
+}
+
+/* The volumetric part of the mixed form at N points: J = det F, cof = J F^-T, the stress
+ * S = p cof and, with `tangent`, C = p d2J/dF2 + kappa cof (x) cof, i.e.
+ * C_iJkL = p J (FiT_iJ FiT_kL - FiT_iL FiT_kJ) + kappa cof_iJ cof_kL (kappa may be NULL: 0).
+ * p (N): the multiplier plus the penalty's kappa (J - 1) (kPa). Written, not added. Returns
+ * the index of the first point with det F <= 0 (nothing written from it on), or -1. */
+long clce_volumetric(long N, const double *F, const double *p, const double *kappa,
+                     int tangent, double *Jout, double *cof, double *S, double *C) {
+    for (long k = 0; k < N; ++k) {
+        const double *Fk = F + 9 * k;
+        const double J = det3(Fk);
+        if (!(J > 0)) return k;
+        double FiT[9];
+        inv_transpose(Fk, J, FiT);
+        Jout[k] = J;
+        double *ck = cof + 9 * k, *sk = S + 9 * k;
+        for (int q = 0; q < 9; ++q) {
+            ck[q] = J * FiT[q];
+            sk[q] = p[k] * ck[q];
+        }
+        if (!tangent) continue;
+        const double pj = p[k] * J, kap = kappa ? kappa[k] : 0.0;
+        double *Ct = C + 81 * k;
+        for (int i = 0; i < 3; ++i)
+            for (int Jj = 0; Jj < 3; ++Jj)
+                for (int m = 0; m < 3; ++m)
+                    for (int L = 0; L < 3; ++L)
+                        Ct[9 * (3 * i + Jj) + 3 * m + L] =
+                            pj * (FiT[3 * i + Jj] * FiT[3 * m + L] - FiT[3 * i + L] * FiT[3 * m + Jj])
+                            + kap * ck[3 * i + Jj] * ck[3 * m + L];
     }
     return -1;
 }

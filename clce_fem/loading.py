@@ -27,7 +27,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from . import checkpoint, solver
+from . import checkpoint, presets, solver
 from . import io as table_io
 from .measure import FieldWriter, Probe
 from .params import ParameterError
@@ -63,11 +63,15 @@ class StepControl:
     balloon_diameter_strain: float = 3.0
     snap: str = "relax"
     relax: RelaxControl = field(default_factory=RelaxControl)
+    predictor: str = presets.DEFAULT_PREDICTOR
 
     def __post_init__(self) -> None:
         if self.snap not in SNAP_METHODS:
             raise ParameterError(f"snap must be one of {', '.join(SNAP_METHODS)}, "
                                  f"got {self.snap!r}")
+        if self.predictor not in presets.PREDICTORS:
+            raise ParameterError(f"predictor must be one of {', '.join(presets.PREDICTORS)}, "
+                                 f"got {self.predictor!r}")
 
 
 @dataclass
@@ -138,7 +142,12 @@ class Inflation(BranchEnds):
             trial = min(stop, value + step)
             apply(trial)
             converged = w.array.copy()
-            if self._history is not None:  # secant predictor along the path
+            tangent = (self.problem.pressure_tangent()
+                       if self.control.predictor == "tangent" and name == "pressure" else None)
+            if tangent is not None:  # Euler predictor: the path's tangent at the last state
+                w.array[:] += tangent * (trial - value)
+                w.scatter_forward()
+            elif self._history is not None:  # secant predictor along the path
                 _, v_prev, w_prev = self._history
                 if value > v_prev:
                     w.array[:] += (converged - w_prev) * (trial - value) / (value - v_prev)

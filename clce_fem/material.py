@@ -379,21 +379,25 @@ def _pullback(F: np.ndarray, Pb: np.ndarray, Cb: np.ndarray | None):
 
 def isochoric_response(F: np.ndarray, n0: np.ndarray, mat: Material,
                        n_prev: np.ndarray | None = None, tangent: bool = True,
-                       relax: bool = True, directors: np.ndarray | None = None) -> Response:
+                       relax: bool = True, directors: np.ndarray | None = None,
+                       into: tuple[np.ndarray, np.ndarray | None, np.ndarray] | None = None
+                       ) -> Response:
     """:func:`response` evaluated on the isochoric part ``Fb = J^(-1/3) F``, with the stress and
-    tangent pulled back to ``F`` by the chain rule (for near-incompressible mixed forms)."""
+    tangent pulled back to ``F`` by the chain rule (for near-incompressible mixed forms).
+    ``into = (P_all, C_all, rows)``: add the stress and tangent of point ``k`` to row ``rows[k]``
+    of ``P_all (M,3,3)``, ``C_all (M,3,3,3,3)`` (C-contiguous) instead of returning them (the
+    solver's quadrature arrays; ``Response.P`` and ``.C`` are then ``None``)."""
     F = np.asarray(F, dtype=float)
     J = np.linalg.det(F)
     if np.any(J <= 0):
         raise FloatingPointError(f"inverted element: det F = {J.min():.3g} <= 0")
+    N = len(F)
     if mat.energy == "neoclassical" and ckernel.available():
-        N = len(F)
         n0 = np.broadcast_to(n0, (N,) + np.shape(n0)[-2:]) if np.ndim(n0) == 2 else n0
         return _compiled((J ** (-1 / 3))[:, None, None] * F, F, n0, mat, n_prev, tangent, relax,
-                         directors, iso=True)
+                         directors, iso=True, into=into)
     res = response((J ** (-1 / 3))[:, None, None] * F, n0, mat, n_prev, tangent, relax,
                    directors)
-    N = len(F)
     P = np.empty((N, 3, 3))
     C = np.empty((N, 9, 9)) if tangent else None
     for s in range(0, N, _CHUNK):
@@ -402,17 +406,23 @@ def isochoric_response(F: np.ndarray, n0: np.ndarray, mat: Material,
         P[sl] = Pk
         if tangent:
             C[sl] = Ck
-    return Response(res.W, P, None if C is None else C.reshape(N, 3, 3, 3, 3), res.n)
+    C = None if C is None else C.reshape(N, 3, 3, 3, 3)
+    if into is None:
+        return Response(res.W, P, C, res.n)
+    into[0][into[2]] += P
+    if tangent:
+        into[1][into[2]] += C
+    return Response(res.W, None, None, res.n)
 
 
 def _compiled(Fb: np.ndarray, F: np.ndarray, n0: np.ndarray, mat: Material,
               n_prev: np.ndarray | None, tangent: bool, relax: bool,
-              directors: np.ndarray | None, iso: bool) -> Response:
+              directors: np.ndarray | None, iso: bool, into=None) -> Response:
     """:func:`response` (``iso = False``, ``Fb = F``) or :func:`isochoric_response` (``iso``,
     ``Fb = J^(-1/3) F``) by the compiled kernel (:mod:`clce_fem.ckernel`)."""
     n_all = _directors(Fb, n0, None, mat, n_prev) if directors is None else directors
     W, P, C = ckernel.response(F, n0, n_all, mat.mu, mat.r, mat.alpha, mat.mu2,
-                               mat.model == 2 and mat.mu2 > 0, tangent, relax, iso)
+                               mat.model == 2 and mat.mu2 > 0, tangent, relax, iso, into)
     return Response(W, P, None if C is None else C.reshape(-1, 3, 3, 3, 3), n_all)
 
 

@@ -28,6 +28,11 @@ SNAP_METHODS: tuple[str, ...] = ("relax", "arc-length")
 #: while bt fails the twisted fibre's tip-load step (benchmarks/RESULTS.md, line searches).
 LINE_SEARCHES: tuple[str, ...] = ("basic", "cp", "bt")
 DEFAULT_LINE_SEARCH: str = "basic"
+#: Predictors of a pressure step (loading.StepControl.predictor): "secant" through the last two
+#: converged states of the ramp (none on its first step), "tangent" the path's tangent dw/dP at
+#: the last state (FibreProblem.pressure_tangent: one extra linear solve per step).
+PREDICTORS: tuple[str, ...] = ("secant", "tangent")
+DEFAULT_PREDICTOR: str = "secant"
 
 #: Polymer anisotropy r and non-ideality alpha (all samples), paper's theory section.
 R_ANISOTROPY: float = 5.5

@@ -37,6 +37,7 @@ from dolfinx import fem
 from dolfinx.fem import petsc as fem_petsc
 from petsc4py import PETSc
 
+from . import ckernel
 from . import geometry as geo
 from .arclength import RESIDUAL_CONVERGED, ArcLength, assemble_clamped, land, reason_text
 from .director import cylindrical_basis, helix_angles, programmed_directors, user_directors
@@ -65,6 +66,31 @@ BULK_RATIO: float = 0.0
 
 #: Quadrature degree of the pressure and tip-load facet integrals (exact for them, see forms).
 FACET_DEGREE: int = 4
+
+
+def volumetric(F: np.ndarray, p: np.ndarray, kappa: np.ndarray | None, tangent: bool):
+    """The mixed form's volumetric terms at ``F (N,3,3)`` (all ``det F > 0``) with ``p (N,)``
+    the multiplier plus the penalty's ``kappa (J - 1)`` (kPa): ``J``, ``cof = J F^-T``, the
+    stress ``S = p cof`` and, with ``tangent``, ``C = p d2J/dF2 + kappa cof (x) cof`` (kPa;
+    ``kappa`` None: no penalty), i.e. ``C_iJkL = p J (FiT_iJ FiT_kL - FiT_iL FiT_kJ) + ...``.
+    The compiled kernel when available (:func:`clce_fem.ckernel.volumetric`)."""
+    if ckernel.available():
+        out = ckernel.volumetric(F, p, kappa, tangent)
+        if out is not None:
+            return out
+    J = np.linalg.det(F)
+    FiT = np.linalg.inv(F).transpose(0, 2, 1)
+    cof = J[:, None, None] * FiT
+    S = p[:, None, None] * cof
+    C = None
+    if tangent:
+        C = (p * J)[:, None, None, None, None] * (
+            FiT[:, :, :, None, None] * FiT[:, None, None, :, :]
+            - FiT[:, :, None, None, :] * FiT.transpose(0, 2, 1)[:, None, :, :, None])
+        if kappa is not None:
+            C += kappa[:, None, None, None, None] * (cof[:, :, :, None, None]
+                                                     * cof[:, None, None, :, :])
+    return J, cof, S, C
 
 
 #: Set by the run's signal handler (:mod:`clce_fem.loading`): a PETSc error raised while it is
@@ -190,17 +216,7 @@ class FibreProblem(ArcLength, Relaxation):
         # volumetric part: the multiplier p plus the penalty kappa/2 (J-1)^2 (an augmented
         # constraint: p enforces J = 1 weakly, kappa pointwise), p_eff = p + kappa (J - 1)
         p_eff = self.rule.evaluate(self.p) + self.kappa * (J - 1)
-        FiT = np.linalg.inv(F).transpose(0, 2, 1)
-        cof = J[:, None, None] * FiT
-        S = p_eff[:, None, None] * cof
-        C = None
-        if tangent:  # p d2J/dF_iJ dF_kL = p J (FiT_iJ FiT_kL - FiT_iL FiT_kJ), + kappa cof cof
-            C = (p_eff * J)[:, None, None, None, None] * (
-                FiT[:, :, :, None, None] * FiT[:, None, None, :, :]
-                - FiT[:, :, None, None, :] * FiT.transpose(0, 2, 1)[:, None, :, :, None])
-            if self._penalty:
-                C += self.kappa[:, None, None, None, None] * (cof[:, :, :, None, None]
-                                                              * cof[:, None, None, :, :])
+        J, cof, S, C = volumetric(F, p_eff, self.kappa if self._penalty else None, tangent)
         n = self.n0.copy()
         n_prev = self.directors_converged
         for mask, mat in ((self.in_fibre, self.case.material), (self.in_cap, self.cap_material)):
@@ -218,13 +234,15 @@ class FibreProblem(ArcLength, Relaxation):
                          else None)
                 res = isochoric_response(F[mask], self.n0[mask] if lce else self.n0[mask][:, :1],
                                          mat, n_prev=n_prev[mask] if lce else None,
-                                         tangent=tangent, directors=known)
+                                         tangent=tangent, directors=known,
+                                         into=(S, C, np.flatnonzero(mask)))
                 if lce and not tangent:
                     self._last_F, self._last_directors = F.copy(), res.n
                     self._last_start = n_prev
-            S[mask] += res.P
-            if tangent:
-                C[mask] += res.C
+            if res.P is not None:  # (the networks' response; the kernel added its own above)
+                S[mask] += res.P
+                if tangent:
+                    C[mask] += res.C
             if lce:
                 n[mask] = res.n
         assign(self.S, S)
@@ -297,6 +315,8 @@ class FibreProblem(ArcLength, Relaxation):
                                            self.opts.lag_factorisation, n)
         snes.setMonitor(self._monitor)
         self.snes = snes
+        self._jacobian_current = False  # is A the Jacobian at (next to) the current state?
+        self._dvdw = None  # work vectors of pressure_tangent, made on first use
         self.al_snes: PETSc.SNES | None = None  # arc-length solver, made on first use
         self._al: dict | None = None  # state of the arc-length increment being solved
 
@@ -332,7 +352,42 @@ class FibreProblem(ArcLength, Relaxation):
         """Equilibrium at ``pressure`` (kPa) from the current state. Returns
         ``(converged, newton iterations, PETSc reason)``; the state is restored on failure."""
         self.pressure.value = pressure
-        return self._run(self.snes, lambda reason: reason in RESIDUAL_CONVERGED)
+        out = self._run(self.snes, lambda reason: reason in RESIDUAL_CONVERGED)
+        # A is then the (undamped) Jacobian of the last Newton iterate
+        self._jacobian_current = out[0] and not getattr(self, "_damping", 0.0) > 0.0
+        return out
+
+    def pressure_tangent(self) -> np.ndarray | None:
+        """``dw/dP`` along the pressure-controlled path at the current (converged) state: the
+        solution of ``K dw/dP = dV/dw`` (the derivative of the residual ``R = f_int - P dV/dw``
+        at fixed tip load; ``K`` the consistent Jacobian with the follower pressure's
+        stiffness), zero on the clamp; displacements mm/kPa, multiplier kPa/kPa, as the local
+        array of :attr:`w` (owned and ghosts). After a converged :meth:`solve` this costs one
+        linear solve with Newton's last Jacobian and its factorisation (one Newton iterate off
+        the state, well inside the predictor's own error); otherwise the Jacobian is assembled
+        here first. ``None`` if the linear solve fails."""
+        fem_petsc.assign(self.w, self.x)
+        if not self._jacobian_current:
+            self._update_guarded(tangent=True)
+            self.A.zeroEntries()
+            fem_petsc.assemble_matrix(self.A, self.jacobian, self.bcs)
+            self.A.assemble()
+            self._jacobian_current = True
+        if self._dvdw is None:
+            self._dvdw, self._dwdp = self.b.duplicate(), self.b.duplicate()
+            self._tangent_fn = fem.Function(self.W)
+        assemble_clamped(self._dvdw, self.dvolume_form, self.bcs, alpha=0.0)
+        ksp = self.snes.getKSP()
+        try:
+            ksp.solve(self._dvdw, self._dwdp)
+        except PETSc.Error:
+            return None
+        ok = ksp.getConvergedReason() > 0 and np.all(np.isfinite(self._dwdp.array_r))
+        if not self.comm.allreduce(bool(ok), op=land()):
+            return None
+        fem_petsc.assign(self._dwdp, self._tangent_fn)
+        self._tangent_fn.x.scatter_forward()
+        return self._tangent_fn.x.array
 
     def _run(self, snes: PETSc.SNES, converged: Callable[[int], bool]) -> tuple[bool, int, str]:
         """Solve with ``snes`` from the current state; ``converged(reason)`` says whether it
@@ -340,6 +395,7 @@ class FibreProblem(ArcLength, Relaxation):
         state; returns ``(converged, iterations, reason)``."""
         self.iterations.append([])
         self.failure = ""
+        self._jacobian_current = False  # A changes now (solve() sets it again on success)
         backup = self.w.x.array.copy()
         fem_petsc.assign(self.w, self.x)
         try:

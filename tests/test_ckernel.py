@@ -110,3 +110,52 @@ def test_build_into_an_empty_cache(kernel, monkeypatch, tmp_path):
     stamp = libs[0].stat().st_mtime_ns
     ckernel.reset()
     assert ckernel.available() and libs[0].stat().st_mtime_ns == stamp
+
+
+@pytest.mark.parametrize("name", ["model1", "neo-Hookean plug"])
+def test_accumulation_into_rows(kernel, name):
+    """``into=(P, C, rows)`` adds each point's stress and tangent to its row (both kernels)."""
+    F, n0, prev = states(np.random.default_rng(7), n=50)
+    rows = np.random.default_rng(8).permutation(80)[:50]
+    got = {}
+    for impl in ("numpy", "c"):
+        kernel(impl)
+        if impl == "c" and not ckernel.available():
+            pytest.skip("no C compiler")
+        P, C = np.ones((80, 3, 3)), np.ones((80, 3, 3, 3, 3))
+        res = isochoric_response(F, n0, MATERIALS[name], n_prev=prev, into=(P, C, rows))
+        assert res.P is None and res.C is None
+        got[impl] = (P, C)
+        ref = isochoric_response(F, n0, MATERIALS[name], n_prev=prev)
+        np.testing.assert_allclose(P[rows] - 1, ref.P, atol=1e-10 * np.abs(ref.P).max())
+        np.testing.assert_allclose(C[rows] - 1, ref.C, atol=1e-10 * np.abs(ref.C).max())
+        untouched = np.setdiff1d(np.arange(80), rows)
+        assert np.all(P[untouched] == 1) and np.all(C[untouched] == 1)
+    np.testing.assert_allclose(got["c"][1], got["numpy"][1], rtol=0,
+                               atol=1e-12 * np.abs(got["numpy"][1]).max())
+
+
+@pytest.mark.parametrize("penalty", [False, True])
+def test_volumetric_terms_match_numpy(kernel, penalty):
+    from clce_fem.solver import volumetric
+
+    rng = np.random.default_rng(11)
+    F, _, _ = states(rng, n=60)
+    p = rng.standard_normal(60) * 50
+    kappa = rng.random(60) * 1e3 if penalty else None
+    out = {}
+    for impl in ("numpy", "c"):
+        kernel(impl)
+        if impl == "c" and not ckernel.available():
+            pytest.skip("no C compiler")
+        out[impl] = volumetric(F, p, kappa, True)
+    for a, b in zip(out["c"], out["numpy"], strict=True):
+        np.testing.assert_allclose(a, b, rtol=0, atol=1e-12 * np.abs(b).max())
+    J, cof, S, C = out["c"]
+    if not penalty:  # p d(cof)/dF against finite differences of cof = J F^-T
+        h, k = 1e-6, 3
+        dF = np.zeros((3, 3))
+        dF[1, 2] = h
+        cof_h = np.linalg.det(F[k] + dF) * np.linalg.inv(F[k] + dF).T
+        fd = p[k] * (cof_h - cof[k]) / h
+        np.testing.assert_allclose(C[k][:, :, 1, 2], fd, atol=1e-4 * np.abs(fd).max())

@@ -46,6 +46,33 @@ def test_arc_length_step_lands_on_the_path(setup):
     assert np.abs(prob.w.x.array - after).max() < 1e-8 * np.abs(after).max()
 
 
+def test_pressure_tangent_predicts_to_second_order(setup):
+    """``w + dP dw/dP`` from an equilibrium at 2 kPa against the solved states at 2 + dP: the
+    error falls like dP^2 (a wrong sign or a missing load stiffness would leave it O(dP)),
+    both with Newton's last Jacobian and with one assembled afresh; and Newton needs fewer
+    iterations from it than from the old state."""
+    case, fibre = setup
+    prob = FibreProblem(case, fibre)
+    assert prob.solve(2.0)[0]
+    prob.commit()
+    w0 = prob.w.x.array.copy()
+    t_reused = prob.pressure_tangent().copy()
+    prob._jacobian_current = False
+    t_fresh = prob.pressure_tangent().copy()
+    assert np.abs(t_fresh - t_reused).max() < 1e-3 * np.abs(t_fresh).max()
+    errors, its = [], {}
+    for dp in (1.0, 0.5):
+        for start in ("old state", "predictor"):
+            prob.w.x.array[:] = w0 + (dp * t_fresh if start == "predictor" else 0.0)
+            prob.w.x.scatter_forward()
+            ok, n, _ = prob.solve(2.0 + dp)
+            assert ok
+            its[dp, start] = n
+        errors.append(np.abs(w0 + dp * t_fresh - prob.w.x.array).max())
+    assert errors[0] / errors[1] > 3.0  # ~4 for a second-order predictor
+    assert all(its[dp, "predictor"] < its[dp, "old state"] for dp in (1.0, 0.5))
+
+
 def test_resume_gives_the_uninterrupted_table(setup, tmp_path):
     """Interrupt a run after its first pressure level (as Ctrl-C would), resume it from the
     checkpoint in a fresh problem, and compare every row with an uninterrupted run's."""

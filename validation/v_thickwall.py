@@ -5,9 +5,10 @@ paper's length or ``20 Rout`` rounded up, :func:`vlib.long_length`), paper mater
 ``Ns = 8``), no tip load, inflated in 3D along the thick-wall model's pressure range up to its
 first snap (polydomain: to 100 kPa, below its pressure maximum at 120 kPa; longitudinal: to 40,
 snap at 49.0-49.2 without the tip load, the 3D branch ends near 40; circumferential: to 60,
-pressure maximum at 69.6-69.8; twisted: to 40 kPa, snap at 52.8-53.0, which the 3D pressure
-control cannot pass yet; thick-wall values with the 3D solver's imperfection, 0.2 kPa steps,
-:func:`first_limit`).
+pressure maximum at 69.6-69.8; twisted: to 52.8 kPa, the last thick-wall level before its
+snap at 52.8-53.0; thick-wall values with the 3D solver's imperfection, 0.2 kPa steps,
+:func:`first_limit`). Near such a limit point the pressure that reaches the 3D run's diameter
+(:func:`pressure_at_diameter`) is compared as well.
 At every level the mid- length outer radius ``b``, wall thickness ``t``, the far-field axial
 stretch ``lam`` and twist density ``tau`` (two cross-sections, :class:`vlib.FarField`) are
 compared with :func:`vlib.reduced_sweep` of :class:`clce_fem.thickwall.ThickWallModel` at the
@@ -26,20 +27,25 @@ from __future__ import annotations
 import argparse
 import math
 import sys
+from collections.abc import Callable
 
+import numpy as np
 import vlib
 
 from clce_fem.params import make_case
 from clce_fem.solver import SolverOptions
 
+#: The twisted tubes' levels (kPa): 10 kPa apart, then the last thick-wall level before its
+#: first snap (52.8-53.0 kPa, :func:`first_limit`), the end of the range item 2 asks for.
+TWISTED_LEVELS = [10.0, 20.0, 30.0, 40.0, 50.0, 52.8]
 #: case name -> (make_case arguments, pressure levels kPa)
 CASES: dict[str, tuple[dict, list[float]]] = {
     "polydomain": ({"alignment": "polydomain"}, [20.0, 40.0, 60.0, 80.0, 100.0]),
     "longitudinal": ({"alignment": "longitudinal"}, [10.0, 20.0, 30.0, 40.0]),
     "circumferential": ({"alignment": "circumferential"},
                         [10.0, 20.0, 30.0, 40.0, 50.0, 60.0]),
-    "twisted_right": ({"alignment": "twisted", "hand": "right"}, [10.0, 20.0, 30.0, 40.0]),
-    "twisted_left": ({"alignment": "twisted", "hand": "left"}, [10.0, 20.0, 30.0, 40.0]),
+    "twisted_right": ({"alignment": "twisted", "hand": "right"}, TWISTED_LEVELS),
+    "twisted_left": ({"alignment": "twisted", "hand": "left"}, TWISTED_LEVELS),
 }
 #: Mesh levels run by default per case (default mesh where affordable).
 DEFAULT_LEVELS: dict[str, tuple[str, ...]] = {
@@ -66,8 +72,24 @@ def quick_pressures(name: str) -> list[float]:
     return [CASES[name][1][0]]
 
 
-def compare(rows: list[dict], ref: list[dict], case) -> list[dict]:
-    """Relative errors of ``b, t, lam`` and of ``tau`` per common pressure."""
+def pressure_at_diameter(name: str) -> Callable[[float], float]:
+    """``P(dD)`` (kPa) of the thick-wall branch of case ``name`` up to its first jump or
+    pressure maximum (the 0.2 kPa sweep of :func:`first_limit`, linear interpolation; NaN
+    beyond its end). Near a limit point ``dD(P)`` is steep and a comparison at equal pressure
+    ill-conditioned, while the pressure that reaches a given diameter is not."""
+    first_limit(name)  # makes sure the sweep is cached
+    rows = [r for r in vlib.read_table(f"thickwall_{name}_sweep") if r["pressure_kPa"] > 0]
+    end = next((i for i, r in enumerate(rows) if r.get("jumped_before")), len(rows))
+    D = np.array([0.0] + [r["diameter_strain"] for r in rows[:end]])
+    P = np.array([0.0] + [r["pressure_kPa"] for r in rows[:end]])
+    end = int(np.argmax(np.diff(D) <= 0)) + 1 if np.any(np.diff(D) <= 0) else len(D)
+    return lambda d: float(np.interp(d, D[:end], P[:end], right=math.nan))
+
+
+def compare(rows: list[dict], ref: list[dict], case, p_of_d=None) -> list[dict]:
+    """Relative errors of ``b, t, lam`` and of ``tau`` per common pressure; with ``p_of_d``
+    (:func:`pressure_at_diameter`) also ``err_P_at_D``, the relative error of the pressure that
+    reaches the 3D run's diameter."""
     g = case.geometry
     by_p = {round(r["pressure_kPa"], 6): r for r in ref}
     out = []
@@ -87,7 +109,9 @@ def compare(rows: list[dict], ref: list[dict], case) -> list[dict]:
                "tau_3d": r["tau_ff"], "tau_tw": tau_ref,
                "dD_3d": r["diameter_strain"], "dD_tw": e["diameter_strain"],
                "dL_3d": r["lam_ff"] - 1, "dL_tw": e["length_strain"],
-               "J_err_max": r["max_J_error"], "J_err_mid_max": r["J_err_mid_max"]}
+               "J_err_max": r["max_J_error"], "J_err_mid_max": r["J_err_mid_max"],
+               "err_P_at_D": (vlib.rel_err(P, p_of_d(r["diameter_strain"])) if p_of_d
+                              else math.nan)}
         out.append(row)
     return out
 
@@ -249,7 +273,8 @@ def report(quick: bool = False) -> str:
     worst_default = 0.0
     for (name, level), rows in tables.items():
         case = long_case(name, quick_pressures(name) if quick else None)
-        c = compare(rows, reference(name, quick), case)
+        c = compare(rows, reference(name, quick), case,
+                    None if quick else pressure_at_diameter(name))
         info = log.get(f"thickwall_{name}_{level}" + ("_quick" if quick else ""), {})
         mx = worst_errors(name, level, rows, quick)
         if level == "default":
@@ -259,10 +284,18 @@ def report(quick: bool = False) -> str:
                      *[vlib.fmt(mx[k], ".2e") for k in ("b", "t", "lam", "tau")],
                      vlib.fmt(max((r["J_err_max"] for r in c), default=math.nan), ".2e"),
                      vlib.fmt(max((r["J_err_mid_max"] for r in c), default=math.nan), ".2e"),
+                     vlib.fmt(max((r["err_P_at_D"] for r in c), default=math.nan), ".2e"),
                      info.get("newton_its", "-"), info.get("run_s", "-")])
     lines += [vlib.md_table(["case", "mesh", "P reached (kPa)", "status", "max err b",
                              "max err t", "max err lam", "max err tau", "max abs(J-1)",
-                             "mid-third abs(J-1)", "Newton its", "time (s)"], body), ""]
+                             "mid-third abs(J-1)", "max err P at equal b", "Newton its",
+                             "time (s)"], body), ""]
+    lines.append("*err P at equal b*: the relative difference between the 3D pressure and the "
+                 "thick-wall pressure that gives the same mid-length outer radius (its branch, "
+                 "0.2 kPa steps, interpolated). Near a limit point b(P) is steep, so a small "
+                 "difference in the limit pressure shows as a large error of b at equal P, "
+                 "while the pressure at equal b stays well-conditioned.")
+    lines.append("")
     on_default = [name for name, level in tables if level == "default"]
     missing = [name for name in CASES if name not in on_default]
     if on_default:
@@ -312,11 +345,13 @@ def report(quick: bool = False) -> str:
             "what misses the 1% target on the default mesh where it does (b, t, lam stay "
             "well inside it).")
     if not quick:
-        reach = []
+        reach, short = [], []
         for name in CASES:
             lim = first_limit(name)
             got = max((max(r["pressure_kPa"] for r in rows) for (n, lv), rows in tables.items()
                        if n == name and lv == "default"), default=None)
+            if lim is not None and lim[0] == "jump" and (got is None or got < lim[1] - 1e-6):
+                short.append(name)
             where = ("not run on the default mesh" if got is None
                      else f"default mesh to {got:g} kPa")
             what = ("no jump or maximum below 1.5x the last level" if lim is None else
@@ -326,11 +361,12 @@ def report(quick: bool = False) -> str:
         lines += ["", "**Range.** The target asks for the whole pressure range up to the first "
                   "jump. Thick-wall branch (3D solver's imperfection, 0.2 kPa steps) against "
                   "the 3D range: " + "; ".join(reach) + ". At a pressure maximum the "
-                  "pressure-controlled 3D branch must stop short of it; the snaps of the "
-                  "longitudinal and twisted tubes lie beyond the end of the 3D "
-                  "pressure-controlled branch (twist instability near 40 kPa, 'Findings'), so "
-                  "their range from there to the snap is not covered (MISSED in the targets "
-                  "table)."]
+                  "pressure-controlled 3D branch must stop short of it. "
+                  + (f"Not covered up to the thick-wall snap (MISSED in the targets table): "
+                     f"{', '.join(short)}"
+                     + ("; the longitudinal tube's 3D pressure-controlled branch ends near 40 "
+                        "kPa (its twist instability, 'Findings')" if "longitudinal" in short
+                        else "") + "." if short else "")]
     lines += ["", vlib.figure_link("thickwall", "3D far field (markers) against the thick-wall "
                                    "model (lines), long tubes"), "",
               "End effects at the paper's real lengths (clamp, plug, tip load): section 7, "

@@ -122,6 +122,14 @@ def run_log() -> dict[str, dict]:
 # --- 3D runs -------------------------------------------------------------------------------
 
 
+def _rotation(X: np.ndarray, x: np.ndarray, ref: np.ndarray | float) -> np.ndarray:
+    """Rotation about +z (rad) of reference points ``X`` to ``x`` (N, 3) minus ``ref`` (rad),
+    in (-pi, pi]: ``x`` is turned back by ``ref`` before the angle is taken."""
+    c, s = np.cos(ref), np.sin(ref)
+    x0, x1 = c * x[:, 0] + s * x[:, 1], -s * x[:, 0] + c * x[:, 1]
+    return np.arctan2(X[:, 0] * x1 - X[:, 1] * x0, X[:, 0] * x0 + X[:, 1] * x1)
+
+
 class FarField:
     """Far-field axial stretch and twist density of a :class:`~clce_fem.solver.FibreProblem`
     from two cross-sections, and the stored elastic energy (uJ) by the solver's own
@@ -143,6 +151,7 @@ class FarField:
             cand = comm.allgather(float(z_local))
             z = min(cand, key=lambda v: abs(v - target))
             self.sections.append((z, np.flatnonzero(np.abs(X[:, 2] - z) < 1e-9 * g.length)))
+        self._phi = [0.0, 0.0]  # last rotation of each section (rad): the unwrapping reference
         self.u = fem.Function(V)
         self.energy_density = fem.Function(problem.rule.space(()))
         import ufl
@@ -156,19 +165,23 @@ class FarField:
         self.energy_offset = 0.0
         self.energy_offset = self.stored_energy()  # W(I) = 3 mu/2 is not zero: reference
 
-    def _section(self, idx: np.ndarray) -> tuple[float, float]:
-        """Mean axial displacement (mm) and rho^2-weighted mean rotation (rad) of a section."""
+    def _section(self, k: int) -> tuple[float, float]:
+        """Mean axial displacement (mm) and rho^2-weighted mean rotation (rad, unwrapped) of
+        section ``k``. The rotation is measured relative to the section's last one (as
+        :class:`clce_fem.measure.Probe` does for the tip), so it has no branch cut at +-180 deg
+        as long as a section turns by less than that between two calls."""
         from mpi4py import MPI
 
+        idx = self.sections[k][1]
         X = self.X[idx]
         u = self.u.x.array.reshape(-1, 3)[idx]
         x = X + u
         rho2 = X[:, 0] ** 2 + X[:, 1] ** 2
-        ang = np.arctan2(X[:, 0] * x[:, 1] - X[:, 1] * x[:, 0],
-                         X[:, 0] * x[:, 0] + X[:, 1] * x[:, 1])
-        local = np.array([u[:, 2].sum(), len(idx), (rho2 * ang).sum(), rho2.sum()])
+        local = np.array([u[:, 2].sum(), len(idx), (rho2 * _rotation(X, x, self._phi[k])).sum(),
+                          rho2.sum()])
         tot = self.problem.comm.allreduce(local, op=MPI.SUM)
-        return float(tot[0] / tot[1]), float(tot[2] / tot[3])
+        self._phi[k] += float(tot[2] / tot[3])
+        return float(tot[0] / tot[1]), self._phi[k]
 
     def stored_energy(self) -> float:
         """``int Wbar(J^(-1/3) F) dX`` over fibre and plug (uJ) at the current state, with the
@@ -218,8 +231,13 @@ class FarField:
         x = X + u
         rho0 = np.hypot(X[:, 0], X[:, 1])
         rho2 = rho0**2
-        ang = np.arctan2(X[:, 0] * x[:, 1] - X[:, 1] * x[:, 0],
-                         X[:, 0] * x[:, 0] + X[:, 1] * x[:, 1])
+        # rotation relative to the sections' (linear in Z from the clamp, Z = 0), so planes that
+        # turned by more than 180 deg are not wrapped
+        (z1, _), (z2, _) = self.sections
+        ref = np.interp(X[:, 2], [0.0, z1, z2], [0.0, *self._phi], left=0.0)
+        beyond = X[:, 2] > z2
+        ref[beyond] = self._phi[1] + (X[beyond, 2] - z2) * (self._phi[1] - self._phi[0]) / (z2 - z1)
+        ang = ref + _rotation(X, x, ref)
         outer = np.abs(rho0 - g.rout) < 1e-9 * g.rout
         data = np.column_stack([X[:, 2], np.hypot(x[:, 0], x[:, 1]), u[:, 2], rho2 * ang, rho2,
                                 outer.astype(float)])
@@ -244,8 +262,8 @@ class FarField:
         the reference state), ``J_err_mid_max``, ``J_err_mid_rms`` and the section positions
         ``z1_mm, z2_mm``."""
         self.u.interpolate(self.problem.w.sub(0))
-        (z1, i1), (z2, i2) = self.sections
-        (w1, a1), (w2, a2) = self._section(i1), self._section(i2)
+        (z1, _), (z2, _) = self.sections
+        (w1, a1), (w2, a2) = self._section(0), self._section(1)
         lam = 1 + (w2 - w1) / (z2 - z1)
         tau = (a2 - a1) / (z2 - z1)
         L0 = self.problem.case.geometry.length
