@@ -68,6 +68,12 @@ def mode_config(mode: str) -> dict:
                 "coarse" if quick else "coarse,default" + (",fine" if full else ""),
                 "--e2e-args=--alignment circumferential --pmax 20 --dp 10 --no-stability "
                 "--quiet"],
+        # the twisted fibre (the entry point's default alignment), to 20 kPa (its default run
+        # to 140 kPa is beyond the fibre's pressure maximum), mesh level one down and one up
+        "e2e_twisted": ["--part", "e2e", "--e2e-levels",
+                        "coarse" if quick else "coarse,default,fine",
+                        "--e2e-args=--alignment twisted --pmax 20 --dp 10 --no-stability "
+                        "--quiet"],
         "jit": ["--part", "jit", "--jit-repeat", "1" if quick else "2"],
         "profile": ["--part", "profile", "--profile-mesh", "coarse", "--profile-its", "3",
                     "--profile-rate", "100"],
@@ -353,10 +359,11 @@ def _section_iterations(r: dict, log: list, figs: list) -> list[str]:
     return L
 
 
-def _section_e2e(r: dict, log: list) -> list[str]:
+def _section_e2e(r: dict, log: list, title: str = "## 3. End to end: `demos/inflate.py`",
+                 needle: str = "--alignment circumferential --pmax 20") -> list[str]:
     e = r["e2e"]
-    L = ["## 3. End to end: `demos/inflate.py`", "",
-         f"`{_cmd(log, '--part e2e')}`  ",
+    L = [title, "",
+         f"`{_cmd(log, needle)}`  ",
          f"Each level in its own process: `python demos/inflate.py --mesh LEVEL "
          f"{' '.join(e['args'])} --output TMP`; wall time and peak resident memory from the "
          f"child's `os.wait4` rusage; ratios to the first level; {_loads(r)}.", "",
@@ -1026,6 +1033,12 @@ def _summary(results: dict, meta: dict) -> list[str]:
     L.append(f"| `{meta['command']}` under ~20 min | {t / 60:.1f} min | "
              f"{'yes' if t < 1260 else 'no'} |")
     facts = []
+    e2t = results.get("e2e_twisted", {}).get("e2e", {}).get("rows", [])
+    if e2t:
+        facts.append("End to end, the twisted fibre (`demos/inflate.py --alignment twisted "
+                     "--pmax 20`): " + "; ".join(
+                     f"{x['level']} {x['dofs']} dofs {x['wall_s']:.0f} s ({x['wall_ratio']:.1f}x),"
+                     f" {x['peak_rss_mb']:.0f} MB ({x['mem_ratio']:.1f}x)" for x in e2t) + ".")
     e2e = results.get("e2e", {}).get("e2e", {}).get("rows", [])
     if e2e:
         facts.append("End to end (`demos/inflate.py`, circumferential, 20 kPa): " + "; ".join(
@@ -1082,8 +1095,10 @@ def _merge(results: dict) -> dict:
             res["e2e"]["e2e"]["rows"] += extra["e2e"]["rows"]
         else:
             res["e2e"] = extra
-    if "e2e" in res:
-        rows = res["e2e"]["e2e"]["rows"]
+    for key in ("e2e", "e2e_twisted"):
+        if key not in res:
+            continue
+        rows = res[key]["e2e"]["rows"]
         for row in rows:  # ratios to the first (coarsest) level, also across runs
             row["wall_ratio"] = row["wall_s"] / rows[0]["wall_s"]
             row["mem_ratio"] = row["peak_rss_mb"] / rows[0]["peak_rss_mb"]
@@ -1121,6 +1136,13 @@ def write_report(results: dict, log: list, runs: list, path: Path, fig_dir: Path
         L += _section_iterations(results["iterations"], log, figs.get("iterations"))
     if "e2e" in results:
         L += _section_e2e(results["e2e"], log)
+    if "e2e_twisted" in results:
+        L += _section_e2e(results["e2e_twisted"], log, "### The twisted fibre, mesh level one "
+                          "down and one up (`--only e2e_twisted`)",
+                          "--alignment twisted --pmax 20")
+        L += ["The entry point's default run (`--alignment twisted`, to 140 kPa) does not end: "
+              "the fibre balloons past its pressure maximum near 57 kPa (issue 4), so the "
+              "comparison is made on its first two levels.", ""]
     if "sizes" in results:
         L += _section_sizes(results["sizes"], log, figs.get("sizes"), results)
     L += _section_large(results, log)
@@ -1169,6 +1191,7 @@ def main() -> int:
     ap.add_argument("--keep", help="keep the JSON results in this directory (a later run with "
                                    "the same --keep adds to them)")
     ap.add_argument("--only", help="comma-separated subset: kernel,reduced,ratio,iterations,"
+                                   "e2e_twisted,"
                                    "sizes,large,mpi,e2e,jit,profile,twisted,linesearch,extras "
                                    "(extras: the --full additions, twisted and linesearch "
                                    "included)")
@@ -1195,7 +1218,8 @@ def main() -> int:
     load_start = os.getloadavg()
 
     def want(name):
-        return (only is None and (name not in ("extras", "twisted", "linesearch")
+        return (only is None and (name not in ("extras", "twisted", "linesearch",
+                                               "e2e_twisted")
                                   or mode == "full")) or (
             only is not None and name in only)
 
@@ -1213,7 +1237,7 @@ def main() -> int:
     if want("reduced"):
         rc |= run([PY, str(HERE / "bench_reduced.py")], log)
     for name, script in (("ratio", bn), ("iterations", bn), ("sizes", bs), ("e2e", bs),
-                         ("jit", bs), ("profile", bs)):
+                         ("e2e_twisted", bs), ("jit", bs), ("profile", bs)):
         if want(name):
             rc |= run([PY, script, *cfg[name], "--json", str(out_dir / f"{name}.json")], log)
         if name == "sizes" and want("mpi"):

@@ -34,10 +34,10 @@ UNITS = ("units: lengths mm, moduli and pressures kPa, forces mN, twist deg, wav
 
 def _mesh_levels() -> tuple[str, ...]:
     try:
-        from .geometry import LEVELS
+        from .geometry import level_names
     except ImportError:  # pragma: no cover - no mpi4py: the 3D solver is not installed
         return ("coarse", "default", "fine")
-    return tuple(LEVELS)
+    return level_names()
 
 
 def inflate_parser() -> Parser:
@@ -46,7 +46,8 @@ def inflate_parser() -> Parser:
                description="Inflate a programmed CLCE hollow fibre (3D finite elements)")
     add_case_arguments(p, alignment="twisted")
     p.add_argument("--mesh", default="default", choices=_mesh_levels(),
-                   help="mesh level (default: default)")
+                   help="mesh level; <level>-p2: the same with curved (quadratic) "
+                        "geometry (default: default)")
     p.add_argument("--output", default=None, help="output directory (default runs/<alignment>)")
     p.add_argument("--no-stability", action="store_true",
                    help="skip the stability (inertia) check of each converged state")

@@ -34,7 +34,7 @@ import math
 import os
 from collections.abc import Iterator
 from contextlib import contextmanager
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -76,15 +76,22 @@ BYTES_PER_CELL: int = 100_000
 class MeshSizes:
     """Mesh resolution: ``n_wall`` tets through the wall, ``n_circ`` around the circumference,
     axial layer length ``axial_size`` (mm) mid-fibre, graded to ``end_axial_size`` (mm; ``None``:
-    uniform ``axial_size``) at the clamp and cap ends.
+    uniform ``axial_size``) at the clamp and cap ends. ``order``: the geometry's polynomial
+    degree, 1 (straight-sided tetrahedra: the bore and the outer surface are inscribed
+    polygons) or 2 (quadratic tetrahedra whose edge midpoints lie on the cylinders, so the
+    surfaces are curved; the P2 displacement is then isoparametric).
     """
 
     n_wall: int
     n_circ: int
     axial_size: float
     end_axial_size: float | None = None
+    order: int = 1
 
     def __post_init__(self) -> None:
+        if self.order not in (1, 2):
+            raise ParameterError(f"order = {self.order!r} is out of range: allowed 1 or 2 "
+                                 "(the mesh geometry's degree)")
         for name, value, low in (("n_wall", self.n_wall, 1), ("n_circ", self.n_circ, 8)):
             if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < low:
                 raise ParameterError(f"{name} = {value!r} is out of range: allowed integer "
@@ -115,14 +122,26 @@ LEVELS: dict[str, MeshSizes] = {
 }
 
 
+#: Suffix of a level name that asks for its quadratic (curved) geometry, e.g. ``default-p2``.
+CURVED_SUFFIX: str = "-p2"
+
+
+def level_names() -> tuple[str, ...]:
+    """Every mesh level name: the :data:`LEVELS` and their curved variants (``coarse-p2``...)."""
+    return tuple(LEVELS) + tuple(name + CURVED_SUFFIX for name in LEVELS)
+
+
 def resolve_sizes(sizes: MeshSizes | str) -> MeshSizes:
-    """``sizes`` itself, or the :data:`LEVELS` entry of that name."""
+    """``sizes`` itself, or the :data:`LEVELS` entry of that name; ``<level>-p2`` is the same
+    level with quadratic geometry (``order = 2``)."""
     if isinstance(sizes, MeshSizes):
         return sizes
     if isinstance(sizes, str) and sizes in LEVELS:
         return LEVELS[sizes]
+    if isinstance(sizes, str) and sizes.removesuffix(CURVED_SUFFIX) in LEVELS:
+        return replace(LEVELS[sizes.removesuffix(CURVED_SUFFIX)], order=2)
     raise ParameterError(f"sizes = {sizes!r} is out of range: allowed a MeshSizes or one of "
-                         + " | ".join(LEVELS))
+                         + " | ".join(level_names()))
 
 
 @dataclass
@@ -323,7 +342,8 @@ def _build_model(gmsh: Any, geometry: Geometry, sizes: MeshSizes) -> None:
             gmsh.model.addPhysicalGroup(dim, groups[tag], tag=tag, name=name)
 
     gmsh.option.setNumber("Mesh.MeshSizeMax", h_disk)
-    gmsh.option.setNumber("Mesh.ElementOrder", 1)
+    gmsh.option.setNumber("Mesh.ElementOrder", sizes.order)
+    gmsh.option.setNumber("Mesh.SecondOrderLinear", 0)  # midpoints on the curved CAD
     gmsh.option.setNumber("Mesh.SaveAll", 0)
     gmsh.model.mesh.generate(3)
 

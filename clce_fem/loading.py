@@ -133,7 +133,9 @@ class Inflation(BranchEnds):
         """Advance the load parameter ``name`` from ``start`` to ``stop``; returns (reached,
         Newton iterations). Each step starts from the secant predictor through the last two
         converged states of the same parameter (measured on the coarse twisted fibre: 24
-        iterations for a 2.5 kPa step without it, 4-5 with it)."""
+        iterations for a 2.5 kPa step without it, 4-5 with it), or its tangent
+        (``control.predictor``); a step whose predicted state fails at once is retried from
+        the last converged state before it is cut."""
         if self._history is not None and self._history[0] != name:
             self._history = None
         value, its_total = start, 0
@@ -142,18 +144,31 @@ class Inflation(BranchEnds):
             trial = min(stop, value + step)
             apply(trial)
             converged = w.array.copy()
-            tangent = (self.problem.pressure_tangent()
-                       if self.control.predictor == "tangent" and name == "pressure" else None)
+            use_tangent = name == "pressure" and (
+                self.control.predictor == "tangent"
+                or (self.control.predictor == "auto" and self._history is None))
+            tangent = self.problem.pressure_tangent() if use_tangent else None
+            predicted = True
             if tangent is not None:  # Euler predictor: the path's tangent at the last state
                 w.array[:] += tangent * (trial - value)
-                w.scatter_forward()
-            elif self._history is not None:  # secant predictor along the path
+            elif self._history is not None and value > self._history[1]:  # secant predictor
                 _, v_prev, w_prev = self._history
-                if value > v_prev:
-                    w.array[:] += (converged - w_prev) * (trial - value) / (value - v_prev)
-                    w.scatter_forward()
+                w.array[:] += (converged - w_prev) * (trial - value) / (value - v_prev)
+            else:
+                predicted = False
+            w.scatter_forward()
             ok, its, reason = self.problem.solve(pressure_of(trial))
             its_total += its
+            if not ok and its == 0 and predicted:
+                # the predicted state itself failed (an inverted element; on the default-mesh
+                # twisted tube the cut steps then failed at once until the branch was taken to
+                # have ended, at 38.8 instead of 52.8 kPa): the same step from the last state
+                self.progress(f"    predicted state failed ({reason}): the step again from "
+                              "the last converged state")
+                w.array[:] = converged
+                w.scatter_forward()
+                ok, its, reason = self.problem.solve(pressure_of(trial))
+                its_total += its
             if ok:
                 self.problem.commit()
                 self._history = (name, value, converged)

@@ -130,8 +130,11 @@ class FieldWriter:
         msh = problem.fibre.mesh
         cell = msh.basix_cell()
 
-        self.u1 = fem.Function(fem.functionspace(msh, ("Lagrange", 1, (3,))), name="displacement")
-        self.p1 = fem.Function(fem.functionspace(msh, ("Lagrange", 1)), name="pressure_multiplier")
+        deg = msh.geometry.cmaps[0].degree  # XDMF: nodal fields of the mesh's own degree
+        self.u1 = fem.Function(fem.functionspace(msh, ("Lagrange", deg, (3,))),
+                               name="displacement")
+        self.p1 = fem.Function(fem.functionspace(msh, ("Lagrange", deg)),
+                               name="pressure_multiplier")
         DG0v = fem.functionspace(msh, basix.ufl.element("DG", cell, 0, shape=(3,)))
         DG0 = fem.functionspace(msh, ("DG", 0))
         self.director = fem.Function(DG0v, name="mean_director")

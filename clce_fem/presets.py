@@ -30,8 +30,13 @@ LINE_SEARCHES: tuple[str, ...] = ("basic", "cp", "bt")
 DEFAULT_LINE_SEARCH: str = "basic"
 #: Predictors of a pressure step (loading.StepControl.predictor): "secant" through the last two
 #: converged states of the ramp (none on its first step), "tangent" the path's tangent dw/dP at
-#: the last state (FibreProblem.pressure_tangent: one extra linear solve per step).
-PREDICTORS: tuple[str, ...] = ("secant", "tangent")
+#: the last state (FibreProblem.pressure_tangent: one extra linear solve per step), "auto" the
+#: tangent where there is no secant yet (a ramp's first step), else the secant. Measured to
+#: 40 kPa on the coarse mesh (python benchmarks/bench_linesearch.py --kinds
+#: basic,basic/tangent,basic/auto): twisted 81 / 91 / 88 Newton iterations (1.00 / 1.31 / 1.03
+#: the time), circumferential 22 / 18 / 19 (1.00 / 0.64 / 0.87): no predictor wins on both, so
+#: the default stays the secant.
+PREDICTORS: tuple[str, ...] = ("secant", "tangent", "auto")
 DEFAULT_PREDICTOR: str = "secant"
 
 #: Polymer anisotropy r and non-ideality alpha (all samples), paper's theory section.

@@ -199,3 +199,26 @@ def test_bad_level_and_too_big_mesh_raise(tmp_path) -> None:
     with pytest.raises(ParameterError, match="cells"):
         G.write_msh(TWISTED, huge, tmp_path / "huge.msh")
     assert not (tmp_path / "huge.msh").exists() and not gmsh.isInitialized()
+
+
+def test_curved_level_puts_the_surfaces_on_the_cylinders() -> None:
+    """``coarse-p2``: quadratic tetrahedra whose nodes (edge midpoints included) lie on the
+    bore and outer cylinders, so the fibre's volume is the annulus' to the quadrature and
+    geometry error of a curved P2 map (far below the inscribed polygon's)."""
+    g, n = Geometry(1.15, 1.5, 13.0, clamp_length=0.0, cap_length=0.5), 10
+    sizes = G.resolve_sizes("coarse-p2")
+    assert sizes == G.MeshSizes(**{**G.LEVELS["coarse"].__dict__, "order": 2})
+    fm = G.build_mesh(g, G.MeshSizes(n_wall=1, n_circ=n, axial_size=1.5, order=2))
+    assert fm.mesh.geometry.cmaps[0].degree == 2
+    x = fm.mesh.geometry.x
+    for tag, radius in ((G.OUTER, g.rout), (G.INNER, g.rin)):
+        facets = fm.facet_tags.find(tag)
+        nodes = dolfinx.mesh.entities_to_geometry(fm.mesh, 2, facets).reshape(-1)
+        assert nodes.size == 6 * facets.size  # six nodes per quadratic triangle
+        assert np.allclose(np.hypot(x[nodes, 0], x[nodes, 1]), radius, rtol=1e-9)
+    exact = math.pi * (g.rout**2 - g.rin**2) * g.length
+    straight = (polygon_area(g.rout, n) - polygon_area(g.rin, n)) * g.length
+    curved = integrate(fm, "dx", G.FIBRE)
+    assert abs(curved / exact - 1) < 0.02 * abs(straight / exact - 1)
+    with pytest.raises(ParameterError, match="order"):
+        G.MeshSizes(n_wall=1, n_circ=10, axial_size=1.0, order=3)

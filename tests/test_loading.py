@@ -101,3 +101,20 @@ def test_resume_gives_the_uninterrupted_table(setup, tmp_path):
     for got, want in zip(rows, full.rows, strict=True):
         for key in NUMERIC:
             assert got[key] == pytest.approx(want[key], rel=1e-7, abs=1e-9), key
+
+
+def test_infeasible_predictor_is_retried_from_the_last_state(setup):
+    """A secant predictor that inverts elements (here: a fake previous state far off the path)
+    fails at once; the step is then solved from the last converged state instead of cut."""
+    case, fibre = setup
+    prob = FibreProblem(case, fibre)
+    assert prob.solve(2.0)[0]
+    prob.commit()
+    said: list[str] = []
+    inf = Inflation(prob, None, StepControl(stability=False), progress=said.append)
+    w = prob.w.x.array.copy()
+    inf._history = ("pressure", 1.99, w - 50.0 * np.abs(w).max())  # a wild secant
+    reached, its = inf._ramp(lambda v: None, 2.0, 3.0, 1.0, lambda v: v, "pressure")
+    assert reached == pytest.approx(3.0)
+    assert any("predicted state failed" in m for m in said)
+    assert not any("step cut" in m for m in said)

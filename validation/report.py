@@ -81,10 +81,22 @@ def findings(quick: bool = False) -> str:
                      "pressure space (e.g. P2 with discontinuous P1 / P0 enrichment) or an "
                      "augmented-Lagrangian penalty on J - 1. The energy balance is unaffected "
                      "(section 1, conservation).")
+        tube = v_rivlin.exact_tube()
+        half = {}  # level -> (err b, pressure residual) at 0.5 P_max
+        for level, rows in riv.items():
+            c = [x for x in v_rivlin.compare(rows, tube) if abs(x["p_fraction"] - 0.5) < 1e-6]
+            if c:
+                half[level] = (c[0]["err_b"], abs(c[0]["pressure_residual"]))
+        pairs = [f"{lv} {half[lv][0]:.1e} -> {half[lv + '-p2'][0]:.1e} (pressure residual "
+                 f"{half[lv][1]:.1e} -> {half[lv + '-p2'][1]:.1e})"
+                 for lv in v_rivlin.LEVEL_NAMES if lv in half and lv + "-p2" in half]
         lines.append("- **Geometry error.** With straight-sided (affine) tetrahedra the bore and "
                      "the outer surface are inscribed polygons; the Rivlin error of the outer "
                      "radius falls like h^2 and is of the size of the polygon's area defect. "
-                     "Quadratic (isoparametric) geometry would remove it.")
+                     + ("Quadratic (curved) geometry removes most of it (`--mesh <level>-p2`): "
+                        "relative error of b at 0.5 P_max, straight -> curved, "
+                        + "; ".join(pairs) + " (section 1)." if pairs else
+                        "Quadratic (isoparametric) geometry would remove it."))
     rest = []  # outer-band stretch at P = 0 (tip load only) of the current tables
     for tag, label in (("samples_polydomain", "polydomain sample"),
                        *[(f"disc_circumferential_mesh_{lv}", f"circumferential {lv}")

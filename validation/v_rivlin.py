@@ -3,7 +3,8 @@
 A long closed neo-Hookean tube (``r = 1``, ``alpha = 0``; the longitudinal sample's cross-section
 ``Rin = 0.5``, ``Rout = 0.85`` mm and length 18 mm, ``L0/Rout = 21``; ``mu = 350`` kPa; no tip
 load) is inflated in 3D up to 95% of the pressure maximum (limit point) of the exact solution
-:mod:`clce_fem.rivlin`, on the mesh levels coarse, default, fine and one finer level. At every
+:mod:`clce_fem.rivlin`, on the mesh levels coarse, default, fine and one finer level, each
+also with curved (quadratic) geometry (``coarse-p2``, ...: ``--levels`` selects). At every
 pressure the mid-length outer radius ``b``, the far-field axial stretch ``lam`` (two
 cross-sections, :class:`vlib.FarField`) and the wall thickness ``b - a`` are compared with the
 exact values; the error at fixed pressure against the through-wall element size ``h = wall /
@@ -16,6 +17,7 @@ third of the tube), and the work of the pressure ``int P dV`` along the path aga
 energy ``int W dX`` (fibre + plug) of the final state.
 
     python validation/v_rivlin.py [--quick] [--reuse] [--levels coarse,default,fine,finer]
+    python validation/v_rivlin.py --levels coarse-p2,default-p2,fine-p2
 
 Outputs: ``figures/v_rivlin_<level>.csv`` (one row per pressure), ``figures/v_rivlin.png``,
 ``figures/v_rivlin_convergence.png``. Runtime (2-core machine, shared): coarse ~1 min, default
@@ -26,10 +28,11 @@ from __future__ import annotations
 
 import math
 import sys
+from dataclasses import replace
 
 import vlib
 
-from clce_fem.geometry import LEVELS, MeshSizes
+from clce_fem.geometry import CURVED_SUFFIX, LEVELS, MeshSizes
 from clce_fem.params import make_case
 from clce_fem.rivlin import Tube
 
@@ -39,6 +42,9 @@ MU = 350.0
 #: Pressures as fractions of the limit-point pressure: the levels' spacing and the last one.
 DP_FRACTION = {"coarse": 0.05, "default": 0.1, "fine": 0.25, "finer": 0.5}
 PMAX_FRACTION = {"coarse": 0.95, "default": 0.95, "fine": 0.95, "finer": 0.5}
+#: The levels run by default, straight-sided; ``<level>-p2`` (curved, quadratic geometry:
+#: :data:`clce_fem.geometry.CURVED_SUFFIX`) takes its level's pressures.
+LEVEL_NAMES = ("coarse", "default", "fine", "finer")
 #: One level beyond fine: 1.5x the fine resolution through the wall and around.
 FINER = MeshSizes(n_wall=6, n_circ=48, axial_size=0.35, end_axial_size=0.175)
 #: The fractions of the limit pressure at which the convergence rate is fitted.
@@ -48,8 +54,19 @@ TARGET_REL_ERR = 5e-3  # default mesh (issue 5)
 TARGET_J = 1e-3
 
 
+def base_level(level: str) -> str:
+    """``coarse`` for ``coarse`` and ``coarse-p2``."""
+    return level.removesuffix(CURVED_SUFFIX)
+
+
+def series(level: str) -> str:
+    """The geometry of a level: ``straight`` (affine tetrahedra) or ``curved`` (quadratic)."""
+    return "curved" if level.endswith(CURVED_SUFFIX) else "straight"
+
+
 def sizes_of(level: str) -> MeshSizes:
-    return FINER if level == "finer" else LEVELS[level]
+    base = FINER if base_level(level) == "finer" else LEVELS[base_level(level)]
+    return replace(base, order=2) if series(level) == "curved" else base
 
 
 def tube_case(pmax: float, dp: float):
@@ -117,7 +134,8 @@ def run(levels: list[str], quick: bool, reuse: bool) -> None:
     tube = exact_tube()
     _, p_lim = tube.limit_point()
     for level in levels:
-        dpf, pmf = (0.25, 0.5) if quick else (DP_FRACTION[level], PMAX_FRACTION[level])
+        dpf, pmf = ((0.25, 0.5) if quick else (DP_FRACTION[base_level(level)],
+                                                PMAX_FRACTION[base_level(level)]))
         case = tube_case(pmf * p_lim, dpf * p_lim)
         sizes = sizes_of(level)
         h = case.geometry.wall / sizes.n_wall
@@ -128,7 +146,7 @@ def run(levels: list[str], quick: bool, reuse: bool) -> None:
 def load(quick: bool = False) -> dict[str, list[dict]]:
     """Cached 3D tables by level (those present)."""
     out = {}
-    for level in ("coarse", "default", "fine", "finer"):
+    for level in (*LEVEL_NAMES, *(name + CURVED_SUFFIX for name in LEVEL_NAMES)):
         rows = vlib.read_table(f"rivlin_{level}" + ("_quick" if quick else ""))
         if rows:
             out[level] = rows
@@ -168,13 +186,17 @@ def figures(tables: dict[str, list[dict]], tube: Tube) -> dict:
     fig.tight_layout()
     vlib.savefig(fig, "rivlin")
 
-    rates = convergence(tables, tube)
-    fig, ax = plt.subplots(figsize=(6, 4.5))
+    by_geometry = {geometry: convergence(tables, tube, geometry)
+                   for geometry in ("straight", "curved")}
+    rates = by_geometry["straight"]
+    fig, ax = plt.subplots(figsize=(6.5, 5))
     labels = dict((*QUANTITIES, ("pressure_residual", "pressure resid."),
                    ("J_err_mid_max", "max abs(J-1), mid-third")))
-    for j, ((key, frac), (rate, hs, es)) in enumerate(rates.items()):
-        ax.loglog(hs, es, "os^dv"[j % 5] + "-", color=f"C{j}",
-                  label=f"{labels[key]} at {frac:g} P_lim: rate {rate:.2f}")
+    for geometry, style in (("straight", "-"), ("curved", "--")):
+        for j, ((key, frac), (rate, hs, es)) in enumerate(by_geometry[geometry].items()):
+            ax.loglog(hs, es, "os^dv"[j % 5] + style, color=f"C{j}",
+                      mfc="none" if geometry == "curved" else None,
+                      label=f"{labels[key]} at {frac:g} P_lim, {geometry}: rate {rate:.2f}")
     if rates:
         h0 = max(rates[next(iter(rates))][1])
         e0 = max(max(v[2]) for v in rates.values())
@@ -188,12 +210,14 @@ def figures(tables: dict[str, list[dict]], tube: Tube) -> dict:
     ax.set_title("mesh convergence vs Rivlin (neo-Hookean tube)", fontsize=10)
     fig.tight_layout()
     vlib.savefig(fig, "rivlin_convergence")
-    return rates
+    return by_geometry
 
 
-def convergence(tables: dict[str, list[dict]], tube: Tube) -> dict:
-    """``(quantity, P fraction) -> (rate, h list, error list)`` over the levels present."""
+def convergence(tables: dict[str, list[dict]], tube: Tube, geometry: str = "straight") -> dict:
+    """``(quantity, P fraction) -> (rate, h list, error list)`` over the levels present of the
+    series ``geometry`` (:func:`series`)."""
     rates: dict = {}
+    tables = {k: v for k, v in tables.items() if series(k) == geometry}
     for frac in RATE_FRACTIONS:
         for key in (*[k for k, _ in QUANTITIES], "pressure_residual", "J_err_mid_max"):
             hs, es = [], []
@@ -221,12 +245,14 @@ def targets(quick: bool = False) -> list[dict]:
         out.append({"item": "1", "check": "Rivlin tube, default mesh: rel. error of b, lam, t "
                     "(P <= 0.9 P_max)", "target": "< 0.5%", "measured": f"{worst:.2e}",
                     "ok": worst < TARGET_REL_ERR})
-    rates = convergence(tables, tube)
-    for (key, frac), (rate, hs, _) in rates.items():
-        if key in dict(QUANTITIES):
-            out.append({"item": "1", "check": f"convergence rate of {dict(QUANTITIES)[key]} at "
-                        f"{frac:g} P_max ({len(hs)} levels)", "target": "expected 2",
-                        "measured": f"{rate:.2f}", "ok": rate > 1.5})
+    for geometry in ("straight", "curved"):
+        for (key, frac), (rate, hs, _) in convergence(tables, tube, geometry).items():
+            if key in dict(QUANTITIES):
+                out.append({"item": "1", "check": f"convergence rate of {dict(QUANTITIES)[key]}"
+                            f" at {frac:g} P_max ({len(hs)} levels"
+                            + (", curved geometry" if geometry == "curved" else "") + ")",
+                            "target": "expected 2", "measured": f"{rate:.2f}",
+                            "ok": rate > 1.5})
     jmax = max(max(r["max_J_error"] for r in rows) for rows in tables.values())
     out.append({"item": "4", "check": "max abs(J - 1), whole fibre, all levels and pressures",
                 "target": "<= 1e-3", "measured": f"{jmax:.2e}", "ok": jmax <= TARGET_J})
@@ -253,7 +279,8 @@ def report(quick: bool = False) -> str:
         return "## 1. Rivlin's exact solution\n\nNo cached results: run `validation/v_rivlin.py`.\n"
     tube = exact_tube()
     a_lim, p_lim = tube.limit_point()
-    rates = figures(tables, tube)
+    by_geometry = figures(tables, tube)
+    rates, curved = by_geometry["straight"], by_geometry["curved"]
     log = vlib.run_log()
     lines = ["## 1. Rivlin's exact solution (neo-Hookean closed tube) and conservation", "",
              "Command: `python validation/v_rivlin.py` (cached: `--reuse`). Tube: Rin 0.5, "
@@ -304,6 +331,17 @@ def report(quick: bool = False) -> str:
                      "(b and a by -0.21% and -0.37% on the coarse mesh at 0.5 P_max, each "
                      "falling like h^2), so their errors largely cancel in t = b - a, whose "
                      "smaller remainder falls more slowly.")
+    if curved:
+        worst = {lv: max(v.values()) for lv, v in summary.items()}
+        pairs = [f"{lv}: {worst[lv]:.2e} -> {worst[lv + CURVED_SUFFIX]:.2e}"
+                 for lv in LEVEL_NAMES if lv in worst and lv + CURVED_SUFFIX in worst]
+        lines.append("**Curved geometry** (levels `<level>-p2`: the same meshes with quadratic "
+                     "tetrahedra whose edge midpoints lie on the cylinders, "
+                     "`MeshSizes(order=2)`, `--mesh default-p2`): rates "
+                     + ", ".join(f"{k} {v[0]:.2f}" for (k, _), v in curved.items())
+                     + "; worst error of b, lam, t (P <= 0.9 P_max), straight -> curved: "
+                     + "; ".join(pairs) + ". With the polygon's area defect gone, the errors "
+                     "left are those of the P2 displacement field itself.")
     twist = {level: max(rows, key=lambda r: r["pressure_kPa"]) for level, rows in tables.items()}
     if twist:
         lines.append("Spurious twist (the exact tube has none): the tip turns by " + ", ".join(
