@@ -594,11 +594,11 @@ def _section_mpi(mpi: dict, log: list) -> list[str]:
 
 def ckernel_used(results: dict) -> bool:
     """Whether the ratio part ran the compiled kernel (it has the *numpy_kernel* setup)."""
-    return "numpy_kernel" in results.get("ratio", {})
+    return "numpy_kernel" in results.get("ratio", {}).get("ratio", {})
 
 
 def _section_verbatim(log: list, script: str, title: str, note: str) -> list[str]:
-    for entry in log:
+    for entry in reversed(log):  # the latest run of the script
         if script in entry["command"]:
             return [title, "", f"`{entry['command']}` ({entry['wall_s']:.0f} s). {note}", "",
                     "```", entry["stdout"].strip(), "```", ""]
@@ -1001,8 +1001,8 @@ def _summary(results: dict, meta: dict) -> list[str]:
             f"{lp['update_stress']:.3f} s stress-only per iteration, "
             f"{lp['residuals_per_it']:.2f} residuals per iteration): of the tangent update the "
             f"kernel with known directors is {ks:.0%} and the solver's volumetric tangent "
-            f"{v:.0%}; a stress-only update ({ms:.3f} s) is mostly the director minimisation "
-            f"({d:.3f} s). "
+            f"{v:.0%}; of a stress-only update ({ms:.3f} s) the director minimisation takes "
+            f"{d:.3f} s. "
             + (f"The 15 % goal needs the update ~{need:.1f}x faster." if need > 1 else
                "The 15 % goal is met."))
     ls = results.get("ratio", {}).get("linesearch")

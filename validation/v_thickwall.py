@@ -33,6 +33,7 @@ import numpy as np
 import vlib
 
 from clce_fem.params import make_case
+from clce_fem.presets import DEFAULT_LINE_SEARCH, LINE_SEARCHES
 from clce_fem.solver import SolverOptions
 
 #: The twisted tubes' levels (kPa): 10 kPa apart, then the last thick-wall level before its
@@ -116,13 +117,18 @@ def compare(rows: list[dict], ref: list[dict], case, p_of_d=None) -> list[dict]:
     return out
 
 
-def run(cases: list[str], levels: list[str] | None, quick: bool, reuse: bool) -> None:
+def run(cases: list[str], levels: list[str] | None, quick: bool, reuse: bool,
+        line_search: str | None = None) -> None:
+    """The 3D runs; ``line_search``: the SNES line search instead of the default (recorded in
+    each row's ``line_search`` column)."""
+    opts = SolverOptions(**({} if line_search is None else {"line_search": line_search}))
     for name in cases:
         pressures = quick_pressures(name) if quick else CASES[name][1]
         case = long_case(name, pressures)
         for level in (["coarse"] if quick else levels or DEFAULT_LEVELS[name]):
             vlib.run_3d(f"thickwall_{name}_{level}" + ("_quick" if quick else ""), case, level,
-                        reuse=reuse, extra={"level": level})
+                        opts, reuse=reuse,
+                        extra={"level": level, "line_search": opts.line_search})
 
 
 def reference(name: str, quick: bool = False) -> list[dict]:
@@ -270,6 +276,7 @@ def report(quick: bool = False) -> str:
              "(far-field axial stretch) and tau (far-field twist density; only where "
              "|tau| L0 > 5 deg).", ""]
     body = []
+    other_ls: list[tuple[str, str, str]] = []
     worst_default = 0.0
     for (name, level), rows in tables.items():
         case = long_case(name, quick_pressures(name) if quick else None)
@@ -280,7 +287,11 @@ def report(quick: bool = False) -> str:
         if level == "default":
             worst_default = max([worst_default, *[v for v in mx.values() if not math.isnan(v)]])
         pmax = max((r["pressure_kPa"] for r in rows), default=0)
-        body.append([name, level, f"{pmax:g}", info.get("status", "interrupted (no run log)")[:40],
+        ls = rows[-1].get("line_search") or DEFAULT_LINE_SEARCH
+        if ls != DEFAULT_LINE_SEARCH:
+            other_ls.append((name, level, ls))
+        body.append([name, level + ("" if ls == DEFAULT_LINE_SEARCH else f" (line search {ls})"),
+                     f"{pmax:g}", info.get("status", "interrupted (no run log)")[:40],
                      *[vlib.fmt(mx[k], ".2e") for k in ("b", "t", "lam", "tau")],
                      vlib.fmt(max((r["J_err_max"] for r in c), default=math.nan), ".2e"),
                      vlib.fmt(max((r["J_err_mid_max"] for r in c), default=math.nan), ".2e"),
@@ -296,6 +307,15 @@ def report(quick: bool = False) -> str:
                  "difference in the limit pressure shows as a large error of b at equal P, "
                  "while the pressure at equal b stays well-conditioned.")
     lines.append("")
+    for name, level, ls in other_ls:
+        lines.append(f"{name} on the {level} mesh ran with the `{ls}` line search "
+                     f"(`--line-search {ls}`)"
+                     + (": with the default `basic` it stopped at 38.0 kPa (run of 2026-12-16; "
+                        "near 38 kPa every cut pressure step failed after 1-2 Newton "
+                        "iterations with an inverted element)."
+                        if (name, level) == ("twisted_left", "default") else "."))
+    if other_ls:
+        lines.append("")
     on_default = [name for name, level in tables if level == "default"]
     missing = [name for name in CASES if name not in on_default]
     if on_default:
@@ -380,9 +400,12 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--reuse", action="store_true")
     ap.add_argument("--levels", default=None, help="comma list (default: per case)")
     ap.add_argument("--cases", default=",".join(CASES))
+    ap.add_argument("--line-search", default=None, choices=LINE_SEARCHES,
+                    help="SNES line search of the 3D runs (default: the package's)")
     args = ap.parse_args(argv)
     cases = ["circumferential"] if args.quick else args.cases.split(",")
-    run(cases, args.levels.split(",") if args.levels else None, args.quick, args.reuse)
+    run(cases, args.levels.split(",") if args.levels else None, args.quick, args.reuse,
+        args.line_search)
     if vlib.is_root():
         for name in cases:
             reference(name, args.quick)
