@@ -189,7 +189,7 @@ def figures(tables: dict[str, list[dict]], tube: Tube) -> dict:
     by_geometry = {geometry: convergence(tables, tube, geometry)
                    for geometry in ("straight", "curved")}
     rates = by_geometry["straight"]
-    fig, ax = plt.subplots(figsize=(6.5, 5))
+    fig, ax = plt.subplots(figsize=(10, 5))
     labels = dict((*QUANTITIES, ("pressure_residual", "pressure resid."),
                    ("J_err_mid_max", "max abs(J-1), mid-third")))
     for geometry, style in (("straight", "-"), ("curved", "--")):
@@ -206,8 +206,9 @@ def figures(tables: dict[str, list[dict]], tube: Tube) -> dict:
     ax.set_ylabel("relative error")
     ax.grid(alpha=0.3, which="both")
     if rates:
-        ax.legend(fontsize=7)
-    ax.set_title("mesh convergence vs Rivlin (neo-Hookean tube)", fontsize=10)
+        ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0))
+    ax.set_title("mesh convergence vs Rivlin (neo-Hookean tube); solid: straight-sided, "
+                 "dashed: curved", fontsize=9)
     fig.tight_layout()
     vlib.savefig(fig, "rivlin_convergence")
     return by_geometry

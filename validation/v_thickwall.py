@@ -256,6 +256,20 @@ def targets(quick: bool = False) -> list[dict]:
                     "measured": ("not run on the default mesh" if pmax is None
                                  else f"{pmax:g} kPa"),
                     "ok": pmax is not None and pmax >= lim[1] - 1e-6})
+        if pmax is not None and pmax >= lim[1] - 1e-6:  # reached the limit point: at equal b
+            rows = load(quick)[(name, "default")]
+            c = compare(rows, reference(name), long_case(name), pressure_at_diameter(name))
+            below = [r for r in c if r["pressure_kPa"] < lim[1] - 1.0]
+            shape = max(max(r[f"err_{k}"] for k in ("b", "t", "lam", "tau")) for r in below)
+            eq = max(r["err_P_at_D"] for r in c)
+            out.append({"item": "2", "check": f"thick wall vs 3D, {name}, default mesh, at "
+                        f"equal pressure up to {max(r['pressure_kPa'] for r in below):g} kPa "
+                        f"(more than 1 kPa below the limit point)", "target": "< 1%",
+                        "measured": f"worst of b, t, lam, tau {shape:.2e}",
+                        "ok": shape < TARGET_REL_ERR})
+            out.append({"item": "2", "check": f"thick wall vs 3D, {name}, default mesh: the "
+                        f"pressure at equal outer radius up to {pmax:g} kPa", "target": "< 1%",
+                        "measured": f"{eq:.2e}", "ok": eq < TARGET_REL_ERR})
     return out
 
 
