@@ -33,8 +33,8 @@ DEFAULT_LINE_SEARCH: str = "basic"
 #: the last state (FibreProblem.pressure_tangent: one extra linear solve per step), "auto" the
 #: tangent where there is no secant yet (a ramp's first step), else the secant. Measured to
 #: 40 kPa on the coarse mesh (python benchmarks/bench_linesearch.py --kinds
-#: basic,basic/tangent,basic/auto): twisted 81 / 91 / 88 Newton iterations (1.00 / 1.31 / 1.03
-#: the time), circumferential 22 / 18 / 19 (1.00 / 0.64 / 0.87): no predictor wins on both, so
+#: basic,basic/tangent,basic/auto): twisted 81 / 99 / 87 Newton iterations (1.00 / 1.26 / 1.14
+#: the time), circumferential 22 / 18 / 19 (1.00 / 0.80 / 0.85): no predictor wins on both, so
 #: the default stays the secant.
 PREDICTORS: tuple[str, ...] = ("secant", "tangent", "auto")
 DEFAULT_PREDICTOR: str = "secant"
