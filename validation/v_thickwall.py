@@ -3,8 +3,9 @@
 Each alignment (and both hands of the twisted fibre) as a **long tube** (``L0/Rout >= 20``: the
 paper's length or ``20 Rout`` rounded up, :func:`vlib.long_length`), paper material (model 1,
 ``Ns = 8``), no tip load, inflated in 3D along the thick-wall model's pressure range up to its
-first snap (polydomain: to 100 kPa, below its pressure maximum at 120 kPa; longitudinal: to 40,
-snap at 49.0-49.2 without the tip load, the 3D branch ends near 40; circumferential: to 60,
+first snap (polydomain: to 100 kPa, below its pressure maximum at 120 kPa; longitudinal: to 49,
+snap at 49.0-49.2 without the tip load, the 3D pressure-controlled branch ends near 40 and the
+arc length (``--snap arc-length``) goes on from there; circumferential: to 60,
 pressure maximum at 69.6-69.8; twisted: to 52.8 kPa, the last thick-wall level before its
 snap at 52.8-53.0; thick-wall values with the 3D solver's imperfection, 0.2 kPa steps,
 :func:`first_limit`). Near such a limit point the pressure that reaches the 3D run's diameter
@@ -33,16 +34,20 @@ import numpy as np
 import vlib
 
 from clce_fem.params import make_case
-from clce_fem.presets import DEFAULT_LINE_SEARCH, LINE_SEARCHES
+from clce_fem.presets import DEFAULT_LINE_SEARCH, LINE_SEARCHES, SNAP_METHODS
 from clce_fem.solver import SolverOptions
 
 #: The twisted tubes' levels (kPa): 10 kPa apart, then the last thick-wall level before its
 #: first snap (52.8-53.0 kPa, :func:`first_limit`), the end of the range item 2 asks for.
 TWISTED_LEVELS = [10.0, 20.0, 30.0, 40.0, 50.0, 52.8]
+#: The longitudinal tube's: to 40 kPa, then its last thick-wall level before the snap at
+#: 49.0-49.2 kPa (reached past the end of the pressure-controlled branch near 40 kPa by the
+#: arc length: ``--snap arc-length``).
+LONGITUDINAL_LEVELS = [10.0, 20.0, 30.0, 40.0, 49.0]
 #: case name -> (make_case arguments, pressure levels kPa)
 CASES: dict[str, tuple[dict, list[float]]] = {
     "polydomain": ({"alignment": "polydomain"}, [20.0, 40.0, 60.0, 80.0, 100.0]),
-    "longitudinal": ({"alignment": "longitudinal"}, [10.0, 20.0, 30.0, 40.0]),
+    "longitudinal": ({"alignment": "longitudinal"}, LONGITUDINAL_LEVELS),
     "circumferential": ({"alignment": "circumferential"},
                         [10.0, 20.0, 30.0, 40.0, 50.0, 60.0]),
     "twisted_right": ({"alignment": "twisted", "hand": "right"}, TWISTED_LEVELS),
@@ -118,16 +123,17 @@ def compare(rows: list[dict], ref: list[dict], case, p_of_d=None) -> list[dict]:
 
 
 def run(cases: list[str], levels: list[str] | None, quick: bool, reuse: bool,
-        line_search: str | None = None) -> None:
+        line_search: str | None = None, snap: str | None = None) -> None:
     """The 3D runs; ``line_search``: the SNES line search instead of the default (recorded in
-    each row's ``line_search`` column)."""
+    each row's ``line_search`` column); ``snap``: how the end of a pressure-controlled branch is
+    passed (:func:`vlib.run_3d`; None: the run stops there)."""
     opts = SolverOptions(**({} if line_search is None else {"line_search": line_search}))
     for name in cases:
         pressures = quick_pressures(name) if quick else CASES[name][1]
         case = long_case(name, pressures)
         for level in (["coarse"] if quick else levels or DEFAULT_LEVELS[name]):
             vlib.run_3d(f"thickwall_{name}_{level}" + ("_quick" if quick else ""), case, level,
-                        opts, reuse=reuse,
+                        opts, reuse=reuse, snap=snap, stability=snap is not None,
                         extra={"level": level, "line_search": opts.line_search})
 
 
@@ -399,7 +405,11 @@ def report(quick: bool = False) -> str:
                   + (f"Not covered up to the thick-wall snap (MISSED in the targets table): "
                      f"{', '.join(short)}"
                      + ("; the longitudinal tube's 3D pressure-controlled branch ends near 40 "
-                        "kPa (its twist instability, 'Findings')" if "longitudinal" in short
+                        "kPa (its twist instability, 'Findings'); on the coarse mesh the arc "
+                        "length (`--snap arc-length`, every state checked stable) follows the "
+                        "path from there to 49 kPa, on which the tube twists fast at slowly "
+                        "rising pressure, as the thick-wall tube does; the default mesh has not "
+                        "been run that way yet" if "longitudinal" in short
                         else "") + "." if short else "")]
     lines += ["", vlib.figure_link("thickwall", "3D far field (markers) against the thick-wall "
                                    "model (lines), long tubes"), "",
@@ -416,10 +426,13 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--cases", default=",".join(CASES))
     ap.add_argument("--line-search", default=None, choices=LINE_SEARCHES,
                     help="SNES line search of the 3D runs (default: the package's)")
+    ap.add_argument("--snap", default=None, choices=SNAP_METHODS,
+                    help="pass the end of a pressure-controlled branch this way, with the "
+                         "stability of every state checked (default: the run stops there)")
     args = ap.parse_args(argv)
     cases = ["circumferential"] if args.quick else args.cases.split(",")
     run(cases, args.levels.split(",") if args.levels else None, args.quick, args.reuse,
-        args.line_search)
+        args.line_search, args.snap)
     if vlib.is_root():
         for name in cases:
             reference(name, args.quick)
