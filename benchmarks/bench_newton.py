@@ -207,24 +207,12 @@ class NoReuseProblem(FibreProblem):
         super().update_material(tangent)
 
 
-@contextlib.contextmanager
-def numpy_kernel():
-    """The NumPy material kernel instead of the compiled one, inside this block."""
-    saved = dict(ckernel._state)
-    ckernel._state["lib"] = None
-    try:
-        yield
-    finally:
-        ckernel._state.clear()
-        ckernel._state.update(saved)
-
-
 class NumpyKernelProblem(FibreProblem):
     """The package's problem with the NumPy reference kernel (material update and volumetric
     terms) instead of the compiled one (:mod:`clce_fem.ckernel`): the compiled kernel alone."""
 
     def update_material(self, tangent: bool = True) -> None:
-        with numpy_kernel():
+        with ckernel.numpy_only():
             super().update_material(tangent)
 
 
@@ -243,7 +231,7 @@ class BeforeFixesProblem(NoReuseProblem):
         self._penalty = True
 
     def update_material(self, tangent: bool = True) -> None:
-        with numpy_kernel():
+        with ckernel.numpy_only():
             super().update_material(tangent)
 
     def _residual(self, snes, x, b) -> None:  # the package's _residual before the fix

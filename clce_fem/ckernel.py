@@ -15,6 +15,7 @@ if it cannot be built) or ``numpy``.
 
 from __future__ import annotations
 
+import contextlib
 import ctypes
 import fcntl
 import hashlib
@@ -24,6 +25,7 @@ import subprocess
 import sysconfig
 import tempfile
 import warnings
+from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
@@ -113,6 +115,18 @@ def _load():
 def available() -> bool:
     """Whether the material functions use the compiled kernel (builds it on first call)."""
     return _load() is not None
+
+
+@contextlib.contextmanager
+def numpy_only() -> Iterator[None]:
+    """Inside this block the material functions use the NumPy reference kernel (benchmarks)."""
+    saved = dict(_state)
+    _state["lib"] = None
+    try:
+        yield
+    finally:
+        _state.clear()
+        _state.update(saved)
 
 
 def reset() -> None:

@@ -338,7 +338,7 @@ def response(F: np.ndarray, n0: np.ndarray, mat: Material, n_prev: np.ndarray | 
     N = F.shape[0]
     n0 = np.broadcast_to(n0, (N,) + np.shape(n0)[-2:]) if np.ndim(n0) == 2 else np.asarray(n0)
     if ckernel.available():
-        return _compiled(F, F, n0, mat, n_prev, tangent, relax, directors, iso=False)
+        return _compiled(F, n0, mat, n_prev, tangent, relax, directors)
     v = n0 @ F.transpose(0, 2, 1)  # F n0
     n_all = _directors(F, n0, v, mat, n_prev) if directors is None else directors
     W, P = np.empty(N), np.empty((N, 3, 3))
@@ -394,8 +394,7 @@ def isochoric_response(F: np.ndarray, n0: np.ndarray, mat: Material,
     N = len(F)
     if mat.energy == "neoclassical" and ckernel.available():
         n0 = np.broadcast_to(n0, (N,) + np.shape(n0)[-2:]) if np.ndim(n0) == 2 else n0
-        return _compiled((J ** (-1 / 3))[:, None, None] * F, F, n0, mat, n_prev, tangent, relax,
-                         directors, iso=True, into=into)
+        return _compiled(F, n0, mat, n_prev, tangent, relax, directors, J=J, into=into)
     res = response((J ** (-1 / 3))[:, None, None] * F, n0, mat, n_prev, tangent, relax,
                    directors)
     P = np.empty((N, 3, 3))
@@ -415,15 +414,20 @@ def isochoric_response(F: np.ndarray, n0: np.ndarray, mat: Material,
     return Response(res.W, None, None, res.n)
 
 
-def _compiled(Fb: np.ndarray, F: np.ndarray, n0: np.ndarray, mat: Material,
-              n_prev: np.ndarray | None, tangent: bool, relax: bool,
-              directors: np.ndarray | None, iso: bool, into=None) -> Response:
-    """:func:`response` (``iso = False``, ``Fb = F``) or :func:`isochoric_response` (``iso``,
-    ``Fb = J^(-1/3) F``) by the compiled kernel (:mod:`clce_fem.ckernel`)."""
-    n_all = _directors(Fb, n0, None, mat, n_prev) if directors is None else directors
-    W, P, C = ckernel.response(F, n0, n_all, mat.mu, mat.r, mat.alpha, mat.mu2,
-                               mat.model == 2 and mat.mu2 > 0, tangent, relax, iso, into)
-    return Response(W, P, None if C is None else C.reshape(-1, 3, 3, 3, 3), n_all)
+def _compiled(F: np.ndarray, n0: np.ndarray, mat: Material, n_prev: np.ndarray | None,
+              tangent: bool, relax: bool, directors: np.ndarray | None,
+              J: np.ndarray | None = None, into=None) -> Response:
+    """:func:`response` (``J`` None) or :func:`isochoric_response` (``J = det F``: on
+    ``J^(-1/3) F``) by the compiled kernel (:mod:`clce_fem.ckernel`). The isochoric ``F`` is
+    formed here only when the directors must be minimised (not for Newton's Jacobian, whose
+    directors are known)."""
+    if directors is None:
+        Fb = F if J is None else (J ** (-1 / 3))[:, None, None] * F
+        directors = _directors(Fb, n0, None, mat, n_prev)
+    W, P, C = ckernel.response(F, n0, directors, mat.mu, mat.r, mat.alpha, mat.mu2,
+                               mat.model == 2 and mat.mu2 > 0, tangent, relax, J is not None,
+                               into)
+    return Response(W, P, None if C is None else C.reshape(-1, 3, 3, 3, 3), directors)
 
 
 def ufl_sample_energy(F, n0, n, mat: Material):

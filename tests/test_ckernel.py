@@ -159,3 +159,11 @@ def test_volumetric_terms_match_numpy(kernel, penalty):
         cof_h = np.linalg.det(F[k] + dF) * np.linalg.inv(F[k] + dF).T
         fd = p[k] * (cof_h - cof[k]) / h
         np.testing.assert_allclose(C[k][:, :, 1, 2], fd, atol=1e-4 * np.abs(fd).max())
+
+
+def test_numpy_only_block(kernel):
+    kernel("auto")
+    before = ckernel.available()
+    with ckernel.numpy_only():
+        assert not ckernel.available()
+    assert ckernel.available() == before
