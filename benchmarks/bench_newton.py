@@ -469,12 +469,14 @@ def manual_path(pb, levels: list[float], tip: bool = True) -> list[dict]:
 
 
 def run_iterations(alignment: str, mesh_level: str, pmax: float, dp: float, frozen_pmax: float,
-                   frozen_max_it: int) -> dict:
+                   frozen_max_it: int, alpha: float | None = None) -> dict:
     """(1) the package's own stepping (Inflation, secant predictor) with the consistent tangent;
     (2) the same levels up to ``frozen_pmax`` as plain steps from the previous converged state,
-    consistent against frozen-director Jacobian."""
-    out = {"alignment": alignment, "mesh": mesh_level, "dp": dp}
-    case = make_case(alignment, pmax=pmax, dp=dp)
+    consistent against frozen-director Jacobian. ``alpha``: the non-ideality instead of the
+    paper's (a diagnosis: how much of the iteration count is the material's semi-softness)."""
+    case = make_case(alignment, pmax=pmax, dp=dp, alpha=alpha)
+    out = {"alignment": alignment, "mesh": mesh_level, "dp": dp, "alpha": case.material.alpha,
+           "alpha_is_paper": alpha is None}
     fibre = geo.build_mesh(case.geometry, mesh_level)
     pb = FibreProblem(case, fibre, SolverOptions())
     solves: list[dict] = []
@@ -494,7 +496,8 @@ def run_iterations(alignment: str, mesh_level: str, pmax: float, dp: float, froz
     rows = [{"pressure": r["pressure_kPa"], "newton_its": r["newton_its"]} for r in result.rows]
     out["stepping"] = {"pmax": pmax, "status": result.status, "wall_s": wall, "levels": rows,
                        "solves": solves, "residual_histories": pb.iterations}
-    say(f"{alignment} {mesh_level} package stepping: {result.status}; levels "
+    say(f"{alignment} {mesh_level} alpha {case.material.alpha:g} package stepping: "
+        f"{result.status}; levels "
         f"{[(r['pressure'], r['newton_its']) for r in rows]}; SNES solves "
         f"{[(x['pressure'], x['its']) for x in solves]}; {wall:.0f} s")
     pb.snes.destroy()
@@ -619,6 +622,9 @@ def main(argv=None) -> int:
     ap.add_argument("--iter-mesh", default="coarse")
     ap.add_argument("--iter-pmax", type=float, default=30.0)
     ap.add_argument("--iter-dp", type=float, default=10.0)
+    ap.add_argument("--iter-alpha", default="",
+                    help="comma list of non-ideality values alpha to run each alignment with "
+                         "(a diagnosis; 'paper' or empty: the paper's)")
     ap.add_argument("--frozen-pmax", type=float, default=10.0,
                     help="plain steps to here: consistent vs frozen (0: tip load only, <0: skip)")
     ap.add_argument("--frozen-max-it", type=int, default=40)
@@ -643,9 +649,11 @@ def main(argv=None) -> int:
             out["baseline_check"] = check_baseline({"alignment": args.alignment}, fibre,
                                                    pressures[0])
     if "iterations" in parts:
+        alphas = [None if x in ("", "paper") else float(x)
+                  for x in args.iter_alpha.split(",")]
         out["iterations"] = [run_iterations(a, args.iter_mesh, args.iter_pmax, args.iter_dp,
-                                            args.frozen_pmax, args.frozen_max_it)
-                             for a in args.iter_alignments.split(",")]
+                                            args.frozen_pmax, args.frozen_max_it, alpha)
+                             for a in args.iter_alignments.split(",") for alpha in alphas]
     write_results(out, args.json)
     return 0
 

@@ -112,8 +112,9 @@ def _display(cmd: list[str]) -> str:
 
 
 # --- the report ------------------------------------------------------------------------------
-def _cmd(log: list, needle: str) -> str:
-    for entry in log:
+def _cmd(log: list, needle: str, last: bool = False) -> str:
+    """The first (``last``: the latest) logged command containing ``needle``."""
+    for entry in (reversed(log) if last else log):
         if needle in entry["command"]:
             return entry["command"]
     return "(not run)"
@@ -308,6 +309,24 @@ def _extrapolated_its(step: dict, rtol: float = 1e-9) -> float | None:
     return len(h) - 1 + math.log(rtol * h[0] / h[-1]) / math.log(q)
 
 
+def _softness_note(it: dict, its: list, fails: list, runs: list) -> str:
+    """The diagnosis run: the same fibre with another non-ideality ``alpha``."""
+    ref = next((x for x in runs if x["alignment"] == it["alignment"]
+                and x.get("alpha_is_paper", True)), None)
+    txt = (f"A diagnosis, not the goal (the paper's material is fixed): the same stepping with "
+           f"alpha = {it['alpha']:g} takes at most {max(its)} iterations per converged solve "
+           f"(mean {sum(its) / len(its):.1f}) and {len(fails)} failed solve(s)")
+    if ref is not None:
+        rits = [x["its"] for x in ref["stepping"]["solves"] if x["ok"]]
+        rf = [x for x in ref["stepping"]["solves"] if not x["ok"]]
+        txt += (f", against {max(rits)} (mean {sum(rits) / len(rits):.1f}) and {len(rf)} with "
+                f"the paper's alpha = {ref['alpha']:g}")
+    return (txt + ". Same mesh, solver, tangent and step control: what the twisted fibre "
+            "costs Newton is the semi-soft material (small alpha: a soft director-rotation "
+            "shear whose stiffness changes fast with strain, so the linearisation at the last "
+            "state holds only over small increments), not the solver.")
+
+
 def _section_iterations(r: dict, log: list, figs: list) -> list[str]:
     L = ["## 2. Newton iterations per load step", "",
          f"`{_cmd(log, '--part iterations')}`  ",
@@ -319,7 +338,7 @@ def _section_iterations(r: dict, log: list, figs: list) -> list[str]:
          "in the benchmark; same residual). A frozen step that fails is redone with the "
          "consistent tangent so that both runs step from the same states.", ""]
     for extra in r.get("extra_runs", []):
-        L[-2:-1] = [L[-2], f"The twisted fibre: `{_cmd(log, '--iter-alignments twisted')}` "
+        L[-2:-1] = [L[-2], f"The twisted fibre: `{_cmd(log, '--iter-alignments twisted', True)}` "
                     f"(package stepping only); {_loads(extra)}. Its stepping runs the working "
                     "tree's `loading.py` of that date."]
     for it in r["iterations"]:
@@ -327,12 +346,16 @@ def _section_iterations(r: dict, log: list, figs: list) -> list[str]:
         lev = ", ".join(f"{x['pressure']:g}: {x['newton_its']}" for x in st["levels"])
         sol = ", ".join(f"{x['pressure']:g}: {x['its']}" + ("" if x["ok"] else " (failed)")
                         for x in st["solves"])
-        L += [f"**{it['alignment']} fibre, package stepping** ({st['status']}, "
+        paper = it.get("alpha_is_paper", True)
+        name = it["alignment"] + " fibre" + ("" if paper else f" with alpha = {it['alpha']:g}")
+        L += [f"**{name}, package stepping** ({st['status']}, "
               f"{st['wall_s']:.0f} s): Newton iterations per level {lev}; per SNES solve "
               f"(target kPa: its) {sol}.", ""]
         its = [x["its"] for x in st["solves"] if x["ok"]]
         fails = [x for x in st["solves"] if not x["ok"]]
-        if its:
+        if its and not paper:
+            L += [_softness_note(it, its, fails, r["iterations"]), ""]
+        elif its:
             L += [f"Goal <= 6 Newton iterations per load step away from snaps "
                   f"({it['alignment']}, consistent tangent): at most {max(its)} per converged "
                   f"solve (mean {sum(its) / len(its):.1f}), "
@@ -697,7 +720,8 @@ def _plots(results: dict, fig_dir: Path) -> dict:
                                     + ("" if sv["ok"] else " (failed)"))
             ax.set_xlabel("Newton iteration")
             ax.set_ylabel("residual norm")
-            ax.set_title(f"{it['alignment']} fibre, coarse mesh")
+            ax.set_title(f"{it['alignment']} fibre, coarse mesh"
+                         + ("" if it.get("alpha_is_paper", True) else f", alpha {it['alpha']:g}"))
             ax.legend(fontsize=7)
         figs["iterations"] = [_save(fig, fig_dir, "newton_histories.png")]
     if "sizes" in results:
@@ -875,6 +899,8 @@ def _summary(results: dict, meta: dict) -> list[str]:
                 f"(section 1).")
     it = results.get("iterations", {}).get("iterations", [])
     for x in it:
+        if not x.get("alpha_is_paper", True):
+            continue  # the diagnosis run (another alpha), no goal of its own
         its = [s["its"] for s in x["stepping"]["solves"] if s["ok"]]
         fails = [s for s in x["stepping"]["solves"] if not s["ok"]]
         if its:
@@ -1250,7 +1276,8 @@ def main() -> int:
     if want("extras") or want("twisted"):  # the twisted fibre's iterations (--full)
         rc |= run([PY, bn, "--part", "iterations", "--iter-mesh", "coarse",
                    "--iter-alignments", "twisted", "--iter-pmax", "40", "--iter-dp", "10",
-                   "--frozen-pmax", "-1", "--json", str(out_dir / "iterations_extra.json")], log)
+                   "--iter-alpha", "paper,0.5", "--frozen-pmax", "-1",
+                   "--json", str(out_dir / "iterations_extra.json")], log)
     if want("extras") or want("linesearch"):  # line searches along whole paths (--full)
         rc |= run([PY, str(HERE / "bench_linesearch.py"), "--alignments",
                    "circumferential,twisted", "--pmax", "40", "--dp", "10",

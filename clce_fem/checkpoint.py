@@ -77,7 +77,7 @@ def restore(problem, directory: str | os.PathLike) -> tuple[dict[str, np.ndarray
     Returns the checkpoint's arrays and metadata (:func:`load`), for the driver's own state."""
     arrays, meta = load(directory, problem.comm)
     if arrays["w"].shape != problem.w.x.array.shape:
-        raise ParameterError("resume: the checkpoint was written for another mesh "
+        raise ParameterError("resume: the checkpoint was written for another mesh or degree "
                              f"({arrays['w'].size} local unknowns, this mesh has "
                              f"{problem.w.x.array.size}); use the same --mesh and geometry")
     problem.w.x.array[:] = arrays["w"]

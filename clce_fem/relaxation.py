@@ -56,7 +56,8 @@ class Relaxation:
     def _setup_relaxation(self) -> None:
         u = ufl.split(ufl.TrialFunction(self.W))[0]
         v = ufl.split(ufl.TestFunction(self.W))[0]
-        dx = ufl.Measure("dx", domain=self.W.mesh, metadata={"quadrature_degree": 2})  # exact
+        deg = 2 * (self.W.sub(0).ufl_element().embedded_superdegree - 1)  # exact
+        dx = ufl.Measure("dx", domain=self.W.mesh, metadata={"quadrature_degree": deg})
         metric = fem_petsc.assemble_matrix(fem.form(ufl.inner(ufl.grad(u), ufl.grad(v)) * dx),
                                            self.bcs, diag=0.0)
         metric.assemble()

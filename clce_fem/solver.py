@@ -1,7 +1,8 @@
 """The 3D finite-element problem: a pressurised CLCE tube with clamp and end cap.
 
 Unknowns: displacement ``u`` (P2) and pressure-like Lagrange multiplier ``p`` (P1), the
-Taylor-Hood pair, which is free of volumetric locking. The total potential energy is
+Taylor-Hood pair, which is free of volumetric locking (``SolverOptions(degree=3)``: P3-P2).
+The total potential energy is
 
     Pi(u, p) = int Wbar(Fb) dX + int p (J - 1) dX - P V(u) - f_tip . u_tip,
 
@@ -64,8 +65,19 @@ CAP_STIFFNESS_RATIO: float = 10.0
 #: that mesh, and doubles the Newton iterations. Hence off by default.
 BULK_RATIO: float = 0.0
 
-#: Quadrature degree of the pressure and tip-load facet integrals (exact for them, see forms).
+#: Quadrature degree of the pressure and tip-load facet integrals on the default P2
+#: displacement (exact for them, see forms); :func:`facet_degree` for another degree.
 FACET_DEGREE: int = 4
+
+#: Displacement degrees the solver offers (the multiplier is one lower: Taylor-Hood).
+DEGREES: tuple[int, ...] = (2, 3)
+
+
+def facet_degree(degree: int) -> int:
+    """Exact quadrature degree of the facet integrands ``x . J F^-T N`` on a straight-sided
+    mesh with a P``degree`` displacement: ``degree`` for ``x`` plus ``2 (degree - 1)`` for the
+    cofactor (quadratic in the gradient); 4 for P2 (:data:`FACET_DEGREE`)."""
+    return 3 * degree - 2
 
 
 def volumetric(F: np.ndarray, p: np.ndarray, kappa: np.ndarray | None, tangent: bool):
@@ -100,7 +112,10 @@ INTERRUPT: dict[str, int | None] = {"signal": None}
 
 @dataclass
 class SolverOptions:
-    """Numerical options. ``quad_degree``: quadrature degree of every volume integral;
+    """Numerical options. ``degree``: the displacement's polynomial degree (one of
+    :data:`DEGREES`; the multiplier's is one lower); ``quad_degree``: quadrature degree of every
+    volume integral (``None``: ``2 (degree - 1)``, i.e. 2 for the default P2-P1, exact for the
+    squared displacement gradient);
     ``imperfection`` (rad): added to every programmed angle ``theta(s)`` to break the symmetric
     saddle of the untwisted alignments (physics.md section 2); ``bulk_ratio``: the volumetric
     penalty ``kappa/2 (J - 1)^2`` added to the multiplier, ``kappa`` over the local shear
@@ -116,7 +131,8 @@ class SolverOptions:
     full Newton step, one residual per iteration; ``cp`` minimises the energy along the step:
     two; ``bt`` backtracks on the residual norm)."""
 
-    quad_degree: int = 2
+    degree: int = 2
+    quad_degree: int | None = None
     imperfection: float = 1e-3
     bulk_ratio: float = BULK_RATIO
     cap_ratio: float = CAP_STIFFNESS_RATIO
@@ -128,6 +144,14 @@ class SolverOptions:
     line_search: str = DEFAULT_LINE_SEARCH
 
     def __post_init__(self) -> None:
+        if self.degree not in DEGREES:
+            raise ParameterError(f"degree = {self.degree!r} is not allowed: one of "
+                                 f"{', '.join(map(str, DEGREES))} (the displacement's)")
+        if self.quad_degree is None:
+            self.quad_degree = 2 * (self.degree - 1)
+        if not (isinstance(self.quad_degree, int) and 1 <= self.quad_degree <= 12):
+            raise ParameterError(f"quad_degree = {self.quad_degree!r} is not allowed: an "
+                                 "integer from 1 to 12")
         if self.line_search not in LINE_SEARCHES:
             raise ParameterError(f"line_search = {self.line_search!r} is not allowed: one of "
                                  f"{', '.join(LINE_SEARCHES)}")
@@ -156,8 +180,9 @@ class FibreProblem(ArcLength, Relaxation):
         msh = fibre.mesh
         self.comm = msh.comm
         cell = msh.basix_cell()
-        Ve = basix.ufl.element("Lagrange", cell, 2, shape=(3,))
-        Qe = basix.ufl.element("Lagrange", cell, 1)
+        k = self.opts.degree
+        Ve = basix.ufl.element("Lagrange", cell, k, shape=(3,))
+        Qe = basix.ufl.element("Lagrange", cell, k - 1)
         self.W = fem.functionspace(msh, basix.ufl.mixed_element([Ve, Qe]))
         self.V = self.W.sub(0).collapse()[0]
         self.w = fem.Function(self.W, name="state")
@@ -268,7 +293,7 @@ class FibreProblem(ArcLength, Relaxation):
         # <= 4 on a P2 mesh displacement: degree 4 is exact (UFL's estimate was 22; with the
         # residual's lifting dropped below, assembly 3.8x faster: benchmarks/RESULTS.md)
         ds = ufl.Measure("ds", domain=msh, subdomain_data=tags,
-                         metadata={"quadrature_degree": FACET_DEGREE})
+                         metadata={"quadrature_degree": facet_degree(self.opts.degree)})
         X, N = ufl.SpatialCoordinate(msh), ufl.FacetNormal(msh)
         self.pressure = fem.Constant(msh, 0.0)
         area_tip = fem.assemble_scalar(fem.form(1.0 * ds(geo.TIP)))

@@ -206,3 +206,40 @@ def test_colour_observable_is_exact_in_the_reference_state(fibre):
     obs = Probe(prob).observables()
     assert obs["outer_radial_stretch"] == pytest.approx(1.0, abs=1e-12)
     assert obs["wavelength_nm"] == pytest.approx(fibre.case.wavelength0, rel=1e-12)
+
+
+def test_displacement_degree_option():
+    """P3-P2 on request: the spaces and quadrature follow ``degree``; other degrees are
+    refused with the parameter named."""
+    from clce_fem.params import ParameterError
+    from clce_fem.solver import SolverOptions, facet_degree
+
+    assert SolverOptions().quad_degree == 2 and SolverOptions(degree=3).quad_degree == 4
+    assert SolverOptions(degree=3, quad_degree=5).quad_degree == 5
+    assert facet_degree(2) == 4 and facet_degree(3) == 7
+    for bad in ({"degree": 1}, {"degree": 4}, {"quad_degree": 0}):
+        with pytest.raises(ParameterError, match=next(iter(bad))):
+            SolverOptions(**bad)
+
+
+def test_p3_tube_agrees_with_p2():
+    """A short neo-Hookean tube at 10 kPa with P3-P2 and with P2-P1 on the same mesh: the
+    same mid-length diameter strain to 1% (measured: 0.17%), both converged in a few Newton
+    iterations. (The pointwise |J - 1| is *not* smaller with P3-P2: 3.3e-3 against 1.4e-3 in
+    the middle third here; J - 1 is orthogonal to the multiplier space, not zero.)"""
+    from clce_fem.measure import Probe
+    from clce_fem.solver import SolverOptions
+
+    case = make_case("longitudinal", r=1.0, alpha=0.0, mu=350.0, ns=2, tip_load=False,
+                     length=4.0, pmax=10.0, dp=10.0)
+    fibre = geo.build_mesh(case.geometry, geo.MeshSizes(n_wall=2, n_circ=16, axial_size=0.4))
+    strain = {}
+    for k in (2, 3):
+        prob = FibreProblem(case, fibre, SolverOptions(degree=k))
+        assert prob.W.sub(0).ufl_element().embedded_superdegree == k
+        ok, its, _ = prob.solve(10.0)
+        assert ok and its <= 5
+        strain[k] = Probe(prob).observables()["diameter_strain"]
+        prob.snes.destroy()
+    assert strain[2] > 0.005
+    assert abs(strain[3] - strain[2]) < 0.01 * strain[2]

@@ -130,7 +130,16 @@ def exact_work_check(pressures: list[float], tube: Tube) -> dict[str, float]:
     return {"mismatch_trapezoid": trap / E - 1, "mismatch_pchip": cubic / E - 1}
 
 
-def run(levels: list[str], quick: bool, reuse: bool) -> None:
+def table_name(level: str, quick: bool = False, degree: int = 2) -> str:
+    """``rivlin_<level>[_u<degree>][_quick]``: the default P2-P1 runs carry no degree."""
+    return (f"rivlin_{level}" + ("" if degree == 2 else f"_u{degree}")
+            + ("_quick" if quick else ""))
+
+
+def run(levels: list[str], quick: bool, reuse: bool, degree: int = 2) -> None:
+    """Run (or with ``reuse`` load) each level; ``degree``: the displacement's (P3-P2 for 3)."""
+    from clce_fem.solver import SolverOptions
+
     tube = exact_tube()
     _, p_lim = tube.limit_point()
     for level in levels:
@@ -139,15 +148,16 @@ def run(levels: list[str], quick: bool, reuse: bool) -> None:
         case = tube_case(pmf * p_lim, dpf * p_lim)
         sizes = sizes_of(level)
         h = case.geometry.wall / sizes.n_wall
-        name = f"rivlin_{level}" + ("_quick" if quick else "")
-        vlib.run_3d(name, case, sizes, reuse=reuse, extra={"h_mm": h, "level": level})
+        vlib.run_3d(table_name(level, quick, degree), case, sizes,
+                    SolverOptions(degree=degree), reuse=reuse,
+                    extra={"h_mm": h, "level": level, "degree": degree})
 
 
-def load(quick: bool = False) -> dict[str, list[dict]]:
-    """Cached 3D tables by level (those present)."""
+def load(quick: bool = False, degree: int = 2) -> dict[str, list[dict]]:
+    """Cached 3D tables by level (those present) of the displacement ``degree``."""
     out = {}
     for level in (*LEVEL_NAMES, *(name + CURVED_SUFFIX for name in LEVEL_NAMES)):
-        rows = vlib.read_table(f"rivlin_{level}" + ("_quick" if quick else ""))
+        rows = vlib.read_table(table_name(level, quick, degree))
         if rows:
             out[level] = rows
     return out
@@ -273,6 +283,34 @@ def targets(quick: bool = False) -> list[dict]:
     return out
 
 
+def _degree3_note(summary: dict, tables: dict, tube: Tube, quick: bool) -> list[str]:
+    """The P3-P2 runs (``--degree 3``) against the P2-P1 runs of the same level."""
+    cubic = load(quick, 3)
+    parts, smaller = [], []
+    for level, rows in cubic.items():
+        c = compare(rows, tube)
+        low = [r for r in c if r["p_fraction"] <= 0.9 + 1e-9]
+        worst = max(r[f"err_{k}"] for r in low for k, _ in QUANTITIES) if low else math.nan
+        info = vlib.run_log().get(table_name(level, quick, 3), {})
+        p2 = max(summary[level].values()) if level in summary else math.nan
+        j2 = max(r["J_err_mid_max"] for r in tables[level]) if level in tables else math.nan
+        j3 = max(r["J_err_mid_max"] for r in c)
+        smaller.append(j3 < j2)
+        parts.append(f"{level} ({info.get('dofs', '?')} dofs): worst error of b, lam, t "
+                     f"{p2:.2e} -> {worst:.2e}, max |J - 1| in the middle third "
+                     f"{j2:.2e} -> {j3:.2e}")
+    if not parts:
+        return []
+    why = ("The richer multiplier does not make J - 1 smaller at the quadrature points (J - 1 "
+           "is orthogonal to the multiplier space, not zero; the degree-4 rule has 14 points "
+           "per tetrahedron against 4), and the accuracy gained is that of the curved P2 "
+           "geometry at about 3.8x the unknowns: P2-P1 stays the default."
+           if not any(smaller) else "The richer multiplier reduces the pointwise J - 1.")
+    return ["**P3-P2** (`python validation/v_rivlin.py --levels LEVEL --degree 3`: cubic "
+            "displacement, quadratic multiplier, volume quadrature degree 4), P2-P1 -> P3-P2 "
+            "on the same mesh: " + "; ".join(parts) + ". " + why]
+
+
 def report(quick: bool = False) -> str:
     """Markdown section from the cached tables (draws the figures)."""
     tables = load(quick)
@@ -343,6 +381,7 @@ def report(quick: bool = False) -> str:
                      + "; worst error of b, lam, t (P <= 0.9 P_max), straight -> curved: "
                      + "; ".join(pairs) + ". With the polygon's area defect gone, the errors "
                      "left are those of the P2 displacement field itself.")
+    lines += _degree3_note(summary, tables, tube, quick)
     twist = {level: max(rows, key=lambda r: r["pressure_kPa"]) for level, rows in tables.items()}
     if twist:
         lines.append("Spurious twist (the exact tube has none): the tip turns by " + ", ".join(
@@ -405,9 +444,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--reuse", action="store_true")
     ap.add_argument("--levels", default="coarse,default,fine,finer")
+    ap.add_argument("--degree", type=int, default=2, choices=(2, 3),
+                    help="displacement degree: 2 (P2-P1, the package's) or 3 (P3-P2)")
     args = ap.parse_args(argv)
     levels = ["coarse"] if args.quick else args.levels.split(",")
-    run(levels, args.quick, args.reuse)
+    run(levels, args.quick, args.reuse, args.degree)
     if vlib.is_root():
         print(report(args.quick))
     return 0

@@ -19,7 +19,7 @@ from pathlib import Path
 import vlib
 
 #: SolverOptions fields that change a run's physics (an imported run must match them)
-_PHYSICAL_OPTIONS = ("quad_degree", "imperfection", "bulk_ratio", "cap_ratio")
+_PHYSICAL_OPTIONS = ("degree", "quad_degree", "imperfection", "bulk_ratio", "cap_ratio")
 
 
 def _mismatch(a, b, where: str) -> str | None:
@@ -83,7 +83,8 @@ def import_run(name: str, run_dir: str | os.PathLike, case, level: str,
         part["loading"] = {k: v for k, v in part["loading"].items() if k not in ("pmax", "dp")}
     opts = vars(options or SolverOptions())
     bad = (_mismatch(meta["case"], want, "case")
-           or _mismatch(meta["solver"], {k: opts[k] for k in _PHYSICAL_OPTIONS}, "solver")
+           or _mismatch({"degree": 2, **meta["solver"]},  # (runs before the option: P2)
+                        {k: opts[k] for k in _PHYSICAL_OPTIONS}, "solver")
            or _mismatch(meta, {"mesh_level": level}, "run"))
     if bad:
         raise ValueError(f"{run_dir} is not the run of {name}: {bad}")
