@@ -29,7 +29,6 @@ from __future__ import annotations
 
 import traceback
 from collections.abc import Callable
-from dataclasses import dataclass
 
 import basix.ufl
 import numpy as np
@@ -45,39 +44,17 @@ from .director import cylindrical_basis, helix_angles, programmed_directors, use
 from .linsolve import configure_linear_solver
 from .material import isochoric_response
 from .network import Network, networks_response
+from .numerics import (  # noqa: F401  (re-exported: clce_fem.solver.SolverOptions)
+    BULK_RATIO,
+    CAP_STIFFNESS_RATIO,
+    DEGREES,
+    FACET_DEGREE,
+    SolverOptions,
+    facet_degree,
+)
 from .params import Case, Material, ParameterError
-from .presets import DEFAULT_LINE_SEARCH, LINE_SEARCHES
 from .quadrature import QuadratureRule, assign, read
 from .relaxation import Relaxation
-
-#: Shear modulus of the UV-adhesive plug over the fibre's ``mu``: a stiff isotropic solid. The
-#: real adhesive is ~1000x stiffer than the LCE, but the plug turns rigidly with the tip, and the
-#: linearised rotation of a very stiff body costs Newton many iterations (measured: the tip-load
-#: step of the twisted fibre took 109 iterations at 1000x, 11 at 10x); at 10x the plug's own
-#: strain is already negligible next to the fibre's.
-CAP_STIFFNESS_RATIO: float = 10.0
-
-#: Volumetric penalty over shear modulus, ``kappa / mu``, on top of the P1 multiplier (0: the
-#: plain Taylor-Hood constraint). The multiplier enforces ``J = 1`` only in the mean over each P1
-#: hat function. Measured on the coarse circumferential fibre at 20 kPa: kappa/mu = 0 gives
-#: max |J - 1| = 9.0e-2 (at the clamp and plug corners) and a mid-length diameter strain of
-#: 0.0456 (thick-wall model 0.0468); kappa/mu = 100 gives 3.7e-3 but 0.0331, i.e. it locks on
-#: that mesh, and doubles the Newton iterations. Hence off by default.
-BULK_RATIO: float = 0.0
-
-#: Quadrature degree of the pressure and tip-load facet integrals on the default P2
-#: displacement (exact for them, see forms); :func:`facet_degree` for another degree.
-FACET_DEGREE: int = 4
-
-#: Displacement degrees the solver offers (the multiplier is one lower: Taylor-Hood).
-DEGREES: tuple[int, ...] = (2, 3)
-
-
-def facet_degree(degree: int) -> int:
-    """Exact quadrature degree of the facet integrands ``x . J F^-T N`` on a straight-sided
-    mesh with a P``degree`` displacement: ``degree`` for ``x`` plus ``2 (degree - 1)`` for the
-    cofactor (quadratic in the gradient); 4 for P2 (:data:`FACET_DEGREE`)."""
-    return 3 * degree - 2
 
 
 def volumetric(F: np.ndarray, p: np.ndarray, kappa: np.ndarray | None, tangent: bool):
@@ -108,53 +85,6 @@ def volumetric(F: np.ndarray, p: np.ndarray, kappa: np.ndarray | None, tangent: 
 #: Set by the run's signal handler (:mod:`clce_fem.loading`): a PETSc error raised while it is
 #: set is an interruption, not a failed step.
 INTERRUPT: dict[str, int | None] = {"signal": None}
-
-
-@dataclass
-class SolverOptions:
-    """Numerical options. ``degree``: the displacement's polynomial degree (one of
-    :data:`DEGREES`; the multiplier's is one lower); ``quad_degree``: quadrature degree of every
-    volume integral (``None``: ``2 (degree - 1)``, i.e. 2 for the default P2-P1, exact for the
-    squared displacement gradient);
-    ``imperfection`` (rad): added to every programmed angle ``theta(s)`` to break the symmetric
-    saddle of the untwisted alignments (physics.md section 2); ``bulk_ratio``: the volumetric
-    penalty ``kappa/2 (J - 1)^2`` added to the multiplier, ``kappa`` over the local shear
-    modulus; ``cap_ratio``: the plug's shear modulus over the fibre's; ``rtol/atol``: SNES
-    tolerances on the residual norm (atol in mN); ``linear_solver``: the LU factorisation
-    package; ``lag_factorisation``: 1 solves each Newton step by that LU, ``k > 1`` by GMRES
-    (to ``rtol 1e-10``) preconditioned by an LU refactorised every ``k``-th Jacobian, counted
-    across load steps (``-snes_lag_preconditioner k -snes_lag_preconditioner_persists``; the
-    Jacobian itself is assembled every iteration, so Newton's convergence is unchanged); ``None``
-    picks :data:`clce_fem.linsolve.LAGGED_LU_LAG` from
-    :data:`clce_fem.linsolve.LAGGED_LU_MIN_DOFS` global dofs on, else 1; ``line_search``: the
-    SNES line search, one of :data:`clce_fem.presets.LINE_SEARCHES` (``basic``, the default: the
-    full Newton step, one residual per iteration; ``cp`` minimises the energy along the step:
-    two; ``bt`` backtracks on the residual norm)."""
-
-    degree: int = 2
-    quad_degree: int | None = None
-    imperfection: float = 1e-3
-    bulk_ratio: float = BULK_RATIO
-    cap_ratio: float = CAP_STIFFNESS_RATIO
-    rtol: float = 1e-9
-    atol: float = 1e-9
-    max_it: int = 15
-    linear_solver: str = "mumps"
-    lag_factorisation: int | None = None
-    line_search: str = DEFAULT_LINE_SEARCH
-
-    def __post_init__(self) -> None:
-        if self.degree not in DEGREES:
-            raise ParameterError(f"degree = {self.degree!r} is not allowed: one of "
-                                 f"{', '.join(map(str, DEGREES))} (the displacement's)")
-        if self.quad_degree is None:
-            self.quad_degree = 2 * (self.degree - 1)
-        if not (isinstance(self.quad_degree, int) and 1 <= self.quad_degree <= 12):
-            raise ParameterError(f"quad_degree = {self.quad_degree!r} is not allowed: an "
-                                 "integer from 1 to 12")
-        if self.line_search not in LINE_SEARCHES:
-            raise ParameterError(f"line_search = {self.line_search!r} is not allowed: one of "
-                                 f"{', '.join(LINE_SEARCHES)}")
 
 
 class FibreProblem(ArcLength, Relaxation):
