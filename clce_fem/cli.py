@@ -17,6 +17,7 @@ import sys
 from collections.abc import Callable
 from pathlib import Path
 
+from .numerics import BULK_RATIO
 from .options import Parser, add_case_arguments, add_render_argument
 from .presets import DEFAULT_LINE_SEARCH, LINE_SEARCHES, SNAP_METHODS
 
@@ -59,6 +60,11 @@ def inflate_parser() -> Parser:
                    help="SNES line search: basic (full Newton steps, one residual per "
                         "iteration), cp (minimises the energy along each step), bt "
                         f"(backtracking); default {DEFAULT_LINE_SEARCH} (benchmarks/RESULTS.md)")
+    p.add_argument("--bulk-ratio", type=float, default=BULK_RATIO,
+                   help="volumetric penalty kappa/mu added to the incompressibility multiplier: "
+                        "0 (default) enforces J = 1 only weakly; 100 keeps |J - 1| <= 1e-3 "
+                        "away from the clamp and plug corners for ~25%% more Newton iterations "
+                        "(validation/REPORT.md, item 4)")
     p.add_argument("--quiet", action="store_true", help="no progress lines")
     p.add_argument("--resume", metavar="RUN_DIR", default=None,
                    help="continue an interrupted run from its checkpoint (the case, mesh and "

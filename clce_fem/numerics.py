@@ -5,6 +5,7 @@ quadrature. Re-exported by :mod:`clce_fem.solver`. Units: kPa, mN.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 from .params import ParameterError
@@ -18,12 +19,17 @@ from .presets import DEFAULT_LINE_SEARCH, LINE_SEARCHES
 CAP_STIFFNESS_RATIO: float = 10.0
 
 #: Volumetric penalty over shear modulus, ``kappa / mu``, on top of the P1 multiplier (0: the
-#: plain Taylor-Hood constraint). The multiplier enforces ``J = 1`` only in the mean over each P1
-#: hat function. Measured on the coarse circumferential fibre at 20 kPa: kappa/mu = 0 gives
-#: max |J - 1| = 9.0e-2 (at the clamp and plug corners) and a mid-length diameter strain of
-#: 0.0456 (thick-wall model 0.0468); kappa/mu = 100 gives 3.7e-3 but 0.0331, i.e. it locks on
-#: that mesh, and doubles the Newton iterations. Hence off by default.
+#: plain Taylor-Hood constraint, which enforces ``J = 1`` only weakly: ``J - 1`` is orthogonal to
+#: P1 and varies inside each element). Measured (tests/test_solver.py, validation/REPORT.md item
+#: 4), coarse circumferential fibre at 20 kPa: kappa/mu = 0 gives max |J - 1| = 4.9e-3 in the
+#: middle third and 9.2e-2 at the clamp and plug corners, kappa/mu = 100 gives 2.6e-4 and 5.1e-3,
+#: with the mid-length diameter strain 0.0447 -> 0.0448 (no locking, also with one element
+#: through the wall) and 14 -> 18 Newton iterations. (An early measurement of this option
+#: found locking, 0.0456 -> 0.0331; the current code does not reproduce it.) Off by default so
+#: far because every cached validation run was made without it (``--bulk-ratio``).
 BULK_RATIO: float = 0.0
+#: The penalty the validation runs beside the default (``--bulk-ratio``; validation/REPORT.md).
+PENALTY_BULK_RATIO: float = 100.0
 
 #: Quadrature degree of the pressure and tip-load facet integrals on the default P2
 #: displacement (exact for them, see forms); :func:`facet_degree` for another degree.
@@ -82,6 +88,11 @@ class SolverOptions:
         if not (isinstance(self.quad_degree, int) and 1 <= self.quad_degree <= 12):
             raise ParameterError(f"quad_degree = {self.quad_degree!r} is not allowed: an "
                                  "integer from 1 to 12")
+        for name, low in (("bulk_ratio", 0.0), ("cap_ratio", 1e-6)):
+            value = getattr(self, name)
+            if not (isinstance(value, int | float) and math.isfinite(value) and value >= low):
+                raise ParameterError(f"{name} = {value!r} is out of range: a finite number "
+                                     f">= {low:g}")
         if self.line_search not in LINE_SEARCHES:
             raise ParameterError(f"line_search = {self.line_search!r} is not allowed: one of "
                                  f"{', '.join(LINE_SEARCHES)}")

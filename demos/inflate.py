@@ -88,6 +88,8 @@ def main(argv: list[str] | None = None) -> int:
             record = json.loads((out / "run.json").read_text())
             case = checkpoint.case_from_record(record["case"])
             args.mesh = record["mesh_level"]
+            # the run's own physics (runs from before the option had no penalty)
+            args.bulk_ratio = record.get("solver", {}).get("bulk_ratio", 0.0)
         except (OSError, KeyError, ValueError) as err:
             print(f"error: --resume {out}: not a run folder with a run.json ({err})",
                   file=sys.stderr)
@@ -99,6 +101,12 @@ def main(argv: list[str] | None = None) -> int:
         except ParameterError as err:
             print(f"error: {err}", file=sys.stderr)
             return 2
+    try:
+        options = SolverOptions(line_search=args.line_search, bulk_ratio=args.bulk_ratio)
+    except ParameterError as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 2
+    if not args.resume:
         out = Path(args.output or f"runs/{case.programme.alignment}")
         if comm.rank == 0:  # the effective options, to repeat the run exactly
             write_config(args, out, parser)
@@ -116,7 +124,7 @@ def main(argv: list[str] | None = None) -> int:
         f"{comm.size} rank(s)")
 
     # ## Problem and load stepping
-    problem = FibreProblem(case, fibre, SolverOptions(line_search=args.line_search))
+    problem = FibreProblem(case, fibre, options)
     t_setup = time.perf_counter() - t0
     try:
         inflation = Inflation(problem, out, StepControl(stability=not args.no_stability,

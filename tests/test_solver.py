@@ -164,7 +164,8 @@ def test_one_and_two_ranks_give_the_same_table(tmp_path):
 
 @pytest.mark.parametrize("args,name", [(["--rin", "2"], "rout"), (["--alignment", "x"],
                                                                   "alignment"),
-                                       (["--dp", "-1"], "dp"), (["--r", "0.5"], "r")])
+                                       (["--dp", "-1"], "dp"), (["--r", "0.5"], "r"),
+                                       (["--bulk-ratio", "-1"], "bulk_ratio")])
 def test_inflate_bad_input_is_one_line_exit_2(args, name):
     res = subprocess.run([sys.executable, str(ROOT / "demos" / "inflate.py"), *args],
                          capture_output=True, text=True, env={**os.environ,
@@ -243,3 +244,37 @@ def test_p3_tube_agrees_with_p2():
         prob.snes.destroy()
     assert strain[2] > 0.005
     assert abs(strain[3] - strain[2]) < 0.01 * strain[2]
+
+
+def test_volumetric_penalty_keeps_volume_without_locking():
+    """The circumferential fibre at 20 kPa on the coarse mesh without and with the volumetric
+    penalty kappa = 100 mu: the mid-length strains agree to 1% (no locking; measured 0.2%),
+    and only with the penalty is max |J - 1| in the middle third of the free length within
+    1e-3 (measured 4.9e-3 without, 2.6e-4 with)."""
+    import ufl
+
+    from clce_fem.measure import Probe
+    from clce_fem.solver import SolverOptions
+
+    case = make_case("circumferential", pmax=20.0, dp=10.0)
+    fibre = geo.build_mesh(case.geometry, "coarse")
+    g = case.geometry
+    out = {}
+    for kappa in (0.0, 100.0):
+        prob = FibreProblem(case, fibre, SolverOptions(bulk_ratio=kappa))
+        for P in (0.0, 10.0, 20.0):
+            ok, _, _ = prob.solve(P)
+            assert ok
+            prob.commit()
+        obs = Probe(prob).observables()
+        J = prob.rule.evaluate(prob.volume_change)
+        X = prob.rule.evaluate(ufl.SpatialCoordinate(fibre.mesh))
+        z0, z1 = g.clamp_length, g.length - g.cap_length
+        mid = (prob.in_fibre & (X[:, 2] > z0 + (z1 - z0) / 3)
+               & (X[:, 2] < z1 - (z1 - z0) / 3))
+        out[kappa] = (obs["diameter_strain"], obs["length_strain"], np.abs(J[mid]).max())
+        prob.snes.destroy()
+    (d0, l0, j0), (d1, l1, j1) = out[0.0], out[100.0]
+    assert d0 > 0.03
+    assert abs(d1 - d0) < 0.01 * d0 and abs(l1 - l0) < 0.01 * abs(d0)
+    assert j0 > 1e-3 and j1 <= 1e-3

@@ -139,6 +139,25 @@ def test_long_circumferential_tube_matches_thick_wall(figures):
         assert r["err_b"] < 2e-2 and r["err_t"] < 2e-2 and r["err_lam"] < 2e-2
 
 
+@pytest.mark.slow
+@pytest.mark.dolfinx
+def test_penalty_long_tube_keeps_volume_and_agrees(figures):
+    """v_penalty.py --quick: the long circumferential tube at 10 kPa with kappa = 100 mu holds
+    |J - 1| within 1e-3 in its middle third, stays within 2% of the thick-wall model and within
+    1% of the run without the penalty (no locking); the section and its target row build."""
+    import v_penalty
+    import v_thickwall
+
+    v_thickwall.run(["circumferential"], None, quick=True, reuse=False)
+    v_penalty.run(["circumferential"], ["coarse"], quick=True, reuse=False)
+    s = v_penalty.summary("circumferential", "coarse", quick=True)
+    assert s is not None and s["J_mid_k"] <= 1e-3 < s["J_mid_0"]
+    assert max(s["err_b_k"], s["err_t_k"], s["err_lam_k"]) < 2e-2
+    assert abs(s["dD_k"] - s["dD_0"]) < 1e-2 * s["dD_0"]
+    assert "4b." in v_penalty.report(quick=True)
+    assert v_penalty.targets(quick=True)[0]["ok"]
+
+
 def _fake_run(path: Path, case, rows: list[dict], jumps: list[dict], **solver) -> Path:
     """A run folder as ``demos/inflate.py`` writes it (only what :func:`vlib.import_run` reads)."""
     import json

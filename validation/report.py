@@ -21,13 +21,15 @@ from datetime import UTC, datetime
 import v_discretisation
 import v_membrane_limit
 import v_parallel
+import v_penalty
 import v_rivlin
 import v_samples
 import v_thickwall
 import vlib
 
 #: Report sections in issue 5's order (item 4, conservation, is part of the Rivlin section).
-SECTIONS = (v_rivlin, v_thickwall, v_membrane_limit, v_discretisation, v_parallel, v_samples)
+SECTIONS = (v_rivlin, v_thickwall, v_penalty, v_membrane_limit, v_discretisation, v_parallel,
+            v_samples)
 
 
 def versions() -> str:
@@ -71,15 +73,22 @@ def findings(quick: bool = False) -> str:
             r = [x for x in rows if abs(x["pressure_kPa"] / p_lim - 0.5) < 1e-6]
             if r:
                 parts.append(f"{level}: {r[0]['max_J_error']:.2e} / {r[0]['J_err_mid_max']:.2e}")
-        lines.append("- **Incompressibility (target 1e-3 missed).** max |J - 1| at the quadrature "
-                     "points of the neo-Hookean tube at 0.5 P_max, whole fibre / middle third: "
+        pen = []
+        for level, rows in v_rivlin.load(quick, 2, v_penalty.BULK).items():
+            r = [x for x in rows if abs(x["pressure_kPa"] / p_lim - 0.5) < 1e-6]
+            if r:
+                pen.append(f"{level}: {r[0]['max_J_error']:.2e} / {r[0]['J_err_mid_max']:.2e}")
+        lines.append("- **Incompressibility.** max |J - 1| at the quadrature points of the "
+                     "neo-Hookean tube at 0.5 P_max, whole fibre / middle third: "
                      + "; ".join(parts) + ". The whole-fibre maximum sits at the re-entrant "
                      "corners (bore next to the bonded plug, clamp edge) and does not fall with "
                      "h (a stress singularity); the far-field value falls like h^1.6-1.7. The "
-                     "P1 multiplier only enforces J = 1 weakly (J - 1 orthogonal to P1); a "
-                     "pointwise 1e-3 needs either ~4x smaller elements in the wall or a richer "
-                     "pressure space (e.g. P2 with discontinuous P1 / P0 enrichment) or an "
-                     "augmented-Lagrangian penalty on J - 1. The energy balance is unaffected "
+                     "P1 multiplier only enforces J = 1 weakly (J - 1 orthogonal to P1, varying "
+                     "inside each element). A richer multiplier does not help (P3-P2, section "
+                     "1); the volumetric penalty kappa/2 (J - 1)^2 on top of the multiplier "
+                     f"(`--bulk-ratio {v_penalty.BULK:g}`) does"
+                     + (", same pressure: " + "; ".join(pen) if pen else "")
+                     + ", without locking (sections 1 and 4b). The energy balance is unaffected "
                      "(section 1, conservation).")
         tube = v_rivlin.exact_tube()
         half = {}  # level -> (err b, pressure residual) at 0.5 P_max

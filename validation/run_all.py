@@ -16,8 +16,8 @@ from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
 #: The issue-5 validation scripts, in the report's order.
-VALIDATIONS = ("v_rivlin.py", "v_thickwall.py", "v_membrane_limit.py", "v_discretisation.py",
-               "v_parallel.py", "v_samples.py")
+VALIDATIONS = ("v_rivlin.py", "v_thickwall.py", "v_penalty.py", "v_membrane_limit.py",
+               "v_discretisation.py", "v_parallel.py", "v_samples.py")
 
 
 def main() -> int:

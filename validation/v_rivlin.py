@@ -33,6 +33,7 @@ from dataclasses import replace
 import vlib
 
 from clce_fem.geometry import CURVED_SUFFIX, LEVELS, MeshSizes
+from clce_fem.numerics import PENALTY_BULK_RATIO
 from clce_fem.params import make_case
 from clce_fem.rivlin import Tube
 
@@ -130,14 +131,17 @@ def exact_work_check(pressures: list[float], tube: Tube) -> dict[str, float]:
     return {"mismatch_trapezoid": trap / E - 1, "mismatch_pchip": cubic / E - 1}
 
 
-def table_name(level: str, quick: bool = False, degree: int = 2) -> str:
-    """``rivlin_<level>[_u<degree>][_quick]``: the default P2-P1 runs carry no degree."""
+def table_name(level: str, quick: bool = False, degree: int = 2, bulk: float = 0.0) -> str:
+    """``rivlin_<level>[_u<degree>][_k<bulk>][_quick]``: the package's defaults (P2-P1, no
+    volumetric penalty) carry neither suffix."""
     return (f"rivlin_{level}" + ("" if degree == 2 else f"_u{degree}")
-            + ("_quick" if quick else ""))
+            + ("" if bulk == 0 else f"_k{bulk:g}") + ("_quick" if quick else ""))
 
 
-def run(levels: list[str], quick: bool, reuse: bool, degree: int = 2) -> None:
-    """Run (or with ``reuse`` load) each level; ``degree``: the displacement's (P3-P2 for 3)."""
+def run(levels: list[str], quick: bool, reuse: bool, degree: int = 2, bulk: float = 0.0
+        ) -> None:
+    """Run (or with ``reuse`` load) each level; ``degree``: the displacement's (P3-P2 for 3);
+    ``bulk``: the volumetric penalty ``kappa / mu`` (``SolverOptions.bulk_ratio``)."""
     from clce_fem.solver import SolverOptions
 
     tube = exact_tube()
@@ -148,16 +152,17 @@ def run(levels: list[str], quick: bool, reuse: bool, degree: int = 2) -> None:
         case = tube_case(pmf * p_lim, dpf * p_lim)
         sizes = sizes_of(level)
         h = case.geometry.wall / sizes.n_wall
-        vlib.run_3d(table_name(level, quick, degree), case, sizes,
-                    SolverOptions(degree=degree), reuse=reuse,
-                    extra={"h_mm": h, "level": level, "degree": degree})
+        vlib.run_3d(table_name(level, quick, degree, bulk), case, sizes,
+                    SolverOptions(degree=degree, bulk_ratio=bulk), reuse=reuse,
+                    extra={"h_mm": h, "level": level, "degree": degree, "bulk_ratio": bulk})
 
 
-def load(quick: bool = False, degree: int = 2) -> dict[str, list[dict]]:
-    """Cached 3D tables by level (those present) of the displacement ``degree``."""
+def load(quick: bool = False, degree: int = 2, bulk: float = 0.0) -> dict[str, list[dict]]:
+    """Cached 3D tables by level (those present) of the displacement ``degree`` and the
+    penalty ``bulk``."""
     out = {}
     for level in (*LEVEL_NAMES, *(name + CURVED_SUFFIX for name in LEVEL_NAMES)):
-        rows = vlib.read_table(table_name(level, quick, degree))
+        rows = vlib.read_table(table_name(level, quick, degree, bulk))
         if rows:
             out[level] = rows
     return out
@@ -271,6 +276,14 @@ def targets(quick: bool = False) -> list[dict]:
         jm = max(r["J_err_mid_max"] for r in rows)
         out.append({"item": "4", "check": f"max abs(J - 1), middle third, {level} mesh",
                     "target": "<= 1e-3", "measured": f"{jm:.2e}", "ok": jm <= TARGET_J})
+    for label, degree, bulk, _ in VARIANTS:
+        for level, rows in load(quick, degree, bulk).items():
+            if len(rows) < 2:
+                continue
+            jm = max(r["J_err_mid_max"] for r in rows)
+            out.append({"item": "4", "check": f"max abs(J - 1), middle third, {level} mesh, "
+                        f"{label}", "target": "<= 1e-3", "measured": f"{jm:.2e}",
+                        "ok": jm <= TARGET_J})
     for level, rows in tables.items():
         wc = work_check(rows)
         ex = exact_work_check([r["pressure_kPa"] for r in rows], tube)
@@ -283,32 +296,45 @@ def targets(quick: bool = False) -> list[dict]:
     return out
 
 
-def _degree3_note(summary: dict, tables: dict, tube: Tube, quick: bool) -> list[str]:
-    """The P3-P2 runs (``--degree 3``) against the P2-P1 runs of the same level."""
-    cubic = load(quick, 3)
+#: Solver variants run beside the defaults: (label, degree, kappa/mu, command flags).
+VARIANTS = (("P3-P2", 3, 0.0, "--degree 3"),
+            (f"penalty kappa = {PENALTY_BULK_RATIO:g} mu", 2, PENALTY_BULK_RATIO,
+             f"--bulk-ratio {PENALTY_BULK_RATIO:g}"))
+
+
+def _variant_note(label: str, degree: int, bulk: float, flags: str, summary: dict,
+                  tables: dict, tube: Tube, quick: bool) -> list[str]:
+    """One solver variant's runs against the default runs of the same level."""
     parts, smaller = [], []
-    for level, rows in cubic.items():
+    for level, rows in load(quick, degree, bulk).items():
         c = compare(rows, tube)
+        if not c:  # (a run in progress: its reference state only)
+            continue
         low = [r for r in c if r["p_fraction"] <= 0.9 + 1e-9]
         worst = max(r[f"err_{k}"] for r in low for k, _ in QUANTITIES) if low else math.nan
-        info = vlib.run_log().get(table_name(level, quick, 3), {})
+        info = vlib.run_log().get(table_name(level, quick, degree, bulk), {})
+        base = tables.get(level)
         p2 = max(summary[level].values()) if level in summary else math.nan
-        j2 = max(r["J_err_mid_max"] for r in tables[level]) if level in tables else math.nan
+        j2 = max(r["J_err_mid_max"] for r in base) if base else math.nan
+        a2 = max(r["max_J_error"] for r in base) if base else math.nan
         j3 = max(r["J_err_mid_max"] for r in c)
+        a3 = max(r["J_err_max"] for r in c)
+        its = (f", Newton {log_its(tables, level, quick)} -> {info.get('newton_its', '?')}"
+               if base else "")
         smaller.append(j3 < j2)
         parts.append(f"{level} ({info.get('dofs', '?')} dofs): worst error of b, lam, t "
-                     f"{p2:.2e} -> {worst:.2e}, max |J - 1| in the middle third "
-                     f"{j2:.2e} -> {j3:.2e}")
+                     f"{p2:.2e} -> {worst:.2e}; max |J - 1| middle third {j2:.2e} -> {j3:.2e}, "
+                     f"whole fibre {a2:.2e} -> {a3:.2e}{its}")
     if not parts:
         return []
-    why = ("The richer multiplier does not make J - 1 smaller at the quadrature points (J - 1 "
-           "is orthogonal to the multiplier space, not zero; the degree-4 rule has 14 points "
-           "per tetrahedron against 4), and the accuracy gained is that of the curved P2 "
-           "geometry at about 3.8x the unknowns: P2-P1 stays the default."
-           if not any(smaller) else "The richer multiplier reduces the pointwise J - 1.")
-    return ["**P3-P2** (`python validation/v_rivlin.py --levels LEVEL --degree 3`: cubic "
-            "displacement, quadratic multiplier, volume quadrature degree 4), P2-P1 -> P3-P2 "
-            "on the same mesh: " + "; ".join(parts) + ". " + why]
+    return [f"**{label}** (`python validation/v_rivlin.py --levels LEVEL {flags}`), the default "
+            "P2-P1 without penalty -> the variant, same mesh and pressures: "
+            + "; ".join(parts) + "."]
+
+
+def log_its(tables: dict, level: str, quick: bool) -> str:
+    """Newton iterations of the default run of ``level`` (from the run log)."""
+    return str(vlib.run_log().get(table_name(level, quick), {}).get("newton_its", "?"))
 
 
 def report(quick: bool = False) -> str:
@@ -381,7 +407,8 @@ def report(quick: bool = False) -> str:
                      + "; worst error of b, lam, t (P <= 0.9 P_max), straight -> curved: "
                      + "; ".join(pairs) + ". With the polygon's area defect gone, the errors "
                      "left are those of the P2 displacement field itself.")
-    lines += _degree3_note(summary, tables, tube, quick)
+    for variant in VARIANTS:
+        lines += _variant_note(*variant, summary, tables, tube, quick)
     twist = {level: max(rows, key=lambda r: r["pressure_kPa"]) for level, rows in tables.items()}
     if twist:
         lines.append("Spurious twist (the exact tube has none): the tip turns by " + ", ".join(
@@ -433,7 +460,8 @@ def report(quick: bool = False) -> str:
               "at the re-entrant corners (clamp edge, bond to the stiff plug). In the middle "
               "third: " + ", ".join(f"{lv} {v:.2e}" for lv, v in jmid.items()) + ". The "
               "constraint is weak (P1 multiplier): J - 1 is L2-orthogonal to P1 per element "
-              "patch, not zero pointwise; its size at the quadrature points falls with h.", ""]
+              "patch, not zero pointwise; its size at the quadrature points falls with h. The "
+              "volumetric penalty (`--bulk-ratio 100`, above) makes it pointwise.", ""]
     return "\n".join(lines)
 
 
@@ -446,9 +474,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--levels", default="coarse,default,fine,finer")
     ap.add_argument("--degree", type=int, default=2, choices=(2, 3),
                     help="displacement degree: 2 (P2-P1, the package's) or 3 (P3-P2)")
+    ap.add_argument("--bulk-ratio", type=float, default=0.0,
+                    help="volumetric penalty kappa/mu on top of the multiplier (default 0)")
     args = ap.parse_args(argv)
     levels = ["coarse"] if args.quick else args.levels.split(",")
-    run(levels, args.quick, args.reuse, args.degree)
+    run(levels, args.quick, args.reuse, args.degree, args.bulk_ratio)
     if vlib.is_root():
         print(report(args.quick))
     return 0

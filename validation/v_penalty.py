@@ -1,0 +1,153 @@
+"""Issue 5, item 4 for the LCE: incompressibility with the volumetric penalty.
+
+The default mixed form enforces ``J = 1`` only weakly (``J - 1`` orthogonal to the P1
+multiplier space), so ``J`` varies inside each element by about 1e-2 on the coarse mesh. The
+option ``SolverOptions(bulk_ratio=k)`` (``--bulk-ratio k``) adds ``kappa/2 (J - 1)^2`` with
+``kappa = k mu`` on top of the multiplier (an augmented Lagrangian). This script runs the long
+tubes of item 2 (``v_thickwall.py``: L0/Rout >= 20, no tip load) with ``k = 100`` and sets them
+beside the runs without it and the thick-wall model: does the penalty hold ``|J - 1|`` within
+1e-3, and does it lock (stiffen) the fibre?
+
+    python validation/v_penalty.py [--quick] [--reuse] [--cases circumferential,...]
+                                   [--levels coarse]
+
+Outputs ``figures/v_thickwall_<case>_<level>_k100.csv``; the runs without the penalty are
+``v_thickwall.py``'s own tables. Coarse mesh: 1-5 min per case.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+
+import v_thickwall as tw
+import vlib
+
+from clce_fem.numerics import PENALTY_BULK_RATIO
+from clce_fem.solver import SolverOptions
+
+#: The penalty over the fibre's shear modulus, ``kappa / mu``.
+BULK = PENALTY_BULK_RATIO
+#: The long tubes run (the twisted one, right-handed, for the fibres that twist).
+CASES = ("circumferential", "polydomain", "twisted_right")
+TARGET_J = 1e-3
+QUANTITIES = ("b", "t", "lam", "tau")
+
+
+def table(name: str, level: str, quick: bool = False, bulk: float = BULK) -> str:
+    """The table of case ``name`` on ``level`` (``bulk`` 0: ``v_thickwall.py``'s own run)."""
+    return (f"thickwall_{name}_{level}" + ("" if bulk == 0 else f"_k{bulk:g}")
+            + ("_quick" if quick else ""))
+
+
+def run(cases: list[str], levels: list[str], quick: bool, reuse: bool) -> None:
+    """The long tubes with the penalty, each on each of ``levels``."""
+    opts = SolverOptions(bulk_ratio=BULK)
+    for name in cases:
+        case = tw.long_case(name, tw.quick_pressures(name) if quick else None)
+        for level in (["coarse"] if quick else levels):
+            vlib.run_3d(table(name, level, quick), case, level, opts, reuse=reuse,
+                        extra={"level": level, "bulk_ratio": BULK})
+
+
+def summary(name: str, level: str, quick: bool = False) -> dict | None:
+    """Worst errors against the thick-wall model with and without the penalty over their
+    common pressures, ``|J - 1|`` (middle third, whole fibre) and the Newton iterations;
+    None without both tables."""
+    with_k = vlib.read_table(table(name, level, quick))
+    without = vlib.read_table(table(name, level, quick, bulk=0.0))
+    if not with_k or not without:
+        return None
+    common = ({round(r["pressure_kPa"], 6) for r in with_k}
+              & {round(r["pressure_kPa"], 6) for r in without})
+    case = tw.long_case(name, tw.quick_pressures(name) if quick else None)
+    ref = tw.reference(name, quick)
+    out = {"pressures": sorted(p for p in common if p > 0)}
+    if not out["pressures"]:
+        return None
+    log = vlib.run_log()
+    for key, rows, tag in (("k", with_k, table(name, level, quick)),
+                           ("0", without, table(name, level, quick, bulk=0.0))):
+        rows = [r for r in rows if round(r["pressure_kPa"], 6) in common]
+        c = tw.compare(rows, ref, case)
+        for q in QUANTITIES:
+            vals = [x[f"err_{q}"] for x in c if not math.isnan(x[f"err_{q}"])]
+            out[f"err_{q}_{key}"] = max(vals) if vals else math.nan
+        out[f"J_mid_{key}"] = max(r["J_err_mid_max"] for r in rows if r["pressure_kPa"] > 0)
+        out[f"J_all_{key}"] = max(r["max_J_error"] for r in rows if r["pressure_kPa"] > 0)
+        out[f"its_{key}"] = log.get(tag, {}).get("newton_its", "-")
+        out[f"dD_{key}"] = rows[-1]["diameter_strain"]
+    return out
+
+
+def _present(quick: bool) -> list[tuple[str, str, dict]]:
+    found = []
+    for name in CASES:
+        for level in ("coarse", "default"):
+            s = summary(name, level, quick)
+            if s is not None:
+                found.append((name, level, s))
+    return found
+
+
+def targets(quick: bool = False) -> list[dict]:
+    """Item 4 with the penalty: ``|J - 1| <= 1e-3`` in the middle third of each long tube."""
+    return [{"item": "4", "check": f"max abs(J - 1), middle third, {name} long tube, {level} "
+             f"mesh, kappa = {BULK:g} mu (v_penalty.py)", "target": "<= 1e-3",
+             "measured": f"{s['J_mid_k']:.2e} (without: {s['J_mid_0']:.2e})",
+             "ok": s["J_mid_k"] <= TARGET_J} for name, level, s in _present(quick)]
+
+
+def report(quick: bool = False) -> str:
+    """Markdown section from the cached tables."""
+    found = _present(quick)
+    head = "## 4b. Incompressibility of the LCE long tubes with the volumetric penalty"
+    if not found:
+        return (f"{head}\n\nNo cached results: run `python validation/v_penalty.py`"
+                f"{' --quick' if quick else ''}.\n")
+    body = []
+    for name, level, s in found:
+        errs = [f"{vlib.fmt(s[f'err_{q}_0'], '.2e')} -> {vlib.fmt(s[f'err_{q}_k'], '.2e')}"
+                for q in QUANTITIES]
+        body.append([name, level, f"{s['pressures'][0]:g}-{s['pressures'][-1]:g}", *errs,
+                     f"{s['J_mid_0']:.2e} -> {s['J_mid_k']:.2e}",
+                     f"{s['J_all_0']:.2e} -> {s['J_all_k']:.2e}",
+                     f"{s['its_0']} -> {s['its_k']}"])
+    lines = [head, "",
+             f"Command: `python validation/v_penalty.py` (`--reuse`: from the tables). The long "
+             f"tubes of section 2 (L0/Rout >= 20, no tip load) with `SolverOptions(bulk_ratio="
+             f"{BULK:g})` (`--bulk-ratio {BULK:g}`: kappa/2 (J - 1)^2, kappa = {BULK:g} mu, on "
+             "top of the P1 multiplier), against the runs without it (section 2's tables) and "
+             "the thick-wall model, over their common pressure levels. Each cell: without -> "
+             "with the penalty. Errors relative, as in section 2 (tau only where the tube "
+             "twists by more than 5 deg).", "",
+             vlib.md_table(["case", "mesh", "P (kPa)", "max err b", "max err t", "max err lam",
+                            "max err tau", "max abs(J-1) middle third",
+                            "max abs(J-1) whole fibre", "Newton its"], body), ""]
+    met = [s["J_mid_k"] <= TARGET_J for _, _, s in found]
+    lines.append(f"**Target** |J - 1| <= {TARGET_J:g} in the fibre's middle third with the "
+                 f"penalty: {sum(met)} of {len(met)} runs "
+                 f"({vlib.verdict(all(met))}). The whole-fibre maximum sits at the clamp and "
+                 "plug corners (stress singularities). A locking penalty would stiffen the tube "
+                 "and raise the errors against the thick-wall model; the columns above show "
+                 "how much they move.")
+    return "\n".join(lines) + "\n"
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--reuse", action="store_true")
+    ap.add_argument("--cases", default=",".join(CASES))
+    ap.add_argument("--levels", default="coarse", help="comma list (default: coarse)")
+    args = ap.parse_args(argv)
+    cases = ["circumferential"] if args.quick else args.cases.split(",")
+    run(cases, args.levels.split(","), args.quick, args.reuse)
+    if vlib.is_root():
+        print(report(args.quick))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
