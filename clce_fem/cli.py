@@ -62,9 +62,10 @@ def inflate_parser() -> Parser:
                         f"(backtracking); default {DEFAULT_LINE_SEARCH} (benchmarks/RESULTS.md)")
     p.add_argument("--bulk-ratio", type=float, default=BULK_RATIO,
                    help="volumetric penalty kappa/mu added to the incompressibility multiplier: "
-                        "0 (default) enforces J = 1 only weakly; 100 keeps |J - 1| <= 1e-3 "
-                        "away from the clamp and plug corners for ~25%% more Newton iterations "
-                        "(validation/REPORT.md, item 4)")
+                        "0 (default) enforces J = 1 only weakly; 100 makes max |J - 1| away "
+                        "from the clamp and plug corners 5-20x smaller for more Newton "
+                        "iterations and slightly stiffer strains; the twisted fibre fails with "
+                        "it (validation/REPORT.md, section 4b)")
     p.add_argument("--quiet", action="store_true", help="no progress lines")
     p.add_argument("--resume", metavar="RUN_DIR", default=None,
                    help="continue an interrupted run from its checkpoint (the case, mesh and "

@@ -20,13 +20,14 @@ CAP_STIFFNESS_RATIO: float = 10.0
 
 #: Volumetric penalty over shear modulus, ``kappa / mu``, on top of the P1 multiplier (0: the
 #: plain Taylor-Hood constraint, which enforces ``J = 1`` only weakly: ``J - 1`` is orthogonal to
-#: P1 and varies inside each element). Measured (tests/test_solver.py, validation/REPORT.md item
-#: 4), coarse circumferential fibre at 20 kPa: kappa/mu = 0 gives max |J - 1| = 4.9e-3 in the
-#: middle third and 9.2e-2 at the clamp and plug corners, kappa/mu = 100 gives 2.6e-4 and 5.1e-3,
-#: with the mid-length diameter strain 0.0447 -> 0.0448 (no locking, also with one element
-#: through the wall) and 14 -> 18 Newton iterations. (An early measurement of this option
-#: found locking, 0.0456 -> 0.0331; the current code does not reproduce it.) Off by default so
-#: far because every cached validation run was made without it (``--bulk-ratio``).
+#: P1 and varies inside each element). Measured with kappa/mu = 100 (validation/REPORT.md, items
+#: 1 and 4b; tests/test_solver.py): on the coarse circumferential fibre at 20 kPa max |J - 1| in
+#: the middle third 4.9e-3 -> 2.6e-4 with the diameter strain unchanged (0.0447 -> 0.0448); on
+#: the long tubes up to 60-100 kPa 1.6-1.8e-2 -> 2.2-2.4e-3, the errors against the thick-wall
+#: model b 5.7e-3 -> 6.4-6.9e-3 and t up to 2x, Newton iterations +67-80%; Rivlin's tube: worst
+#: error +25% on the coarse and default meshes alike; and the long twisted tube no longer gets
+#: past 1.25 kPa (inverted elements in Newton's steps). Hence off by default: an option
+#: (``--bulk-ratio``) for a pointwise J on the fibres it suits.
 BULK_RATIO: float = 0.0
 #: The penalty the validation runs beside the default (``--bulk-ratio``; validation/REPORT.md).
 PENALTY_BULK_RATIO: float = 100.0

@@ -59,14 +59,16 @@ def summary(name: str, level: str, quick: bool = False) -> dict | None:
     without = vlib.read_table(table(name, level, quick, bulk=0.0))
     if not with_k or not without:
         return None
+    log = vlib.run_log()
     common = ({round(r["pressure_kPa"], 6) for r in with_k}
               & {round(r["pressure_kPa"], 6) for r in without})
+    out = {"pressures": sorted(p for p in common if p > 0),
+           "status": log.get(table(name, level, quick), {}).get("status", "cached"),
+           "reached": max(r["pressure_kPa"] for r in with_k)}
+    if not out["pressures"]:
+        return out
     case = tw.long_case(name, tw.quick_pressures(name) if quick else None)
     ref = tw.reference(name, quick)
-    out = {"pressures": sorted(p for p in common if p > 0)}
-    if not out["pressures"]:
-        return None
-    log = vlib.run_log()
     for key, rows, tag in (("k", with_k, table(name, level, quick)),
                            ("0", without, table(name, level, quick, bulk=0.0))):
         rows = [r for r in rows if round(r["pressure_kPa"], 6) in common]
@@ -95,8 +97,10 @@ def targets(quick: bool = False) -> list[dict]:
     """Item 4 with the penalty: ``|J - 1| <= 1e-3`` in the middle third of each long tube."""
     return [{"item": "4", "check": f"max abs(J - 1), middle third, {name} long tube, {level} "
              f"mesh, kappa = {BULK:g} mu (v_penalty.py)", "target": "<= 1e-3",
-             "measured": f"{s['J_mid_k']:.2e} (without: {s['J_mid_0']:.2e})",
-             "ok": s["J_mid_k"] <= TARGET_J} for name, level, s in _present(quick)]
+             "measured": (f"{s['J_mid_k']:.2e} (without: {s['J_mid_0']:.2e})" if "J_mid_k" in s
+                          else f"run {s['status']} at {s['reached']:g} kPa"),
+             "ok": "J_mid_k" in s and s["J_mid_k"] <= TARGET_J}
+            for name, level, s in _present(quick)]
 
 
 def report(quick: bool = False) -> str:
@@ -106,8 +110,12 @@ def report(quick: bool = False) -> str:
     if not found:
         return (f"{head}\n\nNo cached results: run `python validation/v_penalty.py`"
                 f"{' --quick' if quick else ''}.\n")
-    body = []
+    body, stopped = [], []
     for name, level, s in found:
+        if "J_mid_k" not in s:
+            stopped.append(f"{name} ({level} mesh): {s['status']} (reached {s['reached']:g} "
+                           "kPa)")
+            continue
         errs = [f"{vlib.fmt(s[f'err_{q}_0'], '.2e')} -> {vlib.fmt(s[f'err_{q}_k'], '.2e')}"
                 for q in QUANTITIES]
         body.append([name, level, f"{s['pressures'][0]:g}-{s['pressures'][-1]:g}", *errs,
@@ -125,13 +133,17 @@ def report(quick: bool = False) -> str:
              vlib.md_table(["case", "mesh", "P (kPa)", "max err b", "max err t", "max err lam",
                             "max err tau", "max abs(J-1) middle third",
                             "max abs(J-1) whole fibre", "Newton its"], body), ""]
-    met = [s["J_mid_k"] <= TARGET_J for _, _, s in found]
+    if stopped:
+        lines += ["Runs with the penalty that did not reach their first level: "
+                  + "; ".join(stopped) + ".", ""]
+    met = [s["J_mid_k"] <= TARGET_J for _, _, s in found if "J_mid_k" in s]
     lines.append(f"**Target** |J - 1| <= {TARGET_J:g} in the fibre's middle third with the "
                  f"penalty: {sum(met)} of {len(met)} runs "
                  f"({vlib.verdict(all(met))}). The whole-fibre maximum sits at the clamp and "
                  "plug corners (stress singularities). A locking penalty would stiffen the tube "
                  "and raise the errors against the thick-wall model; the columns above show "
-                 "how much they move.")
+                 "how much they move, and what the penalty costs in Newton iterations. It "
+                 "stays an option (`--bulk-ratio`), off by default.")
     return "\n".join(lines) + "\n"
 
 
