@@ -24,7 +24,8 @@ CAP_STIFFNESS_RATIO: float = 10.0
 #: 1 and 4b; tests/test_solver.py): on the coarse circumferential fibre at 20 kPa max |J - 1| in
 #: the middle third 4.9e-3 -> 2.6e-4 with the diameter strain unchanged (0.0447 -> 0.0448); on
 #: the long tubes up to 60-100 kPa 1.6-1.8e-2 -> 2.2-2.4e-3, the errors against the thick-wall
-#: model b 5.7e-3 -> 6.4-6.9e-3 and t up to 2x, Newton iterations +67-80%; Rivlin's tube: worst
+#: model b 5.7e-3 -> 6.4-6.9e-3 and t 2-3.5x (default mesh: 6.6e-4 -> 2.4e-3, a mild locking),
+#: Newton iterations +50-80%; Rivlin's tube: worst
 #: error +25% on the coarse and default meshes alike; and the long twisted tube no longer gets
 #: past 1.25 kPa (inverted elements in Newton's steps). Hence off by default: an option
 #: (``--bulk-ratio``) for a pointwise J on the fibres it suits.

@@ -88,8 +88,9 @@ def findings(quick: bool = False) -> str:
                      "1); the volumetric penalty kappa/2 (J - 1)^2 on top of the multiplier "
                      f"(`--bulk-ratio {v_penalty.BULK:g}`) does"
                      + (", same pressure: " + "; ".join(pen) if pen else "")
-                     + ", at a price: more Newton iterations, strain errors up to 2x on the "
-                     "coarse mesh, and the twisted tube fails with it (sections 1 and 4b). The "
+                     + ", at a price: more Newton iterations, thickness errors 2-3.5x larger "
+                     "(a mild locking), and the twisted tube fails with it (sections 1 and 4b). "
+                     "The "
                      "energy balance is unaffected "
                      "(section 1, conservation).")
         tube = v_rivlin.exact_tube()
