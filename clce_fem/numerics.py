@@ -25,10 +25,9 @@ CAP_STIFFNESS_RATIO: float = 10.0
 #: the middle third 4.9e-3 -> 2.6e-4 with the diameter strain unchanged (0.0447 -> 0.0448); on
 #: the long tubes up to 60-100 kPa 1.6-1.8e-2 -> 2.2-2.4e-3, the errors against the thick-wall
 #: model b 5.7e-3 -> 6.4-6.9e-3 and t 2-3.5x (default mesh: 6.6e-4 -> 2.4e-3, a mild locking),
-#: Newton iterations +50-80%; Rivlin's tube: worst
-#: error +25% on the coarse and default meshes alike; and the long twisted tube no longer gets
-#: past 1.25 kPa (inverted elements in Newton's steps). Hence off by default: an option
-#: (``--bulk-ratio``) for a pointwise J on the fibres it suits.
+#: Newton iterations +50-80%; Rivlin's tube: worst error +20-25% on every mesh; and the long
+#: twisted tube no longer gets past 1.25 kPa (inverted elements in Newton's steps). Hence off by
+#: default: an option (``--bulk-ratio``) for a pointwise J on the fibres it suits.
 BULK_RATIO: float = 0.0
 #: The penalty the validation runs beside the default (``--bulk-ratio``; validation/REPORT.md).
 PENALTY_BULK_RATIO: float = 100.0
