@@ -64,8 +64,8 @@ def inflate_parser() -> Parser:
                    help="volumetric penalty kappa/mu added to the incompressibility multiplier: "
                         "0 (default) enforces J = 1 only weakly; 100 makes max |J - 1| away "
                         "from the clamp and plug corners 5-20x smaller for more Newton "
-                        "iterations and slightly stiffer strains; the twisted fibre fails with "
-                        "it (validation/REPORT.md, section 4b)")
+                        "iterations and slightly stiffer strains; the twisted fibre's pressure "
+                        "steps stall with it (validation/REPORT.md, section 4b)")
     p.add_argument("--quiet", action="store_true", help="no progress lines")
     p.add_argument("--resume", metavar="RUN_DIR", default=None,
                    help="continue an interrupted run from its checkpoint (the case, mesh and "

@@ -26,8 +26,9 @@ CAP_STIFFNESS_RATIO: float = 10.0
 #: the long tubes up to 60-100 kPa 1.6-1.8e-2 -> 2.2-2.4e-3, the errors against the thick-wall
 #: model b 5.7e-3 -> 6.4-6.9e-3 and t 2-3.5x (default mesh: 6.6e-4 -> 2.4e-3, a mild locking),
 #: Newton iterations +50-80%; Rivlin's tube: worst error +20-25% on every mesh; and the long
-#: twisted tube no longer gets past 1.25 kPa (inverted elements in Newton's steps). Hence off by
-#: default: an option (``--bulk-ratio``) for a pointwise J on the fibres it suits.
+#: twisted tube's pressure steps stall at 1.25 kPa (inverted elements in Newton's steps), so
+#: that only the arc length takes it on (to 20 kPa in 24-38 solves, 340-470 s on the coarse
+#: mesh). Hence off by default: an option (``--bulk-ratio``) for a pointwise J where it suits.
 BULK_RATIO: float = 0.0
 #: The penalty the validation runs beside the default (``--bulk-ratio``; validation/REPORT.md).
 PENALTY_BULK_RATIO: float = 100.0

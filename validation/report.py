@@ -89,10 +89,9 @@ def findings(quick: bool = False) -> str:
                      f"(`--bulk-ratio {v_penalty.BULK:g}`) does"
                      + (", same pressure: " + "; ".join(pen) if pen else "")
                      + ", at a price: more Newton iterations, thickness errors 2-3.5x larger "
-                     "(a mild locking), and the twisted tube fails with it (sections 1 and 4b). "
-                     "The "
-                     "energy balance is unaffected "
-                     "(section 1, conservation).")
+                     "(a mild locking), and the twisted tube's pressure steps stall at 1.25 kPa "
+                     "with it (sections 1 and 4b). The energy balance is unaffected (section 1, "
+                     "conservation).")
         tube = v_rivlin.exact_tube()
         half = {}  # level -> (err b, pressure residual) at 0.5 P_max
         for level, rows in riv.items():

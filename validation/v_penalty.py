@@ -9,7 +9,7 @@ beside the runs without it and the thick-wall model: does the penalty hold ``|J 
 1e-3, and does it lock (stiffen) the fibre?
 
     python validation/v_penalty.py [--quick] [--reuse] [--cases circumferential,...]
-                                   [--levels coarse]
+                                   [--levels coarse] [--snap arc-length]
 
 Outputs ``figures/v_thickwall_<case>_<level>_k100.csv``; the runs without the penalty are
 ``v_thickwall.py``'s own tables. Coarse mesh: 1-5 min per case.
@@ -25,6 +25,7 @@ import v_thickwall as tw
 import vlib
 
 from clce_fem.numerics import PENALTY_BULK_RATIO
+from clce_fem.presets import SNAP_METHODS
 from clce_fem.solver import SolverOptions
 
 #: The penalty over the fibre's shear modulus, ``kappa / mu``.
@@ -41,13 +42,16 @@ def table(name: str, level: str, quick: bool = False, bulk: float = BULK) -> str
             + ("_quick" if quick else ""))
 
 
-def run(cases: list[str], levels: list[str], quick: bool, reuse: bool) -> None:
-    """The long tubes with the penalty, each on each of ``levels``."""
+def run(cases: list[str], levels: list[str], quick: bool, reuse: bool,
+        snap: str | None = None) -> None:
+    """The long tubes with the penalty, each on each of ``levels``; ``snap``: as
+    ``v_thickwall.py --snap`` (None: a run stops where its pressure steps stall)."""
     opts = SolverOptions(bulk_ratio=BULK)
     for name in cases:
         case = tw.long_case(name, tw.quick_pressures(name) if quick else None)
         for level in (["coarse"] if quick else levels):
             vlib.run_3d(table(name, level, quick), case, level, opts, reuse=reuse,
+                        snap=snap, stability=snap is not None,
                         extra={"level": level, "bulk_ratio": BULK})
 
 
@@ -153,9 +157,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--reuse", action="store_true")
     ap.add_argument("--cases", default=",".join(CASES))
     ap.add_argument("--levels", default="coarse", help="comma list (default: coarse)")
+    ap.add_argument("--snap", default=None, choices=SNAP_METHODS,
+                    help="pass a stalled pressure-controlled branch this way (default: stop)")
     args = ap.parse_args(argv)
     cases = ["circumferential"] if args.quick else args.cases.split(",")
-    run(cases, args.levels.split(","), args.quick, args.reuse)
+    run(cases, args.levels.split(","), args.quick, args.reuse, args.snap)
     if vlib.is_root():
         print(report(args.quick))
     return 0

@@ -411,11 +411,36 @@ def report(quick: bool = False) -> str:
                         "rising pressure, as the thick-wall tube does; the default mesh has not "
                         "been run that way yet" if "longitudinal" in short
                         else "") + "." if short else "")]
+    lines += _stability_note(tables)
     lines += ["", vlib.figure_link("thickwall", "3D far field (markers) against the thick-wall "
                                    "model (lines), long tubes"), "",
               "End effects at the paper's real lengths (clamp, plug, tip load): section 7, "
               "figure `v_end_effects.png`.", ""]
     return "\n".join(lines)
+
+
+def _stability_note(tables: dict) -> list[str]:
+    """Where a run that checked its states (``--snap``) passed unstable ones."""
+    parts = []
+    for (name, level), rows in tables.items():
+        checked = [r for r in rows if r.get("stable") not in ("", None)]
+        if not checked:
+            continue
+        bad = [r for r in checked if not r["stable"]]
+        if not bad:
+            parts.append(f"{name} ({level}): every state stable")
+        else:
+            parts.append(f"{name} ({level}): unstable from {bad[0]['pressure_kPa']:.2f} kPa on "
+                         f"({len(bad)} of {len(checked)} states, up to "
+                         f"{max(int(r['negative_modes']) for r in bad)} negative modes of the "
+                         "tangent)")
+    if not parts:
+        return []
+    return ["", "**Stability** of the runs that checked it (the inertia of the tangent at every "
+            "state; `--snap` runs): " + "; ".join(parts) + ". An unstable state is an "
+            "equilibrium the pressure-controlled tube leaves (it jumps), so the comparison "
+            "there is between equilibria, not between what a pressure-controlled experiment "
+            "would follow."]
 
 
 def main(argv: list[str] | None = None) -> int:
