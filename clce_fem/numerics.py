@@ -27,8 +27,8 @@ CAP_STIFFNESS_RATIO: float = 10.0
 #: model b 5.7e-3 -> 6.4-6.9e-3 and t 2-3.5x (default mesh: 6.6e-4 -> 2.4e-3, a mild locking),
 #: Newton iterations +50-80%; Rivlin's tube: worst error +20-25% on every mesh; and the long
 #: twisted tube's pressure steps stall at 1.25 kPa (inverted elements in Newton's steps), so
-#: that only the arc length takes it on (to 20 kPa in 24-38 solves, 340-470 s on the coarse
-#: mesh). Hence off by default: an option (``--bulk-ratio``) for a pointwise J where it suits.
+#: that only the arc length takes it on (to 52.8 kPa in 808 Newton iterations instead of 157 on
+#: the coarse mesh). Hence off by default: an option (``--bulk-ratio``) for a pointwise J.
 BULK_RATIO: float = 0.0
 #: The penalty the validation runs beside the default (``--bulk-ratio``; validation/REPORT.md).
 PENALTY_BULK_RATIO: float = 100.0

@@ -126,18 +126,20 @@ def findings(quick: bool = False) -> str:
                  + " (within 0.2% of 1, the small contraction under the tip load), so the "
                  "wavelengths of sections 5 and 7 no longer carry the measurement offset.")
     rows = vlib.read_table("thickwall_longitudinal_default") if not quick else None
-    long_default = ("" if not rows else
-                    "; on the default mesh (run of 2026-12-16) the branch ends near "
-                    f"{max(r['pressure_kPa'] for r in rows):g} kPa, after step cuts of the "
-                    "30 -> 40 kPa level to 5, 2.5, 1.88 and 0.94 kPa")
+    long_default = ""
+    if rows:
+        pressure = [r["pressure_kPa"] for r in rows if r.get("path", "pressure") == "pressure"]
+        arc = [r["pressure_kPa"] for r in rows if r.get("path") == "arc-length"]
+        long_default = (f"; on the default mesh the pressure-controlled branch ends at "
+                        f"{max(pressure):g} kPa" + (f" and the arc length follows the path on "
+                                                    f"to {max(arc):g} kPa" if arc else ""))
     lines.append("- **Soft modes.** The untwisted longitudinal long tube twists in 3D "
                  "(imperfection 1e-3 rad) and its pressure-controlled branch becomes hard "
-                 "near 40 kPa (coarse mesh, 107 Newton iterations with 4 step cuts for the "
-                 "30 -> 40 kPa level), below the thick-wall model's snap (section 2, 'Range')"
-                 + long_default + "; the twisted fibre needs 20-25 Newton iterations per "
-                 "10 kPa level (coarse mesh; 74 for the first, from the unloaded state) and "
-                 "some secant-predicted steps fail at once "
-                 "with DIVERGED_FUNCTION_NANORINF (an inverted element in the predictor).")
+                 "near 40 kPa, below the thick-wall model's snap (section 2, 'Range' and "
+                 "'Stability')" + long_default + ". The twisted fibre costs Newton more "
+                 "iterations per load step than the others because its material is semi-soft "
+                 "(alpha = 0.05): with alpha = 0.5 the same stepping needs at most 5 "
+                 "(`benchmarks/RESULTS.md`, section 2).")
     lines.append("")
     return "\n".join(lines)
 
