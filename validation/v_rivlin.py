@@ -33,7 +33,7 @@ from dataclasses import replace
 import vlib
 
 from clce_fem.geometry import CURVED_SUFFIX, LEVELS, MeshSizes
-from clce_fem.numerics import PENALTY_BULK_RATIO
+from clce_fem.numerics import DEGREES, PENALTY_BULK_RATIO
 from clce_fem.params import make_case
 from clce_fem.rivlin import Tube
 
@@ -305,7 +305,7 @@ VARIANTS = (("P3-P2", 3, 0.0, "--degree 3"),
 def _variant_note(label: str, degree: int, bulk: float, flags: str, summary: dict,
                   tables: dict, tube: Tube, quick: bool) -> list[str]:
     """One solver variant's runs against the default runs of the same level."""
-    parts, smaller = [], []
+    parts = []
     for level, rows in load(quick, degree, bulk).items():
         c = compare(rows, tube)
         if not c:  # (a run in progress: its reference state only)
@@ -319,9 +319,8 @@ def _variant_note(label: str, degree: int, bulk: float, flags: str, summary: dic
         a2 = max(r["max_J_error"] for r in base) if base else math.nan
         j3 = max(r["J_err_mid_max"] for r in c)
         a3 = max(r["J_err_max"] for r in c)
-        its = (f", Newton {log_its(tables, level, quick)} -> {info.get('newton_its', '?')}"
+        its = (f", Newton {log_its(level, quick)} -> {info.get('newton_its', '?')}"
                if base else "")
-        smaller.append(j3 < j2)
         parts.append(f"{level} ({info.get('dofs', '?')} dofs): worst error of b, lam, t "
                      f"{p2:.2e} -> {worst:.2e}; max |J - 1| middle third {j2:.2e} -> {j3:.2e}, "
                      f"whole fibre {a2:.2e} -> {a3:.2e}{its}")
@@ -332,7 +331,7 @@ def _variant_note(label: str, degree: int, bulk: float, flags: str, summary: dic
             + "; ".join(parts) + "."]
 
 
-def log_its(tables: dict, level: str, quick: bool) -> str:
+def log_its(level: str, quick: bool) -> str:
     """Newton iterations of the default run of ``level`` (from the run log)."""
     return str(vlib.run_log().get(table_name(level, quick), {}).get("newton_its", "?"))
 
@@ -461,7 +460,7 @@ def report(quick: bool = False) -> str:
               "third: " + ", ".join(f"{lv} {v:.2e}" for lv, v in jmid.items()) + ". The "
               "constraint is weak (P1 multiplier): J - 1 is L2-orthogonal to P1 per element "
               "patch, not zero pointwise; its size at the quadrature points falls with h. The "
-              "volumetric penalty (`--bulk-ratio 100`, above) makes it pointwise.", ""]
+              "volumetric penalty (above) reduces it; its price: section 4b.", ""]
     return "\n".join(lines)
 
 
@@ -472,7 +471,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--reuse", action="store_true")
     ap.add_argument("--levels", default="coarse,default,fine,finer")
-    ap.add_argument("--degree", type=int, default=2, choices=(2, 3),
+    ap.add_argument("--degree", type=int, default=2, choices=DEGREES,
                     help="displacement degree: 2 (P2-P1, the package's) or 3 (P3-P2)")
     ap.add_argument("--bulk-ratio", type=float, default=0.0,
                     help="volumetric penalty kappa/mu on top of the multiplier (default 0)")
