@@ -32,14 +32,13 @@ from clce_fem.solver import SolverOptions
 BULK = PENALTY_BULK_RATIO
 #: The long tubes run (the twisted one, right-handed, for the fibres that twist).
 CASES = ("circumferential", "polydomain", "twisted_right")
-TARGET_J = 1e-3
+TARGET_J = vlib.TARGET_J
 QUANTITIES = ("b", "t", "lam", "tau")
 
 
 def table(name: str, level: str, quick: bool = False, bulk: float = BULK) -> str:
     """The table of case ``name`` on ``level`` (``bulk`` 0: ``v_thickwall.py``'s own run)."""
-    return (f"thickwall_{name}_{level}" + ("" if bulk == 0 else f"_k{bulk:g}")
-            + ("_quick" if quick else ""))
+    return vlib.variant_name(f"thickwall_{name}_{level}", quick, bulk=bulk)
 
 
 def run(cases: list[str], levels: list[str], quick: bool, reuse: bool,

@@ -52,7 +52,7 @@ FINER = MeshSizes(n_wall=6, n_circ=48, axial_size=0.35, end_axial_size=0.175)
 RATE_FRACTIONS = (0.5,)
 QUANTITIES = (("b", "outer radius b"), ("lam", "axial stretch"), ("t", "wall thickness"))
 TARGET_REL_ERR = 5e-3  # default mesh (issue 5)
-TARGET_J = 1e-3
+TARGET_J = vlib.TARGET_J
 
 
 def base_level(level: str) -> str:
@@ -132,10 +132,8 @@ def exact_work_check(pressures: list[float], tube: Tube) -> dict[str, float]:
 
 
 def table_name(level: str, quick: bool = False, degree: int = 2, bulk: float = 0.0) -> str:
-    """``rivlin_<level>[_u<degree>][_k<bulk>][_quick]``: the package's defaults (P2-P1, no
-    volumetric penalty) carry neither suffix."""
-    return (f"rivlin_{level}" + ("" if degree == 2 else f"_u{degree}")
-            + ("" if bulk == 0 else f"_k{bulk:g}") + ("_quick" if quick else ""))
+    """``rivlin_<level>`` with :func:`vlib.variant_name`'s suffixes."""
+    return vlib.variant_name(f"rivlin_{level}", quick, degree, bulk)
 
 
 def run(levels: list[str], quick: bool, reuse: bool, degree: int = 2, bulk: float = 0.0

@@ -72,6 +72,17 @@ def long_length(alignment: str, ratio: float = LONG_RATIO) -> float:
 # --- tables --------------------------------------------------------------------------------
 
 
+#: Issue 5's incompressibility target, max |J - 1| (item 4).
+TARGET_J = 1e-3
+
+
+def variant_name(base: str, quick: bool = False, degree: int = 2, bulk: float = 0.0) -> str:
+    """``<base>[_u<degree>][_k<bulk>][_quick]``: the table of a run with solver options other
+    than the package's defaults (P2-P1, no volumetric penalty), which carry no suffix."""
+    return (base + ("" if degree == 2 else f"_u{degree}") + ("" if bulk == 0 else f"_k{bulk:g}")
+            + ("_quick" if quick else ""))
+
+
 def table_path(name: str) -> Path:
     """``validation/figures/v_<name>.csv``."""
     return FIG / f"v_{name}.csv"
