@@ -11,6 +11,8 @@ shared, so bare seconds are only indicative). Modes:
     python benchmarks/run_all.py --only large --large-sizes fine   # whole load steps, MUMPS
                                             #   LU against GMRES + lagged LU, on those meshes
     python benchmarks/run_all.py --only twisted   # the twisted fibre's Newton iterations
+                                            #   (and other SNES types on its steps; alone:
+                                            #   --only snes)
     python benchmarks/run_all.py --only linesearch   # SNES line searches along whole paths
     python benchmarks/run_all.py --report-only DIR   # rewrite RESULTS.md from --keep DIR
 
@@ -628,6 +630,31 @@ def _section_verbatim(log: list, script: str, title: str, note: str) -> list[str
     return []
 
 
+def _section_snes(r: dict, log: list) -> list[str]:
+    """Other SNES types on the twisted fibre's steps (``bench_snes.py``)."""
+    sys.path.insert(0, str(HERE))
+    import bench_snes
+
+    return ["### Other nonlinear solvers on the twisted fibre's steps", "",
+            f"`{_cmd(log, 'bench_snes.py', True)}`. The same consistent Jacobian and MUMPS LU; "
+            "ngmres and anderson right-preconditioned by one Newton step (set-up: the "
+            "benchmark's docstring). " + bench_snes.heading(r) + " per step outer iterations "
+            "/ Jacobian assemblies (one LU each) / residual evaluations; time a ratio to the "
+            "package's solver in the same process.", "", bench_snes.table(r), "",
+            bench_snes.verdict(r), "",
+            "None of them brings the twisted fibre to the goal of 6 iterations per step; "
+            "ngmres(newton) is the only one that converges every step, at a few more Jacobians "
+            "where both converge, so it is a candidate for robustness rather than speed (not "
+            "the default: measured on these steps only)." if _snes_only_ngmres(r) else "", ""]
+
+
+def _snes_only_ngmres(r: dict) -> bool:
+    """Whether ngmres(newton) alone converges every step and no variant beats 6 its/step."""
+    ok = {v: all(s["ok"] for s in steps) for v, steps in r["variants"].items()}
+    six = any(all(s["ok"] and s["its"] <= 6 for s in steps) for steps in r["variants"].values())
+    return ok.get("ngmres(newton)", False) and sum(ok.values()) == 1 and not six
+
+
 def _section_jit(r: dict, log: list) -> list[str]:
     j = r["jit"]
     c, w, q = j["cold"], j["warm_median"], j["cold_over_warm"]
@@ -1160,6 +1187,8 @@ def write_report(results: dict, log: list, runs: list, path: Path, fig_dir: Path
         L += _section_ratio(results["ratio"], log, figs.get("ratio"))
     if "iterations" in results:
         L += _section_iterations(results["iterations"], log, figs.get("iterations"))
+    if "snes" in results:
+        L += _section_snes(results["snes"], log)
     if "e2e" in results:
         L += _section_e2e(results["e2e"], log)
     if "e2e_twisted" in results:
@@ -1218,9 +1247,9 @@ def main() -> int:
                                    "the same --keep adds to them)")
     ap.add_argument("--only", help="comma-separated subset: kernel,reduced,ratio,iterations,"
                                    "e2e_twisted,"
-                                   "sizes,large,mpi,e2e,jit,profile,twisted,linesearch,extras "
-                                   "(extras: the --full additions, twisted and linesearch "
-                                   "included)")
+                                   "sizes,large,mpi,e2e,jit,profile,twisted,snes,linesearch,"
+                                   "extras (extras: the --full additions, twisted, snes and "
+                                   "linesearch included; twisted includes snes)")
     ap.add_argument("--large-sizes", help="the meshes of the `large` part (whole load steps, "
                                           "LU against lagged LU), comma separated")
     ap.add_argument("--large-steps", help="the load levels (kPa) of the `large` part's steps "
@@ -1244,7 +1273,7 @@ def main() -> int:
     load_start = os.getloadavg()
 
     def want(name):
-        return (only is None and (name not in ("extras", "twisted", "linesearch",
+        return (only is None and (name not in ("extras", "twisted", "snes", "linesearch",
                                                "e2e_twisted")
                                   or mode == "full")) or (
             only is not None and name in only)
@@ -1278,6 +1307,8 @@ def main() -> int:
                    "--iter-alignments", "twisted", "--iter-pmax", "40", "--iter-dp", "10",
                    "--iter-alpha", "paper,0.5", "--frozen-pmax", "-1",
                    "--json", str(out_dir / "iterations_extra.json")], log)
+    if want("extras") or want("twisted") or want("snes"):  # other SNES types, twisted steps
+        rc |= run([PY, str(HERE / "bench_snes.py"), "--json", str(out_dir / "snes.json")], log)
     if want("extras") or want("linesearch"):  # line searches along whole paths (--full)
         rc |= run([PY, str(HERE / "bench_linesearch.py"), "--alignments",
                    "circumferential,twisted", "--pmax", "40", "--dp", "10",

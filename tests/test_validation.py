@@ -79,6 +79,40 @@ def test_helpers():
     assert "| a |" in vlib.md_table(["a"], [[1]])
 
 
+def test_pressure_at_inverts_the_thick_wall_branch(figures):
+    """The pressure that reaches a given diameter strain or twist density on the cached
+    thick-wall branch, up to where the quantity stops rising (NaN beyond, and past a jump)."""
+    import v_thickwall
+
+    length = v_thickwall.long_case("longitudinal").geometry.length
+    tau = [0.0, 0.01, 0.03, 0.02, 0.05]  # rad/mm: stops rising after 2 kPa
+    rows = [{"pressure_kPa": float(p), "diameter_strain": 0.01 * p,
+             "twist_deg": -math.degrees(t * length), "jumped_before": int(p == 4)}
+            for p, t in enumerate(tau)]
+    vlib.write_table("thickwall_longitudinal_sweep", rows)
+    at_d = v_thickwall.pressure_at("longitudinal", "diameter")
+    assert at_d(0.025) == pytest.approx(2.5)
+    assert math.isnan(at_d(0.035))  # beyond the jump before 4 kPa
+    at_tau = v_thickwall.pressure_at("longitudinal", "twist")
+    assert at_tau(0.02) == pytest.approx(1.5)
+    assert math.isnan(at_tau(0.04))
+
+
+@pytest.mark.parametrize("script,args,needle", [
+    ("v_thickwall", ["--pmax", "1"], "--pmax 1 is out of range"),
+    ("v_thickwall", ["--cases", "twisted"], "--cases twisted: unknown"),
+    ("v_penalty", ["--rivlin-kappas", "-5"], "allowed >= 0"),
+    ("v_penalty", ["--rivlin-kappas", "a"], "expected numbers")])
+def test_validation_scripts_reject_bad_input(figures, capsys, script, args, needle):
+    """A bad option ends with argparse's one-line error naming it, before anything runs."""
+    import importlib
+
+    mod = importlib.import_module(script)
+    with pytest.raises(SystemExit) as exc:
+        mod.main(args)
+    assert exc.value.code == 2 and needle in capsys.readouterr().err
+
+
 def test_membrane_limit_rate(figures):
     """The membrane model's error against the thick-wall model falls like t/R."""
     import v_membrane_limit

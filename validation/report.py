@@ -78,6 +78,7 @@ def findings(quick: bool = False) -> str:
             r = [x for x in rows if abs(x["pressure_kPa"] / p_lim - 0.5) < 1e-6]
             if r:
                 pen.append(f"{level}: {r[0]['max_J_error']:.2e} / {r[0]['J_err_mid_max']:.2e}")
+        sweep = v_penalty.rivlin_sweep(quick)
         lines.append("- **Incompressibility.** max |J - 1| at the quadrature points of the "
                      "neo-Hookean tube at 0.5 P_max, whole fibre / middle third: "
                      + "; ".join(parts) + ". The whole-fibre maximum sits at the re-entrant "
@@ -90,8 +91,13 @@ def findings(quick: bool = False) -> str:
                      + (", same pressure: " + "; ".join(pen) if pen else "")
                      + ", at a price: more Newton iterations, thickness errors 2-3.5x larger "
                      "(a mild locking), and the twisted tube's pressure steps stall at 1.25 kPa "
-                     "with it (sections 1 and 4b). The energy balance is unaffected (section 1, "
-                     "conservation).")
+                     "with it (sections 1 and 4b)."
+                     + (" Stronger penalties do not reach 1e-3 at all pressures: on the "
+                        f"{v_penalty.SWEEP_LEVEL} mesh, middle third, to 0.95 P_max, "
+                        + ", ".join((f"kappa = {r['kappa']:g} mu" if r["kappa"] else "none")
+                                    + f" {r['J_mid']:.1e}" for r in sweep)
+                        + " (section 4b, 'The penalty's strength')." if len(sweep) > 2 else "")
+                     + " The energy balance is unaffected (section 1, conservation).")
         tube = v_rivlin.exact_tube()
         half = {}  # level -> (err b, pressure residual) at 0.5 P_max
         for level, rows in riv.items():
@@ -107,7 +113,11 @@ def findings(quick: bool = False) -> str:
                      + ("Quadratic (curved) geometry removes most of it (`--mesh <level>-p2`): "
                         "relative error of b at 0.5 P_max, straight -> curved, "
                         + "; ".join(pairs) + " (section 1)." if pairs else
-                        "Quadratic (isoparametric) geometry would remove it."))
+                        "Quadratic (isoparametric) geometry would remove it.")
+                     + " On the LCE long tubes the straight-sided meshes' diameter strain is "
+                     "low by about the same defect for every alignment, and the curved meshes "
+                     "remove most of it (section 2, 'Straight-sided against curved "
+                     "geometry').")
     rest = []  # outer-band stretch at P = 0 (tip load only) of the current tables
     for tag, label in (("samples_polydomain", "polydomain sample"),
                        *[(f"disc_circumferential_mesh_{lv}", f"circumferential {lv}")

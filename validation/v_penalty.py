@@ -8,11 +8,19 @@ tubes of item 2 (``v_thickwall.py``: L0/Rout >= 20, no tip load) with ``k = 100`
 beside the runs without it and the thick-wall model: does the penalty hold ``|J - 1|`` within
 1e-3, and does it lock (stiffen) the fibre?
 
+Then the penalty's strength itself: Rivlin's neo-Hookean tube (``v_rivlin.py``, default mesh)
+for each ``kappa / mu`` whose table is cached (``--rivlin-kappas 300,1000`` runs more): how far
+``|J - 1|`` falls, and how much the errors against the exact solution and the Newton
+iterations rise.
+
     python validation/v_penalty.py [--quick] [--reuse] [--cases circumferential,...]
                                    [--levels coarse] [--snap arc-length]
+                                   [--rivlin-kappas 100,300,1000]
 
 Outputs ``figures/v_thickwall_<case>_<level>_k100.csv``; the runs without the penalty are
-``v_thickwall.py``'s own tables. Coarse mesh: 1-5 min per case.
+``v_thickwall.py``'s own tables; the sweep's ``figures/v_rivlin_default_k<kappa>.csv`` and
+``figures/v_penalty_sweep.png``. Coarse mesh: 1-5 min per case; each Rivlin default-mesh run
+8-10 min.
 """
 
 from __future__ import annotations
@@ -21,6 +29,7 @@ import argparse
 import math
 import sys
 
+import v_rivlin as rv
 import v_thickwall as tw
 import vlib
 
@@ -103,7 +112,98 @@ def targets(quick: bool = False) -> list[dict]:
              "measured": (f"{s['J_mid_k']:.2e} (without: {s['J_mid_0']:.2e})" if "J_mid_k" in s
                           else f"run {s['status']} at {s['reached']:g} kPa"),
              "ok": "J_mid_k" in s and s["J_mid_k"] <= TARGET_J}
-            for name, level, s in _present(quick)]
+            for name, level, s in _present(quick)] + [
+        {"item": "4", "check": f"max abs(J - 1), middle third, Rivlin tube, {SWEEP_LEVEL} mesh, "
+         f"best of the penalty sweep (kappa = {best['kappa']:g} mu; v_penalty.py)",
+         "target": "<= 1e-3", "measured": f"{best['J_mid']:.2e}", "ok": best["J_mid"] <= TARGET_J}
+        for best in [min(rivlin_sweep(quick), key=lambda r: r["J_mid"], default=None)] if best]
+
+
+#: The mesh level of the penalty sweep on Rivlin's tube.
+SWEEP_LEVEL = "default"
+
+
+def rivlin_sweep(quick: bool = False) -> list[dict]:
+    """Per cached ``kappa / mu`` (0: no penalty) of Rivlin's tube on :data:`SWEEP_LEVEL`: the
+    worst relative error of b, lam, t up to 0.9 P_max, max ``|J - 1|`` in the middle third over
+    all pressures and at 0.5 P_max, Newton iterations; sorted by kappa. Only complete runs (to
+    0.95 P_max)."""
+    tube = rv.exact_tube()
+    base = rv.table_name(SWEEP_LEVEL, quick)
+    kappas = {0.0} | {float(p.stem.removeprefix(f"v_{base}_k")) for p in
+                      vlib.FIG.glob(f"v_{base}_k*.csv") if not p.stem.endswith("_quick")}
+    out = []
+    for k in sorted(kappas):
+        rows = vlib.read_table(rv.table_name(SWEEP_LEVEL, quick, bulk=k))
+        c = rv.compare(rows or [], tube)
+        if not c or max(r["p_fraction"] for r in c) < 0.95 - 1e-6:
+            continue
+        half = [r["J_err_mid_max"] for r in c if abs(r["p_fraction"] - 0.5) < 1e-6]
+        out.append({"kappa": k, "worst_err": max(r[f"err_{q}"] for r in c
+                                                 if r["p_fraction"] <= 0.9 + 1e-9
+                                                 for q, _ in rv.QUANTITIES),
+                    "J_mid": max(r["J_err_mid_max"] for r in c),
+                    "J_mid_half": half[0] if half else math.nan,
+                    "its": vlib.run_log().get(rv.table_name(SWEEP_LEVEL, quick, bulk=k),
+                                              {}).get("newton_its", "?")})
+    return out
+
+
+def _saturation(rows: list[dict]) -> str:
+    """How |J - 1| falls between the two largest kappas of the sweep, against 1/kappa."""
+    k = [r for r in rows if r["kappa"] > 0]
+    if len(k) < 2:
+        return ""
+    a, b = k[-2], k[-1]
+    fall, ratio = a["J_mid"] / b["J_mid"], b["kappa"] / a["kappa"]
+    text = (f"From kappa = {a['kappa']:g} to {b['kappa']:g} mu ({ratio:g}x) the middle-third "
+            f"maximum goes {a['J_mid']:.2e} -> {b['J_mid']:.2e} and the worst error "
+            f"{a['worst_err']:.2e} -> {b['worst_err']:.2e}")
+    if fall < 0.5 * ratio:
+        text += (": no longer like 1/kappa. The P2 displacement cannot make J = 1 at every "
+                 "quadrature point of the tube's large, non-polynomial deformation")
+        if b["worst_err"] > a["worst_err"]:
+            text += (", so a stiffer penalty trades a small further fall of |J - 1| for a "
+                     "stiffer tube (mild locking) and more Newton iterations")
+    return text + "."
+
+
+def sweep_lines(quick: bool = False) -> list[str]:
+    """The kappa sweep's table, figure and target row text."""
+    rows = rivlin_sweep(quick)
+    if len(rows) < 2:
+        return []
+    plt = vlib.pyplot()
+    fig, ax = plt.subplots(figsize=(5.5, 3.8))
+    x = [max(r["kappa"], 1.0) for r in rows]
+    for key, lab, m in (("J_mid", "max |J - 1|, middle third, to 0.95 P_max", "o-"),
+                        ("J_mid_half", "max |J - 1|, middle third, at 0.5 P_max", "s-"),
+                        ("worst_err", "worst rel. error of b, lam, t (P <= 0.9 P_max)", "d--")):
+        ax.loglog(x, [r[key] for r in rows], m, mfc="none", label=lab)
+    ax.axhline(TARGET_J, color="k", lw=0.8, ls=":", label="item 4 target |J - 1| = 1e-3")
+    ax.axhline(5e-3, color="C2", lw=0.8, ls=":", label="item 1 target error 0.5%")
+    ax.set_xlabel("kappa / mu (0 plotted at 1)")
+    ax.set_title(f"Rivlin's tube, {SWEEP_LEVEL} mesh: the volumetric penalty", fontsize=9)
+    ax.legend(fontsize=6.5)
+    ax.grid(alpha=0.3, which="both")
+    fig.tight_layout()
+    vlib.savefig(fig, "penalty_sweep")
+    body = [[f"{r['kappa']:g}", f"{r['worst_err']:.2e}", f"{r['J_mid']:.2e}",
+             vlib.fmt(r["J_mid_half"], ".2e"), r["its"]] for r in rows]
+    ks = ",".join(f"{r['kappa']:g}" for r in rows if r["kappa"] > 0)
+    best = min(rows, key=lambda r: r["J_mid"])
+    return ["### The penalty's strength (Rivlin's tube)", "",
+            f"Command: `python validation/v_penalty.py --rivlin-kappas {ks}` (runs "
+            f"`v_rivlin.py --levels {SWEEP_LEVEL} --bulk-ratio K` for each). Neo-Hookean tube "
+            f"of section 1, {SWEEP_LEVEL} mesh, pressures to 0.95 P_max:", "",
+            vlib.md_table(["kappa / mu", "worst error of b, lam, t (P <= 0.9 P_max)",
+                           "max abs(J-1) middle third, all P", "the same at 0.5 P_max",
+                           "Newton its"], body), "",
+            f"The smallest max |J - 1| in the middle third is {best['J_mid']:.2e} (kappa = "
+            f"{best['kappa']:g} mu): {vlib.verdict(best['J_mid'] <= TARGET_J)} against "
+            f"{TARGET_J:g} at all pressures. " + _saturation(rows), "",
+            vlib.figure_link("penalty_sweep", "max |J - 1| and the errors against the exact "
+                             "solution against kappa / mu"), ""]
 
 
 def report(quick: bool = False) -> str:
@@ -147,6 +247,7 @@ def report(quick: bool = False) -> str:
                  "and raise the errors against the thick-wall model; the columns above show "
                  "how much they move, and what the penalty costs in Newton iterations. It "
                  "stays an option (`--bulk-ratio`), off by default.")
+    lines += ["", *sweep_lines(quick)]
     return "\n".join(lines) + "\n"
 
 
@@ -158,9 +259,22 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--levels", default="coarse", help="comma list (default: coarse)")
     ap.add_argument("--snap", default=None, choices=SNAP_METHODS,
                     help="pass a stalled pressure-controlled branch this way (default: stop)")
+    ap.add_argument("--rivlin-kappas", default="",
+                    help="comma list of kappa/mu: Rivlin's tube on the default mesh with each "
+                         "(the penalty sweep; default: none run, the cached ones reported)")
     args = ap.parse_args(argv)
+    try:
+        kappas = [float(k) for k in args.rivlin_kappas.split(",") if k]
+    except ValueError:
+        ap.error(f"--rivlin-kappas {args.rivlin_kappas!r}: expected numbers >= 0")
+    if any(not k >= 0 for k in kappas):
+        ap.error(f"--rivlin-kappas {args.rivlin_kappas}: kappa/mu out of range, allowed >= 0")
     cases = ["circumferential"] if args.quick else args.cases.split(",")
-    run(cases, args.levels.split(","), args.quick, args.reuse, args.snap)
+    if kappas:
+        for k in kappas:
+            rv.run([SWEEP_LEVEL], args.quick, args.reuse, bulk=k)
+    else:
+        run(cases, args.levels.split(","), args.quick, args.reuse, args.snap)
     if vlib.is_root():
         print(report(args.quick))
     return 0

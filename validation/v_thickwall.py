@@ -33,7 +33,8 @@ from collections.abc import Callable
 import numpy as np
 import vlib
 
-from clce_fem.params import make_case
+from clce_fem.geometry import CURVED_SUFFIX, LEVELS, level_names
+from clce_fem.params import ParameterError, make_case
 from clce_fem.presets import DEFAULT_LINE_SEARCH, LINE_SEARCHES, SNAP_METHODS
 from clce_fem.solver import SolverOptions
 
@@ -59,6 +60,11 @@ DEFAULT_LEVELS: dict[str, tuple[str, ...]] = {
     "circumferential": ("coarse", "default"), "twisted_right": ("coarse",),
     "twisted_left": ("coarse",)}
 TARGET_REL_ERR = 1e-2
+#: Item 2 at the thick-wall limit point (kPa): below ``limit - NEAR_LIMIT_KPA`` the 3D values
+#: are compared at equal pressure; from there to the limit, where b(P) is steep, by the pressure
+#: at equal outer radius. (At small strains it is the other way round: the pressure at equal b
+#: is the relative error of a small strain, while b itself agrees to 1e-4.)
+NEAR_LIMIT_KPA = 1.0
 #: Twists below this over the whole length (rad; 5 deg) are not compared in relative terms:
 #: the untwisted alignments' imperfection-driven twist is tiny and sensitive.
 TWIST_FLOOR = math.radians(5.0)
@@ -78,24 +84,37 @@ def quick_pressures(name: str) -> list[float]:
     return [CASES[name][1][0]]
 
 
-def pressure_at_diameter(name: str) -> Callable[[float], float]:
-    """``P(dD)`` (kPa) of the thick-wall branch of case ``name`` up to its first jump or
+def pressure_at(name: str, quantity: str = "diameter") -> Callable[[float], float]:
+    """``P(x)`` (kPa) of the thick-wall branch of case ``name`` up to its first jump or
     pressure maximum (the 0.2 kPa sweep of :func:`first_limit`, linear interpolation; NaN
-    beyond its end). Near a limit point ``dD(P)`` is steep and a comparison at equal pressure
-    ill-conditioned, while the pressure that reaches a given diameter is not."""
+    beyond its end), ``x`` the outer diameter strain (``quantity`` "diameter") or the magnitude
+    of the far-field twist density (rad/mm; "twist"), up to where it stops increasing. Near a
+    limit point ``dD(P)`` is steep and a comparison at equal pressure ill-conditioned, while
+    the pressure that reaches a given diameter is not; likewise for a twist that grows fast at
+    the onset of a soft twist mode."""
     first_limit(name)  # makes sure the sweep is cached
     rows = [r for r in vlib.read_table(f"thickwall_{name}_sweep") if r["pressure_kPa"] > 0]
     end = next((i for i, r in enumerate(rows) if r.get("jumped_before")), len(rows))
-    D = np.array([0.0] + [r["diameter_strain"] for r in rows[:end]])
+    length = long_case(name).geometry.length
+    x = [r["diameter_strain"] if quantity == "diameter"
+         else abs(math.radians(r["twist_deg"])) / length for r in rows[:end]]
+    D = np.array([0.0, *x])
     P = np.array([0.0] + [r["pressure_kPa"] for r in rows[:end]])
     end = int(np.argmax(np.diff(D) <= 0)) + 1 if np.any(np.diff(D) <= 0) else len(D)
     return lambda d: float(np.interp(d, D[:end], P[:end], right=math.nan))
 
 
-def compare(rows: list[dict], ref: list[dict], case, p_of_d=None) -> list[dict]:
+def pressure_at_diameter(name: str) -> Callable[[float], float]:
+    """:func:`pressure_at` of the outer diameter strain."""
+    return pressure_at(name, "diameter")
+
+
+def compare(rows: list[dict], ref: list[dict], case, p_of_d=None, p_of_tau=None
+            ) -> list[dict]:
     """Relative errors of ``b, t, lam`` and of ``tau`` per common pressure; with ``p_of_d``
     (:func:`pressure_at_diameter`) also ``err_P_at_D``, the relative error of the pressure that
-    reaches the 3D run's diameter."""
+    reaches the 3D run's diameter, and with ``p_of_tau`` (:func:`pressure_at` "twist")
+    ``err_P_at_tau``, that of the pressure that reaches its twist (where tau is compared)."""
     g = case.geometry
     by_p = {round(r["pressure_kPa"], 6): r for r in ref}
     out = []
@@ -118,18 +137,27 @@ def compare(rows: list[dict], ref: list[dict], case, p_of_d=None) -> list[dict]:
                "J_err_max": r["max_J_error"], "J_err_mid_max": r["J_err_mid_max"],
                "err_P_at_D": (vlib.rel_err(P, p_of_d(r["diameter_strain"])) if p_of_d
                               else math.nan)}
+        row["err_P_at_tau"] = (vlib.rel_err(P, p_of_tau(abs(r["tau_ff"])))
+                               if p_of_tau and not math.isnan(row["err_tau"]) else math.nan)
         out.append(row)
     return out
 
 
 def run(cases: list[str], levels: list[str] | None, quick: bool, reuse: bool,
-        line_search: str | None = None, snap: str | None = None) -> None:
+        line_search: str | None = None, snap: str | None = None,
+        pmax: float | None = None) -> None:
     """The 3D runs; ``line_search``: the SNES line search instead of the default (recorded in
     each row's ``line_search`` column); ``snap``: how the end of a pressure-controlled branch is
-    passed (:func:`vlib.run_3d`; None: the run stops there)."""
+    passed (:func:`vlib.run_3d`; None: the run stops there); ``pmax`` (kPa): only the case's
+    levels up to it."""
     opts = SolverOptions(**({} if line_search is None else {"line_search": line_search}))
     for name in cases:
         pressures = quick_pressures(name) if quick else CASES[name][1]
+        if pmax is not None:
+            pressures = [p for p in pressures if p <= pmax]
+            if not pressures:
+                raise ParameterError(f"pmax = {pmax:g} kPa is out of range for {name}: allowed "
+                                     f">= its first level, {CASES[name][1][0]:g} kPa")
         case = long_case(name, pressures)
         for level in (["coarse"] if quick else levels or DEFAULT_LEVELS[name]):
             vlib.run_3d(f"thickwall_{name}_{level}" + ("_quick" if quick else ""), case, level,
@@ -182,7 +210,7 @@ def first_limit(name: str) -> tuple[str, float, float] | None:
 def load(quick: bool = False) -> dict[tuple[str, str], list[dict]]:
     out = {}
     for name in CASES:
-        for level in ("coarse", "default", "fine"):
+        for level in level_names():
             rows = vlib.read_table(f"thickwall_{name}_{level}" + ("_quick" if quick else ""))
             if rows and any(r["pressure_kPa"] > 0 for r in rows):  # not just the start
                 out[(name, level)] = rows
@@ -207,12 +235,12 @@ def figure(tables, quick: bool) -> None:
         for j, (k3, kt, lab) in enumerate(PANELS):
             ax = axes[i, j]
             ax.plot(P, [r[kt] for r in ref], "k-", lw=1.2, label="thick wall")
-            for m, level in enumerate(("coarse", "default", "fine")):
+            for m, level in enumerate(level_names()):
                 rows = tables.get((name, level))
                 if not rows:
                     continue
                 v = [r[k3] - (1 if k3 == "lam_ff" else 0) for r in rows]
-                ax.plot([r["pressure_kPa"] for r in rows], v, "osd"[m], ms=5, mfc="none",
+                ax.plot([r["pressure_kPa"] for r in rows], v, "osd^v<"[m], ms=5, mfc="none",
                         color=f"C{m}", label=f"3D {level}")
             ax.set_title(f"{name}: {lab}", fontsize=8)
             ax.grid(alpha=0.3)
@@ -265,17 +293,36 @@ def targets(quick: bool = False) -> list[dict]:
         if pmax is not None and pmax >= lim[1] - 1e-6:  # reached the limit point: at equal b
             rows = load(quick)[(name, "default")]
             c = compare(rows, reference(name), long_case(name), pressure_at_diameter(name))
-            below = [r for r in c if r["pressure_kPa"] < lim[1] - 1.0]
+            below = [r for r in c if r["pressure_kPa"] < lim[1] - NEAR_LIMIT_KPA]
+            near = [r for r in c if r["pressure_kPa"] >= lim[1] - NEAR_LIMIT_KPA]
             shape = max(max(r[f"err_{k}"] for k in ("b", "t", "lam", "tau")) for r in below)
-            eq = max(r["err_P_at_D"] for r in c)
+            eq = max(r["err_P_at_D"] for r in near)
+            whole = max(c, key=lambda r: r["err_P_at_D"])
             out.append({"item": "2", "check": f"thick wall vs 3D, {name}, default mesh, at "
                         f"equal pressure up to {max(r['pressure_kPa'] for r in below):g} kPa "
-                        f"(more than 1 kPa below the limit point)", "target": "< 1%",
+                        f"(more than {NEAR_LIMIT_KPA:g} kPa below the limit point)",
+                        "target": "< 1%",
                         "measured": f"worst of b, t, lam, tau {shape:.2e}",
                         "ok": shape < TARGET_REL_ERR})
             out.append({"item": "2", "check": f"thick wall vs 3D, {name}, default mesh: the "
-                        f"pressure at equal outer radius up to {pmax:g} kPa", "target": "< 1%",
-                        "measured": f"{eq:.2e}", "ok": eq < TARGET_REL_ERR})
+                        f"pressure at equal outer radius from {lim[1] - NEAR_LIMIT_KPA:g} to "
+                        f"{pmax:g} kPa (where the check at equal pressure stops)",
+                        "target": "< 1%",
+                        "measured": f"{eq:.2e} (whole range: {whole['err_P_at_D']:.2e}, at "
+                        f"{whole['pressure_kPa']:g} kPa)", "ok": eq < TARGET_REL_ERR})
+    for (name, level), rows in load(quick).items():  # an imperfection-driven twist
+        if level != "default" or CASES[name][0]["alignment"] == "twisted":
+            continue
+        c = [r for r in compare(rows, reference(name), long_case(name), None,
+                                pressure_at(name, "twist")) if not math.isnan(r["err_P_at_tau"])]
+        if c:
+            w = max(c, key=lambda r: r["err_P_at_tau"])
+            out.append({"item": "2", "check": f"thick wall vs 3D, {name}, default mesh: the "
+                        "pressure at equal twist density, where the twist is compared "
+                        f"({c[0]['pressure_kPa']:g}-{c[-1]['pressure_kPa']:g} kPa)",
+                        "target": "< 1%", "measured": f"{w['err_P_at_tau']:.2e} (at "
+                        f"{w['pressure_kPa']:g} kPa; tau at equal pressure there: "
+                        f"{w['err_tau']:.2e})", "ok": w["err_P_at_tau"] < TARGET_REL_ERR})
     return out
 
 
@@ -360,30 +407,7 @@ def report(quick: bool = False) -> str:
                          f"{log.get('thickwall_twisted_right_coarse', {}).get('newton_its', '?')}"
                          " iterations would not have finished before the machine was needed "
                          "for other work.")
-    long_tau = []  # (mesh level, worst tau error, its pressure) of the longitudinal tube
-    for (name, level), rows in tables.items():
-        if name != "longitudinal":
-            continue
-        c = [r for r in compare(rows, reference(name, quick), long_case(name))
-             if not math.isnan(r["err_tau"])]
-        if c:
-            w = max(c, key=lambda r: r["err_tau"])
-            long_tau.append((level, w["err_tau"], w["pressure_kPa"]))
-    if long_tau and not quick:
-        P = CASES["longitudinal"][1][-1]
-        sweep_own = vlib.reduced_sweep(long_case("longitudinal"), "thickwall", [P])
-        ref = {round(r["pressure_kPa"], 6): r for r in reference("longitudinal")}
-        own = {round(r["pressure_kPa"], 6): r for r in sweep_own}
-        lines.append(
-            "The longitudinal twist (tau) differs by "
-            + ", ".join(f"{e:.1%} ({lv} mesh, at {p:g} kPa)" for lv, e, p in long_tau)
-            + ": near the onset of its soft twist mode the twist is an imperfection-driven, "
-            f"strongly amplified response (thick-wall twist at {P:g} kPa: "
-            f"{ref[P]['twist_deg']:.1f} deg with the 3D solver's 1e-3 rad imperfection, "
-            f"{own[P]['twist_deg']:.1f} deg with the reduced models' own 1e-4 rad), so this "
-            "is a sensitivity to the imperfection rather than a discretisation error; it is "
-            "what misses the 1% target on the default mesh where it does (b, t, lam stay "
-            "well inside it).")
+    lines += _twist_note(tables, quick) + _geometry_note(tables, quick)
     if not quick:
         reach, short = [], []
         for name in CASES:
@@ -417,6 +441,98 @@ def report(quick: bool = False) -> str:
               "End effects at the paper's real lengths (clamp, plug, tip load): section 7, "
               "figure `v_end_effects.png`.", ""]
     return "\n".join(lines)
+
+
+def _twist_note(tables: dict, quick: bool) -> list[str]:
+    """The longitudinal tube's imperfection-driven twist per mesh: its worst error at equal
+    pressure, and the pressure at equal twist."""
+    if quick:
+        return []
+    worst = {}  # mesh level -> (worst tau error, its pressure, worst P at equal tau, top)
+    at_first = {}  # mesh level -> (first pressure where tau is compared, its tau error)
+    for (name, level), rows in tables.items():
+        if name != "longitudinal":
+            continue
+        c = [r for r in compare(rows, reference(name), long_case(name), None,
+                                pressure_at(name, "twist")) if not math.isnan(r["err_tau"])]
+        if c:
+            w = max(c, key=lambda r: r["err_tau"])
+            worst[level] = (w["err_tau"], w["pressure_kPa"],
+                            max(r["err_P_at_tau"] for r in c), c[-1]["pressure_kPa"])
+            at_first[level] = (c[0]["pressure_kPa"], c[0]["err_tau"])
+    if not worst:
+        return []
+    P = CASES["longitudinal"][1][-1]
+    own = {round(r["pressure_kPa"], 6): r
+           for r in vlib.reduced_sweep(long_case("longitudinal"), "thickwall", [P])}
+    ref = reference("longitudinal")
+    by_p = {round(r["pressure_kPa"], 6): r for r in ref}
+    tau = {round(r["pressure_kPa"]): abs(r["tau"]) for r in ref}
+    grow = (f" (tau grows {tau[41] / tau[40]:.1f}x from 40 to 41 kPa)"
+            if tau.get(40) and 41 in tau else "")
+    parts = [f"{lv} mesh (to {top:g} kPa): {e:.1%} at {p:g} kPa, at equal twist {q:.2%}"
+             for lv, (e, p, q, top) in worst.items()]
+    series = [lv for lv in ("coarse", "default", "fine") if lv in worst]
+    p1 = {at_first[lv][0] for lv in series}
+    falls = len(p1) == 1 and all(at_first[a][1] > at_first[b][1]
+                                 for a, b in zip(series, series[1:], strict=False))
+    return ["", "**The longitudinal tube's twist** is imperfection-driven: the thick-wall twist "
+            f"at {P:g} kPa is {by_p[P]['twist_deg']:.1f} deg with the 3D solver's 1e-3 rad "
+            f"imperfection and {own[P]['twist_deg']:.1f} deg with the reduced models' own "
+            f"1e-4 rad, and it grows fast at the onset of the soft twist mode{grow}. There a "
+            "small difference in the onset pressure is a large relative error of tau at equal "
+            "pressure, while the pressure that reaches a given twist stays well-conditioned. "
+            "Worst tau error at equal pressure, and the largest relative difference of the "
+            "pressure at equal twist: " + "; ".join(parts) + "."
+            + (f" At {min(p1):g} kPa it falls with the mesh: "
+               + ", ".join(f"{lv} {at_first[lv][1]:.1%}" for lv in series)
+               + ": a discretisation error amplified by the mode's sensitivity."
+               if len(series) > 1 and falls else "")]
+
+
+def _geometry_note(tables: dict, quick: bool) -> list[str]:
+    """The relative error of the diameter strain at each tube's first level per mesh, against
+    the straight-sided meshes' polygonal area defect, and straight against curved (``-p2``)."""
+    if quick:
+        return []
+    levels = [lv for lv in level_names() if any(lv == level for _, level in tables)]
+    body, pairs = [], []
+    for name in CASES:
+        cells = []
+        for level in levels:
+            rows = tables.get((name, level))
+            c = compare(rows, reference(name), long_case(name)) if rows else []
+            cells.append(f"{c[0]['dD_3d'] / c[0]['dD_tw'] - 1:+.2%}" if c else "-")
+        body.append([f"{name} ({CASES[name][1][0]:g} kPa)", *cells])
+        for level in levels:
+            straight, curved = tables.get((name, level)), tables.get((name, level + CURVED_SUFFIX))
+            if CURVED_SUFFIX in level or not (straight and curved):
+                continue
+            top = min(max(r["pressure_kPa"] for r in rr) for rr in (straight, curved))
+            worst = [max(max(r[f"err_{k}"] for k in ("b", "t", "lam")) for r in
+                         compare(rr, reference(name), long_case(name))
+                         if r["pressure_kPa"] <= top + 1e-9) for rr in (straight, curved)]
+            pairs.append(f"{name}, {level} mesh, to {top:g} kPa: {worst[0]:.2e} -> "
+                         f"{worst[1]:.2e}")
+    if not any(CURVED_SUFFIX in lv for lv in levels):
+        return []
+    defect = [f"-{1 - math.sin(2 * math.pi / n) / (2 * math.pi / n):.2%}" if CURVED_SUFFIX
+              not in lv else "0" for lv in levels
+              for n in [LEVELS[lv.removesuffix(CURVED_SUFFIX)].n_circ]]
+    body.append(["polygon area defect 1 - sin(2 pi/n)/(2 pi/n)", *defect])
+    return ["", "**Straight-sided against curved geometry.** The relative error of the 3D "
+            "diameter strain at each tube's first level (`<level>-p2`: the same mesh with "
+            "quadratic tetrahedra whose edge midpoints lie on the cylinders, the same unknowns; "
+            "`python validation/v_thickwall.py --levels default-p2`):", "",
+            vlib.md_table(["tube (first level)", *levels], body), "",
+            "On the straight-sided meshes the strain is low by about the polygonal "
+            "cross-section's area defect, whatever the alignment; at small pressures this is "
+            "the largest relative error of the 3D results, while b itself (1 + strain) agrees "
+            "to 1e-4. The curved geometry removes most of it with the same unknowns. Worst "
+            "of b, t, lam, straight -> curved: " + "; ".join(pairs) + ". The package's meshes "
+            "stay "
+            "straight-sided by default (every quoted run is); `--mesh default-p2` is the "
+            "more accurate choice for new work."]
 
 
 def _stability_note(tables: dict) -> list[str]:
@@ -454,10 +570,19 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--snap", default=None, choices=SNAP_METHODS,
                     help="pass the end of a pressure-controlled branch this way, with the "
                          "stability of every state checked (default: the run stops there)")
+    ap.add_argument("--pmax", type=float, default=None,
+                    help="run each case's levels up to this pressure only (kPa)")
     args = ap.parse_args(argv)
     cases = ["circumferential"] if args.quick else args.cases.split(",")
+    unknown = [c for c in cases if c not in CASES]
+    if unknown:
+        ap.error(f"--cases {','.join(unknown)}: unknown; allowed {', '.join(CASES)}")
+    low = [c for c in cases if args.pmax is not None and args.pmax < CASES[c][1][0]]
+    if low:
+        ap.error(f"--pmax {args.pmax:g} is out of range: allowed >= the first level of "
+                 + ", ".join(f"{c} ({CASES[c][1][0]:g} kPa)" for c in low))
     run(cases, args.levels.split(",") if args.levels else None, args.quick, args.reuse,
-        args.line_search, args.snap)
+        args.line_search, args.snap, args.pmax)
     if vlib.is_root():
         for name in cases:
             reference(name, args.quick)
