@@ -12,8 +12,10 @@ the package's ``newtonls`` + ``basic`` line search:
 * ``newtontr``, Newton with a trust region;
 * ``ngmres`` and ``anderson``: nonlinear GMRES and Anderson mixing over the last iterates,
   each preconditioned on the right by one Newton step (``-npc_snes_type newtonls
-  -npc_snes_max_it 1``): the accelerated method PETSc recommends for such oscillating
-  Newton sequences.
+  -npc_snes_max_it 1``), meant to damp such oscillating Newton sequences.
+
+Then the package's own load stepping to 40 kPa (adaptive steps, secant predictor, step cuts)
+with the package's solver and with ``ngmres(newton)``: what the whole path costs.
 
 Plain steps (no predictor): the tip load at 0 kPa from the reference state, then 10 and 20 kPa,
 each from the state the package's own solver converged to at the previous level (with halved
@@ -43,6 +45,9 @@ VARIANTS: dict[str, tuple[str, str | None, bool]] = {
 }
 PACKAGE = "newtonls + basic (package)"
 LEVELS = (0.0, 10.0, 20.0)
+#: The variants also run along the package's whole load stepping, to PATH_PMAX (kPa).
+PATH_VARIANTS = (PACKAGE, "ngmres(newton)")
+PATH_PMAX = 40.0
 
 
 def configure(pb, variant: str, counts: dict) -> None:
@@ -125,7 +130,55 @@ def run(mesh: str, max_it: int) -> dict:
         print(f"{variant}: " + ", ".join(
             f"{s['pressure']:g} kPa {s['its']} its"
             + ("" if s["ok"] else f" (FAILED {s['reason']})") for s in steps), flush=True)
+    out["paths"] = {v: path(fibre, opts, v) for v in PATH_VARIANTS}
     return out
+
+
+def path(fibre, opts, variant: str) -> dict:
+    """The package's own load stepping (:class:`~clce_fem.loading.Inflation`: adaptive steps,
+    secant predictor, step cuts, no stability check) to :data:`PATH_PMAX` with ``variant``:
+    converged and failed SNES solves, outer iterations and Jacobians in all, wall time."""
+    from clce_fem.loading import Inflation, StepControl
+    from clce_fem.params import make_case
+    from clce_fem.solver import FibreProblem
+
+    case = make_case("twisted", pmax=PATH_PMAX, dp=10.0)
+    pb = FibreProblem(case, fibre, opts)
+    counts = {"residuals": 0, "jacobians": 0}
+    configure(pb, variant, counts)
+    solves, solve = [], pb.solve
+
+    def logged(pressure):
+        res = solve(pressure)
+        solves.append({"pressure": float(pressure), "ok": bool(res[0]), "its": int(res[1])})
+        return res
+
+    pb.solve = logged
+    t0 = time.perf_counter()
+    result = Inflation(pb, None, StepControl(stability=False), progress=None).run()
+    rec = {"status": result.status, "wall_s": time.perf_counter() - t0, "solves": solves,
+           "its": sum(x["its"] for x in solves), "failed": sum(not x["ok"] for x in solves),
+           "max_its": max((x["its"] for x in solves if x["ok"]), default=0), **counts}
+    pb.snes.destroy()
+    print(f"{variant}, package stepping to {PATH_PMAX:g} kPa: {rec['status']}, {rec['its']} its, "
+          f"{rec['jacobians']} Jacobians, {rec['failed']} failed solves", flush=True)
+    return rec
+
+
+def path_table(out: dict) -> str:
+    """Markdown table of the whole-path runs."""
+    paths = out.get("paths", {})
+    if not paths:
+        return ""
+    base = paths[PACKAGE]["wall_s"]
+    rows = [f"| solver, package stepping 0 -> {PATH_PMAX:g} kPa | status | outer its | max its "
+            "per converged solve | Jacobians | residuals | failed solves | time / package |",
+            "|---|---|---:|---:|---:|---:|---:|---:|"]
+    for variant, r in paths.items():
+        rows.append(f"| {variant} | {r['status']} | {r['its']} | {r['max_its']} | "
+                    f"{r['jacobians']} | {r['residuals']} | {r['failed']} | "
+                    f"{r['wall_s'] / base:.2f} |")
+    return "\n".join(rows)
 
 
 def table(out: dict) -> str:
@@ -190,6 +243,8 @@ def main(argv: list[str] | None = None) -> int:
     print(table(out))
     print()
     print(verdict(out))
+    print()
+    print(path_table(out))
     if args.json:
         with open(args.json, "w") as fh:
             json.dump(out, fh, indent=1)

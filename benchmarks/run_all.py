@@ -641,18 +641,23 @@ def _section_snes(r: dict, log: list) -> list[str]:
             "benchmark's docstring). " + bench_snes.heading(r) + " per step outer iterations "
             "/ Jacobian assemblies (one LU each) / residual evaluations; time a ratio to the "
             "package's solver in the same process.", "", bench_snes.table(r), "",
-            bench_snes.verdict(r), "",
-            "None of them brings the twisted fibre to the goal of 6 iterations per step; "
-            "ngmres(newton) is the only one that converges every step, at a few more Jacobians "
-            "where both converge, so it is a candidate for robustness rather than speed (not "
-            "the default: measured on these steps only)." if _snes_only_ngmres(r) else "", ""]
+            bench_snes.verdict(r), "", bench_snes.path_table(r), "", _snes_note(r), ""]
 
 
-def _snes_only_ngmres(r: dict) -> bool:
-    """Whether ngmres(newton) alone converges every step and no variant beats 6 its/step."""
-    ok = {v: all(s["ok"] for s in steps) for v, steps in r["variants"].items()}
-    six = any(all(s["ok"] and s["its"] <= 6 for s in steps) for steps in r["variants"].values())
-    return ok.get("ngmres(newton)", False) and sum(ok.values()) == 1 and not six
+def _snes_note(r: dict) -> str:
+    """What the SNES comparison says about the twisted fibre's goal of 6 its per step."""
+    six = [v for v, steps in r["variants"].items()
+           if all(s["ok"] and s["its"] <= 6 for s in steps)]
+    text = ("No variant converges every step in at most 6 iterations." if not six else
+            f"At most 6 iterations on every step: {', '.join(six)}.")
+    paths = r.get("paths", {})
+    pkg, ng = paths.get("newtonls + basic (package)"), paths.get("ngmres(newton)")
+    if pkg and ng:
+        text += (f" Along the whole stepping ngmres(newton) needs {ng['jacobians']} Jacobians "
+                 f"and {ng['failed']} step cuts against the package's {pkg['jacobians']} and "
+                 f"{pkg['failed']}" + (", so the package's solver stays." if
+                                       ng["jacobians"] >= pkg["jacobians"] else "."))
+    return text
 
 
 def _section_jit(r: dict, log: list) -> list[str]:
@@ -935,8 +940,10 @@ def _summary(results: dict, meta: dict) -> list[str]:
             L.append(f"| <= 6 Newton iterations per load step away from snaps "
                      f"({x['alignment']}, consistent tangent, coarse, up to "
                      f"{x['stepping']['pmax']:g} kPa) | at most {max(its)} per converged solve, "
-                     f"{len(fails)} failed solves; per {x['dp']:g} kPa level {lev} | "
-                     f"{'yes' if max(its) <= 6 and not fails else 'no'} |")
+                     f"{len(fails)} failed solves; per {x['dp']:g} kPa level {lev}"
+                     + ("; the cause and the other SNES types tried: section 2"
+                        if x["alignment"] == "twisted" and "snes" in results else "")
+                     + f" | {'yes' if max(its) <= 6 and not fails else 'no'} |")
         solves = x["stepping"]["solves"]
         if len(solves) > 2 and solves[1]["pressure"] < 0.5 * x["dp"]:
             first = [s for s in solves[1:] if s["pressure"] <= x["dp"] + 1e-9]

@@ -17,7 +17,12 @@ same pressures. Target: relative error < 1% on the default mesh (for ``tau``: of
 density itself).
 
     python validation/v_thickwall.py [--quick] [--reuse] [--levels coarse,default]
-                                     [--cases polydomain,longitudinal,...]
+                                     [--cases polydomain,longitudinal,...] [--pmax 40]
+                                     [--snap arc-length] [--line-search cp]
+
+``--levels`` takes any mesh level, curved ones too (``default-p2``); ``--pmax`` runs each
+case's levels up to that pressure only (e.g. the fine mesh below the longitudinal tube's
+twist onset).
 
 Outputs ``figures/v_thickwall_<case>_<level>.csv`` and ``figures/v_thickwall.png``. Runtime on
 the coarse mesh 1-5 min per case (twisted slowest); default ~5x.
@@ -290,26 +295,10 @@ def targets(quick: bool = False) -> list[dict]:
                     "measured": ("not run on the default mesh" if pmax is None
                                  else f"{pmax:g} kPa"),
                     "ok": pmax is not None and pmax >= lim[1] - 1e-6})
-        if pmax is not None and pmax >= lim[1] - 1e-6:  # reached the limit point: at equal b
-            rows = load(quick)[(name, "default")]
-            c = compare(rows, reference(name), long_case(name), pressure_at_diameter(name))
-            below = [r for r in c if r["pressure_kPa"] < lim[1] - NEAR_LIMIT_KPA]
-            near = [r for r in c if r["pressure_kPa"] >= lim[1] - NEAR_LIMIT_KPA]
-            shape = max(max(r[f"err_{k}"] for k in ("b", "t", "lam", "tau")) for r in below)
-            eq = max(r["err_P_at_D"] for r in near)
-            whole = max(c, key=lambda r: r["err_P_at_D"])
-            out.append({"item": "2", "check": f"thick wall vs 3D, {name}, default mesh, at "
-                        f"equal pressure up to {max(r['pressure_kPa'] for r in below):g} kPa "
-                        f"(more than {NEAR_LIMIT_KPA:g} kPa below the limit point)",
-                        "target": "< 1%",
-                        "measured": f"worst of b, t, lam, tau {shape:.2e}",
-                        "ok": shape < TARGET_REL_ERR})
-            out.append({"item": "2", "check": f"thick wall vs 3D, {name}, default mesh: the "
-                        f"pressure at equal outer radius from {lim[1] - NEAR_LIMIT_KPA:g} to "
-                        f"{pmax:g} kPa (where the check at equal pressure stops)",
-                        "target": "< 1%",
-                        "measured": f"{eq:.2e} (whole range: {whole['err_P_at_D']:.2e}, at "
-                        f"{whole['pressure_kPa']:g} kPa)", "ok": eq < TARGET_REL_ERR})
+        for level in ("default", "default" + CURVED_SUFFIX):  # reached the limit: at equal b
+            rows = load(quick).get((name, level))
+            if rows and max(r["pressure_kPa"] for r in rows) >= lim[1] - 1e-6:
+                out += _limit_rows(name, level, rows, lim)
     for (name, level), rows in load(quick).items():  # an imperfection-driven twist
         if level != "default" or CASES[name][0]["alignment"] == "twisted":
             continue
@@ -324,6 +313,28 @@ def targets(quick: bool = False) -> list[dict]:
                         f"{w['pressure_kPa']:g} kPa; tau at equal pressure there: "
                         f"{w['err_tau']:.2e})", "ok": w["err_P_at_tau"] < TARGET_REL_ERR})
     return out
+
+
+def _limit_rows(name: str, level: str, rows: list[dict], lim: tuple) -> list[dict]:
+    """Item 2 for a run that reached the thick-wall limit point ``lim`` (:func:`first_limit`):
+    at equal pressure up to ``NEAR_LIMIT_KPA`` below it, by the pressure at equal outer radius
+    from there on."""
+    c = compare(rows, reference(name), long_case(name), pressure_at_diameter(name))
+    below = [r for r in c if r["pressure_kPa"] < lim[1] - NEAR_LIMIT_KPA]
+    near = [r for r in c if r["pressure_kPa"] >= lim[1] - NEAR_LIMIT_KPA]
+    shape = max(max(r[f"err_{k}"] for k in ("b", "t", "lam", "tau")) for r in below)
+    eq = max(r["err_P_at_D"] for r in near)
+    whole = max(c, key=lambda r: r["err_P_at_D"])
+    pmax = max(r["pressure_kPa"] for r in c)
+    return [{"item": "2", "check": f"thick wall vs 3D, {name}, {level} mesh, at equal "
+             f"pressure up to {max(r['pressure_kPa'] for r in below):g} kPa (more than "
+             f"{NEAR_LIMIT_KPA:g} kPa below the limit point)", "target": "< 1%",
+             "measured": f"worst of b, t, lam, tau {shape:.2e}", "ok": shape < TARGET_REL_ERR},
+            {"item": "2", "check": f"thick wall vs 3D, {name}, {level} mesh: the pressure at "
+             f"equal outer radius from {lim[1] - NEAR_LIMIT_KPA:g} to {pmax:g} kPa (where the "
+             "check at equal pressure stops)", "target": "< 1%",
+             "measured": f"{eq:.2e} (whole range: {whole['err_P_at_D']:.2e}, at "
+             f"{whole['pressure_kPa']:g} kPa)", "ok": eq < TARGET_REL_ERR}]
 
 
 def report(quick: bool = False) -> str:
