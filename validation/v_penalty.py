@@ -9,7 +9,8 @@ beside the runs without it and the thick-wall model: does the penalty hold ``|J 
 1e-3, and does it lock (stiffen) the fibre?
 
 Then the penalty's strength itself: Rivlin's neo-Hookean tube (``v_rivlin.py``, default mesh)
-for each ``kappa / mu`` whose table is cached (``--rivlin-kappas 300,1000`` runs more): how far
+for each ``kappa / mu`` whose table is cached (``--rivlin-kappas 300,1000`` runs more,
+``--rivlin-levels fine`` on other meshes): how far
 ``|J - 1|`` falls, and how much the errors against the exact solution and the Newton
 iterations rise.
 
@@ -113,40 +114,47 @@ def targets(quick: bool = False) -> list[dict]:
                           else f"run {s['status']} at {s['reached']:g} kPa"),
              "ok": "J_mid_k" in s and s["J_mid_k"] <= TARGET_J}
             for name, level, s in _present(quick)] + [
-        {"item": "4", "check": f"max abs(J - 1), middle third, Rivlin tube, {SWEEP_LEVEL} mesh, "
-         f"best of the penalty sweep (kappa = {best['kappa']:g} mu; v_penalty.py)",
+        {"item": "4", "check": f"max abs(J - 1), middle third, Rivlin tube, best of the "
+         f"penalty sweep ({best['level']} mesh, kappa = {best['kappa']:g} mu; v_penalty.py)",
          "target": "<= 1e-3", "measured": f"{best['J_mid']:.2e}", "ok": best["J_mid"] <= TARGET_J}
-        for best in [min(rivlin_sweep(quick), key=lambda r: r["J_mid"], default=None)] if best]
+        for best in [min((r for rows in sweeps(quick).values() for r in rows),
+                         key=lambda r: r["J_mid"], default=None)] if best]
 
 
-#: The mesh level of the penalty sweep on Rivlin's tube.
+#: The mesh level of the penalty sweep on Rivlin's tube (the others are shown where cached).
 SWEEP_LEVEL = "default"
 
 
-def rivlin_sweep(quick: bool = False) -> list[dict]:
-    """Per cached ``kappa / mu`` (0: no penalty) of Rivlin's tube on :data:`SWEEP_LEVEL`: the
-    worst relative error of b, lam, t up to 0.9 P_max, max ``|J - 1|`` in the middle third over
-    all pressures and at 0.5 P_max, Newton iterations; sorted by kappa. Only complete runs (to
+def rivlin_sweep(quick: bool = False, level: str = SWEEP_LEVEL) -> list[dict]:
+    """Per cached ``kappa / mu`` (0: no penalty) of Rivlin's tube on ``level``: the worst
+    relative error of b, lam, t up to 0.9 P_max, max ``|J - 1|`` in the middle third over all
+    pressures and at 0.5 P_max, Newton iterations; sorted by kappa. Only complete runs (to
     0.95 P_max)."""
     tube = rv.exact_tube()
-    base = rv.table_name(SWEEP_LEVEL, quick)
+    base = rv.table_name(level, quick)
     kappas = {0.0} | {float(p.stem.removeprefix(f"v_{base}_k")) for p in
                       vlib.FIG.glob(f"v_{base}_k*.csv") if not p.stem.endswith("_quick")}
     out = []
     for k in sorted(kappas):
-        rows = vlib.read_table(rv.table_name(SWEEP_LEVEL, quick, bulk=k))
-        c = rv.compare(rows or [], tube)
+        name = rv.table_name(level, quick, bulk=k)
+        c = rv.compare(vlib.read_table(name) or [], tube)
         if not c or max(r["p_fraction"] for r in c) < 0.95 - 1e-6:
             continue
         half = [r["J_err_mid_max"] for r in c if abs(r["p_fraction"] - 0.5) < 1e-6]
-        out.append({"kappa": k, "worst_err": max(r[f"err_{q}"] for r in c
-                                                 if r["p_fraction"] <= 0.9 + 1e-9
-                                                 for q, _ in rv.QUANTITIES),
+        out.append({"level": level, "kappa": k,
+                    "worst_err": max(r[f"err_{q}"] for r in c if r["p_fraction"] <= 0.9 + 1e-9
+                                     for q, _ in rv.QUANTITIES),
                     "J_mid": max(r["J_err_mid_max"] for r in c),
                     "J_mid_half": half[0] if half else math.nan,
-                    "its": vlib.run_log().get(rv.table_name(SWEEP_LEVEL, quick, bulk=k),
-                                              {}).get("newton_its", "?")})
+                    "its": vlib.run_log().get(name, {}).get("newton_its", "?")})
     return out
+
+
+def sweeps(quick: bool = False) -> dict[str, list[dict]]:
+    """:func:`rivlin_sweep` of every straight-sided level with a penalty run cached (at least
+    two kappas, the run without the penalty included)."""
+    out = {lv: rivlin_sweep(quick, lv) for lv in rv.LEVEL_NAMES}
+    return {lv: rows for lv, rows in out.items() if len(rows) >= 2}
 
 
 def _saturation(rows: list[dict]) -> str:
@@ -156,7 +164,7 @@ def _saturation(rows: list[dict]) -> str:
         return ""
     a, b = k[-2], k[-1]
     fall, ratio = a["J_mid"] / b["J_mid"], b["kappa"] / a["kappa"]
-    text = (f"From kappa = {a['kappa']:g} to {b['kappa']:g} mu ({ratio:g}x) the middle-third "
+    text = (f"From kappa = {a['kappa']:g} to {b['kappa']:g} mu ({ratio:.3g}x) the middle-third "
             f"maximum goes {a['J_mid']:.2e} -> {b['J_mid']:.2e} and the worst error "
             f"{a['worst_err']:.2e} -> {b['worst_err']:.2e}")
     if fall < 0.5 * ratio:
@@ -170,38 +178,45 @@ def _saturation(rows: list[dict]) -> str:
 
 def sweep_lines(quick: bool = False) -> list[str]:
     """The kappa sweep's table, figure and target row text."""
-    rows = rivlin_sweep(quick)
+    found = sweeps(quick)
+    rows = found.get(SWEEP_LEVEL, [])
     if len(rows) < 2:
         return []
     plt = vlib.pyplot()
-    fig, ax = plt.subplots(figsize=(5.5, 3.8))
-    x = [max(r["kappa"], 1.0) for r in rows]
-    for key, lab, m in (("J_mid", "max |J - 1|, middle third, to 0.95 P_max", "o-"),
-                        ("J_mid_half", "max |J - 1|, middle third, at 0.5 P_max", "s-"),
-                        ("worst_err", "worst rel. error of b, lam, t (P <= 0.9 P_max)", "d--")):
-        ax.loglog(x, [r[key] for r in rows], m, mfc="none", label=lab)
+    fig, ax = plt.subplots(figsize=(8.5, 4.0))
+    for i, (level, lrows) in enumerate(found.items()):
+        x = [max(r["kappa"], 1.0) for r in lrows]
+        for key, lab, m in (("J_mid", "max |J - 1|, middle third, to 0.95 P_max", "o-"),
+                            ("J_mid_half", "the same at 0.5 P_max", "s:"),
+                            ("worst_err", "worst rel. error of b, lam, t", "d--")):
+            ax.loglog(x, [r[key] for r in lrows], m, color=f"C{i}", mfc="none",
+                      label=f"{level}: {lab}")
     ax.axhline(TARGET_J, color="k", lw=0.8, ls=":", label="item 4 target |J - 1| = 1e-3")
-    ax.axhline(5e-3, color="C2", lw=0.8, ls=":", label="item 1 target error 0.5%")
+    ax.axhline(5e-3, color="C7", lw=0.8, ls=":", label="item 1 target error 0.5%")
     ax.set_xlabel("kappa / mu (0 plotted at 1)")
-    ax.set_title(f"Rivlin's tube, {SWEEP_LEVEL} mesh: the volumetric penalty", fontsize=9)
-    ax.legend(fontsize=6.5)
+    ax.set_title("Rivlin's tube: the volumetric penalty", fontsize=9)
+    ax.legend(fontsize=6.5, loc="upper left", bbox_to_anchor=(1.02, 1.0))
     ax.grid(alpha=0.3, which="both")
     fig.tight_layout()
     vlib.savefig(fig, "penalty_sweep")
-    body = [[f"{r['kappa']:g}", f"{r['worst_err']:.2e}", f"{r['J_mid']:.2e}",
-             vlib.fmt(r["J_mid_half"], ".2e"), r["its"]] for r in rows]
+    body = [[r["level"], f"{r['kappa']:g}", f"{r['worst_err']:.2e}", f"{r['J_mid']:.2e}",
+             vlib.fmt(r["J_mid_half"], ".2e"), r["its"]]
+            for lrows in found.values() for r in lrows]
     ks = ",".join(f"{r['kappa']:g}" for r in rows if r["kappa"] > 0)
-    best = min(rows, key=lambda r: r["J_mid"])
+    best = min((r for lrows in found.values() for r in lrows), key=lambda r: r["J_mid"])
+    others = [lv for lv in found if lv != SWEEP_LEVEL]
     return ["### The penalty's strength (Rivlin's tube)", "",
             f"Command: `python validation/v_penalty.py --rivlin-kappas {ks}` (runs "
-            f"`v_rivlin.py --levels {SWEEP_LEVEL} --bulk-ratio K` for each). Neo-Hookean tube "
-            f"of section 1, {SWEEP_LEVEL} mesh, pressures to 0.95 P_max:", "",
-            vlib.md_table(["kappa / mu", "worst error of b, lam, t (P <= 0.9 P_max)",
+            f"`v_rivlin.py --levels {SWEEP_LEVEL} --bulk-ratio K` for each"
+            + (f"; `--rivlin-levels {','.join(others)}` the other meshes" if others else "")
+            + "). Neo-Hookean tube of section 1, pressures to 0.95 P_max:", "",
+            vlib.md_table(["mesh", "kappa / mu", "worst error of b, lam, t (P <= 0.9 P_max)",
                            "max abs(J-1) middle third, all P", "the same at 0.5 P_max",
                            "Newton its"], body), "",
-            f"The smallest max |J - 1| in the middle third is {best['J_mid']:.2e} (kappa = "
-            f"{best['kappa']:g} mu): {vlib.verdict(best['J_mid'] <= TARGET_J)} against "
-            f"{TARGET_J:g} at all pressures. " + _saturation(rows), "",
+            f"The smallest max |J - 1| in the middle third is {best['J_mid']:.2e} "
+            f"({best['level']} mesh, kappa = {best['kappa']:g} mu): "
+            f"{vlib.verdict(best['J_mid'] <= TARGET_J)} against {TARGET_J:g} at all pressures. "
+            + _saturation(rows), "",
             vlib.figure_link("penalty_sweep", "max |J - 1| and the errors against the exact "
                              "solution against kappa / mu"), ""]
 
@@ -262,7 +277,13 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--rivlin-kappas", default="",
                     help="comma list of kappa/mu: Rivlin's tube on the default mesh with each "
                          "(the penalty sweep; default: none run, the cached ones reported)")
+    ap.add_argument("--rivlin-levels", default=SWEEP_LEVEL,
+                    help=f"comma list of meshes for --rivlin-kappas (default {SWEEP_LEVEL})")
     args = ap.parse_args(argv)
+    bad = [lv for lv in args.rivlin_levels.split(",") if lv not in rv.LEVEL_NAMES]
+    if bad:
+        ap.error(f"--rivlin-levels {','.join(bad)}: unknown; allowed "
+                 f"{', '.join(rv.LEVEL_NAMES)}")
     try:
         kappas = [float(k) for k in args.rivlin_kappas.split(",") if k]
     except ValueError:
@@ -272,7 +293,7 @@ def main(argv: list[str] | None = None) -> int:
     cases = ["circumferential"] if args.quick else args.cases.split(",")
     if kappas:
         for k in kappas:
-            rv.run([SWEEP_LEVEL], args.quick, args.reuse, bulk=k)
+            rv.run(args.rivlin_levels.split(","), args.quick, args.reuse, bulk=k)
     else:
         run(cases, args.levels.split(","), args.quick, args.reuse, args.snap)
     if vlib.is_root():

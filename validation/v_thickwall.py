@@ -394,7 +394,11 @@ def report(quick: bool = False) -> str:
                  "thick-wall pressure that gives the same mid-length outer radius (its branch, "
                  "0.2 kPa steps, interpolated). Near a limit point b(P) is steep, so a small "
                  "difference in the limit pressure shows as a large error of b at equal P, "
-                 "while the pressure at equal b stays well-conditioned.")
+                 "while the pressure at equal b stays well-conditioned. At small pressures it "
+                 "is the other way round (the pressure at equal b is then the relative error "
+                 "of a small strain), so the targets use it only from "
+                 f"{NEAR_LIMIT_KPA:g} kPa below the limit point on; the column gives its "
+                 "maximum over the whole range.")
     lines.append("")
     for name, level, ls in other_ls:
         why = BASIC_STOPPED.get((name, level))
