@@ -79,6 +79,10 @@ def findings(quick: bool = False) -> str:
             if r:
                 pen.append(f"{level}: {r[0]['max_J_error']:.2e} / {r[0]['J_err_mid_max']:.2e}")
         sweep = v_penalty.rivlin_sweep(quick)
+        best = min((r for rows in v_penalty.sweeps(quick).values() for r in rows if r["kappa"]),
+                   key=lambda r: r["J_mid"], default=None)
+        reach = ("does not stay within" if best is None or best["J_mid"] > vlib.TARGET_J
+                 else "stays within (see the smallest below)")
         lines.append("- **Incompressibility.** max |J - 1| at the quadrature points of the "
                      "neo-Hookean tube at 0.5 P_max, whole fibre / middle third: "
                      + "; ".join(parts) + ". The whole-fibre maximum sits at the re-entrant "
@@ -92,10 +96,13 @@ def findings(quick: bool = False) -> str:
                      + ", at a price: more Newton iterations, thickness errors 2-3.5x larger "
                      "(a mild locking), and the twisted tube's pressure steps stall at 1.25 kPa "
                      "with it (sections 1 and 4b)."
-                     + (" Stronger penalties do not reach 1e-3 at all pressures: on the "
+                     + (f" With stronger penalties max |J - 1| {reach} {vlib.TARGET_J:g} at all "
+                        "pressures: on the "
                         f"{v_penalty.SWEEP_LEVEL} mesh, middle third, to 0.95 P_max, "
                         + ", ".join((f"kappa = {r['kappa']:g} mu" if r["kappa"] else "none")
                                     + f" {r['J_mid']:.1e}" for r in sweep)
+                        + (f"; the smallest anywhere {best['J_mid']:.1e} ({best['level']} mesh, "
+                           f"kappa = {best['kappa']:g} mu)" if best else "")
                         + " (section 4b, 'The penalty's strength')." if len(sweep) > 2 else "")
                      + " The energy balance is unaffected (section 1, conservation).")
         tube = v_rivlin.exact_tube()
