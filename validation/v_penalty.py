@@ -123,13 +123,19 @@ def targets(quick: bool = False) -> list[dict]:
 
 #: The mesh level of the penalty sweep on Rivlin's tube (the others are shown where cached).
 SWEEP_LEVEL = "default"
+#: Why a sweep run stopped short of 0.95 P_max: (mesh level, kappa / mu) -> what happened.
+STOPPED: dict[tuple[str, float], str] = {
+    ("fine", 1000.0): "stopped by hand on 2026-12-17 after 35 min: its step from 0.75 to 0.95 "
+                      "P_max was cut twice (NaN after 2-3 Newton iterations, an inverted "
+                      "element) and the third try had not converged after 9 more minutes"}
 
 
-def rivlin_sweep(quick: bool = False, level: str = SWEEP_LEVEL) -> list[dict]:
+def rivlin_sweep(quick: bool = False, level: str = SWEEP_LEVEL,
+                 incomplete: list | None = None) -> list[dict]:
     """Per cached ``kappa / mu`` (0: no penalty) of Rivlin's tube on ``level``: the worst
     relative error of b, lam, t up to 0.9 P_max, max ``|J - 1|`` in the middle third over all
     pressures and at 0.5 P_max, Newton iterations; sorted by kappa. Only complete runs (to
-    0.95 P_max)."""
+    0.95 P_max); the others are appended to ``incomplete`` if given."""
     tube = rv.exact_tube()
     base = rv.table_name(level, quick)
     kappas = {0.0} | {float(p.stem.removeprefix(f"v_{base}_k")) for p in
@@ -139,6 +145,10 @@ def rivlin_sweep(quick: bool = False, level: str = SWEEP_LEVEL) -> list[dict]:
         name = rv.table_name(level, quick, bulk=k)
         c = rv.compare(vlib.read_table(name) or [], tube)
         if not c or max(r["p_fraction"] for r in c) < 0.95 - 1e-6:
+            if c and incomplete is not None:
+                incomplete.append({"level": level, "kappa": k, "J_mid": max(
+                    r["J_err_mid_max"] for r in c), "reached": max(r["p_fraction"] for r in c),
+                    "status": vlib.run_log().get(name, {}).get("status", "no run log")})
             continue
         half = [r["J_err_mid_max"] for r in c if abs(r["p_fraction"] - 0.5) < 1e-6]
         out.append({"level": level, "kappa": k,
@@ -205,6 +215,16 @@ def sweep_lines(quick: bool = False) -> list[str]:
     ks = ",".join(f"{r['kappa']:g}" for r in rows if r["kappa"] > 0)
     best = min((r for lrows in found.values() for r in lrows), key=lambda r: r["J_mid"])
     others = [lv for lv in found if lv != SWEEP_LEVEL]
+    short: list[dict] = []
+    for lv in rv.LEVEL_NAMES:
+        rivlin_sweep(quick, lv, short)
+    left_out = ("Left out, as they did not reach 0.95 P_max: " + "; ".join(
+        f"{r['level']} mesh, kappa = {r['kappa']:g} mu ({r['status']} at "
+        f"{r['reached']:.2f} P_max"
+        + (f", {STOPPED[(r['level'], r['kappa'])]}" if (r["level"], r["kappa"]) in STOPPED
+           else "")
+        + f"; max |J - 1| in the middle third up to there {r['J_mid']:.2e})" for r in short)
+        + ".") if short else ""
     return ["### The penalty's strength (Rivlin's tube)", "",
             f"Command: `python validation/v_penalty.py --rivlin-kappas {ks}` (runs "
             f"`v_rivlin.py --levels {SWEEP_LEVEL} --bulk-ratio K` for each"
@@ -216,7 +236,7 @@ def sweep_lines(quick: bool = False) -> list[str]:
             f"The smallest max |J - 1| in the middle third is {best['J_mid']:.2e} "
             f"({best['level']} mesh, kappa = {best['kappa']:g} mu): "
             f"{vlib.verdict(best['J_mid'] <= TARGET_J)} against {TARGET_J:g} at all pressures. "
-            + _saturation(rows), "",
+            + _saturation(rows) + (" " + left_out if left_out else ""), "",
             vlib.figure_link("penalty_sweep", "max |J - 1| and the errors against the exact "
                              "solution against kappa / mu"), ""]
 
