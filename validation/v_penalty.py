@@ -160,10 +160,11 @@ def rivlin_sweep(quick: bool = False, level: str = SWEEP_LEVEL,
     return out
 
 
-def sweeps(quick: bool = False) -> dict[str, list[dict]]:
+def sweeps(quick: bool = False, incomplete: list | None = None) -> dict[str, list[dict]]:
     """:func:`rivlin_sweep` of every straight-sided level with a penalty run cached (at least
-    two kappas, the run without the penalty included)."""
-    out = {lv: rivlin_sweep(quick, lv) for lv in rv.LEVEL_NAMES}
+    two kappas, the run without the penalty included); the runs short of 0.95 P_max are
+    appended to ``incomplete`` if given."""
+    out = {lv: rivlin_sweep(quick, lv, incomplete) for lv in rv.LEVEL_NAMES}
     return {lv: rows for lv, rows in out.items() if len(rows) >= 2}
 
 
@@ -188,7 +189,8 @@ def _saturation(rows: list[dict]) -> str:
 
 def sweep_lines(quick: bool = False) -> list[str]:
     """The kappa sweep's table, figure and target row text."""
-    found = sweeps(quick)
+    short: list[dict] = []
+    found = sweeps(quick, short)
     rows = found.get(SWEEP_LEVEL, [])
     if len(rows) < 2:
         return []
@@ -215,9 +217,6 @@ def sweep_lines(quick: bool = False) -> list[str]:
     ks = ",".join(f"{r['kappa']:g}" for r in rows if r["kappa"] > 0)
     best = min((r for lrows in found.values() for r in lrows), key=lambda r: r["J_mid"])
     others = [lv for lv in found if lv != SWEEP_LEVEL]
-    short: list[dict] = []
-    for lv in rv.LEVEL_NAMES:
-        rivlin_sweep(quick, lv, short)
     left_out = ("Left out, as they did not reach 0.95 P_max: " + "; ".join(
         f"{r['level']} mesh, kappa = {r['kappa']:g} mu ({r['status']} at "
         f"{r['reached']:.2f} P_max"

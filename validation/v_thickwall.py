@@ -277,7 +277,8 @@ def worst_errors(name: str, level: str, rows: list[dict], quick: bool) -> dict[s
 def targets(quick: bool = False) -> list[dict]:
     """Item 2: < 1% on the default mesh (coarse rows for information)."""
     out = []
-    for (name, level), rows in load(quick).items():
+    tables = load(quick)
+    for (name, level), rows in tables.items():
         mx = worst_errors(name, level, rows, quick)
         vals = [v for v in mx.values() if not math.isnan(v)]
         if not vals:  # nothing beyond the reference state (a run stopped at once)
@@ -295,7 +296,7 @@ def targets(quick: bool = False) -> list[dict]:
     for name in CASES:  # the target's range: up to the thick-wall model's first jump
         lim = first_limit(name)
         pmax = max((max(r["pressure_kPa"] for r in rows) for (n, level), rows
-                    in load(quick).items() if n == name and level == "default"), default=None)
+                    in tables.items() if n == name and level == "default"), default=None)
         if lim is None or lim[0] != "jump":
             continue
         out.append({"item": "2", "check": f"range of the default-mesh comparison, {name}: up "
@@ -305,10 +306,10 @@ def targets(quick: bool = False) -> list[dict]:
                                  else f"{pmax:g} kPa"),
                     "ok": pmax is not None and pmax >= lim[1] - 1e-6})
         for level in ("default", "default" + CURVED_SUFFIX):  # reached the limit: at equal b
-            rows = load(quick).get((name, level))
+            rows = tables.get((name, level))
             if rows and max(r["pressure_kPa"] for r in rows) >= lim[1] - 1e-6:
                 out += _limit_rows(name, level, rows, lim)
-    for (name, level), rows in load(quick).items():  # an imperfection-driven twist
+    for (name, level), rows in tables.items():  # an imperfection-driven twist
         if level != "default" or CASES[name][0]["alignment"] == "twisted":
             continue
         c = [r for r in compare(rows, reference(name), long_case(name), None,
