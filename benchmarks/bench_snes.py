@@ -108,6 +108,7 @@ def run(mesh: str, max_it: int) -> dict:
             else:
                 target = 0.5 * (last + target)
         states.append((package.w.x.array.copy(), package.directors_converged.copy()))
+    package.snes.destroy()
     out = {"mesh": mesh, "max_it": max_it, "levels": list(LEVELS), "variants": {}}
     for variant in VARIANTS:
         counts = {"residuals": 0, "jacobians": 0}

@@ -17,14 +17,16 @@ def twist(tables: dict, quick: bool) -> list[str]:
     pressure, and the pressure at equal twist."""
     if quick:
         return []
+    name = "longitudinal"
+    runs = {level: rows for (n, level), rows in tables.items() if n == name}
+    if not runs:
+        return []
+    ref, case, p_of_tau = tw.reference(name), tw.long_case(name), tw.pressure_at(name, "twist")
     worst = {}  # mesh level -> (worst tau error, its pressure, worst P at equal tau, top)
     at_first = {}  # mesh level -> (first pressure where tau is compared, its tau error)
-    for (name, level), rows in tables.items():
-        if name != "longitudinal":
-            continue
-        c = tw.compare(rows, tw.reference(name), tw.long_case(name), None,
-                       tw.pressure_at(name, "twist"))
-        c = [r for r in c if not math.isnan(r["err_tau"])]
+    for level, rows in runs.items():
+        c = [r for r in tw.compare(rows, ref, case, None, p_of_tau)
+             if not math.isnan(r["err_tau"])]
         if c:
             w = max(c, key=lambda r: r["err_tau"])
             worst[level] = (w["err_tau"], w["pressure_kPa"],
@@ -32,10 +34,8 @@ def twist(tables: dict, quick: bool) -> list[str]:
             at_first[level] = (c[0]["pressure_kPa"], c[0]["err_tau"])
     if not worst:
         return []
-    P = tw.CASES["longitudinal"][1][-1]
-    own = {round(r["pressure_kPa"], 6): r
-           for r in vlib.reduced_sweep(tw.long_case("longitudinal"), "thickwall", [P])}
-    ref = tw.reference("longitudinal")
+    P = tw.CASES[name][1][-1]
+    own = {round(r["pressure_kPa"], 6): r for r in vlib.reduced_sweep(case, "thickwall", [P])}
     by_p = {round(r["pressure_kPa"], 6): r for r in ref}
     tau = {round(r["pressure_kPa"]): abs(r["tau"]) for r in ref}
     grow = (f" (tau grows {tau[41] / tau[40]:.1f}x from 40 to 41 kPa)"
@@ -68,10 +68,11 @@ def geometry(tables: dict, quick: bool) -> list[str]:
     levels = [lv for lv in level_names() if any(lv == level for _, level in tables)]
     body, pairs, err_b = [], [], []
     for name in tw.CASES:
+        ref, case = tw.reference(name), tw.long_case(name)
         cells = []
         for level in levels:
             rows = tables.get((name, level))
-            c = tw.compare(rows, tw.reference(name), tw.long_case(name)) if rows else []
+            c = tw.compare(rows, ref, case) if rows else []
             cells.append(f"{c[0]['dD_3d'] / c[0]['dD_tw'] - 1:+.2%}" if c else "-")
             if c and level == "default":
                 err_b.append(c[0]["err_b"])
@@ -86,7 +87,7 @@ def geometry(tables: dict, quick: bool) -> list[str]:
                 top = max(r["pressure_kPa"] for r in straight  # as the targets do
                           if r["pressure_kPa"] < lim[1] - tw.NEAR_LIMIT_KPA)
             worst = [max(max(r[f"err_{k}"] for k in ("b", "t", "lam")) for r in
-                         tw.compare(rr, tw.reference(name), tw.long_case(name))
+                         tw.compare(rr, ref, case)
                          if r["pressure_kPa"] <= top + 1e-9) for rr in (straight, curved)]
             pairs.append(f"{name}, {level} mesh, to {top:g} kPa: {worst[0]:.2e} -> "
                          f"{worst[1]:.2e}")
