@@ -1,6 +1,7 @@
-"""What ``bench_newton.py`` and ``bench_scaling.py`` share: machine and version facts, rank-0
-printing, the per-Newton-iteration instrumentation of a problem's SNES callbacks, resetting a
-problem to its reference state, and writing a benchmark's JSON.
+"""What ``bench_newton.py`` and ``bench_scaling.py`` (and their modules) share: the paths of the
+child processes, machine and version facts, rank-0 printing, the per-Newton-iteration
+instrumentation of a problem's SNES callbacks, resetting a problem to its reference state, and
+writing a benchmark's JSON.
 
 Importing this module starts PETSc's event log: the linear-solve time is read off the PETSc
 events ``PCSetUp`` and ``KSPSolve``.
@@ -12,9 +13,11 @@ import contextlib
 import json
 import os
 import platform
+import sys
 import time
 from collections import Counter
 from datetime import datetime
+from pathlib import Path
 
 from mpi4py import MPI
 
@@ -28,6 +31,12 @@ from clce_fem.solver import FibreProblem
 
 PETSc.Log.begin()
 LINEAR_EVENTS = ("PCSetUp", "KSPSolve")
+
+#: The benchmarks' folder, the repository root (where the child processes run) and the Python
+#: that runs them.
+HERE = Path(__file__).resolve().parent
+ROOT = HERE.parent
+PY = sys.executable
 
 #: The parts of a Newton iteration that :class:`Instrumented` times (s).
 PARTS = ("assembly", "update", "linear", "other", "total")
