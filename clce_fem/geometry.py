@@ -126,6 +126,14 @@ LEVELS: dict[str, MeshSizes] = {
 CURVED_SUFFIX: str = "-p2"
 
 
+def polygon_area_defect(n_circ: int) -> float:
+    """Relative area a straight-sided mesh loses on a circle: a regular ``n_circ``-gon inscribed
+    in it has ``1 - sin(2 pi/n) / (2 pi/n)`` less area (dimensionless; 0 on curved meshes). The
+    straight-sided meshes' diameter strains are low by about this much (validation/REPORT.md)."""
+    a = 2 * math.pi / n_circ
+    return 1 - math.sin(a) / a
+
+
 def level_names() -> tuple[str, ...]:
     """Every mesh level name: the :data:`LEVELS` and their curved variants (``coarse-p2``...)."""
     return tuple(LEVELS) + tuple(name + CURVED_SUFFIX for name in LEVELS)

@@ -222,3 +222,9 @@ def test_curved_level_puts_the_surfaces_on_the_cylinders() -> None:
     assert abs(curved / exact - 1) < 0.02 * abs(straight / exact - 1)
     with pytest.raises(ParameterError, match="order"):
         G.MeshSizes(n_wall=1, n_circ=10, axial_size=1.0, order=3)
+
+
+def test_polygon_area_defect():
+    """The inscribed n-gon's missing area: 1 - sin(2 pi/n)/(2 pi/n), falling like 1/n^2."""
+    assert G.polygon_area_defect(24) == pytest.approx(0.011384, rel=1e-4)
+    assert G.polygon_area_defect(48) == pytest.approx(G.polygon_area_defect(24) / 4, rel=1e-2)

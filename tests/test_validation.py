@@ -266,3 +266,25 @@ def test_import_run_adds_the_far_field_of_the_checkpointed_state(figures, tmp_pa
     prof = vlib.read_table("samples_circumferential_profile")
     assert prof and all(r["pressure_kPa"] == pytest.approx(4.0) for r in prof)
     assert max(r["r_out_mm"] for r in prof) > case.geometry.rout
+
+
+def test_discretisation_compares_curved_with_straight():
+    """Section 5 pairs every curved level with its straight-sided one and with the finest curved
+    level, and states the straight-sided diameter deficit at the default level from the data."""
+    import v_discretisation as vd
+
+    d = {"mesh_coarse": 0.0734, "mesh_default": 0.0745, "mesh_fine": 0.0749,
+         "curved_coarse": 0.0753, "curved_default": 0.0754, "curved_fine": 0.0755}
+    last = {v: {"diameter_strain": x} for v, x in d.items()}
+    pairs = vd.comparisons(last)
+    assert ("curved vs straight", "curved_default", "mesh_default") in pairs
+    assert ("mesh, curved", "curved_coarse", "curved_fine") in pairs
+    assert ("mesh", "mesh_coarse", "mesh_fine") in pairs
+    log = {vd.tag("twisted", "mesh_default", False): {"newton_its": 40},
+           vd.tag("twisted", "curved_default", False): {"newton_its": 60}}
+    (note,) = vd._curved_note(last, log, "twisted", False)
+    assert f"{1 - 0.0745 / 0.0754:.2%} / {1 - 0.0749 / 0.0755:.2%} below" in note
+    assert "area defect 2.55% / 1.14% / 0.64%" in note
+    assert "took 60 Newton iterations against 40" in note
+    del last["curved_default"]
+    assert vd._curved_note(last, log, "twisted", False) == []

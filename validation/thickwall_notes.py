@@ -9,7 +9,7 @@ import math
 import v_thickwall as tw
 import vlib
 
-from clce_fem.geometry import CURVED_SUFFIX, LEVELS, level_names
+from clce_fem.geometry import CURVED_SUFFIX, LEVELS, level_names, polygon_area_defect
 
 
 def twist(tables: dict, quick: bool) -> list[str]:
@@ -93,9 +93,8 @@ def geometry(tables: dict, quick: bool) -> list[str]:
                          f"{worst[1]:.2e}")
     if not any(CURVED_SUFFIX in lv for lv in levels):
         return []
-    defect = [f"-{1 - math.sin(2 * math.pi / n) / (2 * math.pi / n):.2%}" if CURVED_SUFFIX
-              not in lv else "0" for lv in levels
-              for n in [LEVELS[lv.removesuffix(CURVED_SUFFIX)].n_circ]]
+    defect = [f"-{polygon_area_defect(LEVELS[lv].n_circ):.2%}" if CURVED_SUFFIX not in lv
+              else "0" for lv in levels]
     body.append(["polygon area defect 1 - sin(2 pi/n)/(2 pi/n)", *defect])
     return ["", "**Straight-sided against curved geometry.** The relative error of the 3D "
             "diameter strain at each tube's first level (`<level>-p2`: the same mesh with "
@@ -108,8 +107,9 @@ def geometry(tables: dict, quick: bool) -> list[str]:
             f"within {max(err_b, default=math.nan):.1e} there on the default mesh. The curved "
             "geometry removes most of it with the same unknowns. Worst of b, t, lam, straight "
             "-> curved: " + "; ".join(pairs) + ". The package's meshes stay straight-sided by "
-            "default (every quoted run is); `--mesh default-p2` is the more accurate choice "
-            "for new work."]
+            "default (every quoted run is): on the paper's twisted fibre the curved default "
+            "mesh costs Newton more iterations (section 5), while `--mesh default-p2` is the "
+            "more accurate choice where the strains' last percent matters."]
 
 
 def stability(tables: dict) -> list[str]:

@@ -7,6 +7,8 @@ change with
 
 * the mesh level: coarse, default, fine (and, circumferential only, one finer level,
   ``n_wall = 6, n_circ = 48``, axial 0.25/0.125 mm);
+* the geometry's degree: the same levels with curved (quadratic) tetrahedra, ``coarse-p2``,
+  ``default-p2`` (and, circumferential only, ``fine-p2``), against the straight-sided ones;
 * the quadrature degree of the volume integrals (``SolverOptions.quad_degree`` 2 vs 3; coarse);
 * the number of helix samples per point, ``Ns`` = 4, 8, 16 (coarse).
 
@@ -16,7 +18,8 @@ Issue 5 requires the default level's strains within 2% of the fine level's.
                                           [--variants mesh_coarse,...]
 
 Outputs ``figures/v_disc_<case>_<variant>.csv``, ``figures/v_discretisation.png``. Runtime:
-circumferential ~25 min in all (finer ~15 of them), twisted ~40 min (fine ~25).
+circumferential ~45 min in all (finer ~26 of them, 18 GB), twisted ~50 min (fine ~25, curved default
+~10), measured with two jobs on two cores.
 """
 
 from __future__ import annotations
@@ -27,7 +30,7 @@ import sys
 
 import vlib
 
-from clce_fem.geometry import MeshSizes
+from clce_fem.geometry import LEVELS, MeshSizes, polygon_area_defect
 from clce_fem.params import make_case
 from clce_fem.solver import SolverOptions
 
@@ -41,12 +44,15 @@ VARIANTS: dict[str, tuple[str | MeshSizes, int, int]] = {
     "mesh_coarse": ("coarse", 2, 8), "mesh_default": ("default", 2, 8),
     "mesh_fine": ("fine", 2, 8), "mesh_finer": (FINER, 2, 8),
     "quad3": ("coarse", 3, 8), "ns4": ("coarse", 2, 4), "ns16": ("coarse", 2, 16),
+    "curved_coarse": ("coarse-p2", 2, 8), "curved_default": ("default-p2", 2, 8),
+    "curved_fine": ("fine-p2", 2, 8),
 }
 #: variants run by default per case
 DEFAULT_VARIANTS: dict[str, tuple[str, ...]] = {
     "circumferential": ("mesh_coarse", "quad3", "ns4", "ns16", "mesh_default", "mesh_fine",
-                        "mesh_finer"),
-    "twisted": ("mesh_coarse", "quad3", "ns4", "ns16", "mesh_default", "mesh_fine"),
+                        "mesh_finer", "curved_coarse", "curved_default", "curved_fine"),
+    "twisted": ("mesh_coarse", "quad3", "ns4", "ns16", "mesh_default", "mesh_fine",
+                "curved_coarse", "curved_default"),
 }
 KEYS = (("length_strain", "dL/L0"), ("diameter_strain", "dD/D0"), ("twist_deg", "twist (deg)"),
         ("wavelength_nm", "wavelength (nm)"))
@@ -94,6 +100,11 @@ def comparisons(last: dict[str, dict]) -> list[tuple[str, str, str]]:
     mesh_ref = "mesh_finer" if "mesh_finer" in last else "mesh_fine"
     pairs = [("mesh", v, mesh_ref) for v in ("mesh_coarse", "mesh_default", "mesh_fine")
              if v != mesh_ref]
+    curved_ref = "curved_fine" if "curved_fine" in last else "curved_default"
+    pairs += [("mesh, curved", v, curved_ref) for v in ("curved_coarse", "curved_default")
+              if v != curved_ref]
+    pairs += [("curved vs straight", f"curved_{lv}", f"mesh_{lv}")
+              for lv in ("coarse", "default", "fine")]
     pairs += [("quadrature 2 vs 3", "mesh_coarse", "quad3"),
               ("Ns 4 vs 16", "ns4", "ns16"), ("Ns 8 vs 16", "mesh_coarse", "ns16")]
     return [(w, v, r) for w, v, r in pairs if v in last and r in last]
@@ -118,7 +129,8 @@ def figure(tables) -> None:
             ax.set_ylim(lo - 3 * pad, hi + pad)
             ax.set_title(f"{name} at {CASES[name][1]:g} kPa: {lab}", fontsize=8)
             ax.grid(alpha=0.3, axis="y")
-    fig.suptitle("discretisation studies: mesh level, quadrature degree, helix samples Ns",
+    fig.suptitle("discretisation studies: mesh level, curved geometry, quadrature degree, "
+                 "helix samples Ns",
                  fontsize=10)
     fig.tight_layout()
     vlib.savefig(fig, "discretisation")
@@ -146,6 +158,33 @@ def targets(quick: bool = False) -> list[dict]:
                     "target": "< 2%", "measured": f"{worst:.2e}",
                     "ok": worst < TARGET_DEFAULT_VS_FINE})
     return out
+
+
+def _curved_note(last: dict[str, dict], log: dict, name: str, quick: bool) -> list[str]:
+    """The curved geometry against the straight-sided one: the diameter strain per level, its
+    change at the default level, and what it costs Newton there."""
+    straight = [lv for lv in ("coarse", "default", "fine") if f"mesh_{lv}" in last]
+    curved = [lv for lv in ("coarse", "default", "fine") if f"curved_{lv}" in last]
+    if "default" not in straight or "default" not in curved:
+        return []
+    d = "diameter_strain"
+
+    def row(prefix: str, levels: list[str]) -> str:
+        return " / ".join(f"{last[f'{prefix}_{lv}'][d]:.5f}" for lv in levels) + \
+            f" ({' / '.join(levels)})"
+
+    both = [lv for lv in straight if lv in curved]
+    deficit = " / ".join(f"{1 - last[f'mesh_{lv}'][d] / last[f'curved_{lv}'][d]:.2%}"
+                         for lv in both)
+    defect = " / ".join(f"{polygon_area_defect(LEVELS[lv].n_circ):.2%}" for lv in both)
+    its = [log.get(tag(name, f"{kind}_default", quick), {}).get("newton_its", "-")
+           for kind in ("mesh", "curved")]
+    return [f"Curved geometry: dD/D0 on straight-sided meshes {row('mesh', straight)}, on "
+            f"curved ones {row('curved', curved)}. The straight-sided value is {deficit} below "
+            f"the curved one ({' / '.join(both)}), against the polygonal cross-section's area "
+            f"defect {defect}; at the default level the curved mesh took {its[1]} Newton "
+            f"iterations against {its[0]}. The default level stays straight-sided "
+            "(`--mesh default-p2` for the curved one; README, Validation)."]
 
 
 def report(quick: bool = False) -> str:
@@ -213,6 +252,7 @@ def report(quick: bool = False) -> str:
                          "the fix of the colour observable (outer-band average with one "
                          "quadrature rule), which had made the wavelength change by ~20 nm "
                          "between levels, non-monotonically.")
+        notes += _curved_note(last, log, name, quick)
         if notes:
             lines += [f"{name}: " + " ".join(notes), ""]
     lines += [vlib.figure_link("discretisation", "the observables per discretisation variant"),

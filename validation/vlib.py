@@ -363,7 +363,8 @@ def run_3d(name: str, case, sizes, options=None, reuse: bool = False,
     info = {"status": result.status, "cells": fibre.num_cells,
             "dofs": problem.W.dofmap.index_map.size_global * problem.W.dofmap.index_map_bs,
             "mesh": f"n_wall={sizes_obj.n_wall} n_circ={sizes_obj.n_circ} "
-                    f"axial={sizes_obj.axial_size} end={sizes_obj.end_size}",
+                    f"axial={sizes_obj.axial_size} end={sizes_obj.end_size}"
+                    + (f" order={sizes_obj.order}" if sizes_obj.order != 1 else ""),
             "ranks": comm.size, "setup_s": round(t_setup, 2),
             "run_s": round(result.timings.get("total_s", math.nan), 2),
             "newton_its": sum(int(r["newton_its"]) for r in result.rows),
