@@ -143,12 +143,15 @@ def _mpiexec() -> str | None:
 
 
 @pytest.mark.mpi
-def test_one_and_two_ranks_give_the_same_table(tmp_path):
+@pytest.mark.parametrize("mesh", ["coarse", "coarse-p2"])
+def test_one_and_two_ranks_give_the_same_table(tmp_path, mesh):
+    """The demo's table on 1 and 2 ranks, straight-sided and curved (quadratic geometry,
+    distributed with its edge-midpoint nodes)."""
     mpiexec = _mpiexec()
     if mpiexec is None:
         pytest.skip("no mpiexec")
     args = [sys.executable, str(ROOT / "demos" / "inflate.py"), "--alignment", "circumferential",
-            "--mesh", "coarse", "--pmax", "4", "--dp", "4", "--no-stability", "--quiet"]
+            "--mesh", mesh, "--pmax", "4", "--dp", "4", "--no-stability", "--quiet"]
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
     tables = []
     for n in (1, 2):
