@@ -16,6 +16,7 @@ sys.path.insert(0, str(ROOT / "validation"))
 
 import vimport  # noqa: E402
 import vlib  # noqa: E402
+import vrun  # noqa: E402
 
 from clce_fem.params import make_case  # noqa: E402
 from clce_fem.rivlin import Tube  # noqa: E402
@@ -135,7 +136,7 @@ def test_coarse_3d_tube_matches_rivlin_and_conserves_energy(figures):
     tube = v_rivlin.exact_tube()
     _, p_lim = tube.limit_point()
     case = v_rivlin.tube_case(0.5 * p_lim, 0.25 * p_lim)
-    run = vlib.run_3d("rivlin_coarse_quick", case, "coarse", progress=None,
+    run = vrun.run_3d("rivlin_coarse_quick", case, "coarse", progress=None,
                       extra={"h_mm": case.geometry.wall / 2, "level": "coarse"})
     assert run.status == "completed"
     cmp = v_rivlin.compare(run.rows, tube)

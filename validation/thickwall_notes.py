@@ -1,4 +1,4 @@
-"""The thick-wall section's observations (``v_thickwall.report``): the longitudinal tube's
+"""The thick-wall section's observations (``thickwall_report.report``): the longitudinal tube's
 imperfection-driven twist per mesh, straight-sided against curved meshes, and the stability of
 the states that runs with ``--snap`` checked. Each reads the cached tables only."""
 
@@ -6,8 +6,9 @@ from __future__ import annotations
 
 import math
 
-import v_thickwall as tw
+import thickwall_cases as tw
 import vlib
+import vrun
 
 from clce_fem.geometry import CURVED_SUFFIX, LEVELS, level_names, polygon_area_defect
 
@@ -35,7 +36,7 @@ def twist(tables: dict, quick: bool) -> list[str]:
     if not worst:
         return []
     P = tw.CASES[name][1][-1]
-    own = {round(r["pressure_kPa"], 6): r for r in vlib.reduced_sweep(case, "thickwall", [P])}
+    own = {round(r["pressure_kPa"], 6): r for r in vrun.reduced_sweep(case, "thickwall", [P])}
     by_p = {round(r["pressure_kPa"], 6): r for r in ref}
     tau = {round(r["pressure_kPa"]): abs(r["tau"]) for r in ref}
     grow = (f" (tau grows {tau[41] / tau[40]:.1f}x from 40 to 41 kPa)"

@@ -29,6 +29,7 @@ import math
 import sys
 
 import vlib
+import vrun
 
 from clce_fem.geometry import LEVELS, MeshSizes, polygon_area_defect
 from clce_fem.params import make_case
@@ -74,7 +75,7 @@ def run(names: list[str], variants: list[str] | None, quick: bool, reuse: bool) 
         for variant in (["mesh_coarse"] if quick else variants or DEFAULT_VARIANTS[name]):
             mesh, qd, ns = VARIANTS[variant]
             case = disc_case(name, ns, pmax=10.0 if quick else None)
-            vlib.run_3d(tag(name, variant, quick), case, mesh,
+            vrun.run_3d(tag(name, variant, quick), case, mesh,
                         options=SolverOptions(quad_degree=qd), reuse=reuse,
                         extra={"variant": variant})
 

@@ -29,6 +29,7 @@ import math
 import sys
 
 import vlib
+import vrun
 
 from clce_fem.geometry import MeshSizes
 from clce_fem.params import make_case
@@ -64,8 +65,8 @@ def reduced_rows() -> list[dict]:
     for w in WALLS:
         case = wall_case(w)
         P = case.loading.pmax
-        m = vlib.reduced_sweep(case, "membrane", [P])[-1]
-        t = vlib.reduced_sweep(case, "thickwall", [P])[-1]
+        m = vrun.reduced_sweep(case, "membrane", [P])[-1]
+        t = vrun.reduced_sweep(case, "thickwall", [P])[-1]
         mean_dd = 0.5 * (t["diameter_strain"] + t["inner_diameter_strain"])
         rows.append({"w": w, "pressure_kPa": P, "memb_eta_m1": m["diameter_strain"],
                      "memb_lam_m1": m["length_strain"], "tw_outer_dD": t["diameter_strain"],
@@ -83,7 +84,7 @@ def run(quick: bool, reuse: bool, with_3d: bool) -> None:
     if not with_3d:
         return
     for w in ((0.35,) if quick else WALLS_3D):
-        vlib.run_3d(f"membrane_limit_3d_{w:g}" + ("_quick" if quick else ""), wall_case(w),
+        vrun.run_3d(f"membrane_limit_3d_{w:g}" + ("_quick" if quick else ""), wall_case(w),
                     mesh_for(w), reuse=reuse, extra={"w": w})
 
 

@@ -18,6 +18,7 @@ import argparse
 import sys
 
 import vlib
+import vrun
 
 from clce_fem.params import make_case
 
@@ -34,7 +35,7 @@ def child(quick: bool) -> None:
     from mpi4py import MPI
 
     n = MPI.COMM_WORLD.size
-    vlib.run_3d(f"parallel_n{n}" + ("_quick" if quick else ""), case(quick), "coarse",
+    vrun.run_3d(f"parallel_n{n}" + ("_quick" if quick else ""), case(quick), "coarse",
                 extra={"ranks": n})
 
 

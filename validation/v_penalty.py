@@ -33,6 +33,7 @@ import sys
 import v_rivlin as rv
 import v_thickwall as tw
 import vlib
+import vrun
 
 from clce_fem.numerics import PENALTY_BULK_RATIO
 from clce_fem.presets import SNAP_METHODS
@@ -59,7 +60,7 @@ def run(cases: list[str], levels: list[str], quick: bool, reuse: bool,
     for name in cases:
         case = tw.long_case(name, tw.quick_pressures(name) if quick else None)
         for level in (["coarse"] if quick else levels):
-            vlib.run_3d(table(name, level, quick), case, level, opts, reuse=reuse,
+            vrun.run_3d(table(name, level, quick), case, level, opts, reuse=reuse,
                         snap=snap, stability=snap is not None,
                         extra={"level": level, "bulk_ratio": BULK})
 

@@ -35,6 +35,7 @@ import sys
 import numpy as np
 import vimport
 import vlib
+import vrun
 
 from clce_fem import presets
 from clce_fem.params import make_case
@@ -76,7 +77,7 @@ def run(names: list[str], level: str, quick: bool, reuse: bool) -> None:
     for name in names:
         levels = SAMPLES[name][1]
         case = sample_case(name, levels[0], levels[0]) if quick else sample_case(name)
-        vlib.run_3d(table(name, quick, level), case, level,
+        vrun.run_3d(table(name, quick, level), case, level,
                     reuse=reuse, extra={"level": level}, profile=True,
                     snap=None if quick else SAMPLES[name][2])
 
@@ -91,7 +92,7 @@ def references(name: str) -> dict[str, list[dict]]:
         rows = vlib.read_table(tag)
         if rows is None:
             case = sample_case(name, pmax, presets.PRESSURE_STEP_KPA)
-            rows = vlib.reduced_sweep(case, kin, case.loading.pressures())
+            rows = vrun.reduced_sweep(case, kin, case.loading.pressures())
             vlib.write_table(tag, rows)
         out[kin] = rows
     return out
@@ -125,7 +126,7 @@ def _reference_at(name: str, kin: str, pressure: float) -> dict:
         if math.isclose(r["pressure_kPa"], pressure, abs_tol=1e-6):
             return r
     levels = [r["pressure_kPa"] for r in rows if 0 < r["pressure_kPa"] < pressure]
-    out = vlib.reduced_sweep(sample_case(name), kin, [*levels, pressure])
+    out = vrun.reduced_sweep(sample_case(name), kin, [*levels, pressure])
     last = out[-1] if out else {}
     return last if math.isclose(last.get("pressure_kPa", math.nan), pressure) else {}
 

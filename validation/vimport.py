@@ -17,6 +17,7 @@ from datetime import UTC, datetime
 from pathlib import Path
 
 import vlib
+import vrun
 
 #: SolverOptions fields that change a run's physics (an imported run must match them)
 _PHYSICAL_OPTIONS = ("degree", "quad_degree", "imperfection", "bulk_ratio", "cap_ratio")
@@ -58,7 +59,7 @@ def _far_field_at_checkpoint(run_dir: Path, case, level: str, options, last: dic
 
 
 def import_run(name: str, run_dir: str | os.PathLike, case, level: str,
-               options=None) -> vlib.Run3D:
+               options=None) -> vrun.Run3D:
     """Adopt a finished (or interrupted) ``demos/inflate.py`` run as the 3D table ``name``.
 
     Long runs (arc length to a pressure maximum, the snap's flow: hours on the coarse mesh)
@@ -131,4 +132,4 @@ def import_run(name: str, run_dir: str | os.PathLike, case, level: str,
                        f"(imported by {Path(sys.argv[0]).name} --import)"}
     vlib.write_table(name, rows)
     vlib.log_run(name, info)
-    return vlib.Run3D(rows, info["status"], info)
+    return vrun.Run3D(rows, info["status"], info)
