@@ -42,10 +42,12 @@ OBSERVED = ("length_strain", "diameter_strain", "twist_deg")
 def run_path(alignment: str, fibre, pmax: float, dp: float, kind: str) -> dict:
     """One load path with ``kind`` = a line search, or ``line search/predictor`` (e.g.
     ``basic/tangent``; the predictor of :class:`~clce_fem.loading.StepControl`, default
-    :data:`~clce_fem.presets.DEFAULT_PREDICTOR`): counts, wall time and the final state."""
+    :data:`~clce_fem.presets.DEFAULT_PREDICTOR`), either with ``+guard`` for the inversion
+    guard (``SolverOptions(guard_steps=True)``): counts, wall time and the final state."""
     case = make_case(alignment, pmax=pmax, dp=dp)
+    kind, guard = kind.removesuffix("+guard"), kind.endswith("+guard")
     line_search, _, predictor = kind.partition("/")
-    pb = FibreProblem(case, fibre, SolverOptions(line_search=line_search))
+    pb = FibreProblem(case, fibre, SolverOptions(line_search=line_search, guard_steps=guard))
     solves: list[dict] = []
     counts = {"residuals": 0}
     solve, update = pb.solve, pb.update_material
@@ -64,13 +66,15 @@ def run_path(alignment: str, fibre, pmax: float, dp: float, kind: str) -> dict:
     control = StepControl(stability=False, predictor=predictor or DEFAULT_PREDICTOR)
     result = Inflation(pb, None, control, progress=None).run()
     wall = time.perf_counter() - t0
+    halved = sum(h > 0 for h in pb.guard.halvings) if pb.guard is not None else 0
     pb.snes.destroy()
     ok = [s["its"] for s in solves if s["ok"]]
     last = result.rows[-1] if result.rows else {k: math.nan for k in ("pressure_kPa", *OBSERVED)}
     return {"status": result.status, "wall_s": wall, "newton_its": sum(s["its"] for s in solves),
             "solves": len(solves), "failed": sum(not s["ok"] for s in solves),
             "max_its": max(ok, default=0), "mean_its": sum(ok) / max(len(ok), 1),
-            "residuals": counts["residuals"], "last_pressure": last["pressure_kPa"],
+            "residuals": counts["residuals"], "halved_updates": halved,
+            "last_pressure": last["pressure_kPa"],
             "final": {k: last[k] for k in OBSERVED}}
 
 
@@ -82,7 +86,8 @@ def main(argv=None) -> int:
     ap.add_argument("--dp", type=float, default=10.0)
     ap.add_argument("--kinds", default="cp,bt,basic",
                     help=f"line searches, the first the reference (of {', '.join(LINE_SEARCHES)}"
-                         "), each optionally with a predictor: basic/tangent")
+                         "), each optionally with a predictor (basic/tangent) and the "
+                         "inversion guard (basic+guard)")
     ap.add_argument("--json", help="write the results here")
     args = ap.parse_args(argv)
     out = {"machine": machine_info(), "command": " ".join([sys.executable] + sys.argv),
@@ -101,7 +106,9 @@ def main(argv=None) -> int:
                 f"({r['failed']} failed; per converged solve max {r['max_its']}, mean "
                 f"{r['mean_its']:.1f}), {r['residuals']:3d} residuals, time / {kinds[0]} "
                 f"{r['wall_s'] / ref['wall_s']:.2f}; reached {r['last_pressure']:g} kPa "
-                f"({r['status']}); final state - {kinds[0]}'s: {diff:.1e}")
+                f"({r['status']}); final state - {kinds[0]}'s: {diff:.1e}"
+                + (f"; {r['halved_updates']} updates halved" if kind.endswith("+guard")
+                   else ""))
     write_results(out, args.json)
     return 0
 

@@ -251,9 +251,9 @@ def section_mpi(mpi: dict, log: list) -> list[str]:
         return []
     a, b = mpi["mpi1"]["sizes"][0], mpi["mpi2"]["sizes"][0]
     L = ["## 5. MPI: 1 against 2 ranks", "",
-         f"`{logged(log, 'mpiexec -n 2')}` and `{logged(log, 'mpiexec -n 1')}` (run right "
-         f"after each other); mesh `{a['name']}`, {a['dofs']} dofs. Load average (1 min) "
-         f"{mpi['mpi2']['machine']['load_avg_1_5_15'][0]} before the 2-rank run and "
+         f"`{logged(log, 'mpiexec -n 2', True)}` and `{logged(log, 'mpiexec -n 1', True)}` "
+         f"(run right after each other); mesh `{a['name']}`, {a['dofs']} dofs. Load average "
+         f"(1 min) {mpi['mpi2']['machine']['load_avg_1_5_15'][0]} before the 2-rank run and "
          f"{mpi['mpi1']['machine']['load_avg_1_5_15'][0]} before the 1-rank run, on 2 cores "
          "shared with other jobs: two ranks compete with them for the same two cores, so the "
          "efficiency below is a lower bound of what an idle machine gives.", "",

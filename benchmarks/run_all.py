@@ -162,6 +162,9 @@ def main() -> int:
                                           "LU against lagged LU), comma separated")
     ap.add_argument("--large-steps", help="the load levels (kPa) of the `large` part's steps "
                                           "(default 10,20)")
+    ap.add_argument("--mpi-size", help="the mesh of the `mpi` part (1 against 2 ranks; default "
+                                       "the mode's: default, fine with --full, coarse with "
+                                       "--quick)")
     ap.add_argument("--report-only", metavar="DIR",
                     help="only rewrite RESULTS.md from the JSON results kept in DIR (--keep; "
                          "those of the committed RESULTS.md: benchmarks/data)")
@@ -206,7 +209,7 @@ def main() -> int:
         if want(name):
             rc |= run([PY, script, *cfg[name], "--json", str(out_dir / f"{name}.json")], log)
         if name == "sizes" and want("mpi"):
-            rc |= mpi_pair(cfg["mpi_size"], "")
+            rc |= mpi_pair(args.mpi_size or cfg["mpi_size"], "")
         if name == "sizes" and want("large"):
             for size in (args.large_sizes or cfg["large_sizes"]).split(","):
                 steps = ["--step-pressures", args.large_steps] if args.large_steps else []
@@ -239,7 +242,8 @@ def main() -> int:
                  + {"quick": " --quick", "full": " --full", "default": ""}[mode]
                  + (f" --only {args.only}" if args.only else "")
                  + (f" --large-sizes {args.large_sizes}" if args.large_sizes else "")
-                 + (f" --large-steps {args.large_steps}" if args.large_steps else "")})
+                 + (f" --large-steps {args.large_steps}" if args.large_steps else "")
+                 + (f" --mpi-size {args.mpi_size}" if args.mpi_size else "")})
     with open(out_dir / "log.json", "w") as fh:
         json.dump({"runs": runs, "log": log}, fh, indent=1)
     results, log, runs = load_dir(out_dir)

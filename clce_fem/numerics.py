@@ -37,6 +37,10 @@ PENALTY_BULK_RATIO: float = 100.0
 #: displacement (exact for them, see forms); :func:`facet_degree` for another degree.
 FACET_DEGREE: int = 4
 
+#: Newton updates shortened by halving until no element inverts (``SolverOptions.guard_steps``):
+#: at most this many halvings (1/64 of the update); past them the update is taken as it is.
+MAX_STEP_HALVINGS: int = 6
+
 #: Displacement degrees the solver offers (the multiplier is one lower: Taylor-Hood).
 DEGREES: tuple[int, ...] = (2, 3)
 
@@ -67,7 +71,12 @@ class SolverOptions:
     :data:`clce_fem.linsolve.LAGGED_LU_MIN_DOFS` global dofs on, else 1; ``line_search``: the
     SNES line search, one of :data:`clce_fem.presets.LINE_SEARCHES` (``basic``, the default: the
     full Newton step, one residual per iteration; ``cp`` minimises the energy along the step:
-    two; ``bt`` backtracks on the residual norm)."""
+    two; ``bt`` backtracks on the residual norm); ``guard_steps``: before the line search,
+    halve a Newton update until ``J > 0`` at every quadrature point (at most
+    :data:`MAX_STEP_HALVINGS` times) instead of letting the inverted element fail the solve and
+    cut the load step. Off by default: on the coarse twisted fibre to 40 kPa the same four
+    steps still fail, only later, 100 Newton iterations against 81 (``python
+    benchmarks/bench_linesearch.py --alignments twisted --kinds basic,basic+guard``)."""
 
     degree: int = 2
     quad_degree: int | None = None
@@ -80,6 +89,7 @@ class SolverOptions:
     linear_solver: str = "mumps"
     lag_factorisation: int | None = None
     line_search: str = DEFAULT_LINE_SEARCH
+    guard_steps: bool = False
 
     def __post_init__(self) -> None:
         if self.degree not in DEGREES:

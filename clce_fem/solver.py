@@ -55,6 +55,7 @@ from .numerics import (  # noqa: F401  (re-exported: clce_fem.solver.SolverOptio
 from .params import Case, Material, ParameterError
 from .quadrature import QuadratureRule, assign, read
 from .relaxation import Relaxation
+from .stepguard import InversionGuard
 
 
 def volumetric(F: np.ndarray, p: np.ndarray, kappa: np.ndarray | None, tangent: bool):
@@ -269,6 +270,9 @@ class FibreProblem(ArcLength, Relaxation):
         self.lag = configure_linear_solver(snes, self.opts.linear_solver,
                                            self.opts.lag_factorisation, n)
         snes.setMonitor(self._monitor)
+        self.guard = InversionGuard(self) if self.opts.guard_steps else None
+        if self.guard is not None:
+            snes.setLineSearchPreCheck(self.guard)
         self.snes = snes
         self._jacobian_current = False  # is A the Jacobian at (next to) the current state?
         self._dvdw = None  # work vectors of pressure_tangent, made on first use

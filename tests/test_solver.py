@@ -281,3 +281,33 @@ def test_volumetric_penalty_keeps_volume_without_locking():
     assert d0 > 0.03
     assert abs(d1 - d0) < 0.01 * d0 and abs(l1 - l0) < 0.01 * abs(d0)
     assert j0 > 1e-3 and j1 <= 1e-3
+
+
+def test_inversion_guard_halves_an_inverting_update(fibre):
+    """``SolverOptions(guard_steps=True)``'s pre-check: from the reference state an update
+    to ``u = -3 X`` (``F = -2 I``) is halved twice, to ``u = -0.75 X`` (``F = I/4``, J > 0);
+    an admissible update is left alone; the state is the iterate ``x`` again afterwards."""
+    from dolfinx import fem
+    from dolfinx.fem import petsc as fem_petsc
+
+    from clce_fem.stepguard import InversionGuard
+
+    prob = fibre
+    guard = InversionGuard(prob)
+    x = prob.x.copy()
+    x.zeroEntries()
+    big = fem.Function(prob.W)
+    big.sub(0).interpolate(lambda X: 3.0 * X)
+    y = x.copy()
+    fem_petsc.assign(big, y)
+    saved = prob.w.x.array.copy()
+    fem_petsc.assign(x, prob.w)  # as in SNES: the state is the current iterate x
+    full, before = y.array.copy(), prob.w.x.array.copy()
+    guard(x, y)
+    assert guard.halvings == [2]
+    assert np.allclose(y.array, full / 4)
+    small = y.copy()
+    guard(x, small)
+    assert guard.halvings == [2, 0] and np.allclose(small.array, y.array)
+    assert np.array_equal(prob.w.x.array, before)
+    prob.w.x.array[:] = saved
