@@ -8,9 +8,9 @@ the same for every wall, so the states are comparable). The paper's membrane mod
 
 * the thick-wall model (:mod:`clce_fem.thickwall`) for every ``w`` (**a proxy for 3D**: it is
   exact for a long tube and item 2 checks it against 3D), and
-* the 3D far field for the thicker walls (``w >= 0.2``; below that the meshes needed to keep
-  the element aspect ratio near 4, ~72 000 cells at ``w = 0.1``, are beyond this machine's
-  budget for this issue).
+* the 3D far field for the thicker walls (``w >= 0.1``; at ``w = 0.1`` the element aspect
+  ratio near 4 takes 72 126 cells, 376 077 unknowns, ~3 min; every halving of ``w`` needs 4x
+  the cells, so ``w = 0.05`` would take ~1.5e6 unknowns: not attempted).
 
 Errors: the membrane's hoop strain ``eta - 1`` against the outer- and the mean-radius diameter
 strain of the reference, and its axial strain against ``lam - 1``; the log-log slope against
@@ -19,7 +19,7 @@ strain of the reference, and its axial strain against ``lam - 1``; the log-log s
     python validation/v_membrane_limit.py [--quick] [--reuse] [--no-3d]
 
 Outputs ``figures/v_membrane_limit.csv``, ``figures/v_membrane_limit_3d_<w>.csv``,
-``figures/v_membrane_limit.png``. Runtime: reduced models seconds; 3D ~10 min.
+``figures/v_membrane_limit.png``. Runtime: reduced models seconds; 3D ~6 min.
 """
 
 from __future__ import annotations
@@ -36,7 +36,7 @@ from clce_fem.params import make_case
 
 RIN = 1.0
 WALLS = (0.5, 0.35, 0.2, 0.1, 0.05, 0.02)
-WALLS_3D = (0.5, 0.35, 0.2)
+WALLS_3D = (0.5, 0.35, 0.2, 0.1)
 PHAT = 0.2
 ALIGNMENT = "circumferential"
 
@@ -170,9 +170,9 @@ def report(quick: bool = False) -> str:
              f"Circumferential LCE, Rin = {RIN:g} mm, L0 = 20 Rout, no tip load, "
              f"P = {PHAT:g} mu t/Rin. Reference: **the thick-wall model as a proxy for 3D** "
              "for all walls (exact for a long tube; item 2 checks it against 3D), and the 3D "
-             "far field for t/Rin >= 0.2 (squares in the figure; thinner walls need meshes "
-             "beyond the compute budget: ~72 000 cells at t/Rin = 0.1 for an element aspect "
-             "ratio of 4).", "",
+             f"far field for t/Rin >= {min(WALLS_3D):g} (squares in the figure; for an "
+             "element aspect ratio of 4 every halving of the wall needs 4x the cells: "
+             "~1.5e6 unknowns at 0.05, not attempted).", "",
              vlib.md_table(["t/Rin", "P (kPa)", "membrane eta-1", "thick dD/D0 outer",
                             "thick mean-radius strain", "membrane lam-1", "thick lam-1",
                             "err vs outer", "err vs mean", "err axial"], body), "",
