@@ -29,12 +29,11 @@ from pathlib import Path
 
 from . import checkpoint, presets, solver
 from . import io as table_io
-from .measure import FieldWriter, Probe
 from .params import ParameterError
 from .presets import SNAP_METHODS
+from .problem import MixedProblem
 from .relaxation import RelaxControl
 from .snap import BranchEnds
-from .solver import FibreProblem
 
 
 class RunStopped(RuntimeError):
@@ -94,13 +93,13 @@ def _terminate(signum, frame):
 class Inflation(BranchEnds):
     """Drive one :class:`FibreProblem` through the pressure programme of its case."""
 
-    def __init__(self, problem: FibreProblem, output: str | Path | None = None,
+    def __init__(self, problem: MixedProblem, output: str | Path | None = None,
                  control: StepControl | None = None,
                  progress: Callable[[str], None] | None = print, resume: bool = False):
         """``output``: the run folder (results.csv, fields.xdmf, run.json, checkpoint/);
         ``resume``: continue from the checkpoint in ``output`` (same case, mesh and ranks)."""
         self.problem, self.control = problem, control or StepControl()
-        self.probe = Probe(problem)
+        self.probe = problem.probe()
         self.rank0 = problem.comm.rank == 0
         self.progress = progress if self.rank0 and progress else (lambda msg: None)
         self.output = Path(output) if output is not None else None
@@ -124,8 +123,8 @@ class Inflation(BranchEnds):
                 raise ValueError("resume needs the run folder (output)")
             self._restore()
         if self.output is not None:
-            self.fields = FieldWriter(problem, self.probe, self.output / "fields.xdmf",
-                                      append=self.resumed)
+            self.fields = problem.field_writer(self.probe, self.output / "fields.xdmf",
+                                               append=self.resumed)
 
     # --- one load parameter, adaptive steps ---------------------------------------------
     def _ramp(self, apply: Callable[[float], None], start: float, stop: float, step: float,
@@ -198,8 +197,7 @@ class Inflation(BranchEnds):
         row = {"pressure_kPa": pressure, **self.probe.observables(), "path": path,
                **(extra or {})}
         if self.control.stability:
-            neg = p.num_negative_modes()
-            row["stable"], row["negative_modes"] = neg == 0, neg
+            row.update(p.stability())
         else:
             row["stable"], row["negative_modes"] = "", ""
         row["newton_its"] = its

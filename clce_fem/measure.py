@@ -115,6 +115,22 @@ class Probe:
         }
 
 
+def write_directors(problem, order: fem.Function, director: fem.Function) -> None:
+    """Fill the cell-wise (DG0) ``order`` parameter and ``director`` (the frame of ``F``) of
+    ``problem``'s helix samples: the largest eigenpair of their mean Q tensor per cell."""
+    n = read(problem.directors, (problem.case.programme.ns, 3))
+    nq = len(problem.rule.weights)
+    Q = np.einsum("pki,pkj->pij", n, n).reshape(-1, nq, 3, 3).mean(axis=1) / n.shape[1]
+    lam, vec = np.linalg.eigh(Q)
+    msh = problem.fibre.mesh
+    ncell = msh.topology.index_map(msh.topology.dim).size_local
+    dofs = order.function_space.dofmap.list[:ncell, 0]
+    order.x.array[dofs] = 1.5 * lam[:ncell, 2] - 0.5
+    director.x.array.reshape(-1, 3)[dofs] = vec[:ncell, :, 2]
+    for f in (order, director):
+        f.x.scatter_forward()
+
+
 class FieldWriter:
     """Fields for ParaView/pyvista, one XDMF time step per converged state (time = its row in
     results.csv):
@@ -167,16 +183,7 @@ class FieldWriter:
         self.p1.interpolate(p.w.sub(1))
         self.stretch.interpolate(self._stretch_expr)
         self.wavelength.x.array[:] = p.case.wavelength0 * self.stretch.x.array
-        n = read(p.directors, (p.case.programme.ns, 3))
-        nq = len(p.rule.weights)
-        Q = np.einsum("pki,pkj->pij", n, n).reshape(-1, nq, 3, 3).mean(axis=1) / n.shape[1]
-        lam, vec = np.linalg.eigh(Q)
-        ncell = p.fibre.mesh.topology.index_map(3).size_local
-        dofs = self.order.function_space.dofmap.list[:ncell, 0]
-        self.order.x.array[dofs] = 1.5 * lam[:ncell, 2] - 0.5
-        self.director.x.array.reshape(-1, 3)[dofs] = vec[:ncell, :, 2]
-        for f in (self.order, self.director):
-            f.x.scatter_forward()
+        write_directors(p, self.order, self.director)
         for f in self.fields:
             self.file.write_function(f, float(step))
 

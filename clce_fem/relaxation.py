@@ -56,15 +56,19 @@ class Relaxation:
     def _setup_relaxation(self) -> None:
         u = ufl.split(ufl.TrialFunction(self.W))[0]
         v = ufl.split(ufl.TestFunction(self.W))[0]
-        deg = 2 * (self.W.sub(0).ufl_element().embedded_superdegree - 1)  # exact
-        dx = ufl.Measure("dx", domain=self.W.mesh, metadata={"quadrature_degree": deg})
-        metric = fem_petsc.assemble_matrix(fem.form(ufl.inner(ufl.grad(u), ufl.grad(v)) * dx),
-                                           self.bcs, diag=0.0)
+        metric = fem_petsc.assemble_matrix(fem.form(self.metric(u, v)), self.bcs, diag=0.0)
         metric.assemble()
         self._metric = metric
         self._anchor = self.x.duplicate()  # u_n, the state the step starts from
         self._work, self._tmp = self.x.duplicate(), self.x.duplicate()
         self._load = self.x.duplicate()
+
+    def metric(self, u, v) -> ufl.Form:
+        """The flow's metric ``int grad(u) : grad(v) dX`` (exact quadrature); a kinematics
+        whose unknowns are not Cartesian displacements gives its own."""
+        deg = 2 * (self.W.sub(0).ufl_element().embedded_superdegree - 1)
+        dx = ufl.Measure("dx", domain=self.W.mesh, metadata={"quadrature_degree": deg})
+        return ufl.inner(ufl.grad(u), ufl.grad(v)) * dx
 
     def _damping_force(self, x: PETSc.Vec) -> PETSc.Vec:
         """``D (x - u_n)`` (mm) in a work vector."""

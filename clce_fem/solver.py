@@ -27,23 +27,15 @@ Units: mm, kPa, mN.
 
 from __future__ import annotations
 
-import traceback
 from collections.abc import Callable
 
-import basix.ufl
 import numpy as np
 import ufl
 from dolfinx import fem
-from dolfinx.fem import petsc as fem_petsc
-from petsc4py import PETSc
 
-from . import ckernel
 from . import geometry as geo
-from .arclength import RESIDUAL_CONVERGED, ArcLength, assemble_clamped, land, reason_text
 from .director import cylindrical_basis, helix_angles, programmed_directors, user_directors
-from .linsolve import configure_linear_solver
-from .material import isochoric_response
-from .network import Network, networks_response
+from .network import Network
 from .numerics import (  # noqa: F401  (re-exported: clce_fem.solver.SolverOptions)
     BULK_RATIO,
     CAP_STIFFNESS_RATIO,
@@ -52,44 +44,16 @@ from .numerics import (  # noqa: F401  (re-exported: clce_fem.solver.SolverOptio
     SolverOptions,
     facet_degree,
 )
-from .params import Case, Material, ParameterError
-from .quadrature import QuadratureRule, assign, read
-from .relaxation import Relaxation
-from .stepguard import InversionGuard
+from .params import Case, ParameterError
+from .problem import INTERRUPT, MixedProblem, volumetric  # noqa: F401  (re-exported)
 
 
-def volumetric(F: np.ndarray, p: np.ndarray, kappa: np.ndarray | None, tangent: bool):
-    """The mixed form's volumetric terms at ``F (N,3,3)`` (all ``det F > 0``) with ``p (N,)``
-    the multiplier plus the penalty's ``kappa (J - 1)`` (kPa): ``J``, ``cof = J F^-T``, the
-    stress ``S = p cof`` and, with ``tangent``, ``C = p d2J/dF2 + kappa cof (x) cof`` (kPa;
-    ``kappa`` None: no penalty), i.e. ``C_iJkL = p J (FiT_iJ FiT_kL - FiT_iL FiT_kJ) + ...``.
-    The compiled kernel when available (:func:`clce_fem.ckernel.volumetric`)."""
-    if ckernel.available():
-        out = ckernel.volumetric(F, p, kappa, tangent)
-        if out is not None:
-            return out
-    J = np.linalg.det(F)
-    FiT = np.linalg.inv(F).transpose(0, 2, 1)
-    cof = J[:, None, None] * FiT
-    S = p[:, None, None] * cof
-    C = None
-    if tangent:
-        C = (p * J)[:, None, None, None, None] * (
-            FiT[:, :, :, None, None] * FiT[:, None, None, :, :]
-            - FiT[:, :, None, None, :] * FiT.transpose(0, 2, 1)[:, None, :, :, None])
-        if kappa is not None:
-            C += kappa[:, None, None, None, None] * (cof[:, :, :, None, None]
-                                                     * cof[:, None, None, :, :])
-    return J, cof, S, C
+class FibreProblem(MixedProblem):
+    """The 3D fibre: displacement ``u`` (Cartesian components, mm) on a tetrahedral mesh of the
+    wall, the clamp and the plug; :meth:`solve` finds equilibrium at a pressure (kPa)."""
 
-
-#: Set by the run's signal handler (:mod:`clce_fem.loading`): a PETSc error raised while it is
-#: set is an interruption, not a failed step.
-INTERRUPT: dict[str, int | None] = {"signal": None}
-
-
-class FibreProblem(ArcLength, Relaxation):
-    """Nonlinear problem for one fibre; :meth:`solve` finds equilibrium at a pressure (kPa)."""
+    kinematics = "3d"
+    CAP_TAG = geo.CAP
 
     def __init__(self, case: Case, fibre: geo.FibreMesh, options: SolverOptions | None = None,
                  director_field: Callable[[np.ndarray], np.ndarray] | None = None,
@@ -104,327 +68,50 @@ class FibreProblem(ArcLength, Relaxation):
         are the ones written out."""
         if director_field is not None and networks is not None:
             raise ParameterError("give either director_field or networks, not both")
-        self.case, self.fibre = case, fibre
         self._director_field = director_field
         self._networks_of = networks
-        self.opts = options or SolverOptions()
-        msh = fibre.mesh
-        self.comm = msh.comm
-        cell = msh.basix_cell()
-        k = self.opts.degree
-        Ve = basix.ufl.element("Lagrange", cell, k, shape=(3,))
-        Qe = basix.ufl.element("Lagrange", cell, k - 1)
-        self.W = fem.functionspace(msh, basix.ufl.mixed_element([Ve, Qe]))
-        self.V = self.W.sub(0).collapse()[0]
-        self.w = fem.Function(self.W, name="state")
-        self.rule = QuadratureRule(msh, self.opts.quad_degree)
-        self._setup_internal_variables()
-        self._setup_forms()
-        self._setup_snes()
-        self.iterations: list[list[float]] = []  # residual history of each solve
-        self.failure = ""  # what went wrong in the last failed solve
+        super().__init__(case, fibre, options)
 
-    # --- internal variables at the quadrature points ------------------------------------
-    def _setup_internal_variables(self) -> None:
-        case, rule = self.case, self.rule
-        ns = case.programme.ns
-        X = rule.evaluate(ufl.SpatialCoordinate(self.fibre.mesh))
+    def _programmed_directors(self) -> tuple[np.ndarray, list[Network] | None]:
+        case = self.case
+        X = self.rule.evaluate(ufl.SpatialCoordinate(self.fibre.mesh))
         e_z, e_theta, _ = cylindrical_basis(X)
-        self.networks: list[Network] | None = None
         if self._networks_of is not None:
-            self.networks = self._networks_of(X.copy())
-            self.n0 = self.networks[0].n0
-        elif self._director_field is None:
+            networks = self._networks_of(X.copy())
+            return networks[0].n0, networks
+        if self._director_field is None:
             theta = helix_angles(case.programme, case.geometry.rout) + self.opts.imperfection
-            self.n0 = programmed_directors(theta, e_z, e_theta)
-        else:
-            self.n0 = user_directors(self._director_field, X, ns)
-        cells = rule.cell_of_point()
-        cap_cells = self.fibre.cell_tags.find(geo.CAP)
-        self.in_cap = np.isin(cells, cap_cells)
-        self.in_fibre = ~self.in_cap
-        self.cap_material = Material(mu=self.opts.cap_ratio * case.material.mu, r=1.0, alpha=0.0)
-        self.kappa = self.opts.bulk_ratio * np.where(self.in_cap, self.cap_material.mu,
-                                                     case.material.mu)  # kPa
-        self._penalty = bool(np.any(self.kappa))
-        self.S = fem.Function(self.rule.space((3, 3)), name="stress")
-        self.C = fem.Function(self.rule.space((3, 3, 3, 3)), name="tangent")
-        self.cofactor = fem.Function(self.rule.space((3, 3)), name="cofactor")
-        self.volume_change = fem.Function(self.rule.space(()), name="J_minus_1")
-        self.directors = fem.Function(self.rule.space((ns, 3)), name="directors")
-        assign(self.directors, self.n0)
-        self.directors_converged = self.n0.copy()
-        # F and directors of the last residual evaluation, reused by the Jacobian at that state
-        self._last_F: np.ndarray | None = None
-        self._last_directors: np.ndarray | None = None
-        self._last_start: np.ndarray | None = None
+            return programmed_directors(theta, e_z, e_theta), None
+        return user_directors(self._director_field, X, case.programme.ns), None
 
-    def update_material(self, tangent: bool = True) -> None:
-        """Evaluate ``F`` and ``p`` at the quadrature points, re-minimise the directors (started
-        from the last converged ones) and fill the quadrature coefficients: the stress
-        ``S = dWbar/dF + p J F^-T``, the cofactor ``J F^-T``, ``J - 1`` and, with ``tangent``,
-        ``C = d2Wbar/dF2 + p d2J/dF2`` (kPa)."""
-        F = self.rule.evaluate(self.F)
-        J = np.linalg.det(F)
-        if not np.all(J > 0):  # inverted element or NaN: poison the residual so that
-            assign(self.S, np.full((len(F), 3, 3), np.nan))  # SNES fails on every rank
-            return
-        # volumetric part: the multiplier p plus the penalty kappa/2 (J-1)^2 (an augmented
-        # constraint: p enforces J = 1 weakly, kappa pointwise), p_eff = p + kappa (J - 1)
-        p_eff = self.rule.evaluate(self.p) + self.kappa * (J - 1)
-        J, cof, S, C = volumetric(F, p_eff, self.kappa if self._penalty else None, tangent)
-        n = self.n0.copy()
-        n_prev = self.directors_converged
-        for mask, mat in ((self.in_fibre, self.case.material), (self.in_cap, self.cap_material)):
-            if not np.any(mask):
-                continue
-            lce = mat is self.case.material
-            if lce and self.networks is not None:
-                res = networks_response(F[mask], [net.restrict(mask) for net in self.networks],
-                                        mat, n_prev[mask], tangent, isochoric=True)
-            else:
-                # the Jacobian at the state of the last residual: its directors are known
-                # (the same F and the same starting directors: the same minimisers)
-                known = (self._last_directors if lce and tangent and self._last_F is not None
-                         and self._last_start is n_prev and np.array_equal(self._last_F, F)
-                         else None)
-                res = isochoric_response(F[mask], self.n0[mask] if lce else self.n0[mask][:, :1],
-                                         mat, n_prev=n_prev[mask] if lce else None,
-                                         tangent=tangent, directors=known,
-                                         into=(S, C, np.flatnonzero(mask)))
-                if lce and not tangent:
-                    self._last_F, self._last_directors = F.copy(), res.n
-                    self._last_start = n_prev
-            if res.P is not None:  # (the networks' response; the kernel added its own above)
-                S[mask] += res.P
-                if tangent:
-                    C[mask] += res.C
-            if lce:
-                n[mask] = res.n
-        assign(self.S, S)
-        assign(self.cofactor, cof)
-        assign(self.volume_change, J - 1)
-        if tangent:
-            assign(self.C, C)
-        assign(self.directors, n)
-
-    # --- forms ----------------------------------------------------------------------
-    def _setup_forms(self) -> None:
+    def _kinematics(self, u, v, du) -> dict:
         msh, tags = self.fibre.mesh, self.fibre.facet_tags
-        u, p = ufl.split(self.w)
-        wt, dw = ufl.TestFunction(self.W), ufl.TrialFunction(self.W)
-        v, q = ufl.split(wt)
-        du, dp = ufl.split(dw)
-        Id = ufl.Identity(3)
-        self.F = Id + ufl.grad(u)
-        self.p = p
-        J = ufl.det(self.F)
-        dx = ufl.Measure("dx", domain=msh, metadata=self.rule.measure_metadata)
+        F = ufl.Identity(3) + ufl.grad(u)
         # the facet integrands (x . J F^-T N and its derivatives) are polynomials of degree
         # <= 4 on a P2 mesh displacement: degree 4 is exact (UFL's estimate was 22; with the
-        # residual's lifting dropped below, assembly 3.8x faster: benchmarks/RESULTS.md)
+        # residual's lifting dropped, assembly 3.8x faster: benchmarks/RESULTS.md)
         ds = ufl.Measure("ds", domain=msh, subdomain_data=tags,
                          metadata={"quadrature_degree": facet_degree(self.opts.degree)})
         X, N = ufl.SpatialCoordinate(msh), ufl.FacetNormal(msh)
-        self.pressure = fem.Constant(msh, 0.0)
-        area_tip = fem.assemble_scalar(fem.form(1.0 * ds(geo.TIP)))
-        area_tip = self.comm.allreduce(area_tip)
-        self.tip_traction = fem.Constant(msh, self.case.loading.tip_load / area_tip)
-        cof = J * ufl.inv(self.F).T
+        cof = ufl.det(F) * ufl.inv(F).T
         loaded = ds(geo.INNER) + ds(geo.CAP_INNER)
-        volume = -ufl.dot(X + u, cof * N) / 3 * loaded
-        self.volume_form = fem.form(volume)
-        self.dvolume_form = fem.form(ufl.derivative(volume, self.w, wt))  # dV/dw: the load
-        # external potential: -P V(u) - f_tip . u_tip (follower pressure + dead tip load)
-        pi_ext = (self.pressure * ufl.dot(X + u, cof * N) / 3 * loaded
-                  - self.tip_traction * u[2] * ds(geo.TIP))
-        i, j, k, m = ufl.indices(4)
-        Cdu = ufl.as_tensor(self.C[i, j, k, m] * ufl.grad(du)[k, m], (i, j))
-        residual = (ufl.inner(self.S, ufl.grad(v)) * dx + q * self.volume_change * dx
-                    + ufl.derivative(pi_ext, self.w, wt))
-        jacobian = (ufl.inner(Cdu, ufl.grad(v)) * dx
-                    + dp * ufl.inner(self.cofactor, ufl.grad(v)) * dx
-                    + q * ufl.inner(self.cofactor, ufl.grad(du)) * dx
-                    + ufl.derivative(ufl.derivative(pi_ext, self.w, wt), self.w, dw))
-        self.residual, self.jacobian = fem.form(residual), fem.form(jacobian)
         fdim = msh.topology.dim - 1
         fixed = np.concatenate([tags.find(geo.CLAMP), tags.find(geo.CLAMP_END)])
         dofs = fem.locate_dofs_topological((self.W.sub(0), self.V), fdim, fixed)
         zero = fem.Function(self.V)
-        self.bcs = [fem.dirichletbc(zero, dofs, self.W.sub(0))]
+        return {"F": F, "dF": ufl.grad(v), "dF_trial": ufl.grad(du), "d2F": None,
+                "weight": None, "volume": -ufl.dot(X + u, cof * N) / 3 * loaded,
+                "tip_work": u[2] * ds(geo.TIP), "tip_area": 1.0 * ds(geo.TIP),
+                "bcs": [fem.dirichletbc(zero, dofs, self.W.sub(0))]}
 
-    # --- SNES -----------------------------------------------------------------------
-    def _setup_snes(self) -> None:
-        self.A = fem_petsc.create_matrix(self.jacobian)
-        self.b = fem_petsc.create_vector(self.W)
-        self.x = fem_petsc.create_vector(self.W)
-        snes = PETSc.SNES().create(self.comm)
-        snes.setFunction(self._residual, self.b)
-        snes.setJacobian(self._jacobian, self.A, self.A)
-        snes.setType("newtonls")
-        snes.getLineSearch().setType(self.opts.line_search)
-        snes.setTolerances(rtol=self.opts.rtol, atol=self.opts.atol, stol=0.0,
-                           max_it=self.opts.max_it)
-        snes.setConvergenceHistory()
-        n = self.W.dofmap.index_map.size_global * self.W.dofmap.index_map_bs
-        self.lag = configure_linear_solver(snes, self.opts.linear_solver,
-                                           self.opts.lag_factorisation, n)
-        snes.setMonitor(self._monitor)
-        self.guard = InversionGuard(self) if self.opts.guard_steps else None
-        if self.guard is not None:
-            snes.setLineSearchPreCheck(self.guard)
-        self.snes = snes
-        self._jacobian_current = False  # is A the Jacobian at (next to) the current state?
-        self._dvdw = None  # work vectors of pressure_tangent, made on first use
-        self.al_snes: PETSc.SNES | None = None  # arc-length solver, made on first use
-        self._al: dict | None = None  # state of the arc-length increment being solved
+    def probe(self):
+        """The observables of a 3D state (:class:`clce_fem.measure.Probe`)."""
+        from .measure import Probe
 
-    def _monitor(self, snes, it: int, norm: float) -> None:
-        self.iterations[-1].append(norm)
+        return Probe(self)
 
-    def _update_guarded(self, tangent: bool) -> None:
-        """:meth:`update_material`, turning a kernel failure (NaN input, inverted element) into
-        a NaN residual so that SNES stops on every rank with a reason instead of an error."""
-        try:
-            self.update_material(tangent=tangent)
-        except (np.linalg.LinAlgError, FloatingPointError, ValueError) as err:
-            self.failure = f"{type(err).__name__}: {err}"
-            assign(self.S, np.full((self.rule.num_points, 3, 3), np.nan))
+    def field_writer(self, probe, path, append: bool = False):
+        """The XDMF writer of the 3D fields (:class:`clce_fem.measure.FieldWriter`)."""
+        from .measure import FieldWriter
 
-    def _residual(self, snes, x, b) -> None:
-        self._al_pressure(snes)
-        x.ghostUpdate(addv=PETSc.InsertMode.INSERT, mode=PETSc.ScatterMode.FORWARD)
-        fem_petsc.assign(x, self.w)
-        self._update_guarded(tangent=False)
-        assemble_clamped(b, self.residual, self.bcs, x0=x)  # b = x - g on the clamped rows
-        self._add_damping(x, b)
-
-    def _jacobian(self, snes, x, A, P) -> None:
-        self._al_pressure(snes)
-        x.ghostUpdate(addv=PETSc.InsertMode.INSERT, mode=PETSc.ScatterMode.FORWARD)
-        fem_petsc.assign(x, self.w)
-        self._update_guarded(tangent=True)
-        fem_petsc.assemble_jacobian(snes, x, A, P, self.w, self.jacobian, None, self.bcs)
-        self._add_damping_matrix(A)
-
-    def solve(self, pressure: float) -> tuple[bool, int, str]:
-        """Equilibrium at ``pressure`` (kPa) from the current state. Returns
-        ``(converged, newton iterations, PETSc reason)``; the state is restored on failure."""
-        self.pressure.value = pressure
-        out = self._run(self.snes, lambda reason: reason in RESIDUAL_CONVERGED)
-        # A is then the (undamped) Jacobian of the last Newton iterate
-        self._jacobian_current = out[0] and not getattr(self, "_damping", 0.0) > 0.0
-        return out
-
-    def pressure_tangent(self) -> np.ndarray | None:
-        """``dw/dP`` along the pressure-controlled path at the current (converged) state: the
-        solution of ``K dw/dP = dV/dw`` (the derivative of the residual ``R = f_int - P dV/dw``
-        at fixed tip load; ``K`` the consistent Jacobian with the follower pressure's
-        stiffness), zero on the clamp; displacements mm/kPa, multiplier kPa/kPa, as the local
-        array of :attr:`w` (owned and ghosts). After a converged :meth:`solve` this costs one
-        linear solve with Newton's last Jacobian and its factorisation (one Newton iterate off
-        the state, well inside the predictor's own error); otherwise the Jacobian is assembled
-        here first. ``None`` if the linear solve fails."""
-        fem_petsc.assign(self.w, self.x)
-        if not self._jacobian_current:
-            self._update_guarded(tangent=True)
-            self.A.zeroEntries()
-            fem_petsc.assemble_matrix(self.A, self.jacobian, self.bcs)
-            self.A.assemble()
-            self._jacobian_current = True
-        if self._dvdw is None:
-            self._dvdw, self._dwdp = self.b.duplicate(), self.b.duplicate()
-            self._tangent_fn = fem.Function(self.W)
-        assemble_clamped(self._dvdw, self.dvolume_form, self.bcs, alpha=0.0)
-        ksp = self.snes.getKSP()
-        try:
-            ksp.solve(self._dvdw, self._dwdp)
-        except PETSc.Error:
-            return None
-        ok = ksp.getConvergedReason() > 0 and np.all(np.isfinite(self._dwdp.array_r))
-        if not self.comm.allreduce(bool(ok), op=land()):
-            return None
-        fem_petsc.assign(self._dwdp, self._tangent_fn)
-        self._tangent_fn.x.scatter_forward()
-        return self._tangent_fn.x.array
-
-    def _run(self, snes: PETSc.SNES, converged: Callable[[int], bool]) -> tuple[bool, int, str]:
-        """Solve with ``snes`` from the current state; ``converged(reason)`` says whether it
-        did. On every rank alike: a PETSc error, a NaN or a non-converged reason restores the
-        state; returns ``(converged, iterations, reason)``."""
-        self.iterations.append([])
-        self.failure = ""
-        self._jacobian_current = False  # A changes now (solve() sets it again on success)
-        backup = self.w.x.array.copy()
-        fem_petsc.assign(self.w, self.x)
-        try:
-            snes.solve(None, self.x)
-            reason = snes.getConvergedReason()
-            ok = converged(reason)
-        except PETSc.Error as err:
-            if INTERRUPT["signal"] is not None:  # Ctrl-C/SIGTERM inside a callback
-                raise KeyboardInterrupt(f"signal {INTERRUPT['signal']}") from err
-            reason, ok = f"PETSc error {err.ierr}", False
-            self.failure = traceback.format_exc(limit=3)
-        ok = self.comm.allreduce(bool(ok), op=land())
-        if ok:
-            fem_petsc.assign(self.x, self.w)
-            self.w.x.scatter_forward()
-            if not np.all(np.isfinite(self.w.x.array)):
-                ok, reason = False, "NaN in solution"
-        if not ok:
-            self.w.x.array[:] = backup
-            self.w.x.scatter_forward()
-            self.update_material(tangent=True)
-        return ok, snes.getIterationNumber(), reason_text(reason)
-
-    def commit(self) -> None:
-        """Accept the current state as converged: its directors start the next local
-        minimisations."""
-        self.directors_converged = read(self.directors, (self.case.programme.ns, 3)).copy()
-        self._last_F = None  # the next minimisations start from the new directors
-
-    def restore_directors(self, n: np.ndarray) -> None:
-        """Set the converged directors ``(N, Ns, 3)`` (a checkpoint's), which start the next
-        local minimisations."""
-        self.directors_converged = np.asarray(n, dtype=float)
-        self._last_F = None
-
-    # --- diagnostics ------------------------------------------------------------------
-    def num_negative_modes(self) -> int:
-        """Number of unstable modes of the converged state: negative eigenvalues of the
-        symmetric mixed tangent (from a MUMPS LDL^T factorisation's inertia) minus the
-        ``dim(p)`` negative eigenvalues every saddle-point system has."""
-        self.update_material(tangent=True)
-        A = fem_petsc.assemble_matrix(self.jacobian, self.bcs)
-        A.assemble()
-        A.setOption(PETSc.Mat.Option.SYMMETRIC, True)
-        ksp = PETSc.KSP().create(self.comm)
-        ksp.setOperators(A)
-        ksp.setType("preonly")
-        pc = ksp.getPC()
-        pc.setType("cholesky")
-        pc.setFactorSolverType("mumps")
-        pc.setFactorSetUpSolverType()
-        Fm = pc.getFactorMatrix()
-        Fm.setMumpsIcntl(13, 1)  # no ScaLAPACK root: inertia available in parallel
-        Fm.setMumpsIcntl(24, 1)  # null-pivot detection (required by MatGetInertia)
-        pc.setUp()
-        neg, _zero, _pos = Fm.getInertia()
-        ksp.destroy()
-        A.destroy()
-        n_p = self.W.sub(1).collapse()[0].dofmap.index_map.size_global
-        return int(neg) - int(n_p)
-
-    def volume(self) -> float:
-        """Enclosed (deformable part of the) bore volume (mm^3)."""
-        return self.comm.allreduce(fem.assemble_scalar(self.volume_form))
-
-    def max_volume_error(self) -> float:
-        """``max |J - 1|`` over the quadrature points of the fibre."""
-        dJ = read(self.volume_change, ())  # J - 1, filled by the last material update
-        local = float(np.abs(dJ[self.in_fibre]).max()) if np.any(self.in_fibre) else 0.0
-        from mpi4py import MPI
-
-        return self.comm.allreduce(local, op=MPI.MAX)
-
+        return FieldWriter(self, probe, path, append=append)
