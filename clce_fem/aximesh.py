@@ -143,10 +143,11 @@ def build_mesh(geometry: Geometry, sizes: MeshSizes | str = DEFAULT_LEVEL,
     check_mesh_size(geometry, s)
     if comm.rank == 0:
         with geo._gmsh_session("clce-fibre-rz") as gmsh:
-            _build_model(gmsh, geometry, s)
+            geo.mesh_or_fail(comm, lambda: _build_model(gmsh, geometry, s), geometry)
             if msh_path is not None:
                 gmsh.write(str(msh_path))
             data = dgmsh.model_to_mesh(gmsh.model, comm, 0, gdim=2)
     else:
+        geo.mesh_or_fail(comm, None, geometry)
         data = dgmsh.model_to_mesh(None, comm, 0, gdim=2)
     return FibreMesh(data.mesh, data.cell_tags, data.facet_tags, geometry, s)

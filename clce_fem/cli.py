@@ -22,7 +22,7 @@ from .options import Parser, add_case_arguments, add_render_argument
 from .presets import DEFAULT_LINE_SEARCH, LINE_SEARCHES, SNAP_METHODS
 
 COMMANDS: dict[str, str] = {
-    "inflate": "3D finite-element inflation of a fibre (DOLFINx; minutes)",
+    "inflate": "finite-element inflation of a fibre: 3d (seeded) or axisymmetric (DOLFINx)",
     "membrane": "membrane or thick-wall reduced model of the same case (seconds)",
     "program": "simulate the programming (stretch, stretch-twist, inflate), then inflate",
     "render": "pictures and curves of a finished 3D run folder (pyvista)",
@@ -33,12 +33,29 @@ UNITS = ("units: lengths mm, moduli and pressures kPa, forces mN, twist deg, wav
          "twist density deg/mm")
 
 
-def _mesh_levels() -> tuple[str, ...]:
+def _mesh_levels(kinematics: tuple[str, ...] = ("3d",)) -> tuple[str, ...]:
     try:
+        from .aximesh import level_names as axi_levels
         from .geometry import level_names
     except ImportError:  # pragma: no cover - no mpi4py: the 3D solver is not installed
         return ("coarse", "default", "fine")
-    return level_names()
+    names = list(level_names()) if "3d" in kinematics else []
+    if "axisymmetric" in kinematics:
+        names += [n for n in axi_levels() if n not in names]
+    return tuple(names)
+
+
+#: Every model kind, the same option in every command: the two reduced models and the two
+#: finite-element kinematics.
+ALL_KINEMATICS: tuple[str, ...] = ("membrane", "thickwall", "axisymmetric", "3d")
+
+
+def add_kinematics_argument(p: Parser, default: str) -> None:
+    """``--kinematics membrane|thickwall|axisymmetric|3d`` (one meaning in every command)."""
+    p.add_argument("--kinematics", default=default, choices=ALL_KINEMATICS,
+                   help="model kind: membrane balloon, thick-wall tube (seconds), axisymmetric "
+                        "finite elements with twist (a minute), 3d finite elements (minutes "
+                        f"to hours); default {default}")
 
 
 def inflate_parser() -> Parser:
@@ -46,9 +63,17 @@ def inflate_parser() -> Parser:
     p = Parser(prog="clce-fem inflate", epilog=UNITS,
                description="Inflate a programmed CLCE hollow fibre (3D finite elements)")
     add_case_arguments(p, alignment="twisted")
-    p.add_argument("--mesh", default="default", choices=_mesh_levels(),
-                   help="mesh level; <level>-p2: the same with curved (quadratic) "
-                        "geometry (default: default)")
+    add_kinematics_argument(p, "3d")
+    p.add_argument("--mesh", default=None, choices=_mesh_levels(("3d", "axisymmetric")),
+                   help="mesh level (default: default for 3d, fine for axisymmetric); 3d: "
+                        "<level>-p2 the same with curved (quadratic) geometry; axisymmetric "
+                        "also finer, finest, ultra")
+    p.add_argument("--seed", default=None, choices=("axisymmetric", "none"),
+                   help="3d: start every pressure step from the axisymmetric run's state at "
+                        "that pressure, revolved (axisymmetric, the default for 3d), or from "
+                        "the 3D run's own predictor (none)")
+    p.add_argument("--seed-mesh", default=None, choices=_mesh_levels(("axisymmetric",)),
+                   help="--seed axisymmetric: the axisymmetric mesh level (default fine)")
     p.add_argument("--output", default=None, help="output directory (default runs/<alignment>)")
     p.add_argument("--no-stability", action="store_true",
                    help="skip the stability (inertia) check of each converged state")
@@ -93,13 +118,10 @@ def inflate(argv: list[str]) -> int:
 
 def membrane_parser() -> Parser:
     """Options of ``clce-fem membrane`` and ``demos/membrane.py``."""
-    from .study import KINEMATICS
-
     p = Parser(prog="clce-fem membrane", epilog=UNITS,
                description="Inflate a CLCE hollow fibre with the membrane or thick-wall model")
     add_case_arguments(p, alignment="longitudinal")
-    p.add_argument("--kinematics", default="membrane", choices=KINEMATICS,
-                   help="membrane balloon or thick-wall tube (default membrane)")
+    add_kinematics_argument(p, "membrane")
     p.add_argument("--output", default="runs/membrane", help="output directory")
     p.add_argument("--n-quad", type=int, default=8, help="thick wall: Gauss points (>= 2)")
     p.add_argument("--no-paths", action="store_true", help="skip the continuation")
@@ -107,7 +129,8 @@ def membrane_parser() -> Parser:
 
 
 def membrane(argv: list[str]) -> int:
-    """``clce-fem membrane``: ``demos/membrane.py`` (a reduced-model study)."""
+    """``clce-fem membrane``: ``demos/membrane.py`` (a reduced-model study; with
+    ``--kinematics axisymmetric|3d`` the finite-element run of ``clce-fem inflate``)."""
     return _demo("membrane", argv)
 
 

@@ -356,6 +356,23 @@ def _build_model(gmsh: Any, geometry: Geometry, sizes: MeshSizes) -> None:
     gmsh.model.mesh.generate(3)
 
 
+def mesh_or_fail(comm: MPI.Comm, build, geometry: Geometry) -> None:
+    """Run ``build()`` on rank 0 (``None`` elsewhere) and raise the same one-line
+    :class:`ParameterError` on every rank if gmsh cannot mesh ``geometry``."""
+    message = None
+    if comm.rank == 0:
+        try:
+            build()
+        except Exception as err:  # gmsh raises plain Exceptions; a bad geometry, not a bug
+            why = str(err).strip() or type(err).__name__
+            message = (f"geometry rin = {geometry.rin:g}, rout = {geometry.rout:g}, length = "
+                       f"{geometry.length:g} mm cannot be meshed ({why}): allowed a tube gmsh "
+                       "can mesh at this level")
+    message = comm.bcast(message, root=0)
+    if message:
+        raise ParameterError(message)
+
+
 # --- public API ------------------------------------------------------------------------------
 
 
@@ -372,12 +389,13 @@ def build_mesh(geometry: Geometry, sizes: MeshSizes | str = "default",
     check_mesh_size(geometry, s)
     if comm.rank == 0:
         with _gmsh_session("clce-fibre") as gmsh:
-            _build_model(gmsh, geometry, s)
+            mesh_or_fail(comm, lambda: _build_model(gmsh, geometry, s), geometry)
             if msh_path is not None:
                 Path(msh_path).parent.mkdir(parents=True, exist_ok=True)
                 gmsh.write(str(msh_path))
             data = dgmsh.model_to_mesh(gmsh.model, comm, 0, gdim=3, partitioner=partitioner)
     else:
+        mesh_or_fail(comm, None, geometry)
         data = dgmsh.model_to_mesh(None, comm, 0, gdim=3, partitioner=partitioner)
     return FibreMesh(data.mesh, data.cell_tags, data.facet_tags, geometry, s)
 

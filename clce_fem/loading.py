@@ -75,12 +75,17 @@ class StepControl:
 
 @dataclass
 class RunResult:
-    """Rows written (one per converged pressure), jumps, status message and timings (s)."""
+    """Rows written (one per converged pressure), jumps, status ("completed", "ballooned",
+    "stopped: ..." or "interrupted ..."), timings (s), the reason a run ended before its last
+    pressure and, if it ballooned, the pressure maximum past which it has no equilibrium
+    (``limit_kPa``)."""
 
     rows: list[dict] = field(default_factory=list)
     jumps: list[dict] = field(default_factory=list)
     status: str = "running"
     timings: dict = field(default_factory=dict)
+    stop_reason: str = ""
+    limit_kPa: float | None = None
 
 
 def _terminate(signum, frame):
@@ -95,10 +100,16 @@ class Inflation(BranchEnds):
 
     def __init__(self, problem: MixedProblem, output: str | Path | None = None,
                  control: StepControl | None = None,
-                 progress: Callable[[str], None] | None = print, resume: bool = False):
+                 progress: Callable[[str], None] | None = print, resume: bool = False,
+                 seeder=None, observers: tuple[Callable[[dict], None], ...] = ()):
         """``output``: the run folder (results.csv, fields.xdmf, run.json, checkpoint/);
-        ``resume``: continue from the checkpoint in ``output`` (same case, mesh and ranks)."""
+        ``resume``: continue from the checkpoint in ``output`` (same case, mesh and ranks);
+        ``seeder``: a :class:`clce_fem.seed.Seeder`, the predictor of every pressure step
+        from an axisymmetric run; ``observers``: called with every recorded row."""
         self.problem, self.control = problem, control or StepControl()
+        self.seeder, self.observers = seeder, tuple(observers)
+        self._pending_jump: dict | None = None  # a seeded step crossed a snap from this row
+        self.stop_kind = ""  # "ballooned": a result of the model, not a failure
         self.probe = problem.probe()
         self.rank0 = problem.comm.rank == 0
         self.progress = progress if self.rank0 and progress else (lambda msg: None)
@@ -143,12 +154,18 @@ class Inflation(BranchEnds):
             trial = min(stop, value + step)
             apply(trial)
             converged = w.array.copy()
-            use_tangent = name == "pressure" and (
+            phi_before = self.probe.tip_rotation
+            seed = (self.seeder.predict(value, trial)
+                    if self.seeder is not None and name == "pressure" else None)
+            use_tangent = seed is None and name == "pressure" and (
                 self.control.predictor == "tangent"
                 or (self.control.predictor == "auto" and self._history is None))
             tangent = self.problem.pressure_tangent() if use_tangent else None
             predicted = True
-            if tangent is not None:  # Euler predictor: the path's tangent at the last state
+            if seed is not None:  # the axisymmetric state at this pressure, revolved
+                w.array[:] = seed[0]
+                self.probe.tip_rotation = seed[1]
+            elif tangent is not None:  # Euler predictor: the path's tangent at the last state
                 w.array[:] += tangent * (trial - value)
             elif self._history is not None and value > self._history[1]:  # secant predictor
                 _, v_prev, w_prev = self._history
@@ -158,18 +175,27 @@ class Inflation(BranchEnds):
             w.scatter_forward()
             ok, its, reason = self.problem.solve(pressure_of(trial))
             its_total += its
-            if not ok and its == 0 and predicted:
+            if ok and seed is not None and seed[2] and not self._seed_stable():
+                ok, reason, seed = False, "unstable in 3D", None
+                self.seeder.active = False
+                self.progress("    the seeded state past the axisymmetric snap is unstable in 3D:"
+                              " own stepping, arc length and flow from here")
+            if not ok and predicted and (its == 0 or seed is not None):
                 # the predicted state itself failed (an inverted element; on the default-mesh
                 # twisted tube the cut steps then failed at once until the branch was taken to
                 # have ended, at 38.8 instead of 52.8 kPa): the same step from the last state
-                self.progress(f"    predicted state failed ({reason}): the step again from "
-                              "the last converged state")
+                self.progress(f"    {'seeded' if seed is not None else 'predicted'} state "
+                              f"failed ({reason}): the step again from the last converged state")
+                self.probe.tip_rotation = phi_before
+                seed = None
                 w.array[:] = converged
                 w.scatter_forward()
                 ok, its, reason = self.problem.solve(pressure_of(trial))
                 its_total += its
             if ok:
                 self.problem.commit()
+                if seed is not None and seed[2] and self.result.rows:
+                    self._pending_jump = self.result.rows[-1]
                 self._history = (name, value, converged)
                 value = trial
                 if its <= self.control.easy_its:  # grow, but never past the level spacing
@@ -178,6 +204,7 @@ class Inflation(BranchEnds):
                 continue
             w.array[:] = converged
             w.scatter_forward()
+            self.probe.tip_rotation = phi_before
             self.problem.pressure.value = pressure_of(value)  # the converged state's own
             self.problem.update_material(tangent=False)
             self._stalled_at = pressure_of(trial)
@@ -203,6 +230,11 @@ class Inflation(BranchEnds):
         row["newton_its"] = its
         row["wall_time_s"] = time.perf_counter() - self.t0
         self.result.rows.append(row)
+        if self._pending_jump is not None:  # a seeded step landed past a snap
+            self._note_jump(self._pending_jump, row, "seed", snap=True)
+            self._pending_jump = None
+        for observe in self.observers:
+            observe(row)
         if self.rank0 and self.output is not None:
             table_io.write_csv(self.output / "results.csv", self.result.rows)
         if self.fields is not None:
@@ -281,14 +313,16 @@ class Inflation(BranchEnds):
                         if reached > self._P:
                             self._P = reached
                             self._record(reached, its)
-                        self.progress(f"  the pressure-controlled branch ends near "
-                                      f"{reached:g} kPa: following the path by arc length")
+                        self.progress(f"  pressure steps stall near {reached:g} kPa: "
+                                      "following the path by arc length")
                         self._arc = self._start_arc(level)
                     if not self._follow():  # to the level, or to where a snap lands
                         raise RunStopped(self.stop_reason)
             self.result.status = "completed"
         except RunStopped as err:
-            self.result.status = f"stopped: {err}"
+            self.result.stop_reason = str(err)
+            self.result.status = ("ballooned" if self.stop_kind == "ballooned"
+                                  else f"stopped: {err}")
         except KeyboardInterrupt as err:
             self.result.status = f"interrupted ({err or 'Ctrl-C'})"
         finally:
@@ -297,8 +331,13 @@ class Inflation(BranchEnds):
             if self.fields is not None:
                 self.fields.close()
             self.result.timings["total_s"] = time.perf_counter() - self.t0
-        self.progress(f"  {self.result.status}")
+        self.progress(f"  {self.result.status}" + (f": {self.result.stop_reason}"
+                                                   if self.stop_kind == "ballooned" else ""))
         return self.result
+
+    def _seed_stable(self) -> bool:
+        """Whether the current (seeded, converged) 3D state is stable."""
+        return not self.control.stability or self.problem.num_negative_modes() == 0
 
     def _tip_load(self) -> None:
         """The 0.6 g clamp hung from the tip at zero pressure (adaptive steps of its weight)."""
@@ -318,17 +357,15 @@ class Inflation(BranchEnds):
 
     def _report(self, row: dict, where: str) -> None:
         """One progress line: pressure, position in the programme (``where``), Newton
-        iterations, the observables, stability, time so far and (at levels) time left."""
+        iterations, the observables, stability and the time so far (no time left: past a
+        limit point the rest of a run cannot be foreseen)."""
         elapsed = time.perf_counter() - self.t0
-        levels = self.problem.case.loading.pressures()
-        done = sum(lev <= row["pressure_kPa"] + 1e-9 for lev in levels)
-        left = f", ~{elapsed / done * (len(levels) - done):.0f} s left" if done else ""
         stable = {True: "stable", False: "UNSTABLE"}.get(row["stable"], "")
         self.progress(
             f"P = {row['pressure_kPa']:6.2f} kPa [{where}] Newton {row['newton_its']:3d} | "
             f"length {row['length_strain']:+.3f} diameter {row['diameter_strain']:+.3f} "
             f"twist {row['twist_deg']:+7.1f} deg  {row['wavelength_nm']:5.0f} nm {stable}"
-            f" | {elapsed:6.1f} s{left}")
+            f" | {elapsed:6.1f} s")
 
     def write_record(self, extra: dict | None = None) -> None:
         """The run's JSON record: parameters, versions, timings, jumps, status."""
@@ -347,7 +384,10 @@ class Inflation(BranchEnds):
             "mpi_ranks": p.comm.size,
             "versions": {"dolfinx": dolfinx.__version__, "numpy": numpy.__version__,
                          "petsc": ".".join(map(str, PETSc.Sys.getVersion()))},
+            "kinematics": p.kinematics,
             "status": self.result.status,
+            "stop_reason": self.result.stop_reason,
+            "limit_pressure_kPa": self.result.limit_kPa,
             "jumps": self.result.jumps,
             "timings": self.result.timings,
             **(extra or {}),

@@ -116,6 +116,15 @@ class BranchEnds:
                 arc["limit"] = len(self.result.rows) - 1
             row = self._record(P, its, path="arc-length")
             self._report(row, "arc")
+            if (arc["limit"] is not None and self.seeder is not None
+                    and self.seeder.limit_kPa is not None):  # past the 3D maximum: balloons
+                peak = self.result.rows[arc["limit"]]["pressure_kPa"]
+                self.stop_kind, self.result.limit_kPa = "ballooned", peak
+                self.stop_reason = (f"the fibre balloons: the 3D pressure maximum is "
+                                    f"{peak:g} kPa (arc length), and the axisymmetric run has "
+                                    f"no equilibrium past its own at "
+                                    f"{self.seeder.limit_kPa:g} kPa")
+                return False
             if arc["limit"] is not None and c.snap == "relax":  # the snap: as in the experiment
                 limit = arc["limit"]
                 self._arc = None
@@ -156,6 +165,7 @@ class BranchEnds:
         if row["diameter_strain"] <= self.control.balloon_diameter_strain:
             return ""
         peak = max(r["pressure_kPa"] for r in self.result.rows)
+        self.stop_kind, self.result.limit_kPa = "ballooned", peak
         return (f"the fibre balloons: the pressure peaks at {peak:g} kPa and the fibre reaches "
                 f"{row['diameter_strain']:.0%} diameter strain at "
                 f"{row.get('pressure_kPa', self.problem.pressure.value):g} kPa without finding "
@@ -191,8 +201,8 @@ class BranchEnds:
                 table.unlink()
         limit = self.result.rows[flow["limit_row"]]
         P = p.pressure.value = flow["pressure"]
-        start = ("from the state at rest" if flow["kind"] == "step"
-                 else "the pressure-controlled branch ends near")
+        start = {"step": "from the state at rest at", "snap": "past the pressure maximum at"
+                 }.get(flow["kind"], "where the path could not be followed, near")
         self.progress(f"  {start} {limit['pressure_kPa']:g} kPa: relaxing (damped flow) at "
                       f"{P:g} kPa" + (f", resumed after {flow['steps']} steps"
                                       if flow["steps"] else ""))

@@ -9,6 +9,7 @@
 # Usage (the paper's sample and parameters are the defaults for each alignment):
 #
 #     python demos/inflate.py --alignment twisted [--hand left] [--twist-density 18]
+#         [--kinematics 3d|axisymmetric|thickwall|membrane] [--seed axisymmetric|none]
 #         [--model 1|2] [--pmax 140] [--dp 10] [--mesh coarse|default|fine]
 #         [--rin --rout --length --mu --r --alpha --mu2 --delta --ns] [--no-tip-load]
 #         [--snap relax|arc-length] [--output DIR] [--no-stability] [--quiet]
@@ -48,28 +49,37 @@
 # with the jump (`--snap relax`, the default). `--snap arc-length` follows the connected path
 # instead, with PETSc's arc-length solver SNESNEWTONAL (the pressure free), through its unstable
 # part. Every state is checkpointed, so an interrupted run continues with `--resume`.
+#
+# *Seeded by the axisymmetric solver.* The fibre and its loads are invariant under rotations
+# about its axis, and so are the states the experiment shows: the axisymmetric solver with
+# twist (`--kinematics axisymmetric`, `clce_fem.axisymmetric`) computes them exactly with 2D
+# unknowns, the whole programme in about a minute. A 3D run (`--seed axisymmetric`, the default)
+# runs it first, then starts each 3D pressure step from its state at that pressure revolved
+# onto the 3D mesh, past a snap too; where the 3D Newton does not converge from it, or the 3D
+# state is unstable, the 3D run falls back to its own stepping, arc length and flow. A fibre
+# that balloons (no equilibrium past its last pressure maximum) ends with the status
+# `ballooned` and that pressure: a result of the model, exit code 0.
 
 # ## Imports
 #
-# The DOLFINx wheel needs `mpi4py.MPI` imported before dolfinx or petsc4py.
+# `clce_fem` imports `mpi4py.MPI` before DOLFINx and PETSc, as the wheel needs.
 
 from __future__ import annotations
 
 import json
 import sys
-import time
 from pathlib import Path
 
 from mpi4py import MPI
 
-from clce_fem import checkpoint, geometry
+from clce_fem import checkpoint, geometry, runner
 from clce_fem.cli import inflate_parser
 from clce_fem.config import write_config
-from clce_fem.loading import Inflation, StepControl
+from clce_fem.loading import StepControl
 from clce_fem.options import case_from_args
 from clce_fem.params import ParameterError
 from clce_fem.progress import progress_for
-from clce_fem.solver import FibreProblem, SolverOptions
+from clce_fem.solver import SolverOptions
 
 # ## Command line
 #
@@ -77,17 +87,30 @@ from clce_fem.solver import FibreProblem, SolverOptions
 # this file; `--config run.toml` reads them from a TOML file.
 
 
+def reduced(args, case) -> int:
+    """`--kinematics membrane|thickwall`: the reduced model's study (seconds)."""
+    from clce_fem.study import run, summary_text, write_outputs
+
+    study = run(case, args.kinematics)
+    out = args.output or f"runs/{case.programme.alignment}-{args.kinematics}"
+    write_outputs(study, out)
+    print(summary_text(study))
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = inflate_parser()
     args = parser.parse_args(argv)
     comm = MPI.COMM_WORLD
     say = progress_for(args.quiet, comm)  # plain lines, or one live line on a terminal
-    if args.resume:  # the interrupted run's own case and mesh, from its run.json
+    if args.resume:  # the interrupted run's own case, kinematics and mesh, from its run.json
         out = Path(args.resume)
         try:
             record = json.loads((out / "run.json").read_text())
             case = checkpoint.case_from_record(record["case"])
             args.mesh = record["mesh_level"]
+            args.kinematics = record.get("kinematics", "3d")
+            args.seed = "none"  # the seeded part already ran; the rest steps on its own
             # the run's own physics (runs from before the option had no penalty)
             args.bulk_ratio = record.get("solver", {}).get("bulk_ratio", 0.0)
         except (OSError, KeyError, ValueError) as err:
@@ -96,47 +119,39 @@ def main(argv: list[str] | None = None) -> int:
             return 2
     else:
         case = case_from_args(args)
-        try:  # the mesh-size guard (estimated cells vs memory), before any file or mesh
-            geometry.check_mesh_size(case.geometry, args.mesh)
-        except ParameterError as err:
-            print(f"error: {err}", file=sys.stderr)
-            return 2
+        if args.kinematics in ("membrane", "thickwall"):
+            return reduced(args, case)
     try:
+        mesh, seed = runner.check_options(args.kinematics, args.mesh, args.seed)
+        if args.kinematics == "3d" and not args.resume:  # estimated cells vs memory
+            geometry.check_mesh_size(case.geometry, mesh)
         options = SolverOptions(line_search=args.line_search, bulk_ratio=args.bulk_ratio)
+        control = StepControl(stability=not args.no_stability, snap=args.snap)
     except ParameterError as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
     if not args.resume:
-        out = Path(args.output or f"runs/{case.programme.alignment}")
+        suffix = "-axisymmetric" if args.kinematics == "axisymmetric" else ""
+        out = Path(args.output or f"runs/{case.programme.alignment}{suffix}")
         if comm.rank == 0:  # the effective options, to repeat the run exactly
             write_config(args, out, parser)
-
-    # ## Mesh
-    #
-    # gmsh builds the tube with `n_wall` tetrahedra through the wall, `n_circ` around and
-    # graded axial layers; the level is chosen by the convergence study of `validation/`.
-    t0 = time.perf_counter()
-    fibre = geometry.build_mesh(case.geometry, args.mesh, comm=comm)
     g = case.geometry
     say(f"{case.programme.alignment} fibre: Rin {g.rin} mm, Rout {g.rout} mm, L0 {g.length} mm;"
         f" mu {case.material.mu:g} kPa, r {case.material.r:g}, alpha {case.material.alpha:g},"
-        f" model {case.material.model}; mesh '{args.mesh}' with {fibre.num_cells} cells on "
-        f"{comm.size} rank(s)")
+        f" model {case.material.model}")
 
-    # ## Problem and load stepping
-    problem = FibreProblem(case, fibre, options)
-    t_setup = time.perf_counter() - t0
+    # ## Mesh, problem and load stepping
+    #
+    # gmsh builds the tube (3D: `n_wall` tetrahedra through the wall, `n_circ` around, graded
+    # axial layers; axisymmetric: the meridian section with the same wall and axial layers);
+    # `clce_fem.runner.inflate` builds the problem, runs the seed and drives the stepping.
     try:
-        inflation = Inflation(problem, out, StepControl(stability=not args.no_stability,
-                                                         snap=args.snap),
-                              progress=say, resume=bool(args.resume))
+        result = runner.inflate(case, args.kinematics, mesh, out, seed=seed,
+                                seed_mesh=args.seed_mesh, control=control, options=options,
+                                resume=bool(args.resume), progress=say, comm=comm)
     except ParameterError as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
-    extra = {"mesh_level": args.mesh, "setup_s": t_setup}
-    inflation.write_record(extra)  # status "running": the record exists from the start
-    result = inflation.run()
-    inflation.write_record(extra)
     say.close()
 
     # ## Summary
@@ -150,6 +165,8 @@ def main(argv: list[str] | None = None) -> int:
             f"{widest['diameter_strain']:.1%}; final twist {rows[-1]['twist_deg']:+.1f} deg; "
             f"wavelength {rows[0]['wavelength_nm']:.0f} -> {rows[-1]['wavelength_nm']:.0f} nm;"
             f" {len(result.jumps)} jump(s)")
+    if result.status == "ballooned":
+        say(f"ballooned: no equilibrium above {result.limit_kPa:g} kPa ({result.stop_reason})")
     say(f"files: {out}/results.csv, {out}/fields.xdmf, {out}/run.json, {out}/run.toml "
         f"({result.timings['total_s']:.0f} s)")
 
@@ -158,11 +175,11 @@ def main(argv: list[str] | None = None) -> int:
     # With `--render`, the fibre in its predicted reflection colour at several pressures, a
     # montage, an animation and the curves against the reduced models (`clce_fem.render`; the
     # same as `python demos/render.py RUN_DIR` afterwards).
-    if args.render and comm.rank == 0:
+    if args.render and comm.rank == 0 and args.kinematics == "3d":
         from clce_fem.render import render_after_run
 
         render_after_run(out, say)
-    return 0 if result.status == "completed" else 3
+    return 0 if result.status in ("completed", "ballooned") else 3
 
 
 if __name__ == "__main__":
