@@ -1,0 +1,124 @@
+"""The non-axisymmetric (Fourier-mode) stability of the axisymmetric solver against the 3D
+inertia, and the axisymmetric bulge of Rivlin's tube against its closed-form onset.
+
+    python validation/v_fourier.py [--reuse]
+
+1. The paper's twisted fibre (clamp, plug, tip load) on the meridian ``coarse`` level through
+   its first snap; at states before, at and after the pressure maximum and past the snap, the
+   counts ``n_m`` of unstable modes of wavenumber ``m = 0..8``, and the 3D inertia of the same
+   state: revolved onto the 3D ``coarse`` mesh (16 divisions around: ``m <= 8``), converged by
+   3D Newton at the same pressure, its negative eigenvalues counted. An axisymmetric state's
+   3D count is ``n_0 + 2 sum_m n_m`` (every non-axisymmetric mode comes with its copy turned by
+   a quarter wave). Table ``figures/v_axi_fourier.csv``.
+2. Rivlin's neo-Hookean tube (closed, no tip load): a localised axisymmetric bulge sets in
+   where ``det d(P, N)/d(a, lam) = 0`` along the uniform inflation (``P`` the pressure, ``N``
+   the axial force, both in closed form, :mod:`clce_fem.rivlin`). For this tube the
+   determinant stays positive, so no bulge precedes the pressure maximum: the meridian
+   solver's ``m = 0`` count must stay 0 up to the exact limit pressure and turn positive past
+   it. Table ``figures/v_axi_bulge.csv``.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import time
+
+import numpy as np
+import vlib
+
+from clce_fem import aximesh, geometry, make_case
+from clce_fem.axisymmetric import AxisymmetricProblem
+from clce_fem.fourier import FourierStability
+from clce_fem.loading import Inflation, StepControl
+from clce_fem.seed import AxisymmetricPath, Revolver
+from clce_fem.solver import FibreProblem
+
+WAVENUMBERS = tuple(range(1, 9))
+PMAX = 60.0
+
+
+def fourier_vs_3d(reuse: bool) -> list[dict]:
+    """Rows per compared state: pressure, path, ``n_m``, the predicted and the 3D count."""
+    if reuse and (rows := vlib.read_table("axi_fourier")) is not None:
+        return rows
+    case = make_case("twisted", pmax=PMAX)
+    axi = AxisymmetricProblem(case, aximesh.build_mesh(case.geometry, "coarse"))
+    path = AxisymmetricPath(axi)
+    Inflation(axi, None, StepControl(stability=True), progress=None, observers=(path,)).run()
+    p3 = FibreProblem(case, geometry.build_mesh(case.geometry, "coarse"))
+    revolver = Revolver(axi, p3)
+    fourier = FourierStability(axi)
+    rows = []
+    for k, P in enumerate(path.pressures):
+        if P < 30.0:
+            continue
+        axi.w.x.array[:] = path.states[k]
+        axi.w.x.scatter_forward()
+        axi.pressure.value = P
+        counts = {0: axi.num_negative_modes(), **{m: fourier.count(m) for m in WAVENUMBERS}}
+        p3.w.x.array[:] = revolver.unknowns(path.states[k])
+        p3.w.x.scatter_forward()
+        t0 = time.perf_counter()
+        ok, its, reason = p3.solve(P)
+        n3 = p3.num_negative_modes() if ok else ""
+        rows.append({"pressure_kPa": P, "state": k, "axi_stable": path.stable[k],
+                     **{f"n_m{m}": n for m, n in counts.items()},
+                     "predicted_3d": counts[0] + 2 * sum(counts[m] for m in WAVENUMBERS),
+                     "count_3d": n3, "newton_3d": its, "converged_3d": ok,
+                     "time_3d_s": round(time.perf_counter() - t0, 1)})
+        print(rows[-1], flush=True)
+    vlib.write_table("axi_fourier", rows)
+    return rows
+
+
+def bulge_check(reuse: bool) -> dict:
+    """Rivlin's tube: the smallest ``det d(P, N)/d(a, lam)`` along the uniform inflation up to
+    three times the limit point's inner radius (positive: no bulge sets in before the
+    pressure maximum), the exact limit pressure, and the meridian solver's run past it: its
+    branch end and its ``m = 0`` counts before and after."""
+    import rivlin_tube
+
+    tube = rivlin_tube.exact_tube()
+
+    def force(a: float, lam: float) -> float:  # N = (N - P pi a^2) + P pi a^2 (mN)
+        return tube.reduced_axial_force(a, lam) + math.pi * a * a * tube.pressure(a, lam)
+
+    def det(a: float) -> float:
+        lam, h = tube.stretch(a), 1e-6
+        d = [(f(a + h, lam) - f(a - h, lam)) / (2 * h) for f in (tube.pressure, force)]
+        e = [(f(a, lam + h) - f(a, lam - h)) / (2 * h) for f in (tube.pressure, force)]
+        return d[0] * e[1] - e[0] * d[1]
+
+    a_lim, p_lim = tube.limit_point()
+    dets = [det(a) for a in np.linspace(tube.A * 1.001, 3 * a_lim, 400)]
+    rows = vlib.read_table("axi_bulge") if reuse else None
+    if rows is None:
+        case = rivlin_tube.tube_case(1.05 * p_lim, 0.1 * p_lim)
+        axi = AxisymmetricProblem(case, aximesh.build_mesh(case.geometry, "fine"))
+        run = Inflation(axi, None, StepControl(stability=True), progress=None)
+        result = run.run()
+        rows = [{k: r[k] for k in ("pressure_kPa", "path", "negative_modes_m0",
+                                   "diameter_strain")} for r in result.rows]
+        rows.append({"pressure_kPa": result.limit_kPa or math.nan, "path": "limit",
+                     "negative_modes_m0": "", "diameter_strain": math.nan})
+        vlib.write_table("axi_bulge", rows)
+    limit = rows[-1]["pressure_kPa"]
+    before = [r["negative_modes_m0"] for r in rows[:-1]
+              if r["path"] == "pressure" and r["pressure_kPa"] <= limit]
+    after = [r["negative_modes_m0"] for r in rows[:-1]
+             if r["path"] == "arc-length" and r["pressure_kPa"] < limit]
+    return {"min_det": min(dets), "p_lim_exact": p_lim, "p_lim_axi": limit,
+            "m0_before": max(before), "m0_after_max": max(after, default=math.nan)}
+
+
+def main(argv: list[str] | None = None) -> int:
+    reuse = "--reuse" in (argv or sys.argv[1:])
+    rows = fourier_vs_3d(reuse)
+    print(vlib.md_table(list(rows[0]), [[r[k] for k in rows[0]] for r in rows]))
+    print(bulge_check(reuse))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
