@@ -10,6 +10,7 @@ run that cannot go on: exit code 3 after writing every state computed so far.
 
 from __future__ import annotations
 
+import argparse
 import difflib
 import runpy
 import subprocess
@@ -27,7 +28,7 @@ COMMANDS: dict[str, str] = {
     "program": "simulate the programming (stretch, stretch-twist, inflate), then inflate",
     "render": "pictures and curves of a finished 3D run folder (pyvista)",
     "validate": "regenerate the validation page and run the slow checks",
-    "sweep": "several cases over one option (3d or reduced), one table (sweep.csv)",
+    "sweep": "several cases over one option (any kinematics), one table (sweep.csv)",
 }
 UNITS = ("units: lengths mm, moduli and pressures kPa, forces mN, twist deg, wavelengths nm; "
          "twist density deg/mm")
@@ -48,6 +49,9 @@ def _mesh_levels(kinematics: tuple[str, ...] = ("3d",)) -> tuple[str, ...]:
 #: Every model kind, the same option in every command: the two reduced models and the two
 #: finite-element kinematics.
 ALL_KINEMATICS: tuple[str, ...] = ("membrane", "thickwall", "axisymmetric", "3d")
+#: The inflations ``clce-fem program`` offers after programming (the thick-wall one always
+#: runs; axisymmetric is refused with its reason: demos/program.py).
+PROGRAM_KINEMATICS: tuple[str, ...] = ("thickwall", "axisymmetric", "3d")
 
 
 def add_kinematics_argument(p: Parser, default: str) -> None:
@@ -119,12 +123,19 @@ def inflate(argv: list[str]) -> int:
 def membrane_parser() -> Parser:
     """Options of ``clce-fem membrane`` and ``demos/membrane.py``."""
     p = Parser(prog="clce-fem membrane", epilog=UNITS,
-               description="Inflate a CLCE hollow fibre with the membrane or thick-wall model")
+               description="Inflate a CLCE hollow fibre with the membrane or thick-wall model "
+                           "(with --kinematics axisymmetric|3d: 'clce-fem inflate' of the same "
+                           "case options; for its own options, --mesh, --seed ..., run "
+                           "'clce-fem inflate')")
     add_case_arguments(p, alignment="longitudinal")
     add_kinematics_argument(p, "membrane")
-    p.add_argument("--output", default="runs/membrane", help="output directory")
-    p.add_argument("--n-quad", type=int, default=8, help="thick wall: Gauss points (>= 2)")
-    p.add_argument("--no-paths", action="store_true", help="skip the continuation")
+    p.add_argument("--output", default=None,
+                   help="output directory (default runs/membrane; axisymmetric, 3d: that of "
+                        "'clce-fem inflate')")
+    p.add_argument("--n-quad", type=int, default=8,
+                   help="thick wall: Gauss points (>= 2); reduced models only")
+    p.add_argument("--no-paths", action="store_true",
+                   help="skip the continuation; reduced models only")
     return p
 
 
@@ -145,7 +156,8 @@ def program_parser() -> Parser:
                            "stretch-twist, inflate and hold while bond exchange re-references "
                            "the network), compare its director field with the paper's "
                            "assumptions, and inflate it beside the prescribed-profile fibre "
-                           f"(thick-wall model; --3d also in 3D). Protocols: {made}.")
+                           f"(thick-wall model; --kinematics 3d also in 3D). Protocols: "
+                           f"{made}.")
     p.add_argument("--protocol", default="stretch", choices=protocols,
                    help="programming protocol (default stretch)")
     p.add_argument("--stretch", type=float, default=presets.PROGRAMMING_STRETCH,
@@ -172,12 +184,18 @@ def program_parser() -> Parser:
     p.add_argument("--length", type=float, default=None,
                    help="length the programmed fibre is cut to, mm (default: the paper's "
                         "sample length of the target alignment)")
-    p.add_argument("--3d", dest="three_d", action="store_true",
-                   help="also inflate the programmed fibre in 3D (minutes; OUTPUT/3d)")
+    p.add_argument("--3d", dest="kinematics", action="store_const", const="3d",
+                   default="thickwall", help=argparse.SUPPRESS)  # old: --kinematics 3d
+    p.add_argument("--kinematics", default="thickwall", choices=PROGRAM_KINEMATICS,
+                   help="inflation of the programmed fibre: thickwall only (seconds; the "
+                        "default), or also 3d finite elements (minutes; OUTPUT/3d); "
+                        "axisymmetric is not available (no re-referenced networks in the "
+                        "axisymmetric problem)")
     p.add_argument("--mesh", default="default", choices=_mesh_levels(),
-                   help="--3d: mesh level (default: default)")
+                   help="--kinematics 3d: mesh level (default: default)")
     p.add_argument("--no-stability", action="store_true",
-                   help="--3d: skip the stability (inertia) check of each converged state")
+                   help="--kinematics 3d: skip the stability (inertia) check of each "
+                        "converged state")
     p.add_argument("--output", default=None,
                    help="output directory (default runs/program-<protocol>)")
     p.add_argument("--quiet", action="store_true", help="no progress lines")
@@ -186,7 +204,7 @@ def program_parser() -> Parser:
 
 def program(argv: list[str]) -> int:
     """``clce-fem program``: ``demos/program.py`` (programmed.csv, prescribed.csv,
-    programming.json, curves.png, run.toml; with --3d also OUTPUT/3d)."""
+    programming.json, curves.png, run.toml; with --kinematics 3d also OUTPUT/3d)."""
     return _demo("program", argv)
 
 

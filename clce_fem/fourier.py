@@ -142,7 +142,8 @@ class FourierStability:
         tags, fdim = self.problem.fibre.facet_tags, self.problem.fibre.mesh.topology.dim - 1
         clamp = np.concatenate([tags.find(geo.CLAMP), tags.find(geo.CLAMP_END)])
         axis = tags.find(AXIS)
-        fixed_on_axis = {0: (0, 1), 1: (2,)}.get(m, (0, 1, 2))
+        # m = 1: the unknowns are (a, d, c) with b^ = d^ + i a^; d = c = 0 on the axis
+        fixed_on_axis = {0: (0, 1), 1: (1, 2)}.get(m, (0, 1, 2))
         bcs, n_p = [], 0
         for part in (0, 2):  # the real and the imaginary displacement
             sub = self.W.sub(part)

@@ -292,9 +292,13 @@ class MixedProblem(ArcLength, Relaxation):
 
     def solve(self, pressure: float) -> tuple[bool, int, str]:
         """Equilibrium at ``pressure`` (kPa) from the current state. Returns
-        ``(converged, newton iterations, PETSc reason)``; the state is restored on failure."""
+        ``(converged, newton iterations, PETSc reason)``; the state and the pressure are
+        restored on failure."""
+        before = float(self.pressure.value)
         self.pressure.value = pressure
         out = self._run(self.snes, lambda reason: reason in RESIDUAL_CONVERGED)
+        if not out[0]:
+            self.pressure.value = before
         # A is then the (undamped) Jacobian of the last Newton iterate
         self._jacobian_current = out[0] and not getattr(self, "_damping", 0.0) > 0.0
         return out

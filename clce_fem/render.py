@@ -334,7 +334,10 @@ def render_run(run_dir: str | os.PathLike, pressures: Sequence[float] | None = N
     csv = run_dir / "results.csv"
     rows = read_csv(csv) if csv.exists() else []
     files: list[Path] = []
-    with FieldSeries(run_dir / "fields.xdmf") as series:
+    from .revolve import RevolvedSeries, is_axisymmetric
+
+    kind = RevolvedSeries if is_axisymmetric(run_dir) else FieldSeries
+    with kind(run_dir / "fields.xdmf") as series:
         states = States(series.times, rows)
         chosen = states.pick(pressures)
         framer = Framer(_deformed_bounds(series), height)

@@ -1,31 +1,32 @@
 """``clce-fem sweep``: several cases one after another over one case option, one table.
 
-``clce-fem sweep --over OPTION --values V1 V2 ... --model-kind 3d|thickwall|membrane [case
-options]`` runs one case per value into ``OUTPUT/<option>=<value>/``: with ``3d``,
-``demos/inflate.py``'s ``main`` (results.csv, run.json, checkpoint/ ...); with ``thickwall`` or
-``membrane``, the reduced study of ``demos/membrane.py`` (summary.json, CSV tables). ``OPTION``
-is any case option of that command (``twist-density``, ``rout``, ``pmax``, ``alignment``,
-``mesh``, ``n-quad``, a flag such as ``no-tip-load`` with values true/false, ...); every other
-option (``--pmax 60``, ``--mesh coarse``, ``--config case.toml``) is passed to each case.
+``clce-fem sweep --over OPTION --values V1 V2 ... --kinematics K [case options]`` runs one case
+per value into ``OUTPUT/<option>=<value>/``: for ``K`` = ``axisymmetric`` or ``3d``, ``clce-fem
+inflate`` (results.csv, run.json, checkpoint/ ...); for ``membrane`` or ``thickwall``, the
+reduced study of ``clce-fem membrane`` (summary.json, CSV tables). ``--model-kind`` is an old
+name of ``--kinematics``. ``OPTION`` is any case option of that command (``twist-density``,
+``rout``, ``pmax``, ``alignment``, ``mesh``, ``seed``, ``n-quad``, a flag such as
+``no-tip-load`` with values true/false, ...); every other option (``--pmax 60``, ``--mesh
+coarse``, ``--config case.toml``) is passed to each case.
 
-Every case is checked (options, parameter ranges, 3D mesh size) before the first one runs. A
-case already done (``run.json`` / ``summary.json`` with status ``completed``, of the same case)
-is skipped; an interrupted 3D case with a checkpoint is continued with ``--resume``; a 3D case
-that *stopped* (the solver could not go on: a result, not an accident) is kept as it is unless
-``--retry``; a case that fails (exit code, exception) is recorded with a one-line reason (the
-traceback goes to the case's ``traceback.txt``) and the sweep goes on. Ctrl-C during a case
-ends the sweep after that case's clean shutdown (its checkpoint); run it again to continue.
-``OUTPUT/sweep.csv`` (one row per case: value, status, maximum contraction, maximum diameter
-strain, final pressure and twist, snap pressure, wall time) and ``OUTPUT/sweep.json`` are
-rewritten after every case.
+Every case is checked (options, parameter ranges, the kinematics' mesh levels and seed, the 3D
+mesh size) before the first one runs. A case done (``run.json`` / ``summary.json`` of the same
+case with status ``completed`` or ``ballooned``, a result of the model) is skipped; an
+interrupted finite-element case with a checkpoint is continued with ``--resume``; one that
+*stopped* (the solver could not go on) is kept unless ``--retry``; a case that fails (exit code,
+exception) is recorded with a one-line reason (traceback in its ``traceback.txt``) and the sweep
+goes on. Ctrl-C during a case ends the sweep after that case's clean shutdown (its checkpoint);
+run it again to continue. ``OUTPUT/sweep.csv`` (per case: value, status, maximum contraction and
+diameter strain, final pressure and twist, snap and ballooning pressures, wall time) and
+``OUTPUT/sweep.json`` are rewritten after every case.
 
-Parallel runs: ``mpiexec -n N clce-fem sweep --model-kind 3d ...`` runs each case, in turn, on
-the same N MPI ranks (the 3D solver's own parallelism; the sweep adds none, and independent
-sweeps are independent ``mpiexec`` jobs with different ``--output``). The reduced models are
-serial (seconds per case): run them without ``mpiexec``.
+Parallel runs: ``mpiexec -n N clce-fem sweep --kinematics 3d ...`` runs each case, in turn, on
+the same N MPI ranks (the solver's own parallelism; the sweep adds none, and independent sweeps
+are independent ``mpiexec`` jobs with different ``--output``). The reduced models are serial
+(seconds per case): run them without ``mpiexec``.
 
-Units: lengths mm, moduli and pressures kPa, twist deg, times s. Exit codes: 0 every case
-completed, 3 some case did not (failed, stopped, interrupted), 2 bad input.
+Units: lengths mm, moduli and pressures kPa, twist deg, times s. Exit codes: 0 every case done
+(completed or ballooned), 3 some case not (failed, stopped, interrupted), 2 bad input.
 """
 
 from __future__ import annotations
@@ -41,12 +42,16 @@ import traceback
 from collections.abc import Callable
 from pathlib import Path
 
+from . import cli
+from .cli import ALL_KINEMATICS
 from .io import atomic_write, read_csv, write_csv
 from .options import Parser, case_from_args
 
-KINDS: tuple[str, ...] = ("3d", "thickwall", "membrane")
-#: Options of the case commands a sweep cannot vary (it sets them per case, or they are not
-#: properties of the case).
+#: The reduced models (``clce-fem membrane``, serial); the other kinematics run ``inflate``.
+REDUCED: tuple[str, ...] = ("membrane", "thickwall")
+#: Statuses of a case that is done: ``ballooned`` is a result of the model, not a failure.
+DONE: tuple[str, ...] = ("completed", "ballooned")
+#: Options of the case commands a sweep cannot vary (set per case, or not of the case).
 NOT_SWEPT: frozenset[str] = frozenset({"output", "config", "resume", "kinematics", "quiet",
                                        "render", "help"})
 #: Columns of ``sweep.csv`` after the swept option (units: -, -, -, kPa, deg, kPa, kPa, s).
@@ -57,21 +62,9 @@ COLUMNS: tuple[str, ...] = ("status", "action", "exit_code", "max_contraction",
 _TRUE, _FALSE = ("true", "yes", "on", "1"), ("false", "no", "off", "0")
 
 
-def _run_inflate(argv: list[str]) -> int:
-    from .cli import inflate
-
-    return inflate(argv)
-
-
-def _run_membrane(argv: list[str]) -> int:
-    from .cli import membrane
-
-    return membrane(argv)
-
-
-#: The command run per case, by model kind (tests replace them).
+#: The command run per case, by kinematics (tests replace them).
 RUNNERS: dict[str, Callable[[list[str]], int]] = {
-    "3d": _run_inflate, "thickwall": _run_membrane, "membrane": _run_membrane}
+    k: cli.membrane if k in REDUCED else cli.inflate for k in ALL_KINEMATICS}
 
 
 def sweep_parser() -> Parser:
@@ -79,25 +72,30 @@ def sweep_parser() -> Parser:
     p = Parser(prog="clce-fem sweep", allow_abbrev=False,
                description="Run several cases one after another over one case option and "
                            "tabulate them (OUTPUT/sweep.csv, OUTPUT/sweep.json). Any other "
-                           "option is an option of 'clce-fem inflate' (3d) or 'clce-fem "
-                           "membrane' (thickwall, membrane) and is passed to every case.",
-               epilog="mpiexec -n N clce-fem sweep --model-kind 3d ... runs each case on N MPI "
+                           "option is an option of 'clce-fem inflate' (axisymmetric, 3d) or "
+                           "'clce-fem membrane' (membrane, thickwall), passed to every case.",
+               epilog="mpiexec -n N clce-fem sweep --kinematics 3d ... runs each case on N MPI "
                       "ranks, one case after another (no other parallelism). Done cases are "
-                      "skipped, interrupted 3D cases resumed from their checkpoint; exit code 0 "
-                      "if every case completed, 3 otherwise, 2 for bad input. Units: lengths "
-                      "mm, moduli and pressures kPa, twist deg, twist density deg/mm.")
+                      "skipped, interrupted finite-element cases resumed from their checkpoint;"
+                      " exit code 0 if every case completed or ballooned, 3 otherwise, 2 for "
+                      "bad input. Units: lengths mm, moduli and pressures kPa, twist deg, "
+                      "twist density deg/mm.")
     p.add_argument("--over", required=True, metavar="OPTION",
                    help="the case option to vary, e.g. twist-density, rout, pmax, mesh")
     p.add_argument("--values", required=True, nargs="+", metavar="V",
                    help="its values, one case each (in the option's units; true/false for a "
                         "flag such as no-tip-load)")
-    p.add_argument("--model-kind", required=True, choices=KINDS,
-                   help="3d: demos/inflate.py per case (minutes to hours); thickwall or "
-                        "membrane: the reduced study per case (seconds)")
+    p.add_argument("--kinematics", choices=ALL_KINEMATICS,
+                   help="required: membrane or thickwall, the reduced study per case "
+                        "(seconds); axisymmetric (a minute) or 3d (minutes to hours), "
+                        "'clce-fem inflate' per case")
+    p.add_argument("--model-kind", dest="kinematics", choices=ALL_KINEMATICS,
+                   help=argparse.SUPPRESS)  # the old name, for old scripts
     p.add_argument("--output", default=None,
                    help="sweep folder (default runs/sweep-OPTION); case k in OUTPUT/OPTION=V")
     p.add_argument("--retry", action="store_true",
-                   help="also re-run 3D cases that stopped (from their checkpoint if any)")
+                   help="also re-run finite-element cases that stopped (from their "
+                        "checkpoint if any)")
     return p
 
 
@@ -143,10 +141,11 @@ def plan(argv: list[str]) -> tuple[argparse.Namespace, list[dict]]:
     Bad input prints one line and raises ``SystemExit(2)`` before any case runs."""
     sp = sweep_parser()
     sargs, rest = sp.parse_known_args(argv)
-    kind, three_d = sargs.model_kind, sargs.model_kind == "3d"
-    from .cli import inflate_parser, membrane_parser
-
-    parser_of = inflate_parser if three_d else membrane_parser
+    kind = sargs.kinematics
+    if kind is None:
+        sp.error("the following arguments are required: --kinematics")
+    fe = kind not in REDUCED
+    parser_of = cli.inflate_parser if fe else cli.membrane_parser
     actions = {a.dest: a for a in parser_of()._actions
                if a.option_strings and a.dest not in NOT_SWEPT}
     name = sargs.over.lstrip("-")
@@ -155,24 +154,23 @@ def plan(argv: list[str]) -> tuple[argparse.Namespace, list[dict]]:
         names = sorted(a.option_strings[0].lstrip("-") for a in actions.values())
         close = [n for n in names if n.startswith(name)] or difflib.get_close_matches(name, names)
         hint = f"; did you mean '{close[0]}'?" if close else ""
-        sp.error(f"--over '{name}' is not a case option of --model-kind {kind}{hint} (choose "
+        sp.error(f"--over '{name}' is not a case option of --kinematics {kind}{hint} (choose "
                  f"{' | '.join(names)})")
     action = actions[dest]
     option, flag = action.option_strings[0], action.nargs == 0
     name = option.lstrip("-")
     owned = {option: "the swept option: its values go in --values only",
-             "--resume": "not a sweep option: the sweep resumes interrupted cases itself",
-             "--kinematics": "set by --model-kind"}
-    for token in rest:
-        if token.split("=", 1)[0] in owned:
-            sp.error(f"{token.split('=', 1)[0]} is {owned[token.split('=', 1)[0]]}")
+             "--resume": "not a sweep option: the sweep resumes interrupted cases itself"}
+    for key in (token.split("=", 1)[0] for token in rest):
+        if key in owned:
+            sp.error(f"{key} is {owned[key]}")
     root = Path(sargs.output or f"runs/sweep-{name}")
     cases, seen = [], {}
     for text in sargs.values:
         if flag and text.lower() not in _TRUE + _FALSE:
             sp.error(f"--values {text!r} for the flag {option}: allowed true | false")
         extra = ([option] if text.lower() in _TRUE else []) if flag else [option, text]
-        base = [*rest, *extra] + ([] if three_d else ["--kinematics", kind])
+        base = [*rest, *extra, "--kinematics", kind]
         folder = root / "pending"  # the label needs the parsed value
         args = parser_of().parse_args([*base, "--output", str(folder)])  # exits 2 if bad
         value = getattr(args, dest)
@@ -183,18 +181,19 @@ def plan(argv: list[str]) -> tuple[argparse.Namespace, list[dict]]:
         folder = root / label
         args.output = str(folder)
         case = case_from_args(args)  # exits 2 with one line if a parameter is out of range
-        if three_d:
-            from .geometry import check_mesh_size
+        ident = {"case": _plain(case.to_dict()), "kinematics": kind}
+        if fe:
+            from . import geometry, runner
             from .params import ParameterError
 
             try:
-                check_mesh_size(case.geometry, args.mesh)
+                ident["mesh_level"], _ = runner.check_options(kind, args.mesh, args.seed)
+                if kind == "3d":  # estimated cells vs memory
+                    geometry.check_mesh_size(case.geometry, ident["mesh_level"])
             except ParameterError as err:
                 sp.error(f"{label}: {err}")
         elif args.n_quad < 2:
             sp.error(f"n_quad = {args.n_quad} is out of range: allowed integer >= 2")
-        ident = {"case": _plain(case.to_dict()),
-                 ("mesh_level" if three_d else "kinematics"): args.mesh if three_d else kind}
         cases.append({"value": value, "label": label, "folder": folder, "ident": ident,
                       "argv": [*base, "--output", str(folder)]})
     sargs.over, sargs.option, sargs.root = name, option, root
@@ -204,13 +203,14 @@ def plan(argv: list[str]) -> tuple[argparse.Namespace, list[dict]]:
 def inspect(case: dict, kind: str, retry: bool = False) -> dict:
     """What to do with ``case``'s folder: ``{"action": skip | resume | run, "status"}``, or
     ``{"error": ...}`` when it holds a run of another case."""
-    folder, three_d = case["folder"], kind == "3d"
-    record = _read_json(folder / ("run.json" if three_d else "summary.json"))
+    folder, fe = case["folder"], kind not in REDUCED
+    record = _read_json(folder / ("run.json" if fe else "summary.json"))
     if record is None:
         return {"action": "run", "status": None}
     here = {"case": record.get("case")}
-    if three_d:
-        here["mesh_level"] = record.get("mesh_level")
+    if fe:  # runs from before the axisymmetric solver were 3D runs
+        here.update(kinematics=record.get("kinematics", "3d"),
+                    mesh_level=record.get("mesh_level"))
     else:
         here["kinematics"] = (record.get("summary") or {}).get("kinematics")
     diff = _difference(here, case["ident"])
@@ -218,9 +218,9 @@ def inspect(case: dict, kind: str, retry: bool = False) -> dict:
         return {"error": f"{folder} holds a run of another case ({diff}): remove that folder "
                          f"or choose another --output"}
     status = str(record.get("status", "unfinished"))
-    if status == "completed" or (status.startswith("stopped") and not retry):
+    if status in DONE or (status.startswith("stopped") and not retry):
         return {"action": "skip", "status": status}
-    if three_d and (folder / "checkpoint" / "state.json").exists():
+    if fe and (folder / "checkpoint" / "state.json").exists():
         return {"action": "resume", "status": status}
     return {"action": "run", "status": status}
 
@@ -228,7 +228,7 @@ def inspect(case: dict, kind: str, retry: bool = False) -> dict:
 def results(folder: Path, kind: str) -> dict:
     """The key results of a case folder (whatever is there, also for a failed case)."""
     out: dict = {}
-    if kind == "3d":
+    if kind not in REDUCED:
         record = _read_json(folder / "run.json") or {}
         try:
             rows = read_csv(folder / "results.csv")
@@ -239,12 +239,12 @@ def results(folder: Path, kind: str) -> dict:
             out["max_diameter_strain"] = max(r["diameter_strain"] for r in rows)
             out["final_pressure_kPa"] = rows[-1]["pressure_kPa"]
             out["final_twist_deg"] = rows[-1]["twist_deg"]
-        jumps = record.get("jumps") or []
-        out["snap_pressure_kPa"] = jumps[0].get("pressure_kPa") if jumps else None
+        out.update(snap_pressure_kPa=(record.get("jumps") or [{}])[0].get("pressure_kPa"),
+                   ballooning_kPa=record.get("limit_pressure_kPa"),  # None unless ballooned
+                   status=record.get("status"))
         timings = record.get("timings") or {}
         if "total_s" in timings:
             out["wall_time_s"] = timings["total_s"] + float(record.get("setup_s", 0.0))
-        out["status"] = record.get("status")
         return out
     record = _read_json(folder / "summary.json") or {}
     s, final = record.get("summary") or {}, (record.get("summary") or {}).get("final") or {}
@@ -306,7 +306,7 @@ def run_case(case: dict, kind: str, argv: list[str]) -> dict:
 
 
 def _status(ran: dict, found: dict) -> str:
-    """The status of a case that just ran: the run's own (completed, stopped: ...,
+    """The status of a case that just ran: the run's own (completed, ballooned, stopped: ...,
     interrupted ...) when it ended normally, else ``failed: <one-line reason>``."""
     status = str(found.get("status") or "")
     if ran["interrupted"] or status.startswith("interrupted"):
@@ -328,25 +328,24 @@ def _comm():
 
 def _write_tables(sargs: argparse.Namespace, rows: list[dict], cases: list[dict],
                   state: str, t0: float) -> None:
-    root = sargs.root
-    root.mkdir(parents=True, exist_ok=True)
-    write_csv(root / "sweep.csv", rows, columns=[sargs.over, *COLUMNS])
-    record = {"over": sargs.over, "option": sargs.option, "model_kind": sargs.model_kind,
+    sargs.root.mkdir(parents=True, exist_ok=True)
+    write_csv(sargs.root / "sweep.csv", rows, columns=[sargs.over, *COLUMNS])
+    record = {"over": sargs.over, "option": sargs.option, "kinematics": sargs.kinematics,
               "values": [c["value"] for c in cases], "status": state,
               "wall_time_s": time.perf_counter() - t0,
               "cases": [{**row, "argv": c["argv"]} for row, c in zip(rows, cases, strict=True)]}
-    atomic_write(root / "sweep.json", json.dumps(record, indent=1, default=str))
+    atomic_write(sargs.root / "sweep.json", json.dumps(record, indent=1, default=str))
 
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point of ``clce-fem sweep``; returns the exit code (module docstring)."""
     argv = sys.argv[1:] if argv is None else list(argv)
     sargs, cases = plan(argv)
-    kind, comm = sargs.model_kind, _comm()
+    kind, comm = sargs.kinematics, _comm()
     size = comm.size if comm is not None else 1
     rank0 = comm is None or comm.rank == 0
-    if kind != "3d" and size > 1:
-        return _fail(f"--model-kind {kind} runs serially (seconds per case): run the sweep "
+    if kind in REDUCED and size > 1:
+        return _fail(f"--kinematics {kind} runs serially (seconds per case): run the sweep "
                      f"without mpiexec (here {size} ranks)") if rank0 else 2
 
     def shared(fn: Callable[[], object]) -> object:  # rank 0 reads the files, all ranks agree
@@ -361,8 +360,7 @@ def main(argv: list[str] | None = None) -> int:
     rows = [{sargs.over: c["value"], "status": "pending", "action": t["action"],
              "folder": c["label"]} for c, t in zip(cases, todo, strict=True)]
     say = print if rank0 else (lambda *a, **k: None)
-    say(f"sweep: {len(cases)} case(s) of {sargs.over} ({kind}, {size} rank(s)) in "
-        f"{sargs.root}")
+    say(f"sweep: {len(cases)} case(s) of {sargs.over} ({kind}, {size} rank(s)) in {sargs.root}")
     state = "completed"
     try:
         for k, (case, what) in enumerate(zip(cases, todo, strict=True)):
@@ -374,7 +372,7 @@ def main(argv: list[str] | None = None) -> int:
                 resume = ["--resume", str(case["folder"])] if what["action"] == "resume" else []
                 say(f"{tag}: {'resuming' if resume else 'running'} ...", flush=True)
                 ran = run_case(case, kind, case["argv"] + resume)
-                if rank0 and kind != "3d" and ran["exit_code"] == 0:
+                if rank0 and kind in REDUCED and ran["exit_code"] == 0:
                     path = case["folder"] / "summary.json"  # the reduced study's 'done' mark
                     data = {**(_read_json(path) or {}), "status": "completed",
                             "wall_time_s": ran["seconds"]}
@@ -386,7 +384,7 @@ def main(argv: list[str] | None = None) -> int:
                 if row.get("wall_time_s") is None:
                     row["wall_time_s"] = ran["seconds"]
                 say(f"{tag}: {row['status']} ({ran['seconds']:.1f} s)")
-            if row["status"] != "completed":
+            if row["status"] not in DONE:
                 state = "some cases did not complete"
             if rank0:
                 _write_tables(sargs, rows, cases, "running", t0)
@@ -397,6 +395,6 @@ def main(argv: list[str] | None = None) -> int:
         say("sweep interrupted: run the same command again to continue")
     if rank0:
         _write_tables(sargs, rows, cases, state, t0)
-        done = sum(r["status"] == "completed" for r in rows)
-        say(f"sweep: {done}/{len(rows)} completed; table {sargs.root / 'sweep.csv'}")
+        done = sum(r["status"] in DONE for r in rows)
+        say(f"sweep: {done}/{len(rows)} done; table {sargs.root / 'sweep.csv'}")
     return 0 if state == "completed" else 3

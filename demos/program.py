@@ -10,22 +10,26 @@
 #
 # This demo simulates the programming instead (`clce_fem.programming`), measures the director
 # field it produces against those assumptions and the paper's measurements, and inflates the
-# programmed fibre beside the prescribed-profile fibre (thick-wall model; with `--3d` also the
-# 3D finite-element model).
+# programmed fibre beside the prescribed-profile fibre (thick-wall model; with
+# `--kinematics 3d` also the 3D finite-element model).
 #
 # Usage:
 #
 #     python demos/program.py --protocol stretch|stretch-twist|inflate [--stretch 2]
 #         [--twist-density 18] [--hand right|left] [--pressure P] [--relaxed 1]
-#         [--pmax P] [--dp DP] [--length L] [--3d [--mesh coarse|default|fine]]
-#         [--output DIR] [--quiet]
+#         [--pmax P] [--dp DP] [--length L]
+#         [--kinematics thickwall|3d [--mesh coarse|default|fine]] [--output DIR] [--quiet]
 #     clce-fem program ...                                   # the same command
 #
 # Files in DIR (default `runs/program-<protocol>`): `programmed.csv` and `prescribed.csv`
 # (thick-wall inflation, columns `pressure_kPa, length_strain, diameter_strain, twist_deg,
 # thickness_ratio, wavelength_nm, stable` + extras), `programming.json` (protocol, statistics
 # against the paper, geometries of the source, programmed and released fibre, history),
-# `curves.png`, `run.toml`; with `--3d` the 3D run in `DIR/3d` (as `demos/inflate.py`).
+# `curves.png`, `run.toml`; with `--kinematics 3d` the 3D run in `DIR/3d` (as
+# `demos/inflate.py`). `--kinematics axisymmetric` is refused (exit code 2): the programmed
+# fibre's networks (directors varying with the radius, the old network's map for `relaxed < 1`)
+# exist only in the 3D problem, not in the axisymmetric one. `--3d` is the old name of
+# `--kinematics 3d`.
 # Units: mm, kPa, deg (twist density deg/mm), nm.
 #
 # ## The model of the programming
@@ -88,13 +92,18 @@ from clce_fem.progress import progress_for
 # ## Command line
 #
 # Bad input (a value out of range, a programming pressure past the longitudinal fibre's
-# ballooning, a mesh too large for the memory) gives one line naming the parameter and exit
-# code 2, before any file is written.
+# ballooning, a mesh too large for the memory, a kinematics without programmed networks) gives
+# one line naming the parameter and exit code 2, before any file is written.
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = program_parser()  # the options of `clce-fem program`, which runs this file
     args = parser.parse_args(argv)
+    if args.kinematics == "axisymmetric":
+        parser.error("kinematics = 'axisymmetric' is not available for a programmed fibre: the "
+                     "axisymmetric problem has no re-referenced networks (radius-dependent "
+                     "directors, the old network for relaxed < 1); allowed thickwall | 3d")
+    three_d = args.kinematics == "3d"
     comm = MPI.COMM_WORLD
     root = comm.rank == 0
     say = progress_for(args.quiet, comm)
@@ -123,7 +132,7 @@ def main(argv: list[str] | None = None) -> int:
     # paper's (Table 1 geometry, profile and shear modulus).
     try:
         inf = study.inflate_both(prog, args.pmax, args.dp, args.length)
-        if args.three_d:  # the mesh-size guard (estimated cells vs memory), before any file
+        if three_d:  # the mesh-size guard (estimated cells vs memory), before any file
             from clce_fem import geometry
 
             geometry.check_mesh_size(inf.case.geometry, args.mesh)
@@ -175,7 +184,7 @@ def main(argv: list[str] | None = None) -> int:
         write_config(args, out, parser)
         study.plot_inflations(out / "curves.png", inf, protocol)
 
-    # ## 3. The 3D inflation of the programmed fibre (`--3d`, minutes)
+    # ## 3. The 3D inflation of the programmed fibre (`--kinematics 3d`, minutes)
     #
     # The released fibre's geometry is meshed (clamp and cap included) and every quadrature
     # point gets the networks of its radius (`Programmed.networks_3d`: the re-referenced
@@ -183,7 +192,7 @@ def main(argv: list[str] | None = None) -> int:
     # load stepping is that of `demos/inflate.py` (adaptive steps, arc length through snaps,
     # checkpoints); the results go to `DIR/3d` and onto the curves.
     status = 0
-    if args.three_d:
+    if three_d:
         from clce_fem import geometry
         from clce_fem.loading import Inflation, StepControl
         from clce_fem.solver import FibreProblem
@@ -207,9 +216,9 @@ def main(argv: list[str] | None = None) -> int:
             fem = read_csv(out / "3d" / "results.csv")
             study.plot_inflations(out / "curves.png", inf, protocol, fem,
                                   f"programmed, 3D ({args.mesh} mesh)")
-        status = 0 if result.status == "completed" else 3
+        status = 0 if result.status in ("completed", "ballooned") else 3  # ballooned: a result
     say(f"files in {out}: programmed.csv, prescribed.csv, programming.json, curves.png, "
-        f"run.toml{', 3d/' if args.three_d else ''} ({time.perf_counter() - t0:.1f} s)")
+        f"run.toml{', 3d/' if three_d else ''} ({time.perf_counter() - t0:.1f} s)")
     return status
 
 

@@ -1,5 +1,7 @@
 """Tests of the ``clce-fem`` command (clce_fem.cli), its TOML configuration files
-(clce_fem.config) and the progress lines (clce_fem.progress). All fast: no 3D solve."""
+(clce_fem.config) and the progress lines (clce_fem.progress). All fast: no finite-element
+solve (``--kinematics`` errors are caught before any mesh; the finite-element runs of
+``clce-fem membrane`` are checked against a stand-in for ``clce-fem inflate``)."""
 
 from __future__ import annotations
 
@@ -56,6 +58,53 @@ def test_help_lists_units(capsys):
         assert "--config" in text and "kPa" in text
         if command != "render":
             assert "mm" in text and "deg/mm" in text
+
+
+def _one_line(capsys, *words: str) -> None:
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and err.startswith("error: "), err
+    assert "Traceback" not in err and all(w in err for w in words), err
+
+
+@pytest.mark.parametrize(("argv", "words"), [
+    (["--kinematics", "axisymmetric", "--seed", "axisymmetric"],
+     ["seed = 'axisymmetric'", "needs kinematics 3d", "allowed seed none"]),
+    (["--kinematics", "axisymmetric", "--mesh", "default-p2"],
+     ["mesh = 'default-p2'", "kinematics axisymmetric", "allowed coarse", "ultra"]),
+    (["--kinematics", "2d"], ["--kinematics", "invalid choice: '2d'", "axisymmetric"]),
+])
+def test_inflate_kinematics_errors_are_one_line(tmp_path, capsys, argv, words):
+    out = tmp_path / "run"
+    assert _exit_code(["inflate", *argv, "--pmax", "10", "--output", str(out)]) == 2
+    _one_line(capsys, *words)
+    assert not out.exists(), "no files are written for bad input"
+
+
+CASE = ["--alignment", "twisted", "--hand", "left", "--twist-density", "9", "--pmax", "12.5",
+        "--dp", "2.5", "--no-tip-load", "--rout", "0.9", "--model", "2", "--ns", "4"]
+
+
+@pytest.mark.parametrize("kind", ["axisymmetric", "3d"])
+def test_membrane_with_fe_kinematics_is_inflate(tmp_path, monkeypatch, kind):
+    """``clce-fem membrane --kinematics axisymmetric|3d ...`` runs ``clce-fem inflate`` with the
+    same case options (here a stand-in recording them)."""
+    seen: list[list[str]] = []
+    monkeypatch.setattr(cli, "inflate", lambda argv: seen.append(list(argv)) or 0)
+    out = ["--output", str(tmp_path / "fe")]
+    assert cli.main(["membrane", "--kinematics", kind, *CASE, *out]) == 0
+    p = cli.inflate_parser()
+    assert vars(p.parse_args(seen[0])) == vars(p.parse_args(["--kinematics", kind, *CASE, *out]))
+    # this command's own defaults hold (longitudinal fibre); the output is inflate's default
+    assert cli.main(["membrane", "--kinematics", kind]) == 0
+    args = p.parse_args(seen[1])
+    assert (args.alignment, args.kinematics, args.output) == ("longitudinal", kind, None)
+
+
+@pytest.mark.parametrize("option", [["--n-quad", "4"], ["--no-paths"]])
+def test_membrane_only_options_with_fe_kinematics_exit_2(monkeypatch, capsys, option):
+    monkeypatch.setattr(cli, "inflate", lambda argv: pytest.fail("inflate must not run"))
+    assert _exit_code(["membrane", "--kinematics", "axisymmetric", *option]) == 2
+    _one_line(capsys, option[0], "reduced models", "not of kinematics axisymmetric")
 
 
 def test_unknown_command_suggests(capsys):

@@ -72,6 +72,8 @@ def test_demo_relaxed_springs_back(tmp_path):
     (["--length", "-2"], "length"),
     (["--protocol", "bend"], "protocol"),
     (["--stretch", "two"], "stretch"),
+    (["--kinematics", "axisymmetric"], "no re-referenced networks"),
+    (["--kinematics", "membrane"], "--kinematics"),
 ])
 def test_bad_input_exits_2_naming_the_parameter(tmp_path, capsys, argv, word):
     out = tmp_path / "bad"
@@ -87,11 +89,20 @@ def test_cli_program_help(capsys):
     assert exc.value.code == 0
     text = capsys.readouterr().out
     for opt in ("--protocol", "--stretch", "--twist-density", "--relaxed", "--pressure",
-                "--pmax", "--dp", "--length", "--3d", "--mesh", "--output", "--config"):
+                "--pmax", "--dp", "--length", "--kinematics", "--mesh", "--output", "--config"):
         assert opt in text, opt
+    assert "--3d" not in text  # the old name works but is not advertised
     assert "kPa" in text and "deg/mm" in text
     assert cli.main(["--help"]) == 0
     assert "program" in capsys.readouterr().out
+
+
+def test_kinematics_option_and_its_old_name():
+    p = cli.program_parser()
+    assert p.parse_args([]).kinematics == "thickwall"  # today's default: no 3D run
+    assert p.parse_args(["--3d"]).kinematics == "3d"
+    assert p.parse_args(["--kinematics", "3d"]).kinematics == "3d"
+    assert p.parse_args(["--kinematics", "axisymmetric"]).kinematics == "axisymmetric"
 
 
 def test_cli_program_runs_the_demo(tmp_path):

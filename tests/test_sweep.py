@@ -1,7 +1,7 @@
 """Tests of ``clce-fem sweep`` (clce_fem.sweep): reduced-model sweeps run for real (seconds),
-3D sweeps with a stand-in for ``demos/inflate.py`` that writes the same files (run.json,
-results.csv, checkpoint/) so that skipping, resuming, failures and interruption are checked
-without a 3D solve. Fast: no mesh is built."""
+finite-element (3d, axisymmetric) sweeps with a stand-in for ``demos/inflate.py`` that writes
+the same files (run.json, results.csv, checkpoint/) so that skipping, resuming, ballooning,
+failures and interruption are checked without a solve. Fast: no mesh is built."""
 
 from __future__ import annotations
 
@@ -39,7 +39,7 @@ def _one_line_error(capsys, *words: str) -> str:
 
 def test_reduced_sweep_writes_the_table_then_skips_done_cases(tmp_path, capsys):
     out = tmp_path / "tw"
-    argv = ["sweep", "--over", "twist-density", "--values", "9", "18", "--model-kind",
+    argv = ["sweep", "--over", "twist-density", "--values", "9", "18", "--kinematics",
             "thickwall", *REDUCED, "--output", str(out)]
     assert _code(argv) == 0
     rows = read_csv(out / "sweep.csv")
@@ -67,8 +67,8 @@ def test_reduced_sweep_writes_the_table_then_skips_done_cases(tmp_path, capsys):
 def test_membrane_sweep_over_a_flag(tmp_path):
     out = tmp_path / "flag"
     assert _code(["sweep", "--over", "no-tip-load", "--values", "true", "false",
-                  "--model-kind", "membrane", "--pmax", "10", "--dp", "10", "--no-paths",
-                  "--output", str(out)]) == 0
+                  "--model-kind", "membrane",  # the old name of --kinematics still works
+                  "--pmax", "10", "--dp", "10", "--no-paths", "--output", str(out)]) == 0
     loads = {v: json.loads((out / f"no-tip-load={v}" / "summary.json").read_text())
              ["case"]["loading"]["tip_load"] for v in ("true", "false")}
     assert loads["true"] == 0.0 and loads["false"] > 5.0
@@ -85,22 +85,32 @@ def test_membrane_sweep_over_a_flag(tmp_path):
     (["--over", "no-tip-load", "--values", "maybe"], ["'maybe'", "true | false"]),
     (["--over", "rout", "--values", "x"], ["--rout", "invalid float value: 'x'"]),
     (["--over", "n-quad", "--values", "1"], ["n_quad = 1", ">= 2"]),
+    (["--over", "rout", "--values", "1", "--kinematics", "2d"], ["--kinematics", "'2d'"]),
 ])
 def test_bad_sweeps_are_one_line_exit_2_before_any_case(tmp_path, capsys, extra, words):
     out = tmp_path / "bad"
-    assert _code(["sweep", "--model-kind", "thickwall", "--output", str(out), *extra]) == 2
+    assert _code(["sweep", "--kinematics", "thickwall", "--output", str(out), *extra]) == 2
     _one_line_error(capsys, *words)
     assert not out.exists()  # checked before the first case
 
 
-def test_3d_options_checked_before_any_case(tmp_path, capsys):
-    for extra, words in ((["--over", "length", "--values", "15", "1e6", "--mesh", "coarse"],
-                          ["length=1000000", "cells", "allowed <="]),
-                         (["--over", "mesh", "--values", "coarse", "--resume", "x"],
-                          ["--resume", "resumes interrupted cases itself"])):
-        assert _code(["sweep", "--model-kind", "3d", "--output", str(tmp_path / "o"),
-                      *extra]) == 2
-        _one_line_error(capsys, *words)
+@pytest.mark.parametrize(("kind", "extra", "words"), [
+    ("3d", ["--over", "length", "--values", "15", "1e6", "--mesh", "coarse"],
+     ["length=1000000", "cells", "allowed <="]),
+    ("3d", ["--over", "mesh", "--values", "coarse", "--resume", "x"],
+     ["--resume", "resumes interrupted cases itself"]),
+    ("axisymmetric", ["--over", "mesh", "--values", "coarse", "default-p2"],
+     ["mesh=default-p2", "kinematics axisymmetric", "finest"]),
+    ("axisymmetric", ["--over", "pmax", "--values", "10", "--seed", "axisymmetric"],
+     ["pmax=10", "seed", "needs kinematics 3d"]),
+    ("axisymmetric", ["--over", "n-quad", "--values", "4"], ["'n-quad'", "not a case option"]),
+    ("thickwall", ["--over", "mesh", "--values", "coarse"], ["'mesh'", "not a case option"]),
+    (None, ["--over", "pmax", "--values", "10"], ["required", "--kinematics"]),
+])
+def test_fe_options_checked_before_any_case(tmp_path, capsys, kind, extra, words):
+    argv = ["sweep", "--output", str(tmp_path / "o"), *extra]
+    assert _code(argv + (["--kinematics", kind] if kind else [])) == 2
+    _one_line_error(capsys, *words)
     assert not (tmp_path / "o").exists()
 
 
@@ -119,7 +129,7 @@ def test_a_folder_of_another_case_is_refused(tmp_path, capsys):
 def _fake_inflate(behaviour: Callable[[float, bool], str], calls: list[list[str]]):
     """A stand-in for ``demos/inflate.py``'s main: writes run.json (and results.csv,
     checkpoint/state.json) as the real one does; ``behaviour(twist density, resumed)`` is
-    complete | raise | stop | exit2 | interrupt | ctrl-c."""
+    complete | balloon | raise | stop | exit2 | interrupt | ctrl-c."""
 
     def run(argv: list[str]) -> int:
         calls.append(list(argv))
@@ -129,7 +139,8 @@ def _fake_inflate(behaviour: Callable[[float, bool], str], calls: list[list[str]
             record = json.loads((out / "run.json").read_text())
         else:
             record = {"case": case_from_args(args).to_dict(), "mesh_level": args.mesh,
-                      "jumps": [], "timings": {}, "setup_s": 1.0}
+                      "kinematics": args.kinematics, "jumps": [], "timings": {},
+                      "setup_s": 1.0, "stop_reason": "", "limit_pressure_kPa": None}
         td = record["case"]["programme"]["twist_density"]
         what = behaviour(td, bool(args.resume))
         if what == "exit2":
@@ -143,7 +154,10 @@ def _fake_inflate(behaviour: Callable[[float, bool], str], calls: list[list[str]
                  "diameter_strain": 0.02 * p, "twist_deg": -2.0 * p * td} for p in (0.0, 10.0)]
         write_csv(out / "results.csv", rows)
         status = {"complete": "completed", "raise": "running", "interrupt": "interrupted (x)",
-                  "stop": "stopped: the fibre balloons at 10 kPa"}[what]
+                  "stop": "stopped: the fibre balloons at 10 kPa", "balloon": "ballooned"}[what]
+        if what == "balloon":  # a result of the model: exit code 0, as demos/inflate.py
+            record.update(stop_reason="no equilibrium past the pressure maximum at 8.5 kPa",
+                          limit_pressure_kPa=8.5)
         if what in ("raise", "interrupt"):
             (out / "checkpoint").mkdir(exist_ok=True)
             (out / "checkpoint" / "state.json").write_text("{}")
@@ -152,13 +166,13 @@ def _fake_inflate(behaviour: Callable[[float, bool], str], calls: list[list[str]
         (out / "run.json").write_text(json.dumps(record, default=str))
         if what == "raise":
             raise RuntimeError("MUMPS failed\nsecond line")
-        return 0 if what == "complete" else 3
+        return 0 if what in ("complete", "balloon") else 3
 
     return run
 
 
-def _sweep_3d(tmp_path: Path, values: list[str], *extra: str) -> list[str]:
-    return ["sweep", "--over", "twist-density", "--values", *values, "--model-kind", "3d",
+def _sweep_3d(tmp_path: Path, values: list[str], *extra: str, kind: str = "3d") -> list[str]:
+    return ["sweep", "--over", "twist-density", "--values", *values, "--kinematics", kind,
             "--mesh", "coarse", "--pmax", "10", "--output", str(tmp_path / "s3"), *extra]
 
 
@@ -197,6 +211,30 @@ def test_3d_sweep_records_failures_goes_on_then_skips_and_resumes(tmp_path, monk
     assert len(calls) == 1 and "--twist-density" in calls[0] and "12" in calls[0]
 
 
+def test_axisymmetric_sweep_counts_a_ballooned_case_as_done(tmp_path, monkeypatch, capsys):
+    calls: list[list[str]] = []
+    monkeypatch.setitem(sweep.RUNNERS, "axisymmetric", _fake_inflate(
+        lambda td, r: "balloon" if td == 18 else "complete", calls))
+    monkeypatch.setitem(sweep.RUNNERS, "3d", None)  # not called: an axisymmetric sweep
+    argv = _sweep_3d(tmp_path, ["9", "18"], kind="axisymmetric")
+    assert _code(argv) == 0  # ballooned: a result, not a stopped case
+    assert all(c[c.index("--kinematics") + 1] == "axisymmetric" for c in calls)
+    rows = {int(r["twist-density"]): r for r in read_csv(tmp_path / "s3" / "sweep.csv")}
+    assert rows[18]["status"] == "ballooned" and rows[18]["exit_code"] == 0
+    assert rows[18]["ballooning_kPa"] == 8.5 and rows[18]["error"] is None
+    assert rows[9]["status"] == "completed" and rows[9]["ballooning_kPa"] is None
+    record = json.loads((tmp_path / "s3" / "sweep.json").read_text())
+    assert record["status"] == "completed" and record["kinematics"] == "axisymmetric"
+    assert "2/2 done" in capsys.readouterr().out
+    calls.clear()
+    assert _code(argv) == 0 and calls == []  # both done: skipped, ballooned included
+    assert "skipped (ballooned)" in capsys.readouterr().out
+    assert read_csv(tmp_path / "s3" / "sweep.csv")[1]["ballooning_kPa"] == 8.5
+    # the same folders swept in 3d hold runs of another kinematics
+    assert _code(_sweep_3d(tmp_path, ["9", "18"])) == 2
+    _one_line_error(capsys, "another case", "kinematics = 'axisymmetric' there, '3d' now")
+
+
 @pytest.mark.parametrize("how", ["interrupt", "ctrl-c"])
 def test_3d_sweep_stops_when_a_case_is_interrupted(tmp_path, monkeypatch, how):
     calls: list[list[str]] = []
@@ -213,7 +251,8 @@ def test_cli_lists_sweep_and_documents_mpiexec(capsys):
     assert "sweep" in capsys.readouterr().out
     assert _code(["sweep", "--help"]) == 0
     text = " ".join(capsys.readouterr().out.split())
-    assert "mpiexec -n N clce-fem sweep" in text and "--model-kind" in text
+    assert "mpiexec -n N clce-fem sweep" in text and "--kinematics" in text
+    assert "--model-kind" not in text  # the old name works but is not advertised
     assert "mpiexec -n N clce-fem sweep" in sweep.__doc__
 
 

@@ -163,16 +163,16 @@ def convergence_section(runs: dict[str, list[dict]]) -> list[str]:
              f"`python validation/v_axisymmetric.py --only convergence` (the paper's "
              f"right-handed 18 deg/mm fibre with clamp, plug and tip load, 0 to "
              f"{CONVERGENCE_PMAX:g} kPa). Largest difference over the levels 10-50 kPa from "
-             f"the `{ref_level}` level, relative to the observable's range over the run "
-             "(twist in deg, absolute):", ""]
+             f"the `{ref_level}` level: strains and the thickness ratio absolute, the twist in "
+             "deg, the wavelength in nm, the volume relative:", ""]
     body = []
     for level, rows in list(runs.items())[:-1]:
         diffs = []
         for key in OBSERVABLES:
-            span = max(abs(r[key] - ref[0][key]) for r in ref) or 1.0
             d = max(abs(axi_runs.at(rows, P, key) - axi_runs.at(ref, P, key))
+                    / (axi_runs.at(ref, P, key) if key == "volume_mm3" else 1.0)
                     for P in (10, 20, 30, 40, 50))
-            diffs.append(f"{d:.2f}" if key == "twist_deg" else f"{d / span:.1e}")
+            diffs.append(f"{d:.3f}" if key in ("twist_deg", "wavelength_nm") else f"{d:.1e}")
         body.append([level, aximesh.LEVELS[level].n_wall, *diffs])
     lines.append(vlib.md_table(["level", "n_wall", *OBSERVABLES], body))
     lines.append("")
