@@ -8,7 +8,7 @@ VENVSH := tools/venv.sh
 .PHONY: help venv demo test validate bench lint clean distclean
 
 help:
-	@echo "make demo      twisted fibre: thick-wall model, then a short 3D run (creates .venv)"
+	@echo "make demo      twisted fibre: thick wall, axisymmetric, 3D seeded, renders (creates .venv)"
 	@echo "make test      run the test suite with pytest (creates .venv on first use)"
 	@echo "make validate  run validation/run_all.py"
 	@echo "make bench     run benchmarks/run_all.py"
@@ -19,11 +19,13 @@ help:
 venv:
 	@VENV=$(VENV) bash $(VENVSH)
 
-# The twisted fibre: the thick-wall model over the whole pressure range (seconds), then the 3D
-# solver on the coarse mesh to 5 kPa (a few minutes: see README "Status" for why not 140 kPa).
+# The twisted fibre's whole programme: the thick-wall model (seconds), then the 3D solver on
+# the coarse mesh seeded by the axisymmetric run (which it runs first, into
+# runs/twisted-3d/axisymmetric), with the renders of both.
 demo: venv
-	$(PY) demos/membrane.py --alignment twisted --kinematics thickwall --output runs/twisted-thickwall
-	$(PY) demos/inflate.py --alignment twisted --mesh coarse --pmax 5 --dp 5 --output runs/twisted-3d
+	$(PY) demos/inflate.py --alignment twisted --kinematics thickwall --output runs/twisted-thickwall
+	$(PY) demos/inflate.py --alignment twisted --mesh coarse --seed-mesh default --output runs/twisted-3d --render
+	$(PY) demos/render.py runs/twisted-3d/axisymmetric
 
 test: venv
 	$(PY) -m pytest -q

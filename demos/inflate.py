@@ -175,7 +175,7 @@ def main(argv: list[str] | None = None) -> int:
     # With `--render`, the fibre in its predicted reflection colour at several pressures, a
     # montage, an animation and the curves against the reduced models (`clce_fem.render`; the
     # same as `python demos/render.py RUN_DIR` afterwards).
-    if args.render and comm.rank == 0 and args.kinematics == "3d":
+    if args.render and comm.rank == 0:
         from clce_fem.render import render_after_run
 
         render_after_run(out, say)

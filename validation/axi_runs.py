@@ -17,6 +17,9 @@ from clce_fem.loading import Inflation, StepControl
 #: Far-field sections at ``L0/2 -+ L0/6`` (as the 3D validation's), sampled at these fractions
 #: of the wall.
 SECTION_OFFSET = 1.0 / 6.0
+#: The ``--only`` part of ``v_axisymmetric.py`` that makes a table, by its name's prefix.
+PART = {"rivlin": "rivlin", "thickwall": "thickwall", "twisted": "convergence",
+        "sample": "samples"}
 WALL_SAMPLES = np.linspace(0.0, 1.0, 5)
 
 
@@ -92,7 +95,8 @@ def run(name: str, case, level: str, reuse: bool = False, stability: bool = Fals
                          "cells": problem.fibre.num_cells, "dofs": dofs, "ranks": 1,
                          "newton_its": sum(int(r["newton_its"]) for r in rows),
                          "run_s": round(time.perf_counter() - t0, 1),
-                         "command": f"python validation/v_axisymmetric.py --only {name}"})
+                         "command": "python validation/v_axisymmetric.py --only "
+                                    + PART.get(name.split("_")[0], name)})
     return rows
 
 

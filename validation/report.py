@@ -18,6 +18,7 @@ import platform
 import sys
 from datetime import UTC, datetime
 
+import v_axisymmetric
 import v_discretisation
 import v_membrane_limit
 import v_parallel
@@ -29,7 +30,7 @@ import vlib
 
 #: Report sections in issue 5's order (item 4, conservation, is part of the Rivlin section).
 SECTIONS = (v_rivlin, v_thickwall, v_penalty, v_membrane_limit, v_discretisation, v_parallel,
-            v_samples)
+            v_samples, v_axisymmetric)
 
 
 def versions() -> str:

@@ -218,6 +218,30 @@ def samples_section(reuse: bool) -> list[str]:
 # --- page ------------------------------------------------------------------------------------
 
 
+def targets(quick: bool = False) -> list[dict]:
+    """The section's targets at a glance, from the cached tables (missing: not listed)."""
+    out = []
+    riv = {k: v for k, v in rivlin(RIVLIN_LEVELS, reuse=True).items() if v} \
+        if vlib.read_table(f"axi_rivlin_{RIVLIN_LEVELS[-1]}") else {}
+    if riv:
+        level = list(riv)[-1]
+        w = max(max(r[f"err_{k}"] for r in riv[level]) for k in ("b", "t", "lam"))
+        out.append({"item": "axi 1", "check": f"Rivlin's tube, meridian level {level}",
+                    "target": f"< {TARGET_RIVLIN:g}", "measured": f"{w:.2e}",
+                    "ok": w < TARGET_RIVLIN})
+    if all(vlib.read_table(f"axi_thickwall_{n}") for n in FAR_FIELD_CASES):
+        errs = far_field(FAR_FIELD_CASES, reuse=True)
+        w = max((r[f"err_{k}"] for rows in errs.values() for r in rows
+                 for k in ("b", "t", "lam")), default=math.nan)
+        wt = max((r["err_tau"] for rows in errs.values() for r in rows
+                  if not math.isnan(r["err_tau"])), default=math.nan)
+        out.append({"item": "axi 2", "check": "far field vs thick wall (b, t, lam / tau)",
+                    "target": f"< {TARGET_FAR_FIELD:g} / < {TARGET_TWIST:g}",
+                    "measured": f"{w:.2e} / {wt:.2e}",
+                    "ok": w < TARGET_FAR_FIELD and (math.isnan(wt) or wt < TARGET_TWIST)})
+    return out
+
+
 def report(quick: bool = False) -> str:
     """The section from the cached tables (run the script first)."""
     lines = ["## Axisymmetric solver with twist", ""]
@@ -226,6 +250,9 @@ def report(quick: bool = False) -> str:
         lines += far_field_section(far_field(FAR_FIELD_CASES, reuse=True))
         lines += convergence_section(convergence(CONVERGENCE_LEVELS, reuse=True))
         lines += samples_section(reuse=True)
+        import v_fourier
+
+        lines += v_fourier.section(reuse=True)
     except (TypeError, KeyError) as err:  # a table is missing: say how to make it
         lines += [f"(tables missing: run `python validation/v_axisymmetric.py`; {err})", ""]
     return "\n".join(lines)

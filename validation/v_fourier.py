@@ -112,6 +112,34 @@ def bulge_check(reuse: bool) -> dict:
             "m0_before": max(before), "m0_after_max": max(after, default=math.nan)}
 
 
+def section(reuse: bool = True) -> list[str]:
+    """The report's Fourier subsection from the cached tables."""
+    rows = fourier_vs_3d(reuse) if reuse and vlib.read_table("axi_fourier") else None
+    lines = ["### Non-axisymmetric stability against the 3D inertia", "",
+             "`python validation/v_fourier.py` (the paper's twisted fibre with clamp, plug and "
+             "tip load, meridian level `coarse`, 0 to 60 kPa through its first snap; every "
+             "recorded state from 30 kPa on, revolved onto the 3D `coarse` mesh and converged "
+             "there by 3D Newton at the same pressure). `n_m`: unstable complex modes of "
+             "wavenumber m; predicted 3D count `n_0 + 2 sum n_m` (m <= 8, what 16 divisions "
+             "around resolve):", ""]
+    if rows is None:
+        return lines + ["(table missing: run `python validation/v_fourier.py`)", ""]
+    keys = ["pressure_kPa", *[f"n_m{m}" for m in range(9)], "predicted_3d", "count_3d",
+            "newton_3d"]
+    lines.append(vlib.md_table(keys, [[vlib.fmt(r[k], ".4g") for k in keys] for r in rows]))
+    agree = sum(str(r["predicted_3d"]) == str(r["count_3d"]) for r in rows)
+    lines += ["", f"The predicted and the 3D counts agree at {agree} of {len(rows)} states.", ""]
+    b = bulge_check(True) if vlib.read_table("axi_bulge") else None
+    if b is not None:
+        lines += ["Rivlin's tube, the axisymmetric bulge (`python validation/v_fourier.py`, "
+                  "meridian level `fine`): the smallest `det d(P, N)/d(a, lam)` along the "
+                  f"uniform inflation is {b['min_det']:.3g} > 0, so no bulge sets in before "
+                  f"the pressure maximum, {b['p_lim_exact']:.3f} kPa exactly; the meridian "
+                  f"solver's branch ends at {b['p_lim_axi']:.3f} kPa, its m = 0 count is "
+                  f"{b['m0_before']} on the branch before and {b['m0_after_max']} past it.", ""]
+    return lines
+
+
 def main(argv: list[str] | None = None) -> int:
     reuse = "--reuse" in (argv or sys.argv[1:])
     rows = fourier_vs_3d(reuse)
