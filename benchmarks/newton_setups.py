@@ -88,7 +88,8 @@ class BeforeFixesProblem(NumpyKernelProblem, NoReuseProblem):
         self._penalty = True
 
     def _residual(self, snes, x, b) -> None:  # the package's _residual before the fix
-        self._al_pressure(snes)
+        for hook in self.before_evaluation:
+            hook(snes)
         x.ghostUpdate(addv=PETSc.InsertMode.INSERT, mode=PETSc.ScatterMode.FORWARD)
         fem_petsc.assign(x, self.w)
         self._update_guarded(tangent=False)

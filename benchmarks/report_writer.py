@@ -7,6 +7,7 @@ from __future__ import annotations
 import copy
 from pathlib import Path
 
+from report_axisymmetric import section_axisymmetric
 from report_newton import section_iterations, section_ratio, section_snes
 from report_plots import plots
 from report_scaling import (
@@ -84,6 +85,8 @@ def write_report(results: dict, log: list, runs: list, path: Path, fig_dir: Path
     meta = {**runs[0], "first_total_s": runs[0]["total_s"],
             "modes": [r["mode"] for r in runs]}
     L = _header(_machine(results), runs) + summary(results, meta)
+    if "axisymmetric" in results:
+        L += section_axisymmetric(results["axisymmetric"])
     if "ratio" in results:
         L += section_ratio(results["ratio"], log, figs.get("ratio"))
     if "iterations" in results:

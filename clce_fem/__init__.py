@@ -20,6 +20,25 @@ from .params import Case, Geometry, Loading, Material, ParameterError, Programme
 
 __version__ = "0.1.0"
 
+
+def inflate(case: Case, kinematics: str = "3d", mesh: str | None = None, output=None,
+            **options):
+    """Inflate ``case`` with the finite elements of ``kinematics`` ("axisymmetric" or "3d",
+    seeded by an axisymmetric run unless ``seed="none"``) on mesh level ``mesh``, writing the
+    run folder ``output`` (mm, kPa); returns the :class:`clce_fem.loading.RunResult`. Needs
+    DOLFINx. See :func:`clce_fem.runner.inflate` for ``options``.
+
+    Examples
+    --------
+    >>> import clce_fem                                                  # doctest: +SKIP
+    >>> case = clce_fem.make_case("twisted", pmax=60)                    # doctest: +SKIP
+    >>> run = clce_fem.inflate(case, "axisymmetric", output="runs/tw")   # doctest: +SKIP
+    >>> run.status, run.rows[-1]["twist_deg"]                            # doctest: +SKIP
+    """
+    from .runner import inflate as _inflate
+
+    return _inflate(case, kinematics, mesh, output, **options)
+
 __all__ = [
     "Case",
     "Geometry",
@@ -29,6 +48,7 @@ __all__ = [
     "Programme",
     "Response",
     "helix_angles",
+    "inflate",
     "isochoric_response",
     "make_case",
     "presets",

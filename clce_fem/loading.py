@@ -27,12 +27,13 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from . import checkpoint, presets, solver
+from . import checkpoint, presets
 from . import io as table_io
+from .arclength import ArcLength
 from .params import ParameterError
 from .presets import SNAP_METHODS
 from .problem import MixedProblem
-from .relaxation import RelaxControl
+from .relaxation import DampedFlow, RelaxControl
 from .snap import BranchEnds
 
 
@@ -88,13 +89,6 @@ class RunResult:
     limit_kPa: float | None = None
 
 
-def _terminate(signum, frame):
-    """Ctrl-C or SIGTERM: a clean shutdown. Raised inside a SNES callback the exception reaches
-    Python as a PETSc error, so the solver also checks :data:`solver.INTERRUPT`."""
-    solver.INTERRUPT["signal"] = signum
-    raise KeyboardInterrupt(f"signal {signum}")
-
-
 class Inflation(BranchEnds):
     """Drive one :class:`FibreProblem` through the pressure programme of its case."""
 
@@ -108,7 +102,11 @@ class Inflation(BranchEnds):
         from an axisymmetric run; ``observers``: called with every recorded row."""
         self.problem, self.control = problem, control or StepControl()
         self.seeder, self.observers = seeder, tuple(observers)
+        # the solvers past a branch's end, made on first use (clce_fem.snap)
+        self._arc_solver: ArcLength | None = None
+        self._flow: DampedFlow | None = None
         self._pending_jump: dict | None = None  # a seeded step crossed a snap from this row
+        self._landing: dict | None = None  # a seeded landing state the 3D Newton cannot take
         self.stop_kind = ""  # "ballooned": a result of the model, not a failure
         self.probe = problem.probe()
         self.rank0 = problem.comm.rank == 0
@@ -175,11 +173,21 @@ class Inflation(BranchEnds):
             w.scatter_forward()
             ok, its, reason = self.problem.solve(pressure_of(trial))
             its_total += its
-            if ok and seed is not None and seed[2] and not self._seed_stable():
-                ok, reason, seed = False, "unstable in 3D", None
+            if seed is not None and seed[2] and not (ok and self._seed_stable()):
+                # past the axisymmetric snap the 3D run cannot take the landing state as it
+                # is: its damped flow starts from there (run()), not from the branch's end
+                self._landing = {"pressure": pressure_of(trial), "rotation": seed[1],
+                                 "state": w.array.copy() if ok else seed[0],
+                                 "why": "is unstable in 3D" if ok else f"fails ({reason})"}
                 self.seeder.active = False
-                self.progress("    the seeded state past the axisymmetric snap is unstable in 3D:"
-                              " own stepping, arc length and flow from here")
+                w.array[:] = converged
+                w.scatter_forward()
+                self.probe.tip_rotation = phi_before
+                self.problem.pressure.value = pressure_of(value)
+                self.problem.update_material(tangent=False)
+                return value, its_total
+            if not ok and seed is not None:  # near the branch's end: own steps to the snap
+                self.seeder.branch_failed = True
             if not ok and predicted and (its == 0 or seed is not None):
                 # the predicted state itself failed (an inverted element; on the default-mesh
                 # twisted tube the cut steps then failed at once until the branch was taken to
@@ -284,9 +292,16 @@ class Inflation(BranchEnds):
         """Tip load at P = 0, then the pressure levels (from the checkpoint's state when
         resumed); returns the :class:`RunResult`."""
         levels = self.problem.case.loading.pressures()
-        solver.INTERRUPT["signal"] = None
+        self.problem.interrupted = None
+
+        def terminate(signum, frame):
+            """Ctrl-C or SIGTERM: a clean shutdown. Raised inside a SNES callback the exception
+            reaches Python as a PETSc error, so the problem is told too."""
+            self.problem.interrupted = signum
+            raise KeyboardInterrupt(f"signal {signum}")
+
         # every rank (mpiexec forwards the signal to all), so that all of them stop together
-        old = {sig: signal.signal(sig, _terminate) for sig in (signal.SIGINT, signal.SIGTERM)}
+        old = {sig: signal.signal(sig, terminate) for sig in (signal.SIGINT, signal.SIGTERM)}
         try:
             if not self.resumed:
                 self._tip_load()
@@ -313,6 +328,9 @@ class Inflation(BranchEnds):
                         if reached > self._P:
                             self._P = reached
                             self._record(reached, its)
+                        if self._landing is not None:  # the seed's snap, taken by the flow
+                            self._flow_from_landing()
+                            continue
                         self.progress(f"  pressure steps stall near {reached:g} kPa: "
                                       "following the path by arc length")
                         self._arc = self._start_arc(level)
@@ -334,6 +352,20 @@ class Inflation(BranchEnds):
         self.progress(f"  {self.result.status}" + (f": {self.result.stop_reason}"
                                                    if self.stop_kind == "ballooned" else ""))
         return self.result
+
+    def _flow_from_landing(self) -> None:
+        """The damped flow from the revolved axisymmetric landing state of a snap at its
+        pressure (the 3D Newton failed there, or found it unstable); the 3D run steps on its
+        own from where the flow settles."""
+        land, self._landing = self._landing, None
+        self.progress(f"  the axisymmetric landing state at {land['pressure']:g} kPa "
+                      f"{land['why']}: the damped flow from there")
+        self.problem.w.x.array[:] = land["state"]
+        self.problem.w.x.scatter_forward()
+        self.probe.tip_rotation = land["rotation"]
+        self._stalled_at = land["pressure"]
+        if not self._relax(kind="seed"):
+            raise RunStopped(self.stop_reason)
 
     def _seed_stable(self) -> bool:
         """Whether the current (seeded, converged) 3D state is stable."""

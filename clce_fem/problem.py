@@ -35,14 +35,13 @@ from dolfinx.fem import petsc as fem_petsc
 from petsc4py import PETSc
 
 from . import ckernel
-from .arclength import RESIDUAL_CONVERGED, ArcLength, assemble_clamped, land, reason_text
+from .arclength import RESIDUAL_CONVERGED, assemble_clamped, land, reason_text
 from .linsolve import configure_linear_solver
 from .material import isochoric_response
 from .network import networks_response
 from .numerics import SolverOptions
 from .params import Case, Material
 from .quadrature import QuadratureRule, assign, read
-from .relaxation import Relaxation
 from .stepguard import InversionGuard
 
 
@@ -71,12 +70,7 @@ def volumetric(F: np.ndarray, p: np.ndarray, kappa: np.ndarray | None, tangent: 
     return J, cof, S, C
 
 
-#: Set by the run's signal handler (:mod:`clce_fem.loading`): a PETSc error raised while it is
-#: set is an interruption, not a failed step.
-INTERRUPT: dict[str, int | None] = {"signal": None}
-
-
-class MixedProblem(ArcLength, Relaxation):
+class MixedProblem:
     """Nonlinear problem for one fibre; :meth:`solve` finds equilibrium at a pressure (kPa).
 
     Subclasses set :attr:`kinematics` and implement :meth:`_programmed_directors` (the
@@ -87,6 +81,15 @@ class MixedProblem(ArcLength, Relaxation):
 
     def __init__(self, case: Case, fibre, options: SolverOptions | None = None) -> None:
         self.case, self.fibre = case, fibre
+        # hooks of the solvers that drive this problem (clce_fem.arclength.ArcLength,
+        # clce_fem.relaxation.DampedFlow): before every evaluation, after the residual's and
+        # after the Jacobian's assembly
+        self.before_evaluation: list[Callable] = []
+        self.residual_terms: list[Callable] = []
+        self.jacobian_terms: list[Callable] = []
+        #: Set by a run's signal handler: a PETSc error raised while it is set is an
+        #: interruption (Ctrl-C, SIGTERM), not a failed step.
+        self.interrupted: int | None = None
         self.opts = options or SolverOptions()
         msh = fibre.mesh
         self.comm = msh.comm
@@ -124,6 +127,13 @@ class MixedProblem(ArcLength, Relaxation):
     def field_writer(self, probe, path, append: bool = False):
         """The writer of the fields (``write(step)``, ``close()``)."""
         raise NotImplementedError
+
+    def metric(self, u, v) -> ufl.Form:
+        """The damped flow's metric ``int grad(u) : grad(v) dX`` (exact quadrature); a
+        kinematics whose unknowns are not Cartesian displacements gives its own."""
+        deg = 2 * (self.W.sub(0).ufl_element().embedded_superdegree - 1)
+        dx = ufl.Measure("dx", domain=self.W.mesh, metadata={"quadrature_degree": deg})
+        return ufl.inner(ufl.grad(u), ufl.grad(v)) * dx
 
     # --- internal variables at the quadrature points ------------------------------------
     def _setup_internal_variables(self) -> None:
@@ -259,8 +269,6 @@ class MixedProblem(ArcLength, Relaxation):
         self.snes = snes
         self._jacobian_current = False  # is A the Jacobian at (next to) the current state?
         self._dvdw = None  # work vectors of pressure_tangent, made on first use
-        self.al_snes: PETSc.SNES | None = None  # arc-length solver, made on first use
-        self._al: dict | None = None  # state of the arc-length increment being solved
 
     def _monitor(self, snes, it: int, norm: float) -> None:
         self.iterations[-1].append(norm)
@@ -275,20 +283,24 @@ class MixedProblem(ArcLength, Relaxation):
             assign(self.S, np.full((self.rule.num_points, 3, 3), np.nan))
 
     def _residual(self, snes, x, b) -> None:
-        self._al_pressure(snes)
+        for hook in self.before_evaluation:
+            hook(snes)
         x.ghostUpdate(addv=PETSc.InsertMode.INSERT, mode=PETSc.ScatterMode.FORWARD)
         fem_petsc.assign(x, self.w)
         self._update_guarded(tangent=False)
         assemble_clamped(b, self.residual, self.bcs, x0=x)  # b = x - g on the clamped rows
-        self._add_damping(x, b)
+        for term in self.residual_terms:
+            term(x, b)
 
     def _jacobian(self, snes, x, A, P) -> None:
-        self._al_pressure(snes)
+        for hook in self.before_evaluation:
+            hook(snes)
         x.ghostUpdate(addv=PETSc.InsertMode.INSERT, mode=PETSc.ScatterMode.FORWARD)
         fem_petsc.assign(x, self.w)
         self._update_guarded(tangent=True)
         fem_petsc.assemble_jacobian(snes, x, A, P, self.w, self.jacobian, None, self.bcs)
-        self._add_damping_matrix(A)
+        for term in self.jacobian_terms:
+            term(A)
 
     def solve(self, pressure: float) -> tuple[bool, int, str]:
         """Equilibrium at ``pressure`` (kPa) from the current state. Returns
@@ -299,8 +311,9 @@ class MixedProblem(ArcLength, Relaxation):
         out = self._run(self.snes, lambda reason: reason in RESIDUAL_CONVERGED)
         if not out[0]:
             self.pressure.value = before
-        # A is then the (undamped) Jacobian of the last Newton iterate
-        self._jacobian_current = out[0] and not getattr(self, "_damping", 0.0) > 0.0
+        # A is then the (undamped: the flow solves by _run, not here) Jacobian of the last
+        # Newton iterate
+        self._jacobian_current = out[0]
         return out
 
     def pressure_tangent(self) -> np.ndarray | None:
@@ -349,8 +362,8 @@ class MixedProblem(ArcLength, Relaxation):
             reason = snes.getConvergedReason()
             ok = converged(reason)
         except PETSc.Error as err:
-            if INTERRUPT["signal"] is not None:  # Ctrl-C/SIGTERM inside a callback
-                raise KeyboardInterrupt(f"signal {INTERRUPT['signal']}") from err
+            if self.interrupted is not None:  # Ctrl-C/SIGTERM inside a callback
+                raise KeyboardInterrupt(f"signal {self.interrupted}") from err
             reason, ok = f"PETSc error {err.ierr}", False
             self.failure = traceback.format_exc(limit=3)
         ok = self.comm.allreduce(bool(ok), op=land())

@@ -1,4 +1,4 @@
-"""Pseudo-dynamic relaxation: how a :class:`~clce_fem.solver.FibreProblem` gets from the end of
+"""Pseudo-dynamic relaxation: how a fibre problem (:class:`DampedFlow`) gets from the end of
 a pressure-controlled branch (a snap) to the branch it jumps to.
 
 Past a pressure maximum the fibre has no equilibrium nearby; in the experiment it moves (fast,
@@ -45,30 +45,29 @@ from .arclength import RESIDUAL_CONVERGED, assemble_clamped
 from .params import ParameterError
 
 
-class Relaxation:
-    """Mixin of :class:`~clce_fem.solver.FibreProblem`: :meth:`relax_step`. Uses the problem's
-    ``W``, ``w``, ``x``, ``bcs``, ``snes`` and ``_run``; its residual and Jacobian callbacks
-    call :meth:`_add_damping` and :meth:`_add_damping_matrix`."""
+class DampedFlow:
+    """The damped flow of a problem (:class:`~clce_fem.problem.MixedProblem`): :meth:`step`.
+    During a step it adds ``k D (u - u_n)`` to the problem's residual and ``k D`` to its
+    Jacobian (hooks the problem calls after assembling them); ``D`` is the problem's
+    :meth:`~clce_fem.problem.MixedProblem.metric`."""
 
-    _damping: float = 0.0  # k (kPa) of the step being solved; 0 outside relax_step
-    _metric: PETSc.Mat | None = None
+    def __init__(self, problem) -> None:
+        self.problem = problem
+        self.damping = 0.0  # k (kPa) of the step being solved; 0 outside step()
+        self._metric: PETSc.Mat | None = None
+        problem.residual_terms.append(self._add_damping)
+        problem.jacobian_terms.append(self._add_damping_matrix)
 
-    def _setup_relaxation(self) -> None:
-        u = ufl.split(ufl.TrialFunction(self.W))[0]
-        v = ufl.split(ufl.TestFunction(self.W))[0]
-        metric = fem_petsc.assemble_matrix(fem.form(self.metric(u, v)), self.bcs, diag=0.0)
+    def _setup(self) -> None:
+        pb = self.problem
+        u = ufl.split(ufl.TrialFunction(pb.W))[0]
+        v = ufl.split(ufl.TestFunction(pb.W))[0]
+        metric = fem_petsc.assemble_matrix(fem.form(pb.metric(u, v)), pb.bcs, diag=0.0)
         metric.assemble()
         self._metric = metric
-        self._anchor = self.x.duplicate()  # u_n, the state the step starts from
-        self._work, self._tmp = self.x.duplicate(), self.x.duplicate()
-        self._load = self.x.duplicate()
-
-    def metric(self, u, v) -> ufl.Form:
-        """The flow's metric ``int grad(u) : grad(v) dX`` (exact quadrature); a kinematics
-        whose unknowns are not Cartesian displacements gives its own."""
-        deg = 2 * (self.W.sub(0).ufl_element().embedded_superdegree - 1)
-        dx = ufl.Measure("dx", domain=self.W.mesh, metadata={"quadrature_degree": deg})
-        return ufl.inner(ufl.grad(u), ufl.grad(v)) * dx
+        self._anchor = pb.x.duplicate()  # u_n, the state the step starts from
+        self._work, self._tmp = pb.x.duplicate(), pb.x.duplicate()
+        self._load = pb.x.duplicate()
 
     def _damping_force(self, x: PETSc.Vec) -> PETSc.Vec:
         """``D (x - u_n)`` (mm) in a work vector."""
@@ -78,43 +77,45 @@ class Relaxation:
         return self._tmp
 
     def _add_damping(self, x: PETSc.Vec, b: PETSc.Vec) -> None:
-        """``b += k D (x - u_n)`` during a relaxation step (nothing otherwise)."""
-        if self._damping > 0.0:
-            b.axpy(self._damping, self._damping_force(x))
+        """``b += k D (x - u_n)`` during a step (nothing otherwise)."""
+        if self.damping > 0.0:
+            b.axpy(self.damping, self._damping_force(x))
 
     def _add_damping_matrix(self, A: PETSc.Mat) -> None:
-        """``A += k D`` during a relaxation step (``D``'s pattern is a subset of ``A``'s)."""
-        if self._damping > 0.0:
-            A.axpy(self._damping, self._metric,
+        """``A += k D`` during a step (``D``'s pattern is a subset of ``A``'s)."""
+        if self.damping > 0.0:
+            A.axpy(self.damping, self._metric,
                    structure=PETSc.Mat.Structure.SUBSET_NONZERO_PATTERN)
 
     def load_norm(self) -> float:
         """``|P dV/du|`` (mN): the size of the pressure load in the current state, the scale
         of the flow's rest criterion."""
+        pb = self.problem
         if self._metric is None:
-            self._setup_relaxation()
-        assemble_clamped(self._load, self.dvolume_form, self.bcs, alpha=0.0,
-                         scale=float(self.pressure.value))
+            self._setup()
+        assemble_clamped(self._load, pb.dvolume_form, pb.bcs, alpha=0.0,
+                         scale=float(pb.pressure.value))
         return self._load.norm()
 
-    def relax_step(self, damping: float) -> tuple[bool, int, str, float]:
+    def step(self, damping: float) -> tuple[bool, int, str, float]:
         """One implicit-Euler step of the damped flow at the current pressure from the current
         state, ``damping`` ``k = eta/dt`` (kPa, > 0). Returns ``(converged, newton iterations,
         reason, force)``, ``force`` the out-of-balance force ``|k D (u - u_n)|`` left in the
         plain equilibrium equations (mN); on failure the state is restored."""
         if not damping > 0.0:
             raise ParameterError(f"damping = {damping} kPa is out of range: allowed > 0")
+        pb = self.problem
         if self._metric is None:
-            self._setup_relaxation()
-        fem_petsc.assign(self.w, self._anchor)
-        self._damping = float(damping)
+            self._setup()
+        fem_petsc.assign(pb.w, self._anchor)
+        self.damping = float(damping)
         try:
-            ok, its, reason = self._run(self.snes, lambda r: r in RESIDUAL_CONVERGED)
+            ok, its, reason = pb._run(pb.snes, lambda r: r in RESIDUAL_CONVERGED)
         finally:
-            self._damping = 0.0
+            self.damping = 0.0
         force = 0.0
         if ok:
-            force = damping * self._damping_force(self.x).norm()
+            force = damping * self._damping_force(pb.x).norm()
         return ok, its, reason, force
 
 
@@ -140,7 +141,7 @@ class RelaxControl:
     hard_its: int = 9
     settle: float = 0.25
     retry: float = 0.5
-    settle_its: int = 25
+    settle_its: int = 12
     rest: float = 1e-3
     max_steps: int = 400
 
@@ -159,14 +160,14 @@ class RelaxResult:
     steps: list[dict] = field(default_factory=list)
 
 
-def relax(problem, observe: Callable[[], dict], stable: Callable[[], bool],
+def relax(flow: DampedFlow, observe: Callable[[], dict], stable: Callable[[], bool],
           control: RelaxControl | None = None,
           progress: Callable[[str], None] = lambda msg: None,
           give_up: Callable[[dict], str] = lambda row: "",
           record: Callable[[dict], None] = lambda row: None,
           damping: float | None = None) -> RelaxResult:
-    """Follow the damped flow of ``problem`` at its current pressure until it settles in a
-    stable equilibrium. ``observe()`` gives the observables of the current state, ``stable()``
+    """Follow the damped flow ``flow`` of its problem at the current pressure until it settles
+    in a stable equilibrium. ``observe()`` gives the observables of the current state, ``stable()``
     says whether a converged equilibrium is stable, ``give_up(row)`` a non-empty reason to stop
     the flow (e.g. ballooning); ``record(row)`` is called with every flow step's row;
     ``damping`` (kPa): the first step's ``k`` (default ``control.damping`` times ``mu``). On
@@ -174,6 +175,7 @@ def relax(problem, observe: Callable[[], dict], stable: Callable[[], bool],
     ``pseudo_time`` is ``sum 1/k`` (1/kPa): the physical time over the viscosity ``eta``
     (kPa s), which the model does not know."""
     c = control or RelaxControl()
+    problem = flow.problem
     mu = problem.case.material.mu
     k = c.damping * mu if damping is None else damping
     t, peak, tried = 0.0, 0.0, math.inf
@@ -181,7 +183,7 @@ def relax(problem, observe: Callable[[], dict], stable: Callable[[], bool],
     t0 = time.perf_counter()
     for _attempt in range(c.max_steps):
         step = len(res.steps)
-        ok, its, reason, force = problem.relax_step(k)
+        ok, its, reason, force = flow.step(k)
         if not ok:
             k *= 4
             progress(f"    relaxation step failed ({reason} after {its} its): damping {k:.3g} kPa")
@@ -192,7 +194,7 @@ def relax(problem, observe: Callable[[], dict], stable: Callable[[], bool],
         problem.commit()
         t += 1.0 / k
         peak = max(peak, force)
-        load = problem.load_norm()
+        load = flow.load_norm()
         row = {"step": step, "pressure_kPa": float(problem.pressure.value), "pseudo_time": t,
                "damping_kPa": k, "newton_its": its, "force_mN": force, "load_mN": load,
                **observe()}

@@ -141,11 +141,21 @@ class Seeder:
     def __init__(self, path: AxisymmetricPath, revolver: Revolver) -> None:
         self.path, self.revolver = path, revolver
         self.active = True
+        self.branch_failed = False  # a seeded step failed on this branch: seeds only past a snap
 
     @property
     def limit_kPa(self) -> float | None:
         """The pressure maximum past which the axisymmetric run ballooned (kPa), or None."""
         return self.path.limit_kPa
+
+    def balloons_above(self, pressure: float, margin: float = 0.1) -> bool:
+        """Whether the axisymmetric run ballooned with no stable state above ``pressure``
+        minus ``margin`` times its limit (kPa): a 3D pressure maximum there is the last one."""
+        if self.limit_kPa is None:
+            return False
+        top = max((p for p, s in zip(self.path.pressures, self.path.stable, strict=True) if s),
+                  default=0.0)
+        return pressure >= top - margin * self.limit_kPa
 
     def predict(self, p0: float, p1: float) -> tuple[np.ndarray, float, bool] | None:
         """``(3D unknowns, tip rotation about +z in rad, snap in (p0, p1])`` at ``p1`` (kPa)
@@ -158,6 +168,9 @@ class Seeder:
         k = [i for i, p in enumerate(self.path.pressures) if p <= p1 + 1e-9]
         j = [i for i, p in enumerate(self.path.pressures) if p <= p0 + 1e-9]
         snap = bool(k and j and any(self.path.jumps_after[j[-1]:k[-1]]))
+        if self.branch_failed and not snap:
+            return None
+        self.branch_failed = False
         return self.revolver.unknowns(state), self._rotation(p1), snap
 
     def _rotation(self, pressure: float) -> float:

@@ -23,7 +23,8 @@ from __future__ import annotations
 import math
 
 from . import io as table_io
-from .relaxation import relax
+from .arclength import ArcLength
+from .relaxation import DampedFlow, relax
 
 #: A relaxation that changes the length or diameter strain by more than this, or the twist by
 #: more than :data:`SNAP_TWIST_DEG`, is recorded as a snap; a smaller one just carried the
@@ -79,7 +80,10 @@ class BranchEnds:
         flips = 0
         for _ in range(c.arc_max_steps):
             state, p_old = w.array.copy(), float(p.pressure.value)
-            ok, its, reason = p.arc_step(arc["length"], arc["direction"], p_max=arc["target"])
+            if self._arc_solver is None:
+                self._arc_solver = ArcLength(p)
+            ok, its, reason = self._arc_solver.step(arc["length"], arc["direction"],
+                                                    p_max=arc["target"])
             if not ok:
                 arc["length"] /= 2
                 self.progress(f"    arc-length step cut to {arc['length']:.3g} ({reason})")
@@ -116,9 +120,10 @@ class BranchEnds:
                 arc["limit"] = len(self.result.rows) - 1
             row = self._record(P, its, path="arc-length")
             self._report(row, "arc")
-            if (arc["limit"] is not None and self.seeder is not None
-                    and self.seeder.limit_kPa is not None):  # past the 3D maximum: balloons
-                peak = self.result.rows[arc["limit"]]["pressure_kPa"]
+            peak = (self.result.rows[arc["limit"]]["pressure_kPa"]
+                    if arc["limit"] is not None else None)
+            if (peak is not None and self.seeder is not None
+                    and self.seeder.balloons_above(peak)):  # past the last maximum: balloons
                 self.stop_kind, self.result.limit_kPa = "ballooned", peak
                 self.stop_reason = (f"the fibre balloons: the 3D pressure maximum is "
                                     f"{peak:g} kPa (arc length), and the axisymmetric run has "
@@ -201,7 +206,8 @@ class BranchEnds:
                 table.unlink()
         limit = self.result.rows[flow["limit_row"]]
         P = p.pressure.value = flow["pressure"]
-        start = {"step": "from the state at rest at", "snap": "past the pressure maximum at"
+        start = {"step": "from the state at rest at", "snap": "past the pressure maximum at",
+                 "seed": "from the revolved axisymmetric landing state, after the 3D state at"
                  }.get(flow["kind"], "where the path could not be followed, near")
         self.progress(f"  {start} {limit['pressure_kPa']:g} kPa: relaxing (damped flow) at "
                       f"{P:g} kPa" + (f", resumed after {flow['steps']} steps"
@@ -219,7 +225,9 @@ class BranchEnds:
                                         "steps": row["step"] + 1,
                                         "pseudo_time": row["pseudo_time"]})
 
-        res = relax(p, self.probe.observables, stable, self.control.relax, self.progress,
+        if self._flow is None:
+            self._flow = DampedFlow(p)
+        res = relax(self._flow, self.probe.observables, stable, self.control.relax, self.progress,
                     give_up=self._ballooning, record=record, damping=flow["damping"])
         self._relaxing = None
         if table is not None and self.rank0 and table.exists():
@@ -242,7 +250,7 @@ class BranchEnds:
                 self._step = min(self._step * self.control.growth, p.case.loading.dp)
         else:
             self._note_jump(limit, row, f"relaxation-{n}",
-                            snap=True if flow["kind"] == "snap" else None)
+                            snap=True if flow["kind"] in ("snap", "seed") else None)
         return True
 
     def _note_jump(self, limit: dict, to: dict, via: str, snap: bool | None = None) -> None:

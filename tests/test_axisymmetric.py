@@ -17,6 +17,7 @@ from dolfinx import fem, mesh  # noqa: E402
 from dolfinx.fem import petsc as fem_petsc  # noqa: E402
 
 from clce_fem import aximesh  # noqa: E402
+from clce_fem.arclength import ArcLength  # noqa: E402
 from clce_fem.axisymmetric import (  # noqa: E402
     AxisymmetricProblem,
     deformation_gradient,
@@ -257,9 +258,10 @@ def test_fourier_m0_repeats_the_axisymmetric_inertia(twisted):
             n0 = prob.num_negative_modes()
             assert n0 == 0 and fourier.count(0) == n0, P
     tangent, direction = prob.w.x.array - before, 1
+    arc = ArcLength(prob)
     for _ in range(6):  # 1-2 steps on the coarse mesh (length in the unknowns' norm)
         state, p_old = prob.w.x.array.copy(), float(prob.pressure.value)
-        ok, _, reason = prob.arc_step(30.0, direction, p_max=100.0)
+        ok, _, reason = arc.step(30.0, direction, p_max=100.0)
         assert ok, reason
         step = prob.w.x.array - state
         assert float(step @ tangent) > 0  # forward along the path

@@ -9,6 +9,7 @@ pytestmark = pytest.mark.dolfinx
 
 from clce_fem import geometry as geo  # noqa: E402
 from clce_fem import io as table_io  # noqa: E402
+from clce_fem.arclength import ArcLength  # noqa: E402
 from clce_fem.loading import Inflation, StepControl  # noqa: E402
 from clce_fem.params import make_case  # noqa: E402
 from clce_fem.solver import FibreProblem  # noqa: E402
@@ -33,7 +34,7 @@ def test_arc_length_step_lands_on_the_path(setup):
     prob.commit()
     before = prob.w.x.array.copy()
     length = 0.5
-    ok, its, reason = prob.arc_step(length, +1, p_max=10.0)
+    ok, its, reason = ArcLength(prob).step(length, +1, p_max=10.0)
     assert ok, reason
     P = float(prob.pressure.value)
     assert P > 2.0

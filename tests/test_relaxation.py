@@ -13,7 +13,7 @@ from clce_fem import geometry as geo  # noqa: E402
 from clce_fem import io as table_io  # noqa: E402
 from clce_fem.loading import Inflation, StepControl  # noqa: E402
 from clce_fem.params import ParameterError, make_case  # noqa: E402
-from clce_fem.relaxation import RelaxControl, relax  # noqa: E402
+from clce_fem.relaxation import DampedFlow, RelaxControl, relax  # noqa: E402
 from clce_fem.solver import FibreProblem, SolverOptions  # noqa: E402
 
 
@@ -33,7 +33,7 @@ def test_damping_is_zero_at_an_equilibrium(setup):
     prob.w.x.array[:] = u_eq
     prob.w.x.scatter_forward()
     prob.pressure.value = 2.0
-    ok, its, reason, force = prob.relax_step(0.1 * case.material.mu)
+    ok, its, reason, force = DampedFlow(prob).step(0.1 * case.material.mu)
     assert ok, reason
     assert force < 1e-7
     assert np.abs(prob.w.x.array - u_eq).max() < 1e-8
@@ -46,7 +46,8 @@ def test_flow_arrives_at_the_equilibrium(setup):
     prob = FibreProblem(case, fibre)
     prob.pressure.value = 2.0
     messages: list[str] = []
-    res = relax(prob, lambda: {"length_strain": 0.0, "diameter_strain": 0.0, "twist_deg": 0.0},
+    res = relax(DampedFlow(prob),
+                lambda: {"length_strain": 0.0, "diameter_strain": 0.0, "twist_deg": 0.0},
                 stable=lambda: True, control=RelaxControl(damping=1.0, easy_its=0),
                 progress=messages.append)
     assert res.arrived, res.message
@@ -67,7 +68,8 @@ def test_flow_at_rest_where_newton_cannot_close_the_residual(setup):
     case, fibre, u_eq = setup
     prob = FibreProblem(case, fibre)
     prob.pressure.value = 2.0
-    res = relax(prob, lambda: {"length_strain": 0.0, "diameter_strain": 0.0, "twist_deg": 0.0},
+    res = relax(DampedFlow(prob),
+                lambda: {"length_strain": 0.0, "diameter_strain": 0.0, "twist_deg": 0.0},
                 stable=lambda: True, control=RelaxControl(settle_its=0, rest=1e-2))
     assert res.arrived and res.at_rest, res.message
     last = res.steps[-1]
@@ -79,7 +81,7 @@ def test_flow_at_rest_where_newton_cannot_close_the_residual(setup):
 def test_bad_damping_is_refused(setup):
     case, fibre, _ = setup
     with pytest.raises(ValueError, match="damping"):
-        FibreProblem(case, fibre).relax_step(0.0)
+        DampedFlow(FibreProblem(case, fibre)).step(0.0)
     with pytest.raises(ParameterError, match="snap"):
         StepControl(snap="jump")
 
@@ -152,7 +154,7 @@ def test_from_a_state_at_rest_the_next_level_is_reached_by_the_flow(tmp_path):
     assert np.all(np.diff(P) > 0)  # the flow's pressure steps (the ramp's last step on)
     assert all(r["residual_mN"] > 0 for r in result.rows[1:])
     assert len(result.jumps) == 1
-    assert any("from the state at rest 2 kPa" in m for m in messages)
+    assert any("from the state at rest at 2 kPa" in m for m in messages)
     for n in range(1, len(paths)):
         assert (tmp_path / f"relaxation-{n}.csv").exists()
     D = [r["diameter_strain"] for r in result.rows]

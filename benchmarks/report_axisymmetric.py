@@ -1,0 +1,63 @@
+"""RESULTS.md's section on the axisymmetric solver (``bench_axisymmetric.py``) and the seeded
+3D run of the entry point (``axisymmetric_seeded`` in the same JSON, when present)."""
+
+from __future__ import annotations
+
+
+def _cell(run: dict) -> str:
+    capped = " (capped)" if run.get("capped") else ""
+    return f"{run['wall_s']:.0f} s{capped}"
+
+
+def section_axisymmetric(r: dict) -> list[str]:
+    """The axisymmetric runs against the 3D ones, per sample."""
+    a = r["axisymmetric"]
+    L = ["## The axisymmetric solver with twist", "",
+         f"`{a['command']}` on {a['date']}; load average {a['load_start'][0]:.1f} at the "
+         f"start, {a['load_end'][0]:.1f} at the end. Each command in its own process (wall "
+         "time and peak resident memory from `os.wait4`); the paper's presets with the tip "
+         f"load. The 3D coarse runs (`--seed none`) get {a['cap_3d_s']:.0f} s each (SIGTERM, "
+         "a clean stop): where one is capped, the ratio is a lower bound and the pressure it "
+         "reached is given.", "",
+         "### Whole programme (axisymmetric, meridian level `fine`, Fourier stability m <= 4 "
+         "at every state) beside the 3D coarse run", "",
+         "| sample | axi fine: end | states | Newton its | time | 3D coarse: reached | "
+         "3D time | 3D / axi time |", "|---|---|---|---|---|---|---|---|"]
+    for row in a["rows"]:
+        f, d = row["axi_fine"], row["3d_coarse"]
+        end = (f"ballooned at {f['limit_kPa']:g} kPa" if f["status"] == "ballooned"
+               else f"{f['status']} at {f['last_kPa']:g} kPa")
+        ratio = d["wall_s"] / f["wall_s"]
+        L.append(f"| {row['sample']} | {end} | {f['states']} | {f['newton_its']} | "
+                 f"{_cell(f)} | {d['max_kPa']:g} kPa ({d['status'][:40]}) | {_cell(d)} | "
+                 f"{'>' if d.get('capped') else ''}{ratio:.0f} |")
+    L += ["", "### Unknowns and peak memory at equal wall and axial resolution (coarse)", "",
+          "| sample | axi unknowns | 3D unknowns | ratio | axi peak MB | 3D peak MB | "
+          "axi fine unknowns | axi fine peak MB |", "|---|---|---|---|---|---|---|---|"]
+    for row in a["rows"]:
+        c, d, f = row["axi_coarse"], row["3d_coarse"], row["axi_fine"]
+        L.append(f"| {row['sample']} | {c['unknowns']} | {d['unknowns']} | "
+                 f"{d['unknowns'] / c['unknowns']:.0f} | {c['peak_rss_mb']:.0f} | "
+                 f"{d['peak_rss_mb']:.0f} | {f['unknowns']} | {f['peak_rss_mb']:.0f} |")
+    L.append("")
+    worst = max(row["axi_fine"]["wall_s"] for row in a["rows"])
+    mem = max(row["axi_fine"]["peak_rss_mb"] for row in a["rows"])
+    L += [f"Targets: every whole programme under 60 s on the converged mesh: slowest "
+          f"{worst:.0f} s, {'**met**' if worst < 60 else '**MISSED**'}; the converged 2D "
+          f"mesh under 1 GB: {mem:.0f} MB, {'**met**' if mem < 1024 else '**MISSED**'}.", ""]
+    if "seeded" in r:
+        L += _seeded(r["seeded"])
+    return L
+
+
+def _seeded(s: dict) -> list[str]:
+    """The entry point's 3D run seeded by the axisymmetric one, and unseeded."""
+    L = ["### `python demos/inflate.py --alignment twisted`: 3D default mesh, seeded", "",
+         "| run | end | states | Newton its per state (median, max) | time |",
+         "|---|---|---|---|---|"]
+    for run in s["runs"]:
+        L.append(f"| `{run['command']}` | {run['status'][:70]} at {run['max_kPa']:g} kPa | "
+                 f"{run['states']} | {run['its_median']:g}, {run['its_max']} | "
+                 f"{_cell(run)} |")
+    L += ["", s.get("note", ""), ""]
+    return L
