@@ -8,7 +8,7 @@ VENVSH := tools/venv.sh
 .PHONY: help venv demo test validate bench lint clean distclean
 
 help:
-	@echo "make demo      twisted fibre: thick wall, axisymmetric, 3D seeded, renders (creates .venv)"
+	@echo "make demo      twisted fibre: thick wall, axisymmetric, 3D seeded to 50 kPa, renders"
 	@echo "make test      run the test suite with pytest (creates .venv on first use)"
 	@echo "make validate  run validation/run_all.py"
 	@echo "make bench     run benchmarks/run_all.py"
@@ -19,13 +19,14 @@ help:
 venv:
 	@VENV=$(VENV) bash $(VENVSH)
 
-# The twisted fibre's whole programme: the thick-wall model (seconds), then the 3D solver on
-# the coarse mesh seeded by the axisymmetric run (which it runs first, into
-# runs/twisted-3d/axisymmetric), with the renders of both.
+# The twisted fibre: the thick-wall model (seconds); its whole programme axisymmetric (about a
+# minute: the snap, the cascade of small snaps after it, ballooning), rendered; then the 3D
+# solver on the coarse mesh seeded by the axisymmetric run, to 50 kPa (the 3D run through the
+# snap takes ~15 min: benchmarks/RESULTS.md), rendered.
 demo: venv
 	$(PY) demos/inflate.py --alignment twisted --kinematics thickwall --output runs/twisted-thickwall
-	$(PY) demos/inflate.py --alignment twisted --mesh coarse --seed-mesh default --output runs/twisted-3d --render
-	$(PY) demos/render.py runs/twisted-3d/axisymmetric
+	$(PY) demos/inflate.py --alignment twisted --kinematics axisymmetric --mesh default --output runs/twisted-axisymmetric --render
+	$(PY) demos/inflate.py --alignment twisted --mesh coarse --pmax 50 --seed-mesh default --output runs/twisted-3d --render
 
 test: venv
 	$(PY) -m pytest -q

@@ -12,6 +12,9 @@ peak resident memory from ``os.wait4``):
   ``--cap-3d`` seconds (SIGTERM, a clean stop that keeps its states): its programme takes
   hours past a snap, so the ratio is then a lower bound, stated with the pressure it reached.
 
+``--seeded CAP CAP_NONE``: the entry point ``python demos/inflate.py --alignment twisted`` (3D
+default mesh, seeded) and the same with ``--seed none``, each within its cap.
+
 Results in ``benchmarks/data/axisymmetric.json`` (rendered into RESULTS.md by run_all.py).
 """
 
@@ -66,13 +69,42 @@ def summary(folder: Path) -> dict:
             "unknowns": record["mesh"]["dofs"], "cells": record["mesh"]["cells"]}
 
 
+def seeded(out: Path, caps: tuple[float, float]) -> dict:
+    """The entry point's run (3D default mesh, seeded) and the same with ``--seed none``, each
+    within its cap (s); Newton iterations per recorded state."""
+    runs = []
+    with tempfile.TemporaryDirectory(prefix="clce-bench-seeded-") as tmp:
+        for extra, cap in (([], caps[0]), (["--seed", "none"], caps[1])):
+            folder = Path(tmp) / ("seeded" if not extra else "unseeded")
+            run = child(["--alignment", "twisted", *extra, "--output", str(folder)], cap)
+            run.update(summary(folder))
+            with open(folder / "results.csv", newline="") as fh:
+                its = sorted(int(r["newton_its"]) for r in csv.DictReader(fh))
+            run["its_median"] = its[len(its) // 2] if its else 0
+            run["its_max"] = its[-1] if its else 0
+            run["command"] = "python demos/inflate.py --alignment twisted " + " ".join(extra)
+            runs.append(run)
+            print(run["command"], {k: run[k] for k in ("wall_s", "status", "max_kPa")},
+                  flush=True)
+    data = json.loads(out.read_text()) if out.exists() else {}
+    data["seeded"] = {"runs": runs, "caps_s": list(caps), "date": time.strftime("%Y-%m-%d")}
+    out.write_text(json.dumps(data, indent=1))
+    return data
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--samples", default=",".join(SAMPLES))
     ap.add_argument("--cap-3d", type=float, default=900.0,
                     help="seconds given to each 3D coarse run (default 900)")
     ap.add_argument("--out", default=str(ROOT / "benchmarks" / "data" / "axisymmetric.json"))
+    ap.add_argument("--seeded", nargs=2, type=float, metavar=("CAP", "CAP_NONE"),
+                    help="instead: the entry point's default-mesh run seeded and unseeded, "
+                         "with these caps (s)")
     args = ap.parse_args(argv)
+    if args.seeded:
+        seeded(Path(args.out), tuple(args.seeded))
+        return 0
     rows = []
     load_start = os.getloadavg()
     with tempfile.TemporaryDirectory(prefix="clce-bench-axi-") as tmp:
@@ -98,6 +130,9 @@ def main(argv: list[str] | None = None) -> int:
                              "command": "python benchmarks/bench_axisymmetric.py"
                                         + (f" --cap-3d {args.cap_3d:g}" if args.cap_3d != 900
                                            else "")}}
+    old = json.loads(Path(args.out).read_text()) if Path(args.out).exists() else {}
+    if "seeded" in old:  # measured by --seeded: kept
+        data["seeded"] = old["seeded"]
     Path(args.out).write_text(json.dumps(data, indent=1))
     return 0
 

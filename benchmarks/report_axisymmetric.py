@@ -1,5 +1,5 @@
 """RESULTS.md's section on the axisymmetric solver (``bench_axisymmetric.py``) and the seeded
-3D run of the entry point (``axisymmetric_seeded`` in the same JSON, when present)."""
+3D run of the entry point (``seeded`` in the same JSON, when present)."""
 
 from __future__ import annotations
 
@@ -10,8 +10,15 @@ def _cell(run: dict) -> str:
 
 
 def section_axisymmetric(r: dict) -> list[str]:
-    """The axisymmetric runs against the 3D ones, per sample."""
-    a = r["axisymmetric"]
+    """The axisymmetric runs against the 3D ones, per sample, and the seeded entry point."""
+    L = _samples(r["axisymmetric"]) if "axisymmetric" in r else []
+    if "seeded" in r:
+        L += _seeded(r["seeded"])
+    return L
+
+
+def _samples(a: dict) -> list[str]:
+    """The whole programmes and the unknowns/memory table."""
     L = ["## The axisymmetric solver with twist", "",
          f"`{a['command']}` on {a['date']}; load average {a['load_start'][0]:.1f} at the "
          f"start, {a['load_end'][0]:.1f} at the end. Each command in its own process (wall "
@@ -45,14 +52,15 @@ def section_axisymmetric(r: dict) -> list[str]:
     L += [f"Targets: every whole programme under 60 s on the converged mesh: slowest "
           f"{worst:.0f} s, {'**met**' if worst < 60 else '**MISSED**'}; the converged 2D "
           f"mesh under 1 GB: {mem:.0f} MB, {'**met**' if mem < 1024 else '**MISSED**'}.", ""]
-    if "seeded" in r:
-        L += _seeded(r["seeded"])
     return L
 
 
 def _seeded(s: dict) -> list[str]:
     """The entry point's 3D run seeded by the axisymmetric one, and unseeded."""
     L = ["### `python demos/inflate.py --alignment twisted`: 3D default mesh, seeded", "",
+         f"`python benchmarks/bench_axisymmetric.py --seeded {s['caps_s'][0]:g} "
+         f"{s['caps_s'][1]:g}` on {s['date']} (each run within its cap, SIGTERM: a clean "
+         "stop).", "",
          "| run | end | states | Newton its per state (median, max) | time |",
          "|---|---|---|---|---|"]
     for run in s["runs"]:

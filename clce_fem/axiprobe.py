@@ -18,33 +18,22 @@ MPI-safe: owned dofs only, then ``allreduce``. Units: mm, deg, nm.
 from __future__ import annotations
 
 import math
-from pathlib import Path
-
-from mpi4py import MPI
 
 import numpy as np
 import ufl
 from dolfinx import fem
 
 from . import geometry as geo
-from .measure import write_directors
+from .measure import FieldWriter, MidLength, table_row
 
 
-class AxiProbe:
+class AxiProbe(MidLength):
     """Observables of a :class:`clce_fem.axisymmetric.AxisymmetricProblem`."""
 
     def __init__(self, problem) -> None:
-        self.problem = problem
+        super().__init__(problem, lambda X: X[:, 0], lambda X: X[:, 1])
         g = problem.case.geometry
         msh, tags = problem.fibre.mesh, problem.fibre.facet_tags
-        self.comm = msh.comm
-        V = problem.V
-        X = V.tabulate_dof_coordinates()[: V.dofmap.index_map.size_local]
-        mid = np.abs(X[:, 1] - g.length / 2) < 1e-9 * g.length
-        self.outer = np.flatnonzero(mid & (np.abs(X[:, 0] - g.rout) < 1e-9 * g.rout))
-        self.inner = np.flatnonzero(mid & (np.abs(X[:, 0] - g.rin) < 1e-9 * g.rin))
-        self.X = X
-        self.u = fem.Function(V)
         u = ufl.split(problem.w)[0]
         R, Z = ufl.SpatialCoordinate(msh)
         dA = 2 * math.pi * R
@@ -59,90 +48,34 @@ class AxiProbe:
                             for f in (band * self.layer_stretch, band)]
         self.tip_rotation = 0.0  # (rad) kept for the checkpoint; phi needs no unwrapping
 
-    def _sum(self, forms) -> list[float]:
-        return [self.comm.allreduce(fem.assemble_scalar(f), op=MPI.SUM) for f in forms]
-
     def _radius(self, idx: np.ndarray) -> float:
-        r = self.X[idx, 0] + self.u.x.array.reshape(-1, 3)[idx, 0]
-        total = self.comm.allreduce(np.array([r.sum(), len(idx)], dtype=float), op=MPI.SUM)
-        return float(total[0] / total[1])
+        return self._mean(self.X[idx, 0] + self.u.x.array.reshape(-1, 3)[idx, 0])
 
     def observables(self) -> dict[str, float]:
         """The table columns of the current state (see the module docstring)."""
         p = self.problem
-        g, lam0 = p.case.geometry, p.case.wavelength0
         self.u.interpolate(p.w.sub(0))
         uz, area, phi_w, w = self._sum(self._tip)
-        phi = phi_w / w
-        self.tip_rotation = phi
-        r_out, r_in = self._radius(self.outer), self._radius(self.inner)
+        self.tip_rotation = phi_w / w
         s_sum, s_area = self._sum(self._outer_band)
-        stretch = s_sum / s_area
-        return {
-            "length_strain": uz / area / g.length,
-            "diameter_strain": r_out / g.rout - 1,
-            "twist_deg": -math.degrees(phi),
-            "thickness_ratio": (r_out - r_in) / (g.rout - g.rin),
-            "wavelength_nm": lam0 * stretch,
-            "outer_radial_stretch": stretch,
-            "inner_diameter_strain": r_in / g.rin - 1,
-            "volume_mm3": p.volume(),
-            "max_J_error": p.max_volume_error(),
-        }
+        return table_row(p, uz / area, self.tip_rotation, self._radius(self.outer),
+                         self._radius(self.inner), s_sum / s_area)
 
 
-class AxiFieldWriter:
+class AxiFieldWriter(FieldWriter):
     """The ``(R, Z)`` fields, one XDMF time step per converged state (time = its row in
-    results.csv): ``displacement`` ``(u_R, u_Z)`` (mm), ``rotation`` ``phi`` (rad, about +Z),
-    the pressure multiplier (kPa), the cell-wise mean director (components along ``e_r,
-    e_theta, e_z``) and its order parameter, the thickness stretch and the predicted
-    reflection wavelength (nm). The mesh's ``x`` is ``R``, its ``y`` is ``Z``."""
+    results.csv): ``displacement`` ``(u_R, u_Z)`` (mm), ``rotation`` ``phi`` (rad, about +Z)
+    and the fields of :class:`clce_fem.measure.FieldWriter` (multiplier, mean director along
+    ``e_r, e_theta, e_z`` and its order, thickness stretch, wavelength). The mesh's ``x`` is
+    ``R``, its ``y`` is ``Z``."""
 
-    def __init__(self, problem, probe: AxiProbe, path, append: bool = False) -> None:
-        import basix.ufl
-        from dolfinx import io
-
-        self.problem = problem
-        msh = problem.fibre.mesh
-        cell = msh.basix_cell()
-        self.u2 = fem.Function(fem.functionspace(msh, ("Lagrange", 1, (2,))), name="displacement")
-        P1 = fem.functionspace(msh, ("Lagrange", 1))
-        self.phi = fem.Function(P1, name="rotation")
-        self.p1 = fem.Function(P1, name="pressure_multiplier")
-        DG0v = fem.functionspace(msh, basix.ufl.element("DG", cell, 0, shape=(3,)))
-        DG0 = fem.functionspace(msh, ("DG", 0))
-        self.director = fem.Function(DG0v, name="mean_director")
-        self.order = fem.Function(DG0, name="director_order")
-        self.stretch = fem.Function(DG0, name="thickness_stretch")
-        self.wavelength = fem.Function(DG0, name="wavelength_nm")
-        self._stretch_expr = fem.Expression(probe.layer_stretch,
-                                            DG0.element.interpolation_points)
-        u = ufl.split(problem.w)[0]
-        self._u2_expr = fem.Expression(ufl.as_vector([u[0], u[2]]),
-                                       self.u2.function_space.element.interpolation_points)
-        self.path = Path(path)
-        mode = "a" if append and self.path.exists() else "w"
-        try:
-            self.file = io.XDMFFile(msh.comm, str(self.path), mode)
-        except RuntimeError:  # not closed cleanly (killed): a new file beside it
-            self.path = self.path.with_name(f"{self.path.stem}-resumed.xdmf")
-            self.file, mode = io.XDMFFile(msh.comm, str(self.path), "w"), "w"
-        if mode == "w":
-            self.file.write_mesh(msh)
-        self.fields = (self.u2, self.phi, self.p1, self.director, self.order, self.stretch,
-                       self.wavelength)
-
-    def write(self, step: int) -> None:
-        """Append the current state as time ``step`` (its row of results.csv)."""
-        p = self.problem
-        self.u2.interpolate(self._u2_expr)
-        self.phi.interpolate(p.w.sub(0).sub(1))
-        self.p1.interpolate(p.w.sub(1))
-        self.stretch.interpolate(self._stretch_expr)
-        self.wavelength.x.array[:] = p.case.wavelength0 * self.stretch.x.array
-        write_directors(p, self.order, self.director)
-        for f in self.fields:
-            self.file.write_function(f, float(step))
-
-    def close(self) -> None:
-        self.file.close()
+    def _kinematic_fields(self, degree: int) -> list[tuple[fem.Function, object]]:
+        msh = self.problem.fibre.mesh
+        u2 = fem.Function(fem.functionspace(msh, ("Lagrange", degree, (2,))),
+                          name="displacement")
+        phi = fem.Function(fem.functionspace(msh, ("Lagrange", degree)), name="rotation")
+        u = ufl.split(self.problem.w)[0]
+        expr = fem.Expression(ufl.as_vector([u[0], u[2]]),
+                              u2.function_space.element.interpolation_points)
+        return [(u2, lambda: u2.interpolate(expr)),
+                (phi, lambda: phi.interpolate(self.problem.w.sub(0).sub(1)))]

@@ -51,7 +51,11 @@ class StepControl:
     (``arc_easy_its``), the minimum arc length (Euclidean norm of the unknowns), and the
     diameter strain past which a path that keeps losing pressure (or a flow) is declared
     ballooning. ``snap``: "relax" (the damped flow, with ``relax`` its control) or
-    "arc-length", how the end of a pressure-controlled branch is passed."""
+    "arc-length", how the end of a pressure-controlled branch is passed. ``stable_steps``:
+    a pressure step must land on a stable state (the inertia of every step, not only of the
+    recorded ones), as in the experiment: Newton can otherwise step across a bifurcation onto
+    the unstable symmetric branch (the untwisted longitudinal fibre); cheap for the
+    axisymmetric problem, which the runner turns it on for."""
 
     min_step: float = 1 / 8
     easy_its: int = 6
@@ -64,6 +68,7 @@ class StepControl:
     snap: str = "relax"
     relax: RelaxControl = field(default_factory=RelaxControl)
     predictor: str = presets.DEFAULT_PREDICTOR
+    stable_steps: bool = False
 
     def __post_init__(self) -> None:
         if self.snap not in SNAP_METHODS:
@@ -186,6 +191,9 @@ class Inflation(BranchEnds):
                 self.problem.pressure.value = pressure_of(value)
                 self.problem.update_material(tangent=False)
                 return value, its_total
+            if (ok and name == "pressure" and self.control.stable_steps
+                    and self.problem.num_negative_modes() > 0):  # not where the fibre can be
+                ok, reason = False, "unstable state"
             if not ok and seed is not None:  # near the branch's end: own steps to the snap
                 self.seeder.branch_failed = True
             if not ok and predicted and (its == 0 or seed is not None):

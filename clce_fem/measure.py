@@ -31,22 +31,40 @@ from . import geometry as geo
 from .quadrature import read
 
 
-class Probe:
+class MidLength:
+    """What every probe shares: the owned displacement nodes of the outer and inner surface at
+    mid-length (:attr:`outer`, :attr:`inner`), the displacement ``u`` there, sums over ranks.
+    ``radius(X)`` and ``z(X)`` (mm) read a node's reference radius and height."""
+
+    def __init__(self, problem, radius, z) -> None:
+        self.problem = problem
+        g = problem.case.geometry
+        self.comm = problem.fibre.mesh.comm
+        V = problem.V
+        X = V.tabulate_dof_coordinates()[: V.dofmap.index_map.size_local]
+        R, mid = radius(X), np.abs(z(X) - g.length / 2) < 1e-9 * g.length
+        self.outer = np.flatnonzero(mid & (np.abs(R - g.rout) < 1e-9 * g.rout))
+        self.inner = np.flatnonzero(mid & (np.abs(R - g.rin) < 1e-9 * g.rin))
+        self.X = X
+        self.u = fem.Function(V)
+
+    def _sum(self, forms) -> list[float]:
+        return [self.comm.allreduce(fem.assemble_scalar(f), op=MPI.SUM) for f in forms]
+
+    def _mean(self, values: np.ndarray) -> float:
+        """The mean of per-node ``values`` over every rank's nodes."""
+        local = np.array([values.sum(), len(values)], dtype=float)
+        total = self.comm.allreduce(local, op=MPI.SUM)
+        return float(total[0] / total[1])
+
+
+class Probe(MidLength):
     """Observables of a :class:`clce_fem.solver.FibreProblem` (built once, evaluated per step)."""
 
     def __init__(self, problem) -> None:
-        self.problem = problem
+        super().__init__(problem, lambda X: np.hypot(X[:, 0], X[:, 1]), lambda X: X[:, 2])
         g = problem.case.geometry
         msh, tags = problem.fibre.mesh, problem.fibre.facet_tags
-        self.comm = msh.comm
-        V = problem.V
-        X = V.tabulate_dof_coordinates()[: V.dofmap.index_map.size_local]
-        rho = np.hypot(X[:, 0], X[:, 1])
-        mid = np.abs(X[:, 2] - g.length / 2) < 1e-9 * g.length
-        self.outer = np.flatnonzero(mid & (np.abs(rho - g.rout) < 1e-9 * g.rout))
-        self.inner = np.flatnonzero(mid & (np.abs(rho - g.rin) < 1e-9 * g.rin))
-        self.X = X
-        self.u = fem.Function(V)
         u = ufl.split(problem.w)[0]
         Xs = ufl.SpatialCoordinate(msh)
         ds = ufl.Measure("ds", domain=msh, subdomain_data=tags)
@@ -82,37 +100,39 @@ class Probe:
         self._phi_ref = phi
         self._cos.value, self._sin.value = math.cos(phi), math.sin(phi)
 
-    def _sum(self, forms) -> list[float]:
-        return [self.comm.allreduce(fem.assemble_scalar(f), op=MPI.SUM) for f in forms]
-
     def _mean_radius(self, idx: np.ndarray) -> float:
         x = self.X[idx] + self.u.x.array.reshape(-1, 3)[idx]
-        local = np.array([np.hypot(x[:, 0], x[:, 1]).sum(), len(idx)], dtype=float)
-        total = self.comm.allreduce(local, op=MPI.SUM)
-        return float(total[0] / total[1])
+        return self._mean(np.hypot(x[:, 0], x[:, 1]))
 
     def observables(self) -> dict[str, float]:
         """The table columns of the current state (see the module docstring)."""
         p = self.problem
-        g, lam0 = p.case.geometry, p.case.wavelength0
         self.u.interpolate(p.w.sub(0))
         uz, area, ang, w = self._sum(self._tip)
         phi = self._phi_ref + ang / w  # rotation about +z (rad), unwrapped
         self.tip_rotation = phi
         r_out, r_in = self._mean_radius(self.outer), self._mean_radius(self.inner)
         s_sum, s_area = self._sum(self._outer_band)
-        stretch = s_sum / s_area
-        return {
-            "length_strain": uz / area / g.length,
-            "diameter_strain": r_out / g.rout - 1,
-            "twist_deg": -math.degrees(phi),
-            "thickness_ratio": (r_out - r_in) / (g.rout - g.rin),
-            "wavelength_nm": lam0 * stretch,
-            "outer_radial_stretch": stretch,
-            "inner_diameter_strain": r_in / g.rin - 1,
-            "volume_mm3": p.volume(),
-            "max_J_error": p.max_volume_error(),
-        }
+        return table_row(p, uz / area, phi, r_out, r_in, s_sum / s_area)
+
+
+def table_row(problem, tip_uz: float, phi: float, r_out: float, r_in: float,
+              stretch: float) -> dict[str, float]:
+    """The observables' columns (shared by every kinematics) from the tip's mean axial
+    displacement ``tip_uz`` (mm), its rotation ``phi`` about +z (rad), the mid-length outer
+    and inner radii (mm) and the outer surface's layer stretch."""
+    g, lam0 = problem.case.geometry, problem.case.wavelength0
+    return {
+        "length_strain": tip_uz / g.length,
+        "diameter_strain": r_out / g.rout - 1,
+        "twist_deg": -math.degrees(phi),
+        "thickness_ratio": (r_out - r_in) / (g.rout - g.rin),
+        "wavelength_nm": lam0 * stretch,
+        "outer_radial_stretch": stretch,
+        "inner_diameter_strain": r_in / g.rin - 1,
+        "volume_mm3": problem.volume(),
+        "max_J_error": problem.max_volume_error(),
+    }
 
 
 def write_directors(problem, order: fem.Function, director: fem.Function) -> None:
@@ -147,8 +167,7 @@ class FieldWriter:
         cell = msh.basix_cell()
 
         deg = msh.geometry.cmaps[0].degree  # XDMF: nodal fields of the mesh's own degree
-        self.u1 = fem.Function(fem.functionspace(msh, ("Lagrange", deg, (3,))),
-                               name="displacement")
+        self.kinematic = self._kinematic_fields(deg)
         self.p1 = fem.Function(fem.functionspace(msh, ("Lagrange", deg)),
                                name="pressure_multiplier")
         DG0v = fem.functionspace(msh, basix.ufl.element("DG", cell, 0, shape=(3,)))
@@ -172,14 +191,22 @@ class FieldWriter:
         if self.file is None:
             self.file = io.XDMFFile(msh.comm, str(self.path), "w")
             self.file.write_mesh(msh)
-        self.fields = (self.u1, self.p1, self.director, self.order, self.stretch,
-                       self.wavelength)
+        self.fields = (*(f for f, _ in self.kinematic), self.p1, self.director, self.order,
+                       self.stretch, self.wavelength)
+
+    def _kinematic_fields(self, degree: int) -> list[tuple[fem.Function, object]]:
+        """The fields of the motion with their update: the displacement (mm, Cartesian)."""
+        msh = self.problem.fibre.mesh
+        u = fem.Function(fem.functionspace(msh, ("Lagrange", degree, (3,))),
+                         name="displacement")
+        return [(u, lambda: u.interpolate(self.problem.w.sub(0)))]
 
     def write(self, step: int) -> None:
         """Append the current state as time ``step`` (the row of results.csv, whose
         ``pressure_kPa`` is the pressure: it is not monotonic along an arc-length path)."""
         p = self.problem
-        self.u1.interpolate(p.w.sub(0))
+        for _, update in self.kinematic:
+            update()
         self.p1.interpolate(p.w.sub(1))
         self.stretch.interpolate(self._stretch_expr)
         self.wavelength.x.array[:] = p.case.wavelength0 * self.stretch.x.array

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
+from dataclasses import replace
 from pathlib import Path
 
 from mpi4py import MPI
@@ -76,6 +77,7 @@ def axisymmetric_seed(case: Case, problem3d, output: Path | None, mesh: str,
 
     comm = problem3d.comm
     axi = build_problem(case, "axisymmetric", mesh, MPI.COMM_SELF)
+    control = replace(control, stable_steps=True)
     path = AxisymmetricPath(axi)
     out = output if comm.rank == 0 else None
     t0 = time.perf_counter()
@@ -113,6 +115,8 @@ def inflate(case: Case, kinematics: str = "3d", mesh: str | None = None,
     control = control or StepControl()
     t0 = time.perf_counter()
     problem = build_problem(case, kinematics, mesh, comm, options)
+    if kinematics == "axisymmetric":  # the inertia of every step is cheap in 2D
+        control = replace(control, stable_steps=control.stability)
     out = Path(output) if output is not None else None
     seeder = None
     if seed == "axisymmetric" and not resume:

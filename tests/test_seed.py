@@ -128,3 +128,27 @@ def test_inflation_observer_sees_every_row(tmp_path):
                        observers=(seen.append,)).run()
     assert result.status == "completed"
     assert [r["pressure_kPa"] for r in seen] == [r["pressure_kPa"] for r in result.rows]
+
+
+def test_axisymmetric_run_resumes_from_its_checkpoint(tmp_path):
+    """An axisymmetric run interrupted after its first level continues from its checkpoint to
+    the same states as an uninterrupted run (the checkpoints are the 3D ones)."""
+    case = make_case("twisted", pmax=20.0, dp=10.0, tip_load=False)
+    control = StepControl(stability=False)
+
+    def run(out, **kw):
+        axi = AxisymmetricProblem(case, aximesh.build_mesh(case.geometry, "coarse"))
+        return Inflation(axi, out, control, **kw).run()
+
+    whole = run(tmp_path / "whole", progress=None)
+
+    def stop_after_first_level(msg: str) -> None:
+        if msg.startswith("P =  10.00"):
+            raise KeyboardInterrupt("test")
+
+    first = run(tmp_path / "cut", progress=stop_after_first_level)
+    assert first.status.startswith("interrupted")
+    resumed = run(tmp_path / "cut", progress=None, resume=True)
+    assert resumed.status == "completed"
+    assert [r["pressure_kPa"] for r in resumed.rows] == [r["pressure_kPa"] for r in whole.rows]
+    assert resumed.rows[-1]["twist_deg"] == pytest.approx(whole.rows[-1]["twist_deg"], abs=1e-6)

@@ -19,7 +19,7 @@ from clce_fem.loading import Inflation, StepControl
 SECTION_OFFSET = 1.0 / 6.0
 #: The ``--only`` part of ``v_axisymmetric.py`` that makes a table, by its name's prefix.
 PART = {"rivlin": "rivlin", "thickwall": "thickwall", "twisted": "convergence",
-        "sample": "samples"}
+        "sample": "samples", "disc": "curved"}
 WALL_SAMPLES = np.linspace(0.0, 1.0, 5)
 
 
@@ -84,7 +84,8 @@ def run(name: str, case, level: str, reuse: bool = False, stability: bool = Fals
     problem = AxisymmetricProblem(case, aximesh.build_mesh(case.geometry, level))
     sampler = far_field(problem)
     extra: list[dict] = []
-    inflation = Inflation(problem, None, StepControl(stability=stability, snap=snap),
+    inflation = Inflation(problem, None, StepControl(stability=stability, snap=snap,
+                                                     stable_steps=True),
                           progress=None, observers=(lambda row: extra.append(
                               {**row, **far_field_row(sampler)}),))
     result = inflation.run()

@@ -3,8 +3,8 @@ inertia, and the axisymmetric bulge of Rivlin's tube against its closed-form ons
 
     python validation/v_fourier.py [--reuse]
 
-1. The paper's twisted fibre (clamp, plug, tip load) on the meridian ``coarse`` level through
-   its first snap; at states before, at and after the pressure maximum and past the snap, the
+1. The paper's twisted fibre (clamp, plug, tip load) on the meridian ``coarse`` level to 85 kPa,
+   through its snaps; at states before, at and after the pressure maximum and past the snaps, the
    counts ``n_m`` of unstable modes of wavenumber ``m = 0..8``, and the 3D inertia of the same
    state: revolved onto the 3D ``coarse`` mesh (16 divisions around: ``m <= 8``), converged by
    3D Newton at the same pressure, its negative eigenvalues counted. An axisymmetric state's
@@ -35,7 +35,10 @@ from clce_fem.seed import AxisymmetricPath, Revolver
 from clce_fem.solver import FibreProblem
 
 WAVENUMBERS = tuple(range(1, 9))
-PMAX = 60.0
+PMAX = 85.0
+#: The meridian level of the compared states: the 3D mesh's own wall and axial resolution, so
+#: that the revolved state is the 3D mesh's (a finer meridian state does not fit its elements).
+LEVEL = "coarse"
 
 
 def fourier_vs_3d(reuse: bool) -> list[dict]:
@@ -43,7 +46,7 @@ def fourier_vs_3d(reuse: bool) -> list[dict]:
     if reuse and (rows := vlib.read_table("axi_fourier")) is not None:
         return rows
     case = make_case("twisted", pmax=PMAX)
-    axi = AxisymmetricProblem(case, aximesh.build_mesh(case.geometry, "coarse"))
+    axi = AxisymmetricProblem(case, aximesh.build_mesh(case.geometry, LEVEL))
     path = AxisymmetricPath(axi)
     Inflation(axi, None, StepControl(stability=True), progress=None, observers=(path,)).run()
     p3 = FibreProblem(case, geometry.build_mesh(case.geometry, "coarse"))
@@ -94,7 +97,8 @@ def bulge_check(reuse: bool) -> dict:
     dets = [det(a) for a in np.linspace(tube.A * 1.001, 3 * a_lim, 400)]
     rows = vlib.read_table("axi_bulge") if reuse else None
     if rows is None:
-        case = rivlin_tube.tube_case(1.05 * p_lim, 0.1 * p_lim)
+        # levels that do not fall on the limit pressure: the arc length must find it
+        case = rivlin_tube.tube_case(1.05 * p_lim, 0.07 * p_lim)
         axi = AxisymmetricProblem(case, aximesh.build_mesh(case.geometry, "fine"))
         run = Inflation(axi, None, StepControl(stability=True), progress=None)
         result = run.run()
@@ -109,7 +113,7 @@ def bulge_check(reuse: bool) -> dict:
     after = [r["negative_modes_m0"] for r in rows[:-1]
              if r["path"] == "arc-length" and r["pressure_kPa"] < limit]
     return {"min_det": min(dets), "p_lim_exact": p_lim, "p_lim_axi": limit,
-            "m0_before": max(before), "m0_after_max": max(after, default=math.nan)}
+            "m0_before": int(max(before)), "m0_after_max": int(max(after, default=-1))}
 
 
 def section(reuse: bool = True) -> list[str]:
@@ -117,7 +121,7 @@ def section(reuse: bool = True) -> list[str]:
     rows = fourier_vs_3d(reuse) if reuse and vlib.read_table("axi_fourier") else None
     lines = ["### Non-axisymmetric stability against the 3D inertia", "",
              "`python validation/v_fourier.py` (the paper's twisted fibre with clamp, plug and "
-             "tip load, meridian level `coarse`, 0 to 60 kPa through its first snap; every "
+             f"tip load, meridian level `{LEVEL}`, 0 to {PMAX:g} kPa through its snaps; every "
              "recorded state from 30 kPa on, revolved onto the 3D `coarse` mesh and converged "
              "there by 3D Newton at the same pressure). `n_m`: unstable complex modes of "
              "wavenumber m; predicted 3D count `n_0 + 2 sum n_m` (m <= 8, what 16 divisions "
@@ -127,8 +131,31 @@ def section(reuse: bool = True) -> list[str]:
     keys = ["pressure_kPa", *[f"n_m{m}" for m in range(9)], "predicted_3d", "count_3d",
             "newton_3d"]
     lines.append(vlib.md_table(keys, [[vlib.fmt(r[k], ".4g") for k in keys] for r in rows]))
-    agree = sum(str(r["predicted_3d"]) == str(r["count_3d"]) for r in rows)
-    lines += ["", f"The predicted and the 3D counts agree at {agree} of {len(rows)} states.", ""]
+    done = [r for r in rows if str(r["converged_3d"]) in ("True", "1", "1.0")]
+    agree = sum(int(float(r["predicted_3d"])) == int(float(r["count_3d"])) for r in done)
+    zero = [r for r in rows if int(float(r["predicted_3d"])) == 0]
+    past = [r for r in done if r["pressure_kPa"] > 57.0]
+    same = {id(r) for r in done} == {id(r) for r in zero}
+    lines += ["", f"The 3D Newton converged from the revolved state at {len(done)} of the "
+              f"{len(rows)} states ({len(past)} of them past the first snap); there the "
+              f"predicted and the 3D counts agree at {agree} (every one of them zero). "
+              + ("It converged exactly at the states the Fourier analysis finds stable: "
+                 "from every state with a negative mode in some m it fails within a few "
+                 "iterations, since the 3D problem has no nearby equilibrium it can reach "
+                 "with that mode unstable. " if same else "")
+              + "Past the snap the negative modes appear in many wavenumbers at once "
+              "and at the highest ones resolved (m = 5..8), the mark of a short-wavelength "
+              "material instability of the soft, slightly non-ideal energy rather than of "
+              "one structural mode; the states in the cascade of small snaps after the main "
+              "one are unstable in 3D, which is why the coarse 3D run past the snap lands in "
+              "a bent, oval state. Nonzero 3D counts could not be compared: they need a 3D "
+              "equilibrium at an unstable axisymmetric state.", ""]
+    fine = vlib.read_table("axi_fourier_fine")
+    if fine:
+        lines += ["The same states on the converged `fine` meridian level (table "
+                  "`figures/v_axi_fourier_fine.csv`, the same script with `LEVEL = \"fine\"`; "
+                  "its revolved states do not fit the coarse 3D elements, so no 3D count): "
+                  + _fine_summary(fine), ""]
     b = bulge_check(True) if vlib.read_table("axi_bulge") else None
     if b is not None:
         lines += ["Rivlin's tube, the axisymmetric bulge (`python validation/v_fourier.py`, "
@@ -140,10 +167,33 @@ def section(reuse: bool = True) -> list[str]:
     return lines
 
 
+def _fine_summary(rows: list[dict]) -> str:
+    """One sentence on the fine level's counts: where each state range has negative modes."""
+    def n(r: dict) -> list[int]:
+        return [int(float(r[f"n_m{m}"])) for m in range(9)]
+
+    flags = [any(n(r)) for r in rows]
+    if not any(flags):
+        return "every state is stable in every m <= 8."
+    k, last = flags.index(True), len(flags) - 1 - flags[::-1].index(True)
+    worst = max((r for r, f in zip(rows, flags, strict=True) if f), key=lambda r: sum(n(r)))
+    text = (f"the states up to {rows[k - 1]['pressure_kPa']:.2f} kPa are stable in every "
+            f"m <= 8" if k else "the first state is already unstable")
+    text += (f"; from {rows[k]['pressure_kPa']:.2f} kPa on, "
+             f"{sum(flags)} of the {len(rows) - k} states have negative modes, at most "
+             f"{sum(n(worst))} complex modes (at {worst['pressure_kPa']:.2f} kPa, in m = "
+             f"{', '.join(str(m) for m in range(9) if n(worst)[m])})")
+    if last < len(rows) - 1:
+        text += (f"; past the cascade of small snaps, from {rows[last + 1]['pressure_kPa']:.2f}"
+                 " kPa, every state is stable again")
+    return text + "."
+
+
 def main(argv: list[str] | None = None) -> int:
     reuse = "--reuse" in (argv or sys.argv[1:])
-    rows = fourier_vs_3d(reuse)
-    print(vlib.md_table(list(rows[0]), [[r[k] for k in rows[0]] for r in rows]))
+    if "--bulge-only" not in (argv or sys.argv[1:]):
+        rows = fourier_vs_3d(reuse)
+        print(vlib.md_table(list(rows[0]), [[r[k] for k in rows[0]] for r in rows]))
     print(bulge_check(reuse))
     return 0
 
