@@ -63,6 +63,8 @@ def summary(folder: Path) -> dict:
     with open(folder / "results.csv", newline="") as fh:
         rows = list(csv.DictReader(fh))
     return {"status": record["status"][:80], "limit_kPa": record.get("limit_pressure_kPa"),
+            "path": [[round(float(r["pressure_kPa"]), 4), round(float(r["wall_time_s"]), 2)]
+                     for r in rows],
             "states": len(rows), "newton_its": sum(int(r["newton_its"]) for r in rows),
             "last_kPa": float(rows[-1]["pressure_kPa"]) if rows else 0.0,
             "max_kPa": max((float(r["pressure_kPa"]) for r in rows), default=0.0),

@@ -29,15 +29,21 @@ def _samples(a: dict) -> list[str]:
          "### Whole programme (axisymmetric, meridian level `fine`, Fourier stability m <= 4 "
          "at every state) beside the 3D coarse run", "",
          "| sample | axi fine: end | states | Newton its | time | 3D coarse: reached | "
-         "3D time | 3D / axi time |", "|---|---|---|---|---|---|---|---|"]
+         "3D time | axi fine to there | 3D / axi to that pressure |",
+         "|---|---|---|---|---|---|---|---|---|"]
     for row in a["rows"]:
         f, d = row["axi_fine"], row["3d_coarse"]
-        end = (f"ballooned at {f['limit_kPa']:g} kPa" if f["status"] == "ballooned"
+        end = (f"ballooned at {f['limit_kPa']:.1f} kPa" if f["status"] == "ballooned"
                else f"{f['status']} at {f['last_kPa']:g} kPa")
-        ratio = d["wall_s"] / f["wall_s"]
+        # the axisymmetric run's own time to the last pressure the 3D run recorded (its
+        # states' wall times are counted from its own start; the process adds the set-up)
+        P3 = d["path"][-1][0] if d.get("path") else None
+        t_axi = _time_to(f, P3) if "path" in f and P3 is not None else None
+        t_3d = _time_to(d, P3) if t_axi else None
+        ratio = (f"{t_3d / t_axi:.0f}" if t_axi and t_3d else "-")
         L.append(f"| {row['sample']} | {end} | {f['states']} | {f['newton_its']} | "
-                 f"{_cell(f)} | {d['max_kPa']:g} kPa ({d['status'][:40]}) | {_cell(d)} | "
-                 f"{'>' if d.get('capped') else ''}{ratio:.0f} |")
+                 f"{_cell(f)} | {d['max_kPa']:.1f} kPa ({d['status'][:24]}) | {_cell(d)} | "
+                 f"{f'{t_axi:.0f} s' if t_axi else '-'} | {ratio} |")
     L += ["", "### Unknowns and peak memory at equal wall and axial resolution (coarse)", "",
           "| sample | axi unknowns | 3D unknowns | ratio | axi peak MB | 3D peak MB | "
           "axi fine unknowns | axi fine peak MB |", "|---|---|---|---|---|---|---|---|"]
@@ -53,6 +59,16 @@ def _samples(a: dict) -> list[str]:
           f"{worst:.0f} s, {'**met**' if worst < 60 else '**MISSED**'}; the converged 2D "
           f"mesh under 1 GB: {mem:.0f} MB, {'**met**' if mem < 1024 else '**MISSED**'}.", ""]
     return L
+
+
+def _time_to(run: dict, pressure: float) -> float | None:
+    """Wall time (s, its process: set-up included) at which ``run`` first recorded a state at
+    ``pressure`` (kPa) on its path."""
+    setup = run["wall_s"] - run["path"][-1][1]
+    for p, t in run["path"]:
+        if abs(p - pressure) < 1e-6:
+            return setup + t
+    return None
 
 
 def _seeded(s: dict) -> list[str]:
