@@ -44,7 +44,7 @@ from dolfinx.fem import petsc as fem_petsc
 from . import geometry as geo
 from .aximesh import AXIS
 from .axisymmetric import FACET_QUAD_DEGREE
-from .problem import inertia_negative
+from .linsolve import inertia_negative
 
 #: The circumferential wavenumbers checked at every state by default.
 DEFAULT_WAVENUMBERS: tuple[int, ...] = (1, 2, 3, 4)

@@ -1,4 +1,4 @@
-"""The linear solver of each Newton step of :class:`clce_fem.solver.FibreProblem`: a direct
+"""The linear solver of each Newton step of a fibre problem: a direct
 MUMPS LU solve, or, on larger meshes, GMRES preconditioned by an LU refactorised only every few
 Newton iterations (the Jacobian itself is assembled every iteration, so Newton's convergence
 is unchanged). Measured in ``benchmarks/RESULTS.md``."""
@@ -60,3 +60,22 @@ def configure_linear_solver(snes: PETSc.SNES, package: str, lag: int | None,
     for key in keys:
         opts.delValue(prefix + key)
     return lag
+
+
+def inertia_negative(A: PETSc.Mat, comm) -> int:
+    """The number of negative eigenvalues of the symmetric matrix ``A`` (MUMPS LDL^T)."""
+    A.setOption(PETSc.Mat.Option.SYMMETRIC, True)
+    ksp = PETSc.KSP().create(comm)
+    ksp.setOperators(A)
+    ksp.setType("preonly")
+    pc = ksp.getPC()
+    pc.setType("cholesky")
+    pc.setFactorSolverType("mumps")
+    pc.setFactorSetUpSolverType()
+    Fm = pc.getFactorMatrix()
+    Fm.setMumpsIcntl(13, 1)  # no ScaLAPACK root: inertia available in parallel
+    Fm.setMumpsIcntl(24, 1)  # null-pivot detection (required by MatGetInertia)
+    pc.setUp()
+    neg, _zero, _pos = Fm.getInertia()
+    ksp.destroy()
+    return int(neg)

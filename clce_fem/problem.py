@@ -34,40 +34,15 @@ from dolfinx import fem
 from dolfinx.fem import petsc as fem_petsc
 from petsc4py import PETSc
 
-from . import ckernel
 from .arclength import RESIDUAL_CONVERGED, assemble_clamped, land, reason_text
-from .linsolve import configure_linear_solver
+from .linsolve import configure_linear_solver, inertia_negative
 from .material import isochoric_response
 from .network import networks_response
 from .numerics import SolverOptions
 from .params import Case, Material
 from .quadrature import QuadratureRule, assign, read
 from .stepguard import InversionGuard
-
-
-def volumetric(F: np.ndarray, p: np.ndarray, kappa: np.ndarray | None, tangent: bool):
-    """The mixed form's volumetric terms at ``F (N,3,3)`` (all ``det F > 0``) with ``p (N,)``
-    the multiplier plus the penalty's ``kappa (J - 1)`` (kPa): ``J``, ``cof = J F^-T``, the
-    stress ``S = p cof`` and, with ``tangent``, ``C = p d2J/dF2 + kappa cof (x) cof`` (kPa;
-    ``kappa`` None: no penalty), i.e. ``C_iJkL = p J (FiT_iJ FiT_kL - FiT_iL FiT_kJ) + ...``.
-    The compiled kernel when available (:func:`clce_fem.ckernel.volumetric`)."""
-    if ckernel.available():
-        out = ckernel.volumetric(F, p, kappa, tangent)
-        if out is not None:
-            return out
-    J = np.linalg.det(F)
-    FiT = np.linalg.inv(F).transpose(0, 2, 1)
-    cof = J[:, None, None] * FiT
-    S = p[:, None, None] * cof
-    C = None
-    if tangent:
-        C = (p * J)[:, None, None, None, None] * (
-            FiT[:, :, :, None, None] * FiT[:, None, None, :, :]
-            - FiT[:, :, None, None, :] * FiT.transpose(0, 2, 1)[:, None, :, :, None])
-        if kappa is not None:
-            C += kappa[:, None, None, None, None] * (cof[:, :, :, None, None]
-                                                     * cof[:, None, None, :, :])
-    return J, cof, S, C
+from .volumetric import volumetric
 
 
 class MixedProblem:
@@ -420,22 +395,3 @@ class MixedProblem:
         from mpi4py import MPI
 
         return self.comm.allreduce(local, op=MPI.MAX)
-
-
-def inertia_negative(A: PETSc.Mat, comm) -> int:
-    """The number of negative eigenvalues of the symmetric matrix ``A`` (MUMPS LDL^T)."""
-    A.setOption(PETSc.Mat.Option.SYMMETRIC, True)
-    ksp = PETSc.KSP().create(comm)
-    ksp.setOperators(A)
-    ksp.setType("preonly")
-    pc = ksp.getPC()
-    pc.setType("cholesky")
-    pc.setFactorSolverType("mumps")
-    pc.setFactorSetUpSolverType()
-    Fm = pc.getFactorMatrix()
-    Fm.setMumpsIcntl(13, 1)  # no ScaLAPACK root: inertia available in parallel
-    Fm.setMumpsIcntl(24, 1)  # null-pivot detection (required by MatGetInertia)
-    pc.setUp()
-    neg, _zero, _pos = Fm.getInertia()
-    ksp.destroy()
-    return int(neg)

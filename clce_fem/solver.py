@@ -45,7 +45,8 @@ from .numerics import (  # noqa: F401  (re-exported: clce_fem.solver.SolverOptio
     facet_degree,
 )
 from .params import Case, ParameterError
-from .problem import MixedProblem, volumetric  # noqa: F401  (re-exported)
+from .problem import MixedProblem
+from .volumetric import volumetric  # noqa: F401  (re-exported: clce_fem.solver.volumetric)
 
 
 class FibreProblem(MixedProblem):
