@@ -83,5 +83,20 @@ def _seeded(s: dict) -> list[str]:
         L.append(f"| `{run['command']}` | {run['status'][:70]} at {run['max_kPa']:g} kPa | "
                  f"{run['states']} | {run['its_median']:g}, {run['its_max']} | "
                  f"{_cell(run)} |")
-    L += ["", s.get("note", ""), ""]
+    runs = s["runs"]
+    if len(runs) == 2 and all(r.get("path") for r in runs):
+        levels = [{round(p, 4) for p, _ in r["path"]} for r in runs]
+        common = max(levels[0] & levels[1])
+        t = [_time_to(r, common) for r in runs]
+        if all(t):
+            L += ["", f"To {common:g} kPa, the highest level both reached: seeded {t[0]:.0f} s "
+                  f"(the axisymmetric seed included), unseeded {t[1]:.0f} s: "
+                  f"{t[1] / t[0]:.1f}x faster seeded."]
+    if runs and runs[0]["status"] not in ("completed", "ballooned"):
+        L += ["", "The seeded run did not reach the end of its programme within its cap: past "
+              "the snap the axisymmetric landing state is unstable in 3D (validation/REPORT.md, "
+              "the Fourier section), so the 3D run flows there on its own (its damped flow from "
+              "the landing state), which the seed cannot shorten; the target (the whole "
+              "programme in 10 minutes) is missed for that reason."]
+    L.append("")
     return L

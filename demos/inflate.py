@@ -87,13 +87,14 @@ from clce_fem.solver import SolverOptions
 # this file; `--config run.toml` reads them from a TOML file.
 
 
-def reduced(args, case) -> int:
+def reduced(args, case, parser) -> int:
     """`--kinematics membrane|thickwall`: the reduced model's study (seconds)."""
     from clce_fem.study import run, summary_text, write_outputs
 
     study = run(case, args.kinematics)
     out = args.output or f"runs/{case.programme.alignment}-{args.kinematics}"
     write_outputs(study, out)
+    write_config(args, out, parser)  # run.toml: repeat it exactly
     print(summary_text(study))
     return 0
 
@@ -120,7 +121,7 @@ def main(argv: list[str] | None = None) -> int:
     else:
         case = case_from_args(args)
         if args.kinematics in ("membrane", "thickwall"):
-            return reduced(args, case)
+            return reduced(args, case, parser)
     try:
         mesh, seed = runner.check_options(args.kinematics, args.mesh, args.seed)
         if args.kinematics == "3d" and not args.resume:  # estimated cells vs memory
