@@ -32,15 +32,11 @@ from . import geometry as geo
 from .aximesh import AXIS
 from .director import helix_angles
 from .geometry import FibreMesh
+from .numerics import AXI_FACET_DEGREE as FACET_QUAD_DEGREE
+from .numerics import AXI_QUAD_DEGREE as QUAD_DEGREE
 from .numerics import SolverOptions
 from .params import Case
 from .problem import MixedProblem
-
-#: Volume quadrature degree of the axisymmetric forms (the ``R`` weight and ``1/R`` terms make
-#: them non-polynomial; the validation's mesh study shows degree 4 converged).
-QUAD_DEGREE: int = 4
-#: Facet quadrature degree of the revolved pressure and tip-load integrals.
-FACET_QUAD_DEGREE: int = 6
 
 
 def axisymmetric_options(options: SolverOptions | None = None) -> SolverOptions:

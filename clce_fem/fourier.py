@@ -43,8 +43,8 @@ from dolfinx.fem import petsc as fem_petsc
 
 from . import geometry as geo
 from .aximesh import AXIS
-from .axisymmetric import FACET_QUAD_DEGREE
 from .linsolve import inertia_negative
+from .numerics import AXI_FACET_DEGREE
 
 #: The circumferential wavenumbers checked at every state by default.
 DEFAULT_WAVENUMBERS: tuple[int, ...] = (1, 2, 3, 4)
@@ -126,7 +126,7 @@ class FourierStability:
 
         dV = ufl.Measure("dx", domain=msh, metadata=pb.rule.measure_metadata)
         ds = ufl.Measure("ds", domain=msh, subdomain_data=tags,
-                         metadata={"quadrature_degree": FACET_QUAD_DEGREE})
+                         metadata={"quadrature_degree": AXI_FACET_DEGREE})
         loaded = ds(geo.INNER) + ds(geo.CAP_INNER)
         Q = ((energy(dF_re, dx_re, pr) + energy(dF_im, dx_im, pi_)) * R * dV
              - pb.pressure * (volume2(dF_re, dx_re) + volume2(dF_im, dx_im)) * R * loaded)

@@ -41,6 +41,12 @@ FACET_DEGREE: int = 4
 #: at most this many halvings (1/64 of the update); past them the update is taken as it is.
 MAX_STEP_HALVINGS: int = 6
 
+#: Volume quadrature degree of the axisymmetric forms (the ``R`` weight and ``1/R`` terms make
+#: them non-polynomial; a lower degree moves the observables, a higher one does not).
+AXI_QUAD_DEGREE: int = 4
+#: Facet quadrature degree of the axisymmetric (revolved) pressure and tip-load integrals.
+AXI_FACET_DEGREE: int = 6
+
 #: Displacement degrees the solver offers (the multiplier is one lower: Taylor-Hood).
 DEGREES: tuple[int, ...] = (2, 3)
 

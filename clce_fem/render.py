@@ -336,8 +336,8 @@ def render_run(run_dir: str | os.PathLike, pressures: Sequence[float] | None = N
     files: list[Path] = []
     from .revolve import RevolvedSeries, is_axisymmetric
 
-    kind = RevolvedSeries if is_axisymmetric(run_dir) else FieldSeries
-    with kind(run_dir / "fields.xdmf") as series:
+    fields = FieldSeries(run_dir / "fields.xdmf")
+    with RevolvedSeries(fields) if is_axisymmetric(run_dir) else fields as series:
         states = States(series.times, rows)
         chosen = states.pick(pressures)
         framer = Framer(_deformed_bounds(series), height)

@@ -53,14 +53,13 @@ def revolve(grid2d, n_theta: int = N_THETA):
 
 
 class RevolvedSeries:
-    """:class:`clce_fem.render.FieldSeries` of an axisymmetric run: the same ``times`` and
-    ``grid(t)``, the grids revolved (:func:`revolve`). Use as a context manager."""
+    """A :class:`clce_fem.render.FieldSeries` of an axisymmetric run seen as a 3D one: the
+    same ``times`` and ``grid(t)``, the grids revolved (:func:`revolve`). Use as a context
+    manager; it closes the series."""
 
-    def __init__(self, path: str | os.PathLike, n_theta: int = N_THETA) -> None:
-        from .render import FieldSeries
-
-        self._series = FieldSeries(path)
-        self.times = self._series.times
+    def __init__(self, series, n_theta: int = N_THETA) -> None:
+        self._series = series  # an open clce_fem.render.FieldSeries of the meridian fields
+        self.times = series.times
         self.n_theta = n_theta
 
     def grid(self, time: float):
