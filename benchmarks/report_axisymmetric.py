@@ -29,7 +29,7 @@ def _samples(a: dict) -> list[str]:
          "### Whole programme (axisymmetric, meridian level `fine`, Fourier stability m <= 4 "
          "at every state) beside the 3D coarse run", "",
          "| sample | axi fine: end | states | Newton its | time | 3D coarse: reached | "
-         "3D time | axi fine to there | 3D / axi to that pressure |",
+         "3D time | axi fine to the last common state | 3D / axi there |",
          "|---|---|---|---|---|---|---|---|---|"]
     for row in a["rows"]:
         f, d = row["axi_fine"], row["3d_coarse"]
@@ -37,10 +37,10 @@ def _samples(a: dict) -> list[str]:
                else f"{f['status']} at {f['last_kPa']:g} kPa")
         # the axisymmetric run's own time to the last pressure the 3D run recorded (its
         # states' wall times are counted from its own start; the process adds the set-up)
-        P3 = d["path"][-1][0] if d.get("path") else None
-        t_axi = _time_to(f, P3) if "path" in f and P3 is not None else None
+        P3 = _common(f, d)
+        t_axi = _time_to(f, P3) if P3 is not None else None
         t_3d = _time_to(d, P3) if t_axi else None
-        ratio = (f"{t_3d / t_axi:.0f}" if t_axi and t_3d else "-")
+        ratio = (f"{t_3d / t_axi:.0f} (at {P3:g} kPa)" if t_axi and t_3d else "-")
         L.append(f"| {row['sample']} | {end} | {f['states']} | {f['newton_its']} | "
                  f"{_cell(f)} | {d['max_kPa']:.1f} kPa ({d['status'][:24]}) | {_cell(d)} | "
                  f"{f'{t_axi:.0f} s' if t_axi else '-'} | {ratio} |")
@@ -61,12 +61,20 @@ def _samples(a: dict) -> list[str]:
     return L
 
 
+def _common(a: dict, b: dict) -> float | None:
+    """The highest pressure (kPa) both runs recorded a state at (their paths), or None."""
+    if not (a.get("path") and b.get("path")):
+        return None
+    both = {round(p, 4) for p, _ in a["path"]} & {round(p, 4) for p, _ in b["path"]}
+    return max(both) if both else None
+
+
 def _time_to(run: dict, pressure: float) -> float | None:
     """Wall time (s, its process: set-up included) at which ``run`` first recorded a state at
     ``pressure`` (kPa) on its path."""
     setup = run["wall_s"] - run["path"][-1][1]
     for p, t in run["path"]:
-        if abs(p - pressure) < 1e-6:
+        if abs(round(p, 4) - pressure) < 1e-9:
             return setup + t
     return None
 
@@ -85,8 +93,7 @@ def _seeded(s: dict) -> list[str]:
                  f"{_cell(run)} |")
     runs = s["runs"]
     if len(runs) == 2 and all(r.get("path") for r in runs):
-        levels = [{round(p, 4) for p, _ in r["path"]} for r in runs]
-        common = max(levels[0] & levels[1])
+        common = _common(*runs)
         t = [_time_to(r, common) for r in runs]
         if all(t):
             L += ["", f"To {common:g} kPa, the highest level both reached: seeded {t[0]:.0f} s "

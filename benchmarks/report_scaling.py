@@ -43,9 +43,9 @@ def section_e2e_twisted(r: dict, log: list) -> list[str]:
     """Section 3, the twisted fibre on its first two levels (``--only e2e_twisted``)."""
     return _e2e_table(r, log, "### The twisted fibre, mesh level one down and one up "
                       "(`--only e2e_twisted`)", "--alignment twisted --pmax 20") + [
-        "The entry point's default run (`--alignment twisted`, to 140 kPa) does not end: "
-        "the fibre balloons past its pressure maximum near 57 kPa (issue 4), so the "
-        "comparison is made on its first two levels.", ""]
+        "The entry point's default run (`--alignment twisted`, to 140 kPa) goes through a "
+        "snap near 57 kPa and a cascade of small ones before it balloons (the section on "
+        "the axisymmetric solver), so the comparison is made on its first two levels.", ""]
 
 
 def _fit(xs: list, ys: list) -> float | None:
