@@ -19,8 +19,8 @@ help:
 venv:
 	@VENV=$(VENV) bash $(VENVSH)
 
-# The twisted fibre: the thick-wall model (seconds); its whole programme axisymmetric (about a
-# minute: the snap, the cascade of small snaps after it, ballooning), rendered; then the 3D
+# The twisted fibre: the thick-wall model (seconds); its whole programme axisymmetric (a minute or
+# two: the snap, the cascade of small snaps after it, ballooning), rendered; then the 3D
 # solver on the coarse mesh seeded by the axisymmetric run, to 50 kPa (the 3D run through the
 # snap takes ~15 min: benchmarks/RESULTS.md), rendered.
 demo: venv

@@ -58,8 +58,8 @@ def add_kinematics_argument(p: Parser, default: str) -> None:
     """``--kinematics membrane|thickwall|axisymmetric|3d`` (one meaning in every command)."""
     p.add_argument("--kinematics", default=default, choices=ALL_KINEMATICS,
                    help="model kind: membrane balloon, thick-wall tube (seconds), axisymmetric "
-                        "finite elements with twist (a minute), 3d finite elements (minutes "
-                        f"to hours); default {default}")
+                        "finite elements with twist (seconds to minutes), 3d finite elements "
+                        f"(minutes to hours); default {default}")
 
 
 def inflate_parser() -> Parser:

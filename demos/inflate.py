@@ -53,11 +53,11 @@
 # *Seeded by the axisymmetric solver.* The fibre and its loads are invariant under rotations
 # about its axis, and so are the states the experiment shows: the axisymmetric solver with
 # twist (`--kinematics axisymmetric`, `clce_fem.axisymmetric`) computes them exactly with 2D
-# unknowns, the whole programme in about a minute. A 3D run (`--seed axisymmetric`, the default)
-# runs it first, then starts each 3D pressure step from its state at that pressure revolved
-# onto the 3D mesh, past a snap too; where the 3D Newton does not converge from it, or the 3D
-# state is unstable, the 3D run falls back to its own stepping, arc length and flow. A fibre
-# that balloons (no equilibrium past its last pressure maximum) ends with the status
+# unknowns, a sample's whole programme in seconds to minutes. A 3D run (`--seed axisymmetric`,
+# the default) runs it first, then starts each 3D pressure step from its state at that pressure
+# revolved onto the 3D mesh, past a snap too; where the 3D Newton does not converge from it, or
+# the 3D state is unstable, the 3D run falls back to its own stepping, arc length and flow. A
+# fibre that balloons (no equilibrium past its last pressure maximum) ends with the status
 # `ballooned` and that pressure: a result of the model, exit code 0.
 
 # ## Imports
