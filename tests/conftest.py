@@ -1,6 +1,36 @@
 """Shared test set-up. The DOLFINx wheel needs ``mpi4py.MPI`` imported before dolfinx."""
 
+import pytest
+
 try:
     from mpi4py import MPI  # noqa: F401
 except ImportError:  # NumPy-only environment: DOLFINx tests skip themselves
     pass
+
+
+@pytest.fixture
+def jacobian_fd():
+    """:func:`jacobian_fd_errors`, for the tests that check a problem's Jacobian."""
+    return jacobian_fd_errors
+
+
+def jacobian_fd_errors(prob, x, d, steps) -> tuple[object, list[float]]:
+    """``J(x) d`` (a PETSc vector) and, per step ``h`` of ``steps``, the relative error of the
+    central difference ``(R(x + h d) - R(x - h d)) / 2h`` of the residual against it, for a
+    problem's residual and Jacobian callbacks."""
+    import numpy as np
+
+    prob._jacobian(None, x, prob.A, prob.A)
+    Jd = prob.A.createVecLeft()
+    prob.A.mult(d, Jd)
+    b = prob.b.copy()
+    errors = []
+    for h in steps:
+        xp, xm, bp, bm = x.copy(), x.copy(), b.copy(), b.copy()
+        xp.axpy(h, d)
+        xm.axpy(-h, d)
+        prob._residual(None, xp, bp)
+        prob._residual(None, xm, bm)
+        fd = (bp.array - bm.array) / (2 * h)
+        errors.append(np.linalg.norm(fd - Jd.array) / np.linalg.norm(Jd.array))
+    return Jd, errors

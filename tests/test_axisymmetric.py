@@ -130,7 +130,7 @@ def test_deformation_gradient_is_the_revolved_3d_gradient():
 
 # --- the consistent Jacobian --------------------------------------------------------------
 
-def test_jacobian_matches_central_differences(twisted):
+def test_jacobian_matches_central_differences(twisted, jacobian_fd):
     """At the twisted fibre's equilibrium under 20 kPa (twist ~ -70 deg: the geometric term
     S : d2F matters) the assembled Jacobian times a random direction (zero on the Dirichlet
     dofs) against central differences of the residual, each evaluation's directors minimised
@@ -147,18 +147,7 @@ def test_jacobian_matches_central_differences(twisted):
     b = prob.b.copy()
     prob._residual(None, x, b)
     assert b.norm() < 1e-8  # an equilibrium: SNES stopped at its atol = 1e-9
-    prob._jacobian(None, x, prob.A, prob.A)
-    Jd = prob.A.createVecLeft()
-    prob.A.mult(d, Jd)
-    errors = []
-    for h in (2e-5, 1e-5):
-        xp, xm, bp, bm = x.copy(), x.copy(), b.copy(), b.copy()
-        xp.axpy(h, d)
-        xm.axpy(-h, d)
-        prob._residual(None, xp, bp)
-        prob._residual(None, xm, bm)
-        fd = (bp.array - bm.array) / (2 * h)
-        errors.append(np.linalg.norm(fd - Jd.array) / np.linalg.norm(Jd.array))
+    Jd, errors = jacobian_fd(prob, x, d, (2e-5, 1e-5))
     assert errors[1] < 1e-5  # O(h^2) truncation for unit directions; rounding ~eps/h is far below
     assert errors[0] / errors[1] > 3.0  # second order: ~4 for half the step
     prob._residual(None, x, b)  # back to the equilibrium's state and stress

@@ -30,7 +30,7 @@ def fibre():
     return FibreProblem(case, geo.build_mesh(case.geometry, "coarse"))
 
 
-def test_jacobian_matches_finite_differences(fibre):
+def test_jacobian_matches_finite_differences(fibre, jacobian_fd):
     """The assembled Jacobian (material tangent with director relaxation, incompressibility
     coupling and the follower pressure's load stiffness) against central differences of the
     residual, at a random state under 30 kPa; the error must fall like h^2."""
@@ -45,19 +45,7 @@ def test_jacobian_matches_finite_differences(fibre):
         bc.set(d.array, alpha=0.0)
     b = prob.b.copy()
     prob._residual(None, x, b)
-    prob._jacobian(None, x, prob.A, prob.A)
-    Jd = prob.A.createVecLeft()
-    prob.A.mult(d, Jd)
-    errors = []
-    for h in (1e-4, 1e-5):
-        bp, bm = b.copy(), b.copy()
-        xp, xm = x.copy(), x.copy()
-        xp.axpy(h, d)
-        xm.axpy(-h, d)
-        prob._residual(None, xp, bp)
-        prob._residual(None, xm, bm)
-        fd = (bp.array - bm.array) / (2 * h)
-        errors.append(np.linalg.norm(fd - Jd.array) / np.linalg.norm(Jd.array))
+    _, errors = jacobian_fd(prob, x, d, (1e-4, 1e-5))
     assert errors[1] < 1e-6
     assert errors[1] < 0.05 * errors[0]  # second-order: 100x smaller for 10x smaller h
     At = prob.A.copy()
