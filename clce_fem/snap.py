@@ -1,5 +1,6 @@
 """Passing the end of a pressure-controlled branch (a snap, or a turn so sharp that pressure
-steps stall): the two ways of :class:`clce_fem.loading.Inflation`.
+steps stall): :class:`BranchEnds`, the solvers the load stepping
+(:class:`clce_fem.loading.Inflation`) hands over to, in two ways.
 
 Both start with PETSc's SNESNEWTONAL, the pressure free, which takes the fibre round sharp
 turns of a stable branch (the longitudinal fibre's twist onset).
@@ -45,9 +46,33 @@ def _interpolate(below: dict, above: dict, pressure: float) -> dict:
 
 
 class BranchEnds:
-    """Mixin of :class:`~clce_fem.loading.Inflation` (uses its ``problem``, ``control``,
-    ``probe``, ``result``, ``progress``, ``output``, ``_record``, ``_report``, ``_history``,
-    ``_arc``, ``_stalled_at``, ``_P`` and ``stop_reason``)."""
+    """The solvers past the end of a pressure-controlled branch of ``problem``.
+
+    Parameters
+    ----------
+    problem : MixedProblem
+        The 3D or axisymmetric problem.
+    control : StepControl
+        The stepping's controls (``snap``, arc-length and flow settings, stability).
+    state : PathState
+        The driver's position on the path, shared with the load stepping.
+    recorder : Recorder
+        Where every state of the path and of a flow is recorded.
+    seeder : Seeder or None
+        The axisymmetric run seeding a 3D one (it knows where the fibre balloons).
+    """
+
+    def __init__(self, problem, control, state, recorder, seeder=None) -> None:
+        self.problem, self.control, self.state = problem, control, state
+        self.recorder, self.seeder = recorder, seeder
+        self.progress = recorder.progress
+        self._arc_solver: ArcLength | None = None  # made on first use
+        self._flow: DampedFlow | None = None
+
+    @property
+    def rows(self) -> list[dict]:
+        """The rows recorded so far (a resume replaces the list)."""
+        return self.recorder.result.rows
 
     def _owned(self, a):
         n = self.problem.W.dofmap.index_map.size_local * self.problem.W.dofmap.index_map_bs
@@ -56,26 +81,34 @@ class BranchEnds:
     def _dot(self, a, b) -> float:
         return self.problem.comm.allreduce(float(self._owned(a) @ self._owned(b)))
 
-    def _start_arc(self, target: float) -> dict:
-        """The arc-length state at the end of the pressure-controlled branch: the last step as
-        the path's tangent and its length as the first arc length."""
+    def _stop(self, reason: str, ballooned_at: float | None = None) -> bool:
+        self.state.stop_reason = reason
+        if ballooned_at is not None:
+            self.state.stop_kind = "ballooned"
+            self.recorder.result.limit_kPa = ballooned_at
+        return False
+
+    def start_arc(self, target: float) -> None:
+        """Begin the arc length at the end of the pressure-controlled branch, towards
+        ``target`` (kPa): the last step as the path's tangent, its length as the first arc."""
         w = self.problem.w.x.array
         tangent = None
-        if self._history is not None and self._history[0] == "pressure":
-            tangent = w - self._history[2]
-        self._history = None  # the pressure-controlled predictor is not valid across the path
+        history = self.state.history
+        if history is not None and history[0] == "pressure":
+            tangent = w - history[2]
+        self.state.history = None  # the pressure-controlled predictor is not valid past here
         length = math.sqrt(self._dot(tangent, tangent)) if tangent is not None else 1.0
-        return {"target": target, "start": float(self.problem.pressure.value),
-                "tangent": tangent, "length": length, "direction": 1, "limit": None}
+        self.state.arc = {"target": target, "start": float(self.problem.pressure.value),
+                          "tangent": tangent, "length": length, "direction": 1, "limit": None}
 
-    def _follow(self) -> bool:
-        """Arc-length continuation (PETSc SNESNEWTONAL, the pressure free) of :attr:`_arc` until
+    def follow(self) -> bool:
+        """Arc-length continuation (PETSc SNESNEWTONAL, the pressure free) of ``state.arc`` until
         the path comes back up to its ``target`` (kPa) on a new branch. Every point of the path
         is recorded (``path`` = "arc-length"; unstable states flagged by the inertia check); a
         snap is recorded as a jump from the limit point to where the new branch crosses the
-        limit pressure. Returns False, with the reason in :attr:`stop_reason`, when the fibre
+        limit pressure. Returns False, with the reason in ``state.stop_reason``, when the fibre
         balloons or the path cannot be followed."""
-        p, c, arc = self.problem, self.control, self._arc
+        p, c, arc, s = self.problem, self.control, self.state.arc, self.state
         w = p.w.x
         flips = 0
         for _ in range(c.arc_max_steps):
@@ -117,35 +150,32 @@ class BranchEnds:
                       else 0.7 if its > c.arc_easy_its + 4 else 1.0)
             arc["length"] *= growth
             if arc["limit"] is None and P < p_old:  # past the pressure maximum
-                arc["limit"] = len(self.result.rows) - 1
-            row = self._record(P, its, path="arc-length")
-            self._report(row, "arc")
-            peak = (self.result.rows[arc["limit"]]["pressure_kPa"]
+                arc["limit"] = len(self.rows) - 1
+            row = self.recorder.record(P, its, path="arc-length")
+            self.recorder.report(row, "arc")
+            peak = (self.rows[arc["limit"]]["pressure_kPa"]
                     if arc["limit"] is not None else None)
             if (peak is not None and self.seeder is not None
                     and self.seeder.balloons_above(peak)):  # past the last maximum: balloons
-                self.stop_kind, self.result.limit_kPa = "ballooned", peak
-                self.stop_reason = (f"the fibre balloons: the 3D pressure maximum is "
-                                    f"{peak:g} kPa (arc length), and the axisymmetric run has "
-                                    f"no equilibrium past its own at "
-                                    f"{self.seeder.limit_kPa:g} kPa")
-                return False
+                return self._stop(f"the fibre balloons: the 3D pressure maximum is "
+                                  f"{peak:g} kPa (arc length), and the axisymmetric run has "
+                                  f"no equilibrium past its own at "
+                                  f"{self.seeder.limit_kPa:g} kPa", ballooned_at=peak)
             if arc["limit"] is not None and c.snap == "relax":  # the snap: as in the experiment
                 limit = arc["limit"]
-                self._arc = None
-                self._stalled_at = self.result.rows[limit]["pressure_kPa"] * (1 + SNAP_OVERSHOOT)
-                return self._relax(limit, kind="snap")
+                s.arc = None
+                s.stalled_at = self.rows[limit]["pressure_kPa"] * (1 + SNAP_OVERSHOOT)
+                return self.relax(limit, kind="snap")
             if arc["limit"] is not None:
-                limit = self.result.rows[arc["limit"]]
+                limit = self.rows[arc["limit"]]
                 if P >= limit["pressure_kPa"] > p_old:
-                    self._note_jump(limit, _interpolate(self.result.rows[-2], row,
+                    self._note_jump(limit, _interpolate(self.rows[-2], row,
                                                         limit["pressure_kPa"]), "arc-length")
                     arc["limit"] = None
             if P >= arc["target"] - 1e-9:
-                self._arc, self._P = None, arc["target"]
+                s.arc, s.P = None, arc["target"]
                 return True
-            self.stop_reason = self._ballooning(row)
-            if self.stop_reason:
+            if self.ballooning(row):
                 return False
         return self._give_way(f"the arc-length path from {arc['start']:g} kPa did not reach "
                               f"{arc['target']:g} kPa in {c.arc_max_steps} steps")
@@ -155,56 +185,55 @@ class BranchEnds:
         the pressure of the step that failed if the path did not get past it, else just above
         where it got to), else the run stops with ``reason``."""
         if self.control.snap != "relax":
-            self.stop_reason = reason
-            return False
+            return self._stop(reason)
         self.progress(f"    {reason}: relaxing instead")
-        last = self.result.rows[-1]["pressure_kPa"]  # where the path got to
-        if self._stalled_at <= last:
-            self._stalled_at = last * (1 + SNAP_OVERSHOOT)
-        self._arc = None
-        return self._relax()
+        last = self.rows[-1]["pressure_kPa"]  # where the path got to
+        if self.state.stalled_at <= last:
+            self.state.stalled_at = last * (1 + SNAP_OVERSHOOT)
+        self.state.arc = None
+        return self.relax()
 
-    def _ballooning(self, row: dict) -> str:
-        """The stop message when ``row``'s diameter strain is past the balloon limit, else
-        an empty string."""
+    def ballooning(self, row: dict) -> str:
+        """The stop message (also set as ``state.stop_reason``) when ``row``'s diameter strain
+        is past the balloon limit, else an empty string."""
         if row["diameter_strain"] <= self.control.balloon_diameter_strain:
             return ""
-        peak = max(r["pressure_kPa"] for r in self.result.rows)
-        self.stop_kind, self.result.limit_kPa = "ballooned", peak
-        return (f"the fibre balloons: the pressure peaks at {peak:g} kPa and the fibre reaches "
+        peak = max(r["pressure_kPa"] for r in self.rows)
+        self._stop(f"the fibre balloons: the pressure peaks at {peak:g} kPa and the fibre reaches "
                 f"{row['diameter_strain']:.0%} diameter strain at "
                 f"{row.get('pressure_kPa', self.problem.pressure.value):g} kPa without finding "
-                f"an equilibrium (none above the peak)")
+                f"an equilibrium (none above the peak)", ballooned_at=peak)
+        return self.state.stop_reason
 
-    def _at_rest(self) -> bool:
+    def at_rest(self) -> bool:
         """Whether the last state is a flow's state at rest (not an equilibrium to solver
         tolerance): from there Newton cannot close the residual, so the next pressure is also
-        reached by the flow (:meth:`_relax` with ``kind="step"``)."""
-        last = self.result.rows[-1] if self.result.rows else {}
+        reached by the flow (:meth:`relax` with ``kind="step"``)."""
+        last = self.rows[-1] if self.rows else {}
         return (last.get("path") == "relaxation"
                 and (last.get("residual_mN") or 0.0) > 1e3 * self.problem.opts.atol)
 
-    def _relax(self, limit_row: int | None = None, kind: str = "stall") -> bool:
-        """The damped flow at :attr:`_stalled_at` until the fibre settles; records the state it
+    def relax(self, limit_row: int | None = None, kind: str = "stall") -> bool:
+        """The damped flow at ``state.stalled_at`` until the fibre settles; records the state it
         settles in and the passage to it. ``kind``: "snap" (past a pressure maximum: a jump),
         "stall" (the path could not be followed: a jump if the state changed by more than
         :data:`SNAP_STRAIN` / :data:`SNAP_TWIST_DEG`), "step" (the next pressure from a state
-        at rest: no jump). Returns False, with the reason in :attr:`stop_reason`, if it does
+        at rest: no jump). Returns False, with the reason in ``state.stop_reason``, if it does
         not settle. ``limit_row``: the row the flow starts from (default: the last one)."""
-        p = self.problem
-        n = sum(r.get("path") == "relaxation" for r in self.result.rows) + 1
-        table = self.output / f"relaxation-{n}.csv" if self.output is not None else None
-        flow = self._relaxing
+        p, s, rec = self.problem, self.state, self.recorder
+        n = sum(r.get("path") == "relaxation" for r in self.rows) + 1
+        table = rec.output / f"relaxation-{n}.csv" if rec.output is not None else None
+        flow = s.relaxing
         if flow is not None:  # resumed from its checkpoint
             flow.setdefault("kind", kind)
         else:  # a new flow
-            flow = self._relaxing = {
-                "pressure": self._stalled_at, "damping": None, "steps": 0, "pseudo_time": 0.0,
-                "limit_row": len(self.result.rows) - 1 if limit_row is None else limit_row,
+            flow = s.relaxing = {
+                "pressure": s.stalled_at, "damping": None, "steps": 0, "pseudo_time": 0.0,
+                "limit_row": len(self.rows) - 1 if limit_row is None else limit_row,
                 "kind": kind}
-            if table is not None and self.rank0 and table.exists():
+            if table is not None and rec.rank0 and table.exists():
                 table.unlink()
-        limit = self.result.rows[flow["limit_row"]]
+        limit = self.rows[flow["limit_row"]]
         P = p.pressure.value = flow["pressure"]
         start = {"step": "from the state at rest at", "snap": "past the pressure maximum at",
                  "seed": "from the revolved axisymmetric landing state, after the 3D state at"
@@ -212,42 +241,41 @@ class BranchEnds:
         self.progress(f"  {start} {limit['pressure_kPa']:g} kPa: relaxing (damped flow) at "
                       f"{P:g} kPa" + (f", resumed after {flow['steps']} steps"
                                       if flow["steps"] else ""))
-        self._history = None  # the secant predictor is not valid across the flow
+        s.history = None  # the secant predictor is not valid across the flow
         stable = (lambda: p.num_negative_modes() == 0) if self.control.stability else (lambda: True)
 
         def record(row: dict) -> None:  # every flow step is kept, and resumable
             row["step"] += flow["steps"]
             row["pseudo_time"] += flow["pseudo_time"]
-            if table is not None and self.rank0:
+            if table is not None and rec.rank0:
                 table_io.append_row(table, row, columns=list(row))
-            if self.output is not None:
-                self._checkpoint(relax={**flow, "damping": row["damping_kPa"],
-                                        "steps": row["step"] + 1,
-                                        "pseudo_time": row["pseudo_time"]})
+            if rec.output is not None:
+                rec.checkpoint(relax={**flow, "damping": row["damping_kPa"],
+                                      "steps": row["step"] + 1,
+                                      "pseudo_time": row["pseudo_time"]})
 
         if self._flow is None:
             self._flow = DampedFlow(p)
-        res = relax(self._flow, self.probe.observables, stable, self.control.relax, self.progress,
-                    give_up=self._ballooning, record=record, damping=flow["damping"])
-        self._relaxing = None
-        if table is not None and self.rank0 and table.exists():
+        res = relax(self._flow, rec.probe.observables, stable, self.control.relax, self.progress,
+                    give_up=self.ballooning, record=record, damping=flow["damping"])
+        s.relaxing = None
+        if table is not None and rec.rank0 and table.exists():
             from .plots import plot_relaxation
 
             plot_relaxation(table.with_suffix(".png"), table_io.read_csv(table),
                             f"snap {n}: damped flow at {P:g} kPa from the branch's end at "
                             f"{limit['pressure_kPa']:g} kPa ({res.message})")
         if not res.arrived:
-            self.stop_reason = (f"at {P:g} kPa, past the branch that ended at "
-                                f"{limit['pressure_kPa']:g} kPa: {res.message}")
-            return False
-        self._P = P
-        row = self._record(P, sum(s["newton_its"] for s in res.steps), path="relaxation",
-                           extra={"residual_mN": res.residual})
-        self._report(row, f"relaxed, {len(res.steps)} steps")
+            return self._stop(f"at {P:g} kPa, past the branch that ended at "
+                              f"{limit['pressure_kPa']:g} kPa: {res.message}")
+        s.P = P
+        row = rec.record(P, sum(st["newton_its"] for st in res.steps), path="relaxation",
+                         extra={"residual_mN": res.residual})
+        rec.report(row, f"relaxed, {len(res.steps)} steps")
         self.progress(f"    {res.message}")
         if flow["kind"] == "step":
             if len(res.steps) <= self.control.easy_its:  # an easy flow: a longer next step
-                self._step = min(self._step * self.control.growth, p.case.loading.dp)
+                s.step = min(s.step * self.control.growth, p.case.loading.dp)
         else:
             self._note_jump(limit, row, f"relaxation-{n}",
                             snap=True if flow["kind"] in ("snap", "seed") else None)
@@ -260,11 +288,4 @@ class BranchEnds:
         if snap is None:
             snap = (max(abs(to[k] - limit[k]) for k in ("length_strain", "diameter_strain"))
                     > SNAP_STRAIN or abs(to["twist_deg"] - limit["twist_deg"]) > SNAP_TWIST_DEG)
-        self.result.jumps.append({"pressure_kPa": limit["pressure_kPa"],
-                                  "to_pressure_kPa": to["pressure_kPa"], "snap": snap,
-                                  "via": via, "from": limit, "to": to})
-        self.progress(f"  {'JUMP' if snap else 'turn'} at {limit['pressure_kPa']:g} kPa "
-                      f"({via}): length {limit['length_strain']:+.3f} -> "
-                      f"{to['length_strain']:+.3f}, diameter {limit['diameter_strain']:+.3f} -> "
-                      f"{to['diameter_strain']:+.3f}, twist {limit['twist_deg']:+.1f} -> "
-                      f"{to['twist_deg']:+.1f} deg")
+        self.recorder.note_jump(limit, to, via, snap)

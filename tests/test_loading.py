@@ -114,7 +114,7 @@ def test_infeasible_predictor_is_retried_from_the_last_state(setup):
     said: list[str] = []
     inf = Inflation(prob, None, StepControl(stability=False), progress=said.append)
     w = prob.w.x.array.copy()
-    inf._history = ("pressure", 1.99, w - 50.0 * np.abs(w).max())  # a wild secant
+    inf.state.history = ("pressure", 1.99, w - 50.0 * np.abs(w).max())  # a wild secant
     reached, its = inf._ramp(lambda v: None, 2.0, 3.0, 1.0, lambda v: v, "pressure")
     assert reached == pytest.approx(3.0)
     assert any("predicted state failed" in m for m in said)

@@ -71,26 +71,27 @@ def run_3d(name: str, case, sizes, options=None, reuse: bool = False,
     extra = dict(extra or {})
     profiles: list[dict] = []
 
-    class _Recorded(Inflation):
-        def _record(self, pressure: float, its: int, *args, **kwargs) -> dict:
-            row = super()._record(pressure, its, *args, **kwargs)
-            row.update(far.observables())
-            row.update(extra)
-            if comm.rank == 0:
-                vlib.write_table(name, self.result.rows)
-            if profile:
-                prof = far.profile()
-                if prof is not None:
-                    profiles.extend({"pressure_kPa": pressure, **r} for r in prof)
-                    vlib.write_table(f"{name}_profile", profiles)
-            return row
+    rows_so_far: list[dict] = []
+
+    def observe(row: dict) -> None:  # the far-field columns, and the table after every state
+        row.update(far.observables())
+        row.update(extra)
+        rows_so_far.append(row)
+        if comm.rank == 0:
+            vlib.write_table(name, rows_so_far)
+        if profile:
+            prof = far.profile()
+            if prof is not None:
+                profiles.extend({"pressure_kPa": row["pressure_kPa"], **r} for r in prof)
+                vlib.write_table(f"{name}_profile", profiles)
 
     say(f"[{name}] {fibre.num_cells} cells, "
         f"{problem.W.dofmap.index_map.size_global * problem.W.dofmap.index_map_bs} dofs, "
         f"set-up {t_setup:.1f} s")
     stop = {"snap": "arc-length", "arc_max_steps": 0}  # no steps: the run stops there
     control = step_control(stability=stability, **(stop if snap is None else {"snap": snap}))
-    driver = _Recorded(problem, None, control, progress=lambda m: say(f"[{name}] {m}"))
+    driver = Inflation(problem, None, control, progress=lambda m: say(f"[{name}] {m}"),
+                       observers=(observe,))
     result = driver.run()
     sizes_obj = geo.resolve_sizes(sizes)
     info = {"status": result.status, "cells": fibre.num_cells,
