@@ -1,6 +1,6 @@
 """The axisymmetric solver against the 3D one: each sample's whole programme, unknowns, memory.
 
-    python benchmarks/bench_axisymmetric.py [--samples a,b] [--cap-3d S] [--out FILE]
+    python -m benchmarks.bench_axisymmetric [--samples a,b] [--cap-3d S] [--out FILE]
 
 Per sample (the paper's preset, tip load on), each command in its own process (wall time and
 peak resident memory from ``os.wait4``):
@@ -129,7 +129,7 @@ def main(argv: list[str] | None = None) -> int:
     data = {"axisymmetric": {"rows": rows, "cap_3d_s": args.cap_3d,
                              "load_start": load_start, "load_end": os.getloadavg(),
                              "host": node(), "date": time.strftime("%Y-%m-%d"),
-                             "command": "python benchmarks/bench_axisymmetric.py"
+                             "command": "python -m benchmarks.bench_axisymmetric"
                                         + (f" --cap-3d {args.cap_3d:g}" if args.cap_3d != 900
                                            else "")}}
     old = json.loads(Path(args.out).read_text()) if Path(args.out).exists() else {}

@@ -25,9 +25,9 @@ import numpy as np
 import ufl
 from petsc4py import PETSc
 
-import clce_fem.solver as solver_mod
-from clce_fem.quadrature import assign
-from clce_fem.solver import FibreProblem
+import clce_fem.fem.fibre as solver_mod
+from clce_fem.fem.fibre import FibreProblem
+from clce_fem.fem.quadrature import assign
 
 PETSc.Log.begin()
 LINEAR_EVENTS = ("PCSetUp", "KSPSolve")

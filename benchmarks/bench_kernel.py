@@ -1,16 +1,16 @@
 """Timing of the material kernel (the 3D solver's hot loop): compiled C against NumPy.
 
 For ``N`` points with ``Ns`` helix samples each (per-point programmed directors, as in the
-solver), times :func:`~clce_fem.material.response` and
-:func:`~clce_fem.material.isochoric_response` for model 1 and model 2, stress only
+solver), times :func:`~clce_fem.model.material.response` and
+:func:`~clce_fem.model.material.isochoric_response` for model 1 and model 2, stress only
 (``tangent=False``, the line-search residuals) and stress + consistent tangent (Jacobians),
 without and with previous directors ``n_prev``, once with the NumPy reference kernel and once
-with the compiled one (:mod:`clce_fem.ckernel`), in the same process on the same ``F``. Each
+with the compiled one (:mod:`clce_fem.model.ckernel`), in the same process on the same ``F``. Each
 line: the best of ``--repeat`` runs (ms), the ratio to a neo-Hookean baseline measured in the
 same process (``P = mu F``, ``C = mu I (x) I`` materialised as ``(N,3,3,3,3)``) and the C
 kernel's speed-up over NumPy, so that no figure depends on the machine's speed.
 
-    PYTHONPATH=. python benchmarks/bench_kernel.py [--n 20000] [--ns 8] [--repeat 5]
+    PYTHONPATH=. python -m benchmarks.bench_kernel [--n 20000] [--ns 8] [--repeat 5]
 """
 
 from __future__ import annotations
@@ -21,10 +21,10 @@ import time
 
 import numpy as np
 
-from clce_fem import ckernel
-from clce_fem.director import cylindrical_basis, helix_angles, programmed_directors
-from clce_fem.material import isochoric_response, response
-from clce_fem.params import Material, Programme
+from clce_fem.model import ckernel
+from clce_fem.model.director import cylindrical_basis, helix_angles, programmed_directors
+from clce_fem.model.material import isochoric_response, response
+from clce_fem.model.params import Material, Programme
 
 
 def best_ms(fn, repeat: int) -> float:
@@ -85,7 +85,7 @@ def use_kernel(impl: str) -> None:
     os.environ["CLCE_FEM_KERNEL"] = impl
     ckernel.reset()
     if impl == "c" and not ckernel.available():
-        raise SystemExit("the C kernel cannot be built here (see clce_fem/ckernel.py)")
+        raise SystemExit("the C kernel cannot be built here (see clce_fem/model/ckernel.py)")
 
 if __name__ == "__main__":
     main()

@@ -6,9 +6,9 @@ unless it has to cut; ``basic`` takes the full step. Each residual evaluation ru
 director update, so a line search that evaluates fewer residuals makes an LCE iteration cheaper
 (section 1 of RESULTS.md, *proposed*). Whether it also keeps Newton's iteration count and the
 load stepping's robustness is a property of the whole path, which is measured here: the
-package's own driver (:class:`~clce_fem.loading.Inflation`: secant predictor, adaptive steps,
-no stability check) to ``--pmax`` in ``--dp`` levels, one fibre per alignment, each line search
-in turn in one process on the same mesh.
+package's own driver (:class:`~clce_fem.solvers.inflation.Inflation`: secant predictor, adaptive
+steps, no stability check) to ``--pmax`` in ``--dp`` levels, one fibre per alignment, each line
+search in turn in one process on the same mesh.
 
 Printed per line search: the driver's status, Newton iterations (total, and per converged
 SNES solve: max and mean), SNES solves and how many failed (each failure is a step cut),
@@ -17,7 +17,7 @@ change of the machine's load between them enters the ratio; the counts do not de
 The final states are compared (length, diameter strain, twist), so a faster path that lands
 elsewhere is seen.
 
-    python benchmarks/bench_linesearch.py [--alignments circumferential,twisted] [--mesh coarse]
+    python -m benchmarks.bench_linesearch [--alignments circumferential,twisted] [--mesh coarse]
         [--pmax 40] [--dp 10] [--json out.json]
 """
 
@@ -28,21 +28,20 @@ import math
 import sys
 import time
 
-from bench_common import machine_info, say, write_results
-
-from clce_fem import geometry as geo
-from clce_fem.loading import Inflation, StepControl
-from clce_fem.params import make_case
-from clce_fem.presets import DEFAULT_PREDICTOR, LINE_SEARCHES
-from clce_fem.solver import FibreProblem, SolverOptions
+from benchmarks.bench_common import machine_info, say, write_results
+from clce_fem.fem import mesh as geo
+from clce_fem.fem.fibre import FibreProblem, SolverOptions
+from clce_fem.model.params import make_case
+from clce_fem.model.presets import DEFAULT_PREDICTOR, LINE_SEARCHES
+from clce_fem.solvers.inflation import Inflation, StepControl
 
 OBSERVED = ("length_strain", "diameter_strain", "twist_deg")
 
 
 def run_path(alignment: str, fibre, pmax: float, dp: float, kind: str) -> dict:
     """One load path with ``kind`` = a line search, or ``line search/predictor`` (e.g.
-    ``basic/tangent``; the predictor of :class:`~clce_fem.loading.StepControl`, default
-    :data:`~clce_fem.presets.DEFAULT_PREDICTOR`), either with ``+guard`` for the inversion
+    ``basic/tangent``; the predictor of :class:`~clce_fem.solvers.inflation.StepControl`, default
+    :data:`~clce_fem.model.presets.DEFAULT_PREDICTOR`), either with ``+guard`` for the inversion
     guard (``SolverOptions(guard_steps=True)``): counts, wall time and the final state."""
     case = make_case(alignment, pmax=pmax, dp=dp)
     kind, guard = kind.removesuffix("+guard"), kind.endswith("+guard")

@@ -2,7 +2,7 @@
 
 Two parts (``--part``):
 
-* ``ratio``: the LCE fibre (model 1, ``Ns = 8``, :class:`~clce_fem.solver.FibreProblem`) and a
+* ``ratio``: the LCE fibre (model 1, ``Ns = 8``, :class:`~clce_fem.fem.fibre.FibreProblem`) and a
   near-incompressible neo-Hookean baseline on the **same** mixed space ``problem.W`` (P2-P1), the
   same quadrature (facet integrals at the package's ``FACET_DEGREE``), follower pressure from the
   enclosed volume, tip load, clamp BCs, residual assembly (no lifting of the homogeneous clamp)
@@ -38,7 +38,7 @@ Two parts (``--part``):
   Reported: medians of the per-iteration times and of the per-repeat paired ratios, so a shared
   machine's load cancels to first order.
 * ``iterations``: Newton iterations per load step along the package's own load stepping
-  (:class:`~clce_fem.loading.Inflation`, secant predictor, no stability check, consistent
+  (:class:`~clce_fem.solvers.inflation.Inflation`, secant predictor, no stability check, consistent
   tangent); then plain steps (tip load, then each level from the previous converged state)
   with the consistent tangent and with the frozen-director Jacobian (the kernel's
   ``relax=False``: the director-relaxation term left out of ``C``; same residual, so the same
@@ -47,7 +47,7 @@ Two parts (``--part``):
   time (including the tangent update with and without the reused directors, at the same
   state: the reuse alone); the LCE path with the SNES line searches cp / bt / basic.
 
-    PYTHONPATH=. python benchmarks/bench_newton.py [--part ratio,iterations] [--mesh coarse]
+    PYTHONPATH=. python -m benchmarks.bench_newton [--part ratio,iterations] [--mesh coarse]
         [--repeat 3] [--pressures 10] [--variants] [--json out.json]
 
 The parts live in modules named after what they hold: :mod:`newton_baseline` (the neo-Hookean
@@ -64,14 +64,13 @@ import sys
 
 from mpi4py import MPI  # noqa: F401  (before dolfinx and petsc4py)
 
-from bench_common import machine_info, say, write_results
-from newton_baseline import NeoHookeanBaseline, check_baseline
-from newton_iterations import run_iterations
-from newton_ratio import run_linesearch, run_ratio
-from newton_update_costs import run_update_costs
-
-from clce_fem import geometry as geo
-from clce_fem.params import make_case
+from benchmarks.bench_common import machine_info, say, write_results
+from benchmarks.newton_baseline import NeoHookeanBaseline, check_baseline
+from benchmarks.newton_iterations import run_iterations
+from benchmarks.newton_ratio import run_linesearch, run_ratio
+from benchmarks.newton_update_costs import run_update_costs
+from clce_fem.fem import mesh as geo
+from clce_fem.model.params import make_case
 
 #: ``NeoHookeanBaseline`` stays importable from here: the JIT child of ``bench_scaling.py``
 #: imports it from this script (its import time is part of what that child measures).

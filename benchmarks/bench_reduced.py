@@ -5,7 +5,7 @@ and the ratio to a baseline measured in the same process on the same model: the 
 tube (r = 1, alpha = 0) over the same pressures, so the ratio does not depend on the machine.
 Targets (issue 3): membrane < 0.5 s, thick wall < 3 s for a sweep.
 
-    PYTHONPATH=. python benchmarks/bench_reduced.py [--repeat 3] [--model2]
+    PYTHONPATH=. python -m benchmarks.bench_reduced [--repeat 3] [--model2]
 """
 
 from __future__ import annotations
@@ -13,10 +13,10 @@ from __future__ import annotations
 import argparse
 import time
 
-from clce_fem.params import make_case
-from clce_fem.pathfollow import pressure_sweep
-from clce_fem.presets import ALIGNMENTS
-from clce_fem.study import make_model
+from clce_fem.model.params import make_case
+from clce_fem.model.presets import ALIGNMENTS
+from clce_fem.reduced.paths import pressure_sweep
+from clce_fem.reduced.study import make_model
 
 
 def timed(case, kinematics: str, repeat: int) -> tuple[float, int, str]:

@@ -40,8 +40,8 @@ Parts (``--part``, comma separated):
   iterations on ``--profile-mesh`` after its setup; the samples inside those iterations only are
   summarised: the top functions by own time and the package-level frames by inclusive time.
 
-    PYTHONPATH=. python benchmarks/bench_scaling.py --part sizes,e2e,jit,profile [--json out]
-    mpiexec -n 2 python benchmarks/bench_scaling.py --part sizes --sizes default
+    PYTHONPATH=. python -m benchmarks.bench_scaling --part sizes,e2e,jit,profile [--json out]
+    mpiexec -n 2 python -m benchmarks.bench_scaling --part sizes --sizes default
 
 The parts live in modules named after what they hold: :mod:`scaling_sizes` (the meshes and the
 sizes part), :mod:`scaling_solvers` (the linear solvers on one assembled system),
@@ -57,12 +57,12 @@ import sys
 
 from mpi4py import MPI
 
-from bench_common import PY, machine_info, say, write_results
-from scaling_e2e import run_e2e
-from scaling_jit import run_jit
-from scaling_profile import run_profile
-from scaling_sizes import run_size
-from scaling_solvers import ALL_KINDS
+from benchmarks.bench_common import PY, machine_info, say, write_results
+from benchmarks.scaling_e2e import run_e2e
+from benchmarks.scaling_jit import run_jit
+from benchmarks.scaling_profile import run_profile
+from benchmarks.scaling_sizes import run_size
+from benchmarks.scaling_solvers import ALL_KINDS
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -24,7 +24,7 @@ same three problems from the same states. Counted per step:
 outer iterations, Jacobian assemblies (one LU factorisation and solve each), residual
 evaluations; the time is a ratio to the package's solver in the same process.
 
-    PYTHONPATH=. python benchmarks/bench_snes.py [--mesh coarse] [--max-it 30] [--json F]
+    PYTHONPATH=. python -m benchmarks.bench_snes [--mesh coarse] [--max-it 30] [--json F]
 """
 
 from __future__ import annotations
@@ -84,9 +84,9 @@ def run(mesh: str, max_it: int) -> dict:
     """Every variant on the twisted fibre's plain steps :data:`LEVELS` on ``mesh``."""
     from mpi4py import MPI  # noqa: F401  (before dolfinx and petsc4py)
 
-    from clce_fem import geometry as geo
-    from clce_fem.params import make_case
-    from clce_fem.solver import FibreProblem, SolverOptions
+    from clce_fem.fem import mesh as geo
+    from clce_fem.fem.fibre import FibreProblem, SolverOptions
+    from clce_fem.model.params import make_case
 
     case = make_case("twisted", pmax=LEVELS[-1], dp=10.0)
     fibre = geo.build_mesh(case.geometry, mesh)
@@ -136,12 +136,12 @@ def run(mesh: str, max_it: int) -> dict:
 
 
 def path(fibre, opts, variant: str) -> dict:
-    """The package's own load stepping (:class:`~clce_fem.loading.Inflation`: adaptive steps,
-    secant predictor, step cuts, no stability check) to :data:`PATH_PMAX` with ``variant``:
+    """The package's own load stepping (:class:`~clce_fem.solvers.inflation.Inflation`: adaptive
+    steps, secant predictor, step cuts, no stability check) to :data:`PATH_PMAX` with ``variant``:
     converged and failed SNES solves, outer iterations and Jacobians in all, wall time."""
-    from clce_fem.loading import Inflation, StepControl
-    from clce_fem.params import make_case
-    from clce_fem.solver import FibreProblem
+    from clce_fem.fem.fibre import FibreProblem
+    from clce_fem.model.params import make_case
+    from clce_fem.solvers.inflation import Inflation, StepControl
 
     case = make_case("twisted", pmax=PATH_PMAX, dp=10.0)
     pb = FibreProblem(case, fibre, opts)
@@ -232,7 +232,7 @@ def main(argv: list[str] | None = None) -> int:
                     help="Newton iterations allowed per step (>= 1)")
     ap.add_argument("--json", default=None)
     args = ap.parse_args(argv)
-    from clce_fem.geometry import level_names
+    from clce_fem.fem.mesh import level_names
 
     if args.mesh not in level_names():
         ap.error(f"--mesh {args.mesh}: unknown; allowed {', '.join(level_names())}")

@@ -1,6 +1,6 @@
 """The near-incompressible neo-Hookean baseline of ``bench_newton.py``: the same mixed space,
 tags, BCs, quadrature, follower pressure, tip load and solver as a
-:class:`~clce_fem.solver.FibreProblem`, with plain UFL forms; and the check that it solves the
+:class:`~clce_fem.fem.fibre.FibreProblem`, with plain UFL forms; and the check that it solves the
 same discrete problem as the package's solver with a neo-Hookean material."""
 
 from __future__ import annotations
@@ -8,16 +8,16 @@ from __future__ import annotations
 from mpi4py import MPI  # noqa: F401  (before dolfinx and petsc4py)
 
 import ufl
-from bench_common import relative_difference, say
 from dolfinx import fem
 from dolfinx.fem import petsc as fem_petsc
 from petsc4py import PETSc
 
-import clce_fem.solver as solver_mod
-from clce_fem import geometry as geo
-from clce_fem.arclength import assemble_clamped
-from clce_fem.params import make_case
-from clce_fem.solver import FibreProblem
+import clce_fem.fem.fibre as solver_mod
+from benchmarks.bench_common import relative_difference, say
+from clce_fem.fem import mesh as geo
+from clce_fem.fem.fibre import FibreProblem
+from clce_fem.fem.snes import assemble_clamped
+from clce_fem.model.params import make_case
 
 
 class NeoHookeanBaseline:
@@ -25,7 +25,7 @@ class NeoHookeanBaseline:
     quadrature, follower pressure, tip load and solver: the forms are derived by UFL from
     ``Pi = int mu/2 (J^-2/3 tr C - 3) + p (J - 1) dX - P V(u) - f_tip . u_tip``.
 
-    As the package: facet integrals at ``clce_fem.solver.FACET_DEGREE`` and the residual
+    As the package: facet integrals at ``clce_fem.fem.fibre.FACET_DEGREE`` and the residual
     without BC lifting; ``before=True``: as the package was before those fixes (UFL's own
     facet degree, ``assemble_residual`` with lifting)."""
 

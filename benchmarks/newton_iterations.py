@@ -7,13 +7,12 @@ from __future__ import annotations
 import functools
 import time
 
-from bench_common import say
-
-import clce_fem.solver as solver_mod
-from clce_fem import geometry as geo
-from clce_fem.loading import Inflation, StepControl
-from clce_fem.params import make_case
-from clce_fem.solver import FibreProblem, SolverOptions
+import clce_fem.fem.fibre as solver_mod
+from benchmarks.bench_common import say
+from clce_fem.fem import mesh as geo
+from clce_fem.fem.fibre import FibreProblem, SolverOptions
+from clce_fem.model.params import make_case
+from clce_fem.solvers.inflation import Inflation, StepControl
 
 
 class FrozenDirectorProblem(FibreProblem):

@@ -8,7 +8,7 @@ from __future__ import annotations
 import statistics
 import time
 
-from bench_common import (
+from benchmarks.bench_common import (
     PARTS,
     Instrumented,
     dofs,
@@ -18,9 +18,8 @@ from bench_common import (
     say,
     warm_up,
 )
-from newton_setups import SETUPS, build_pair
-
-from clce_fem.solver import FibreProblem, SolverOptions
+from benchmarks.newton_setups import SETUPS, build_pair
+from clce_fem.fem.fibre import FibreProblem, SolverOptions
 
 #: The paired ratios between set-ups: result key, numerator set-up, denominator set-up (the
 #: applied fixes, the directors reuse alone, the compiled kernel alone, the proposal).

@@ -11,11 +11,11 @@ from mpi4py import MPI  # noqa: F401  (before dolfinx and petsc4py)
 
 import ufl
 from dolfinx.fem import petsc as fem_petsc
-from newton_baseline import NeoHookeanBaseline
 from petsc4py import PETSc
 
-from clce_fem import ckernel
-from clce_fem.solver import FibreProblem, SolverOptions
+from benchmarks.newton_baseline import NeoHookeanBaseline
+from clce_fem.fem.fibre import FibreProblem, SolverOptions
+from clce_fem.model import ckernel
 
 #: The set-ups of the ratio part and what each is.
 SETUPS = {
@@ -37,7 +37,7 @@ SETUPS = {
 def ufl_facet_degree():
     """While active, every ``ufl.Measure("ds", ...)`` loses its ``quadrature_degree``
     metadata, so UFL estimates the facet degree itself (22 for the load stiffness), as the
-    package did before ``clce_fem.solver.FACET_DEGREE``."""
+    package did before ``clce_fem.fem.fibre.FACET_DEGREE``."""
     original = ufl.Measure
 
     def measure(integral_type, *args, **kw):
@@ -65,7 +65,8 @@ class NoReuseProblem(FibreProblem):
 
 class NumpyKernelProblem(FibreProblem):
     """The package's problem with the NumPy reference kernel (material update and volumetric
-    terms) instead of the compiled one (:mod:`clce_fem.ckernel`): the compiled kernel alone."""
+    terms) instead of the compiled one (:mod:`clce_fem.model.ckernel`): the compiled kernel
+    alone."""
 
     def update_material(self, tangent: bool = True) -> None:
         with ckernel.numpy_only():

@@ -11,10 +11,10 @@ import time
 from mpi4py import MPI  # noqa: F401  (before dolfinx and petsc4py)
 
 import numpy as np
-from bench_common import say
 
-import clce_fem.solver as solver_mod
-from clce_fem.solver import FibreProblem
+import clce_fem.fem.fibre as solver_mod
+from benchmarks.bench_common import say
+from clce_fem.fem.fibre import FibreProblem
 
 #: Result keys (``report_newton.py`` reads them): the tangent update as Newton's Jacobian
 #: calls it, the same with the directors minimised again, the volumetric terms with a penalty
@@ -34,7 +34,7 @@ def run_update_costs(case, fibre, pressure: float, repeat: int) -> dict:
     and the penalty tangent ``kappa cof (x) cof`` alone, as the difference of the volumetric
     terms with and without it (the package skips it when ``kappa = 0``: this is the time that
     saves)."""
-    from clce_fem.material import _directors, isochoric_response
+    from clce_fem.model.material import _directors, isochoric_response
 
     pb = FibreProblem(case, fibre)
     pb.solve(pressure)

@@ -82,7 +82,7 @@ def _time_to(run: dict, pressure: float) -> float | None:
 def _seeded(s: dict) -> list[str]:
     """The entry point's 3D run seeded by the axisymmetric one, and unseeded."""
     L = ["### `python demos/inflate.py --alignment twisted`: 3D default mesh, seeded", "",
-         f"`python benchmarks/bench_axisymmetric.py --seeded {s['caps_s'][0]:g} "
+         f"`python -m benchmarks.bench_axisymmetric --seeded {s['caps_s'][0]:g} "
          f"{s['caps_s'][1]:g}` on {s['date']} (each run within its cap, SIGTERM: a clean "
          "stop).", "",
          "| run | end | states | Newton its per state (median, max) | time |",

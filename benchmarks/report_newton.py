@@ -6,8 +6,8 @@ from __future__ import annotations
 
 import math
 
-import bench_snes
-from report_format import fmt, loads, logged
+from benchmarks import bench_snes
+from benchmarks.report_format import fmt, loads, logged
 
 #: The setups of ``bench_newton.py --part ratio``, in the order of the report.
 RATIO_SETUPS = ("package", "before", "numpy_kernel", "proposed")

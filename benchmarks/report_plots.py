@@ -5,8 +5,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from report_package import lagged_threshold
-from report_scaling import large_rows, step_numbers
+from benchmarks.report_package import lagged_threshold
+from benchmarks.report_scaling import large_rows, step_numbers
 
 
 def _save(fig, fig_dir: Path, name: str) -> str:

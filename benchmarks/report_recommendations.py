@@ -4,10 +4,10 @@ update and line search (section 1)."""
 
 from __future__ import annotations
 
-from report_format import fmt
-from report_newton import REF_UPDATE
-from report_package import default_line_search, lagged_threshold
-from report_scaling import crossover, large_rows, step_numbers
+from benchmarks.report_format import fmt
+from benchmarks.report_newton import REF_UPDATE
+from benchmarks.report_package import default_line_search, lagged_threshold
+from benchmarks.report_scaling import crossover, large_rows, step_numbers
 
 
 def ckernel_used(results: dict) -> bool:
@@ -125,7 +125,7 @@ def material_update(results: dict) -> str | None:
     d = u["director minimisation (material._directors)"]["s"]
     rest = lp["total"] - lp["update"]
     need = lp["update"] / (0.15 / 0.85 * rest)
-    head = ("**Material update: the compiled kernel** (`clce_fem/kernel.c`, the default "
+    head = ("**Material update: the compiled kernel** (`clce_fem/model/kernel.c`, the default "
             "where a C compiler is found; `CLCE_FEM_KERNEL=numpy` selects the NumPy "
             "reference). " if ckernel_used(results) else
             "**Material update: a compiled or fused kernel** (`material.py`). ")
@@ -158,8 +158,8 @@ def _linesearch_paths(paths: dict) -> str:
             + (f"{', '.join(fails)} did not complete every path, so it is no default. "
                if fails else "")
             + f"Completed every path: {', '.join(done)}. The package's default is "
-            f"`{default_line_search()}` (`clce_fem.presets.DEFAULT_LINE_SEARCH`; `--line-search` "
-            "selects another per run).")
+            f"`{default_line_search()}` (`clce_fem.model.presets.DEFAULT_LINE_SEARCH`; "
+            "`--line-search` selects another per run).")
 
 
 def line_search(results: dict) -> str | None:

@@ -9,8 +9,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from report_format import loads, logged
-from report_package import lagged_threshold
+
+from benchmarks.report_format import loads, logged
+from benchmarks.report_package import lagged_threshold
 
 
 def _e2e_table(r: dict, log: list, title: str, needle: str) -> list[str]:
@@ -210,7 +211,7 @@ def section_large(results: dict, log: list) -> list[str]:
     cross, _ = crossover(rows)
     L = ["### Whole load steps: MUMPS LU against GMRES + lagged LU", "",
          "  \n".join(f"`{c}`" for c in uniq) + "  ",
-         "Each mesh in its own process (`python benchmarks/run_all.py --only large`); the "
+         "Each mesh in its own process (`python -m benchmarks.run_all --only large`); the "
          "circumferential fibre from the reference state through the load steps of the "
          f"*steps* column (kPa; tip load included; {' -> '.join(f'{p:g}' for p in ps)} unless "
          "the largest mesh's time did not allow), once with the "

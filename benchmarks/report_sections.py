@@ -5,7 +5,7 @@ profile (``--part profile``)."""
 
 from __future__ import annotations
 
-from report_format import loads, logged
+from benchmarks.report_format import loads, logged
 
 #: The scripts whose output the report quotes verbatim, in its order: (script, title, note).
 VERBATIM = (
@@ -14,7 +14,7 @@ VERBATIM = (
      "process. Targets (issue 3): membrane < 0.5 s, thick wall < 3 s."),
     ("bench_kernel.py", "### The material kernel",
      "Best of the repeats, the NumPy reference kernel and the compiled one "
-     "(`clce_fem/kernel.c`) on the same points in one process; ratios to the neo-Hookean "
+     "(`clce_fem/model/kernel.c`) on the same points in one process; ratios to the neo-Hookean "
      "`P = mu F`, `C = mu I (x) I` there, and C's speed-up over NumPy. Model 2's director "
      "minimisation (a Riemannian Newton search in NumPy) is not compiled, so its rows gain "
      "little."),

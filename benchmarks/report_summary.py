@@ -4,10 +4,10 @@ recommendations for the package."""
 
 from __future__ import annotations
 
-import report_recommendations as recommend
-from report_newton import NO_REUSE_UPDATE, REF_UPDATE
-from report_package import lagged_threshold
-from report_scaling import crossover, large_rows, memory_note, step_numbers
+from benchmarks import report_recommendations as recommend
+from benchmarks.report_newton import NO_REUSE_UPDATE, REF_UPDATE
+from benchmarks.report_package import lagged_threshold
+from benchmarks.report_scaling import crossover, large_rows, memory_note, step_numbers
 
 
 # --- the goals: one table row each -------------------------------------------------------------
@@ -79,7 +79,7 @@ def _iterations(results: dict, meta: dict) -> tuple[list[str], list[str]]:
     if "full" not in meta.get("modes", []) and it and all(x["alignment"] != "twisted"
                                                            for x in it):
         rows.append("| <= 6 Newton iterations per load step away from snaps (twisted) | not "
-                    "measured in this run (`python benchmarks/run_all.py --only twisted`) "
+                    "measured in this run (`python -m benchmarks.run_all --only twisted`) "
                     "| - |")
     return rows, rec
 
@@ -148,8 +148,8 @@ def _kernel_fix(r: dict) -> str:
     """The compiled material kernel against the NumPy reference (setup *numpy_kernel*)."""
     p, la = r["package"], r["package"]["median"]["lce"]
     rk, nk = r["kernel"]["lce"], r["numpy_kernel"]["median"]["lce"]
-    return (f"**Compiled material kernel** (`clce_fem/kernel.c`, loaded by "
-            f"`clce_fem/ckernel.py`: stress, consistent tangent, isochoric pull-back, "
+    return (f"**Compiled material kernel** (`clce_fem/model/kernel.c`, loaded by "
+            f"`clce_fem/model/ckernel.py`: stress, consistent tangent, isochoric pull-back, "
             f"model 1's director and the volumetric terms in C, equal to the NumPy "
             f"reference to ~1e-14, `tests/test_ckernel.py`); the kernel alone (setup "
             f"*numpy_kernel*, same process): update with tangent per iteration "

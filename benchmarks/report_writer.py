@@ -5,20 +5,21 @@ additions, draws the figures and puts the header, the summary and the sections t
 from __future__ import annotations
 
 import copy
+import re
 from pathlib import Path
 
-from report_axisymmetric import section_axisymmetric
-from report_newton import section_iterations, section_ratio, section_snes
-from report_plots import plots
-from report_scaling import (
+from benchmarks.report_axisymmetric import section_axisymmetric
+from benchmarks.report_newton import section_iterations, section_ratio, section_snes
+from benchmarks.report_plots import plots
+from benchmarks.report_scaling import (
     section_e2e,
     section_e2e_twisted,
     section_large,
     section_mpi,
     section_sizes,
 )
-from report_sections import section_jit, section_profile, section_scripts
-from report_summary import summary
+from benchmarks.report_sections import section_jit, section_profile, section_scripts
+from benchmarks.report_summary import summary
 
 
 def _machine(results: dict) -> dict:
@@ -72,7 +73,7 @@ def _header(m: dict, runs: list) -> list[str]:
             f"{m.get('dolfinx')}, basix {m.get('basix')}, FFCx {m.get('ffcx')}, UFL "
             f"{m.get('ufl')}, PETSc {m.get('petsc')} (MUMPS from the wheel), NumPy "
             f"{m.get('numpy')}, Python {m.get('python')}.", "",
-            "Regenerate: `python benchmarks/run_all.py` (`--quick` for a short version, "
+            "Regenerate: `python -m benchmarks.run_all` (`--quick` for a short version, "
             "`--full` for the fine mesh and the twisted fibre); each section gives its own "
             "command.", ""]
 
@@ -106,4 +107,7 @@ def write_report(results: dict, log: list, runs: list, path: Path, fig_dir: Path
         L += section_jit(results["jit"], log)
     if "profile" in results and "hot_spots" in results["profile"].get("profile", {}):
         L += section_profile(results["profile"], log)
-    path.write_text("\n".join(L).rstrip() + "\n")
+    # commands recorded before the benchmarks became a package ran them by path: the same
+    # script, now run as a module
+    text = re.sub(r"python (benchmarks|validation)/(\w+)\.py", r"python -m \1.\2", "\n".join(L))
+    path.write_text(text.rstrip() + "\n")

@@ -3,18 +3,18 @@
 Each benchmark prints ratios against a baseline timed in the same process (the machine is
 shared, so bare seconds are only indicative). Modes:
 
-    python benchmarks/run_all.py            # ~20-25 min on 2 shared cores (up to 8.7e4 dofs)
-    python benchmarks/run_all.py --quick    # ~8 min: coarse meshes, one repeat
-    python benchmarks/run_all.py --full     # + the fine mesh (2.4e5 dofs) in the size
+    python -m benchmarks.run_all            # ~20-25 min on 2 shared cores (up to 8.7e4 dofs)
+    python -m benchmarks.run_all --quick    # ~8 min: coarse meshes, one repeat
+    python -m benchmarks.run_all --full     # + the fine mesh (2.4e5 dofs) in the size
                                             #   scaling, MPI and end-to-end runs, and the
                                             #   twisted fibre's iterations
-    python benchmarks/run_all.py --only large --large-sizes fine   # whole load steps, MUMPS
+    python -m benchmarks.run_all --only large --large-sizes fine   # whole load steps, MUMPS
                                             #   LU against GMRES + lagged LU, on those meshes
-    python benchmarks/run_all.py --only twisted   # the twisted fibre's Newton iterations
+    python -m benchmarks.run_all --only twisted   # the twisted fibre's Newton iterations
                                             #   (and other SNES types on its steps; alone:
                                             #   --only snes)
-    python benchmarks/run_all.py --only linesearch   # SNES line searches along whole paths
-    python benchmarks/run_all.py --report-only benchmarks/data   # rewrite RESULTS.md and
+    python -m benchmarks.run_all --only linesearch   # SNES line searches along whole paths
+    python -m benchmarks.run_all --report-only benchmarks/data   # rewrite RESULTS.md and
                                             #   the figures from the kept JSON results in
                                             #   that directory (any --keep DIR), no solve
 
@@ -25,7 +25,7 @@ committed in ``benchmarks/data`` (``tests/test_benchmarks.py`` renders them and 
 To refresh them together with RESULTS.md, keep a run there: ``--keep benchmarks/data`` with
 ``--only PART`` replaces that part's JSON and adds the run to ``log.json``; for a whole new
 set, empty the directory first (``rm benchmarks/data/*.json``), then e.g.
-``python benchmarks/run_all.py --keep benchmarks/data`` and, with the same ``--keep``,
+``python -m benchmarks.run_all --keep benchmarks/data`` and, with the same ``--keep``,
 ``--full --only extras``. A run kept elsewhere (or not kept) rewrites RESULTS.md only: copy
 its JSON files to ``benchmarks/data`` before committing, or the test fails.
 
@@ -48,7 +48,7 @@ import time
 from datetime import datetime
 from pathlib import Path
 
-from report_writer import write_report
+from benchmarks.report_writer import write_report
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
@@ -238,7 +238,7 @@ def main() -> int:
     runs.append({"mode": mode, "only": args.only, "total_s": total, "load_start": load_start,
                  "load_end": os.getloadavg(),
                  "date": datetime.now().isoformat(timespec="minutes"),
-                 "command": "python benchmarks/run_all.py"
+                 "command": "python -m benchmarks.run_all"
                  + {"quick": " --quick", "full": " --full", "default": ""}[mode]
                  + (f" --only {args.only}" if args.only else "")
                  + (f" --large-sizes {args.large_sizes}" if args.large_sizes else "")

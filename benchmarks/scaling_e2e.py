@@ -13,7 +13,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from bench_common import PY, ROOT, say
+from benchmarks.bench_common import PY, ROOT, say
 
 
 def run_e2e(levels: list[str], extra: list[str]) -> dict:

@@ -13,7 +13,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from bench_common import HERE, PY, ROOT, say
+from benchmarks.bench_common import HERE, PY, ROOT, say
 
 #: The child process: imports, the problem's forms, its first residual and Jacobian, the
 #: baseline's forms (``bench_newton.NeoHookeanBaseline``), timed; printed as JSON.
@@ -24,8 +24,8 @@ from mpi4py import MPI
 sys.path.insert(0, {here!r})
 from bench_newton import NeoHookeanBaseline
 from clce_fem import geometry as geo
-from clce_fem.params import make_case
-from clce_fem.solver import FibreProblem
+from clce_fem.model.params import make_case
+from clce_fem.fem.fibre import FibreProblem
 t_import = time.perf_counter() - t0
 case = make_case("circumferential", pmax=10.0)
 fibre = geo.build_mesh(case.geometry, "coarse")

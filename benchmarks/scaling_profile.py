@@ -12,7 +12,7 @@ import time
 from collections import Counter
 from pathlib import Path
 
-from bench_common import PY, ROOT, say
+from benchmarks.bench_common import PY, ROOT, say
 
 #: The profiled child: setup and one warm-up iteration, then ``its`` Newton iterations inside
 #: ``profiled_newton_iterations`` (the marker :func:`summarise_profile` keeps samples by).
@@ -21,8 +21,8 @@ import sys
 from mpi4py import MPI
 from dolfinx.fem import petsc as fem_petsc
 from clce_fem import geometry as geo
-from clce_fem.params import make_case
-from clce_fem.solver import FibreProblem
+from clce_fem.model.params import make_case
+from clce_fem.fem.fibre import FibreProblem
 case = make_case("circumferential", pmax=10.0)
 pb = FibreProblem(case, geo.build_mesh(case.geometry, {mesh!r}))
 pb.snes.setTolerances(max_it=1)

@@ -11,15 +11,15 @@ import time
 
 from mpi4py import MPI  # noqa: F401  (before dolfinx and petsc4py)
 
-from bench_common import Instrumented, dofs, per_iteration, say, warm_up
 from dolfinx.fem import petsc as fem_petsc
 from petsc4py import PETSc
-from scaling_solvers import ALL_KINDS, fieldsplit_setup, timed_ksp
-from scaling_steps import newton_step_compare
 
-from clce_fem import geometry as geo
-from clce_fem.params import make_case
-from clce_fem.solver import FibreProblem, SolverOptions
+from benchmarks.bench_common import Instrumented, dofs, per_iteration, say, warm_up
+from benchmarks.scaling_solvers import ALL_KINDS, fieldsplit_setup, timed_ksp
+from benchmarks.scaling_steps import newton_step_compare
+from clce_fem.fem import mesh as geo
+from clce_fem.fem.fibre import FibreProblem, SolverOptions
+from clce_fem.model.params import make_case
 
 #: The mesh sizes of the scaling study (about 1e4 to 2.4e5 dofs on the paper's fibre).
 SIZES = {"xcoarse": geo.MeshSizes(1, 16, 1.0, 0.5), "coarse": "coarse",
@@ -28,7 +28,7 @@ SIZES = {"xcoarse": geo.MeshSizes(1, 16, 1.0, 0.5), "coarse": "coarse",
 
 def mesh_sizes(name: str) -> geo.MeshSizes | str:
     """The mesh of ``name``: a size of :data:`SIZES`, ``n_wall:n_circ:axial:end``, else a level
-    name of :func:`clce_fem.geometry.build_mesh`."""
+    name of :func:`clce_fem.fem.mesh.build_mesh`."""
     if name in SIZES:
         return SIZES[name]
     if ":" in name:

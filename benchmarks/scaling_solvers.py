@@ -15,8 +15,8 @@ import ufl
 from dolfinx import fem
 from petsc4py import PETSc
 
-from clce_fem import geometry as geo
-from clce_fem.solver import FibreProblem
+from clce_fem.fem import mesh as geo
+from clce_fem.fem.fibre import FibreProblem
 
 
 def fieldsplit_setup(pb: FibreProblem) -> tuple:

@@ -10,10 +10,10 @@ import statistics
 from mpi4py import MPI  # noqa: F401  (before dolfinx and petsc4py)
 
 import numpy as np
-from bench_common import Instrumented, reset_problem, say, warm_up
 from petsc4py import PETSc
 
-from clce_fem.solver import FibreProblem
+from benchmarks.bench_common import Instrumented, reset_problem, say, warm_up
+from clce_fem.fem.fibre import FibreProblem
 
 
 def use_solver(pb: FibreProblem, ins: Instrumented, lag: int) -> None:

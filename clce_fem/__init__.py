@@ -1,11 +1,25 @@
 """clce-fem: pneumatic actuation of programmed cholesteric LCE hollow fibres.
 
+A case (:func:`make_case`: the paper's samples, or any geometry, material and director
+programme) is inflated with one of four model kinds by :func:`inflate`, which returns a
+:class:`Run`; :meth:`Run.open` reads a run folder back.
+
 Units throughout: lengths mm, moduli and pressures kPa, forces mN, angles rad (``*_deg`` in
 degrees), wavelengths nm.
 
-The NumPy kernels (:mod:`clce_fem.material`, :mod:`clce_fem.director`) and the semi-analytic
-models (:mod:`clce_fem.membrane`, :mod:`clce_fem.thickwall`) need only NumPy/SciPy; the 3D solver
-needs DOLFINx 0.11, petsc4py, mpi4py and gmsh.
+Examples
+--------
+>>> import clce_fem
+>>> case = clce_fem.make_case("twisted", pmax=40)
+>>> run = clce_fem.inflate(case, kinematics="thickwall")
+>>> f"{run['length_strain'][-1]:+.3f}"
+'-0.074'
+
+The layers, each importing only those before it: :mod:`clce_fem.model` (parameters, the
+paper's data, the energy; NumPy), :mod:`clce_fem.reduced` (membrane and thick-wall models),
+:mod:`clce_fem.fem` (meshes and finite-element problems; DOLFINx), :mod:`clce_fem.output`,
+:mod:`clce_fem.solvers` (stepping, arc length, flow, seed), :mod:`clce_fem.pictures`,
+:mod:`clce_fem.programming`, :mod:`clce_fem.run` (this API) and :mod:`clce_fem.cli`.
 """
 
 try:  # the DOLFINx wheel needs mpi4py.MPI imported before dolfinx/petsc4py
@@ -13,33 +27,24 @@ try:  # the DOLFINx wheel needs mpi4py.MPI imported before dolfinx/petsc4py
 except ImportError:  # pragma: no cover - NumPy-only installs
     pass
 
-from . import presets
-from .director import helix_angles, programmed_directors
-from .material import Response, isochoric_response, response
-from .params import Case, Geometry, Loading, Material, ParameterError, Programme, make_case
+from clce_fem.model import presets
+from clce_fem.model.director import helix_angles, programmed_directors
+from clce_fem.model.material import Response, isochoric_response, response
+from clce_fem.model.params import (
+    Case,
+    Geometry,
+    Loading,
+    Material,
+    ParameterError,
+    Programme,
+    make_case,
+)
+from clce_fem.run import KINDS, Run, inflate
 
 __version__ = "0.1.0"
 
-
-def inflate(case: Case, kinematics: str = "3d", mesh: str | None = None, output=None,
-            **options):
-    """Inflate ``case`` with the finite elements of ``kinematics`` ("axisymmetric" or "3d",
-    seeded by an axisymmetric run unless ``seed="none"``) on mesh level ``mesh``, writing the
-    run folder ``output`` (mm, kPa); returns the :class:`clce_fem.loading.RunResult`. Needs
-    DOLFINx. See :func:`clce_fem.runner.inflate` for ``options``.
-
-    Examples
-    --------
-    >>> import clce_fem                                                  # doctest: +SKIP
-    >>> case = clce_fem.make_case("twisted", pmax=60)                    # doctest: +SKIP
-    >>> run = clce_fem.inflate(case, "axisymmetric", output="runs/tw")   # doctest: +SKIP
-    >>> run.status, run.rows[-1]["twist_deg"]                            # doctest: +SKIP
-    """
-    from .runner import inflate as _inflate
-
-    return _inflate(case, kinematics, mesh, output, **options)
-
 __all__ = [
+    "KINDS",
     "Case",
     "Geometry",
     "Loading",
@@ -47,6 +52,7 @@ __all__ = [
     "ParameterError",
     "Programme",
     "Response",
+    "Run",
     "helix_angles",
     "inflate",
     "isochoric_response",

@@ -52,7 +52,7 @@
 #
 # *Seeded by the axisymmetric solver.* The fibre and its loads are invariant under rotations
 # about its axis, and so are the states the experiment shows: the axisymmetric solver with
-# twist (`--kinematics axisymmetric`, `clce_fem.axisymmetric`) computes them exactly with 2D
+# twist (`--kinematics axisymmetric`, `clce_fem.fem.axisymmetric`) computes them exactly with 2D
 # unknowns, a sample's whole programme in seconds to minutes. A 3D run (`--seed axisymmetric`,
 # the default) runs it first, then starts each 3D pressure step from its state at that pressure
 # revolved onto the 3D mesh, past a snap too; where the 3D Newton does not converge from it, or
@@ -60,130 +60,16 @@
 # fibre that balloons (no equilibrium past its last pressure maximum) ends with the status
 # `ballooned` and that pressure: a result of the model, exit code 0.
 
-# ## Imports
+# ## Running it
 #
-# `clce_fem` imports `mpi4py.MPI` before DOLFINx and PETSc, as the wheel needs.
+# The options, their checks and the run are the command `clce-fem inflate`
+# (`clce_fem/cli/inflate.py`, which calls the package's API): this page runs it, so both take the
+# same options (`--help`).
 
-from __future__ import annotations
-
-import json
 import sys
-from pathlib import Path
 
-from mpi4py import MPI
-
-from clce_fem import checkpoint, geometry, runner
-from clce_fem.cli import inflate_parser
-from clce_fem.config import write_config
-from clce_fem.loading import StepControl
-from clce_fem.options import case_from_args
-from clce_fem.params import ParameterError
-from clce_fem.progress import progress_for
-from clce_fem.solver import SolverOptions
-
-# ## Command line
-#
-# The options (with units and defaults in `--help`) are those of `clce-fem inflate`, which runs
-# this file; `--config run.toml` reads them from a TOML file.
-
-
-def reduced(args, case, parser) -> int:
-    """`--kinematics membrane|thickwall`: the reduced model's study (seconds)."""
-    from clce_fem.study import run, summary_text, write_outputs
-
-    study = run(case, args.kinematics)
-    out = args.output or f"runs/{case.programme.alignment}-{args.kinematics}"
-    write_outputs(study, out)
-    write_config(args, out, parser)  # run.toml: repeat it exactly
-    print(summary_text(study))
-    return 0
-
-
-def main(argv: list[str] | None = None) -> int:
-    parser = inflate_parser()
-    args = parser.parse_args(argv)
-    comm = MPI.COMM_WORLD
-    say = progress_for(args.quiet, comm)  # plain lines, or one live line on a terminal
-    if args.resume:  # the interrupted run's own case, kinematics and mesh, from its run.json
-        out = Path(args.resume)
-        try:
-            record = json.loads((out / "run.json").read_text())
-            case = checkpoint.case_from_record(record["case"])
-            args.mesh = record["mesh_level"]
-            args.kinematics = record.get("kinematics", "3d")
-            args.seed = "none"  # the seeded part already ran; the rest steps on its own
-            # the run's own physics (runs from before the option had no penalty)
-            args.bulk_ratio = record.get("solver", {}).get("bulk_ratio", 0.0)
-        except (OSError, KeyError, ValueError) as err:
-            print(f"error: --resume {out}: not a run folder with a run.json ({err})",
-                  file=sys.stderr)
-            return 2
-    else:
-        case = case_from_args(args)
-        if args.kinematics in ("membrane", "thickwall"):
-            return reduced(args, case, parser)
-    try:
-        mesh, seed = runner.check_options(args.kinematics, args.mesh, args.seed)
-        if args.kinematics == "3d" and not args.resume:  # estimated cells vs memory
-            geometry.check_mesh_size(case.geometry, mesh)
-        options = SolverOptions(line_search=args.line_search, bulk_ratio=args.bulk_ratio)
-        control = StepControl(stability=not args.no_stability, snap=args.snap)
-    except ParameterError as err:
-        print(f"error: {err}", file=sys.stderr)
-        return 2
-    if not args.resume:
-        suffix = "-axisymmetric" if args.kinematics == "axisymmetric" else ""
-        out = Path(args.output or f"runs/{case.programme.alignment}{suffix}")
-        if comm.rank == 0:  # the effective options, to repeat the run exactly
-            write_config(args, out, parser)
-    g = case.geometry
-    say(f"{case.programme.alignment} fibre: Rin {g.rin} mm, Rout {g.rout} mm, L0 {g.length} mm;"
-        f" mu {case.material.mu:g} kPa, r {case.material.r:g}, alpha {case.material.alpha:g},"
-        f" model {case.material.model}")
-
-    # ## Mesh, problem and load stepping
-    #
-    # gmsh builds the tube (3D: `n_wall` tetrahedra through the wall, `n_circ` around, graded
-    # axial layers; axisymmetric: the meridian section with the same wall and axial layers);
-    # `clce_fem.runner.inflate` builds the problem, runs the seed and drives the stepping.
-    try:
-        result = runner.inflate(case, args.kinematics, mesh, out, seed=seed,
-                                seed_mesh=args.seed_mesh, control=control, options=options,
-                                resume=bool(args.resume), progress=say, comm=comm)
-    except ParameterError as err:
-        print(f"error: {err}", file=sys.stderr)
-        return 2
-    say.close()
-
-    # ## Summary
-    rows = result.rows
-    if rows:
-        shortest = min(rows, key=lambda r: r["length_strain"])
-        widest = max(rows, key=lambda r: r["diameter_strain"])
-        say(f"summary: {len(rows)} states up to {rows[-1]['pressure_kPa']:g} kPa; "
-            f"shortest: length strain {shortest['length_strain']:+.1%} at "
-            f"{shortest['pressure_kPa']:g} kPa; max diameter strain "
-            f"{widest['diameter_strain']:.1%}; final twist {rows[-1]['twist_deg']:+.1f} deg; "
-            f"wavelength {rows[0]['wavelength_nm']:.0f} -> {rows[-1]['wavelength_nm']:.0f} nm;"
-            f" {len(result.jumps)} jump(s)")
-    if result.status == "ballooned":
-        say(f"ballooned: no equilibrium above {result.limit_kPa:g} kPa ({result.stop_reason})")
-    say(f"files: {out}/results.csv, {out}/fields.xdmf, {out}/run.json, {out}/run.toml "
-        f"({result.timings['total_s']:.0f} s)")
-
-    # ## Pictures
-    #
-    # With `--render`, the fibre in its predicted reflection colour at several pressures, a
-    # montage, an animation and the curves against the reduced models (`clce_fem.render`; the
-    # same as `python demos/render.py RUN_DIR` afterwards).
-    if args.render and comm.rank == 0:
-        from clce_fem.render import render_after_run
-
-        render_after_run(out, say)
-    return 0 if result.status in ("completed", "ballooned") else 3
-
+from clce_fem.cli import inflate
+from clce_fem.fem.parallel import run_collectively  # one rank fails: all ranks stop
 
 if __name__ == "__main__":
-    from clce_fem.parallel import run_collectively  # one rank fails: all ranks stop
-
-    sys.exit(run_collectively(main))
+    sys.exit(run_collectively(inflate.main))

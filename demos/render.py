@@ -14,8 +14,8 @@
 #
 # *Colour.* A cholesteric layer reflects a band around its Bragg wavelength
 # `lambda = lambda_0 * (layer stretch)`; the run stores it per cell as `wavelength_nm`
-# (physics.md section 6). `clce_fem.colour` turns a wavelength into the sRGB colour of that band
-# (CIE 1931 colour matching functions, a 50 nm wide band, one brightness scale for all
+# (physics.md section 6). `clce_fem.pictures.colour` turns a wavelength into the sRGB colour of
+# that band (CIE 1931 colour matching functions, a 50 nm wide band, one brightness scale for all
 # wavelengths, so near-infrared is black). The outer surface, where the light comes from, is
 # painted with it and lit.
 #
@@ -28,8 +28,8 @@ from __future__ import annotations
 
 import sys
 
-from clce_fem.options import Parser
-from clce_fem.render import curve_figure, render_run
+from clce_fem.cli.options import Parser
+from clce_fem.pictures.render import curve_figure, render_run
 
 # ## Command line
 

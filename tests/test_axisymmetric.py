@@ -16,18 +16,18 @@ import ufl  # noqa: E402
 from dolfinx import fem, mesh  # noqa: E402
 from dolfinx.fem import petsc as fem_petsc  # noqa: E402
 
-from clce_fem import aximesh  # noqa: E402
-from clce_fem.arclength import ArcLength  # noqa: E402
-from clce_fem.axisymmetric import (  # noqa: E402
+from clce_fem.fem import meridian as aximesh  # noqa: E402
+from clce_fem.fem.axisymmetric import (  # noqa: E402
     AxisymmetricProblem,
     deformation_gradient,
     second_variation,
     variation,
 )
-from clce_fem.fourier import FourierStability, perturbation_gradient  # noqa: E402
-from clce_fem.params import make_case  # noqa: E402
-from clce_fem.rivlin import Tube  # noqa: E402
-from clce_fem.thickwall import equilibrium  # noqa: E402
+from clce_fem.fem.fourier import FourierStability, perturbation_gradient  # noqa: E402
+from clce_fem.model.params import make_case  # noqa: E402
+from clce_fem.reduced.rivlin import Tube  # noqa: E402
+from clce_fem.reduced.thickwall import equilibrium  # noqa: E402
+from clce_fem.solvers.arclength import ArcLength  # noqa: E402
 
 
 @pytest.fixture(scope="module")

@@ -4,7 +4,6 @@ fails; and the runner's command line loads. Fast: no solve, no PETSc, only the r
 
 from __future__ import annotations
 
-import importlib.util
 import subprocess
 import sys
 from pathlib import Path
@@ -13,17 +12,13 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 BENCH = ROOT / "benchmarks"
-if str(BENCH) not in sys.path:  # the report modules import each other by name, as scripts do
-    sys.path.append(str(BENCH))
 
 
 def _run_all():
-    """``benchmarks/run_all.py`` as a module under its own name (``validation/run_all.py``
-    has the same file name)."""
-    spec = importlib.util.spec_from_file_location("bench_run_all", BENCH / "run_all.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    """``benchmarks.run_all``, the report's renderer."""
+    from benchmarks import run_all
+
+    return run_all
 
 
 @pytest.fixture(scope="module")
@@ -39,7 +34,7 @@ def rendered(tmp_path_factory) -> Path:
 def test_results_md_is_rendered_from_the_committed_data(rendered):
     """The committed RESULTS.md is exactly what benchmarks/data renders to (its header's dates
     come from data/log.json, so no line is excepted): rerender with
-    ``python benchmarks/run_all.py --report-only benchmarks/data`` after changing either."""
+    ``python -m benchmarks.run_all --report-only benchmarks/data`` after changing either."""
     new = (rendered / "RESULTS.md").read_text().splitlines()
     old = (BENCH / "RESULTS.md").read_text().splitlines()
     diff = [(i + 1, a, b) for i, (a, b) in enumerate(zip(old, new, strict=False)) if a != b]
@@ -62,8 +57,8 @@ def test_figures_are_rendered_and_linked(rendered):
 
 
 def test_run_all_help():
-    """``run_all.py --help`` exits 0 and lists --report-only (the modules import as a script)."""
-    proc = subprocess.run([sys.executable, str(BENCH / "run_all.py"), "--help"], cwd=ROOT,
+    """``python -m benchmarks.run_all --help`` exits 0 and lists --report-only."""
+    proc = subprocess.run([sys.executable, "-m", "benchmarks.run_all", "--help"], cwd=ROOT,
                           capture_output=True, text=True, timeout=60)
     assert proc.returncode == 0, proc.stderr
     assert "--report-only" in proc.stdout

@@ -1,12 +1,13 @@
-"""The compiled material kernel (clce_fem/kernel.c) against the NumPy reference it translates."""
+"""The compiled material kernel (clce_fem/model/kernel.c) against the NumPy reference it
+translates."""
 
 import numpy as np
 import pytest
 
-from clce_fem import ckernel
-from clce_fem.director import helix_angles, programmed_directors
-from clce_fem.material import isochoric_response, response
-from clce_fem.params import Material, Programme
+from clce_fem.model import ckernel
+from clce_fem.model.director import helix_angles, programmed_directors
+from clce_fem.model.material import isochoric_response, response
+from clce_fem.model.params import Material, Programme
 
 MATERIALS = {"model1": Material(mu=350.0), "model2": Material(mu=350.0, model=2, mu2=122.5),
              "neo-Hookean plug": Material(mu=3500.0, r=1.0, alpha=0.0)}
@@ -137,7 +138,7 @@ def test_accumulation_into_rows(kernel, name):
 
 @pytest.mark.parametrize("penalty", [False, True])
 def test_volumetric_terms_match_numpy(kernel, penalty):
-    from clce_fem.solver import volumetric
+    from clce_fem.fem.fibre import volumetric
 
     rng = np.random.default_rng(11)
     F, _, _ = states(rng, n=60)

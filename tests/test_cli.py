@@ -1,5 +1,5 @@
-"""Tests of the ``clce-fem`` command (clce_fem.cli), its TOML configuration files
-(clce_fem.config) and the progress lines (clce_fem.progress). All fast: no finite-element
+"""Tests of the ``clce-fem`` command (clce_fem.cli.main), its TOML configuration files
+(clce_fem.cli.config) and the progress lines (clce_fem.cli.progress). All fast: no finite-element
 solve (``--kinematics`` errors are caught before any mesh; the finite-element runs of
 ``clce-fem membrane`` are checked against a stand-in for ``clce-fem inflate``)."""
 
@@ -9,10 +9,12 @@ import io
 
 import pytest
 
-from clce_fem import cli
-from clce_fem.config import config_text, load_config, write_config
-from clce_fem.io import read_csv
-from clce_fem.progress import Progress
+from clce_fem.cli import inflate as inflate_command
+from clce_fem.cli import main as cli
+from clce_fem.cli import parsers
+from clce_fem.cli.config import config_text, load_config, write_config
+from clce_fem.cli.progress import Progress
+from clce_fem.output.tables import read_csv
 
 
 def _exit_code(argv: list[str]) -> int:
@@ -89,10 +91,10 @@ def test_membrane_with_fe_kinematics_is_inflate(tmp_path, monkeypatch, kind):
     """``clce-fem membrane --kinematics axisymmetric|3d ...`` runs ``clce-fem inflate`` with the
     same case options (here a stand-in recording them)."""
     seen: list[list[str]] = []
-    monkeypatch.setattr(cli, "inflate", lambda argv: seen.append(list(argv)) or 0)
+    monkeypatch.setattr(inflate_command, "main", lambda argv: seen.append(list(argv)) or 0)
     out = ["--output", str(tmp_path / "fe")]
     assert cli.main(["membrane", "--kinematics", kind, *CASE, *out]) == 0
-    p = cli.inflate_parser()
+    p = parsers.inflate_parser()
     assert vars(p.parse_args(seen[0])) == vars(p.parse_args(["--kinematics", kind, *CASE, *out]))
     # this command's own defaults hold (longitudinal fibre); the output is inflate's default
     assert cli.main(["membrane", "--kinematics", kind]) == 0
@@ -102,7 +104,7 @@ def test_membrane_with_fe_kinematics_is_inflate(tmp_path, monkeypatch, kind):
 
 @pytest.mark.parametrize("option", [["--n-quad", "4"], ["--no-paths"]])
 def test_membrane_only_options_with_fe_kinematics_exit_2(monkeypatch, capsys, option):
-    monkeypatch.setattr(cli, "inflate", lambda argv: pytest.fail("inflate must not run"))
+    monkeypatch.setattr(inflate_command, "main", lambda argv: pytest.fail("must not run"))
     assert _exit_code(["membrane", "--kinematics", "axisymmetric", *option]) == 2
     _one_line(capsys, option[0], "reduced models", "not of kinematics axisymmetric")
 
@@ -114,7 +116,7 @@ def test_unknown_command_suggests(capsys):
 
 
 def test_config_round_trip_and_override(tmp_path):
-    p = cli.membrane_parser()
+    p = parsers.membrane_parser()
     args = p.parse_args(["--alignment", "twisted", "--hand", "left", "--twist-density", "9",
                          "--pmax", "12.5", "--no-tip-load", "--kinematics", "thickwall",
                          "--output", str(tmp_path / "out")])

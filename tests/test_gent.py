@@ -14,13 +14,13 @@ import numpy as np
 import pytest
 from test_material import finite_differences, helix, random_F
 
-from clce_fem.gent import GentDomainError, base_material
-from clce_fem.material import isochoric_response, response
-from clce_fem.membrane import MembraneModel
-from clce_fem.params import Material, ParameterError, make_case
-from clce_fem.pathfollow import continuation, pressure_sweep
-from clce_fem.study import make_model
-from clce_fem.thickwall import ThickWallModel
+from clce_fem.model.gent import GentDomainError, base_material
+from clce_fem.model.material import isochoric_response, response
+from clce_fem.model.params import Material, ParameterError, make_case
+from clce_fem.reduced.membrane import MembraneModel
+from clce_fem.reduced.paths import continuation, pressure_sweep
+from clce_fem.reduced.study import make_model
+from clce_fem.reduced.thickwall import ThickWallModel
 
 ROOT = Path(__file__).resolve().parents[1]
 MODELS = {"model1": dict(mu=350.0), "model2": dict(mu=350.0, model=2, mu2=122.5)}

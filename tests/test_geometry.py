@@ -1,4 +1,4 @@
-"""Tests of the fibre mesh (clce_fem.geometry): volumes, areas, tags, node planes, levels, I/O.
+"""Tests of the fibre mesh (clce_fem.fem.mesh): volumes, areas, tags, node planes, levels, I/O.
 
 The wall and plug are polyhedra whose boundary nodes lie on the circles, equally spaced
 (``n_circ`` of them), so their volumes and areas equal the regular-``n_circ``-gon values exactly
@@ -25,9 +25,9 @@ import dolfinx.mesh  # noqa: E402
 import gmsh  # noqa: E402
 import ufl  # noqa: E402
 
-from clce_fem import geometry as G  # noqa: E402
-from clce_fem.params import Geometry, ParameterError  # noqa: E402
-from clce_fem.presets import GEOMETRY  # noqa: E402
+from clce_fem.fem import mesh as G  # noqa: E402
+from clce_fem.model.params import Geometry, ParameterError  # noqa: E402
+from clce_fem.model.presets import GEOMETRY  # noqa: E402
 
 TWISTED = Geometry(**GEOMETRY["twisted"])  # Table 1: rin 0.5, rout 0.85, length 15 mm
 

@@ -15,8 +15,8 @@ from pathlib import Path
 
 import pytest
 
-from clce_fem import cli
-from clce_fem.params import MAX_PRESSURE_LEVELS, ParameterError, make_case
+from clce_fem.cli import main as cli
+from clce_fem.model.params import MAX_PRESSURE_LEVELS, ParameterError, make_case
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -133,7 +133,7 @@ def test_api_only_parameters(kwargs, words):
      "end_axial_size = 0.0"),
 ])
 def test_mesh_sizes_positive(kwargs, name):
-    geometry = pytest.importorskip("clce_fem.geometry")
+    geometry = pytest.importorskip("clce_fem.fem.mesh")
     with pytest.raises(ParameterError, match="out of range: allowed") as err:
         geometry.MeshSizes(**kwargs)
     assert name in str(err.value)
@@ -142,7 +142,7 @@ def test_mesh_sizes_positive(kwargs, name):
 def test_mesh_size_guard_is_instant_and_follows_the_memory(monkeypatch):
     """The cell count is estimated from the sizes (no layer list, no gmsh) and compared with
     what fits in memory at BYTES_PER_CELL: on a 4 GiB machine the fine level is refused."""
-    G = pytest.importorskip("clce_fem.geometry")
+    G = pytest.importorskip("clce_fem.fem.mesh")
     case = make_case("twisted")
     t0 = time.perf_counter()
     with pytest.raises(ParameterError, match="cells is out of range: allowed <=") as err:

@@ -7,10 +7,10 @@ import pytest
 pytest.importorskip("dolfinx")
 pytestmark = pytest.mark.dolfinx
 
-from clce_fem import geometry as geo  # noqa: E402
-from clce_fem.linsolve import LAGGED_LU_MIN_DOFS  # noqa: E402
-from clce_fem.params import make_case  # noqa: E402
-from clce_fem.solver import FibreProblem, SolverOptions  # noqa: E402
+from clce_fem.fem import mesh as geo  # noqa: E402
+from clce_fem.fem.fibre import FibreProblem, SolverOptions  # noqa: E402
+from clce_fem.fem.linsolve import LAGGED_LU_MIN_DOFS  # noqa: E402
+from clce_fem.model.params import make_case  # noqa: E402
 
 
 def test_lagged_lu_reaches_the_lu_solution():
@@ -46,8 +46,8 @@ def test_lagged_lu_reaches_the_lu_solution():
 def test_line_search_option_reaches_the_same_state():
     """``SolverOptions(line_search=...)`` sets the SNES line search; every one converges to the
     same equilibrium (to 1e-8 relative); an unknown name is refused naming the option."""
-    from clce_fem.params import ParameterError
-    from clce_fem.presets import DEFAULT_LINE_SEARCH, LINE_SEARCHES
+    from clce_fem.model.params import ParameterError
+    from clce_fem.model.presets import DEFAULT_LINE_SEARCH, LINE_SEARCHES
 
     assert SolverOptions().line_search == DEFAULT_LINE_SEARCH
     case = make_case("circumferential", pmax=2.0, dp=2.0, tip_load=False)

@@ -7,12 +7,12 @@ import pytest
 pytest.importorskip("dolfinx")
 pytestmark = pytest.mark.dolfinx
 
-from clce_fem import geometry as geo  # noqa: E402
-from clce_fem import io as table_io  # noqa: E402
-from clce_fem.arclength import ArcLength  # noqa: E402
-from clce_fem.loading import Inflation, StepControl  # noqa: E402
-from clce_fem.params import make_case  # noqa: E402
-from clce_fem.solver import FibreProblem  # noqa: E402
+from clce_fem.fem import mesh as geo  # noqa: E402
+from clce_fem.fem.fibre import FibreProblem  # noqa: E402
+from clce_fem.model.params import make_case  # noqa: E402
+from clce_fem.output import tables as table_io  # noqa: E402
+from clce_fem.solvers.arclength import ArcLength  # noqa: E402
+from clce_fem.solvers.inflation import Inflation, StepControl  # noqa: E402
 
 NUMERIC = ("pressure_kPa", "length_strain", "diameter_strain", "twist_deg", "thickness_ratio",
            "wavelength_nm", "volume_mm3")

@@ -5,10 +5,10 @@ import math
 import numpy as np
 import pytest
 
-from clce_fem.director import helix_angles, programmed_directors
-from clce_fem.material import isochoric_response, response, sample_terms
-from clce_fem.params import Material, Programme
-from clce_fem.presets import ALIGNMENTS
+from clce_fem.model.director import helix_angles, programmed_directors
+from clce_fem.model.material import isochoric_response, response, sample_terms
+from clce_fem.model.params import Material, Programme
+from clce_fem.model.presets import ALIGNMENTS
 
 EZ, ET = np.array([1.0, 0, 0]), np.array([0, 1.0, 0])  # (z, theta, rho) basis
 MODEL1 = Material(mu=350.0)
@@ -186,7 +186,7 @@ def test_ufl_energy_matches_numpy():
     import dolfinx
     import ufl
 
-    from clce_fem.material import ufl_sample_energy
+    from clce_fem.model.material import ufl_sample_energy
 
     rng = np.random.default_rng(8)
     F = random_F(rng, 1)[0]

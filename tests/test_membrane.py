@@ -10,11 +10,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from clce_fem import io
-from clce_fem.membrane import MembraneModel
-from clce_fem.params import make_case
-from clce_fem.pathfollow import pressure_sweep
-from clce_fem.study import make_model
+from clce_fem.model.params import make_case
+from clce_fem.output import tables as io
+from clce_fem.reduced.membrane import MembraneModel
+from clce_fem.reduced.paths import pressure_sweep
+from clce_fem.reduced.study import make_model
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -1,4 +1,4 @@
-"""The MPI failure guard (clce_fem.parallel): under ``mpiexec -n 2`` an exception on one rank
+"""The MPI failure guard (clce_fem.fem.parallel): under ``mpiexec -n 2`` an exception on one rank
 stops both ranks with a message naming the rank, instead of leaving the other rank waiting in a
 collective; in serial the guard changes nothing (exit codes, exceptions, no mpi4py import)."""
 
@@ -15,8 +15,8 @@ from pathlib import Path
 
 import pytest
 
-from clce_fem import parallel
-from clce_fem.parallel import abort_message, run_collectively
+from clce_fem.fem import parallel
+from clce_fem.fem.parallel import abort_message, run_collectively
 
 ROOT = Path(__file__).resolve().parents[1]
 #: A run that has not ended after this many seconds hangs (an abort takes a few seconds).
@@ -97,7 +97,7 @@ def test_serial_failure_is_the_usual_traceback(tmp_path):
     """Without mpiexec: Python's own traceback and exit code 1, no abort message."""
     script = _script(tmp_path, """
         import sys
-        from clce_fem.parallel import run_collectively
+        from clce_fem.fem.parallel import run_collectively
 
         def main(argv):
             raise RuntimeError("serial failure")
@@ -133,7 +133,7 @@ _RANK1_FAILS = """
     from mpi4py import MPI
 
     from clce_fem import cli
-    from clce_fem.parallel import run_collectively
+    from clce_fem.fem.parallel import run_collectively
 
 
     def main(argv):
@@ -185,7 +185,7 @@ def test_collective_exit_codes_are_unchanged(tmp_path, code):
 
         from mpi4py import MPI
 
-        from clce_fem.parallel import run_collectively
+        from clce_fem.fem.parallel import run_collectively
 
         sys.exit(run_collectively(lambda argv: MPI.COMM_WORLD.allreduce({code}) // 2))
     """)
@@ -204,7 +204,7 @@ def test_inflate_rank0_write_error_stops_both(tmp_path, route):
     mpiexec = _need_mpi()
     (tmp_path / "afile").write_text("not a folder\n")
     cmd = ([sys.executable, str(ROOT / "demos" / "inflate.py")] if route == "demo"
-           else [sys.executable, "-m", "clce_fem.cli", "inflate"])
+           else [sys.executable, "-m", "clce_fem.cli.main", "inflate"])
     code, out, err, seconds = _run(
         [mpiexec, "-n", "2", *cmd, "--alignment", "circumferential", "--mesh", "coarse",
          "--pmax", "4", "--dp", "4", "--no-stability", "--quiet", "--output", "afile/out"],

@@ -1,28 +1,26 @@
 """``demos/program.py`` / ``clce-fem program``: the programming demo runs for every protocol
 (thick-wall model only, small pressure range) and writes its files; bad input gives one line
 naming the parameter and exit code 2; the help works. Also the statistics helper of
-:mod:`clce_fem.programming_study` against :meth:`Programmed.statistics`. All fast (no 3D)."""
+:mod:`clce_fem.programming.compare` against :meth:`Programmed.statistics`. All fast (no 3D)."""
 
 from __future__ import annotations
 
 import json
-import runpy
-from pathlib import Path
 
 import numpy as np
 import pytest
 
-from clce_fem import cli, presets
-from clce_fem.io import read_csv
-from clce_fem.programming import Protocol, director_statistics
-from clce_fem.programming_study import paper_values
-
-DEMO = Path(__file__).resolve().parents[1] / "demos" / "program.py"
+from clce_fem.cli import main as cli
+from clce_fem.cli import parsers, program
+from clce_fem.model import presets
+from clce_fem.output.tables import read_csv
+from clce_fem.programming.compare import paper_values
+from clce_fem.programming.simulate import Protocol, director_statistics
 
 
 def _main(argv: list[str]) -> int:
     try:
-        return runpy.run_path(str(DEMO), run_name="test")["main"](argv)
+        return program.main(argv)
     except SystemExit as err:
         return int(err.code)
 
@@ -98,7 +96,7 @@ def test_cli_program_help(capsys):
 
 
 def test_kinematics_option_and_its_old_name():
-    p = cli.program_parser()
+    p = parsers.program_parser()
     assert p.parse_args([]).kinematics == "thickwall"  # today's default: no 3D run
     assert p.parse_args(["--3d"]).kinematics == "3d"
     assert p.parse_args(["--kinematics", "3d"]).kinematics == "3d"

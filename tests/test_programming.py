@@ -6,12 +6,12 @@ import math
 import numpy as np
 import pytest
 
-from clce_fem.material import isochoric_response
-from clce_fem.network import Network, networks_response
-from clce_fem.params import Material, ParameterError, make_case
-from clce_fem.pathfollow import pressure_sweep
-from clce_fem.programming import Protocol, program
-from clce_fem.thickwall import ThickWallModel
+from clce_fem.model.material import isochoric_response
+from clce_fem.model.network import Network, networks_response
+from clce_fem.model.params import Material, ParameterError, make_case
+from clce_fem.programming.simulate import Protocol, program
+from clce_fem.reduced.paths import pressure_sweep
+from clce_fem.reduced.thickwall import ThickWallModel
 
 MAT = Material(mu=350.0, r=5.5, alpha=0.05)
 
@@ -161,10 +161,10 @@ def test_programmed_fibre_in_3d():
     (stretched, 80% relaxed) fibre at 5 kPa matches its thick-wall model at mid-length with
     the coarse-mesh tolerances of tests/test_solver.py."""
     pytest.importorskip("dolfinx")
-    from clce_fem import geometry as geo
-    from clce_fem.loading import Inflation, StepControl
-    from clce_fem.reduced import IMPERFECTION_RAD
-    from clce_fem.solver import FibreProblem, SolverOptions
+    from clce_fem.fem import mesh as geo
+    from clce_fem.fem.fibre import FibreProblem, SolverOptions
+    from clce_fem.reduced.core import IMPERFECTION_RAD
+    from clce_fem.solvers.inflation import Inflation, StepControl
 
     source = make_case("longitudinal", tip_load=False, pmax=5.0, dp=5.0)
     same = program(Protocol("stretch", stretch=1.0, relaxed=0.5, steps=1), source)

@@ -1,7 +1,7 @@
 """The damped flow that carries a fibre past the end of a pressure-controlled branch
-(:mod:`clce_fem.relaxation`, :mod:`clce_fem.snap`): it leaves an equilibrium where it is, it
-arrives at the pressure-controlled equilibrium from elsewhere, and a run whose pressure steps
-stall relaxes onto its branch and goes on."""
+(:mod:`clce_fem.solvers.relaxation`, :mod:`clce_fem.solvers.snap`): it leaves an equilibrium where
+it is, it arrives at the pressure-controlled equilibrium from elsewhere, and a run whose pressure
+steps stall relaxes onto its branch and goes on."""
 
 import numpy as np
 import pytest
@@ -9,12 +9,12 @@ import pytest
 pytest.importorskip("dolfinx")
 pytestmark = pytest.mark.dolfinx
 
-from clce_fem import geometry as geo  # noqa: E402
-from clce_fem import io as table_io  # noqa: E402
-from clce_fem.loading import Inflation, StepControl  # noqa: E402
-from clce_fem.params import ParameterError, make_case  # noqa: E402
-from clce_fem.relaxation import DampedFlow, RelaxControl, relax  # noqa: E402
-from clce_fem.solver import FibreProblem, SolverOptions  # noqa: E402
+from clce_fem.fem import mesh as geo  # noqa: E402
+from clce_fem.fem.fibre import FibreProblem, SolverOptions  # noqa: E402
+from clce_fem.model.params import ParameterError, make_case  # noqa: E402
+from clce_fem.output import tables as table_io  # noqa: E402
+from clce_fem.solvers.inflation import Inflation, StepControl  # noqa: E402
+from clce_fem.solvers.relaxation import DampedFlow, RelaxControl, relax  # noqa: E402
 
 
 @pytest.fixture(scope="module")

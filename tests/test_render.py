@@ -1,4 +1,5 @@
-"""Tests of the reflection colours (clce_fem.colour) and the pictures of a run (clce_fem.render).
+"""Tests of the reflection colours (clce_fem.pictures.colour) and the pictures of a run
+(clce_fem.pictures.render).
 
 The render test writes a tiny synthetic run: a tube made from a dolfinx box mesh, with the
 functions of ``demos/inflate.py`` (same names and spaces) at two pressures, the wavelength
@@ -12,8 +13,8 @@ import math
 import numpy as np
 import pytest
 
-from clce_fem import colour
-from clce_fem.render import BACKGROUND, States, _nice_bar
+from clce_fem.pictures import colour
+from clce_fem.pictures.render import BACKGROUND, States, _nice_bar
 
 # --- colour ----------------------------------------------------------------------------------
 
@@ -145,7 +146,7 @@ def rendered(tmp_path_factory):
     pytest.importorskip("pyvista")
     pytest.importorskip("vtkmodules.vtkIOXdmf2")  # VTK's XDMF reader
     pytest.importorskip("dolfinx")
-    from clce_fem import render
+    from clce_fem.pictures import render
 
     if not render.can_render():
         pytest.skip("no off-screen OpenGL here")

@@ -16,14 +16,16 @@ pytestmark = pytest.mark.dolfinx
 
 from mpi4py import MPI  # noqa: E402
 
-from clce_fem import aximesh, geometry, make_case  # noqa: E402
-from clce_fem.axisymmetric import AxisymmetricProblem  # noqa: E402
-from clce_fem.io import read_csv  # noqa: E402
-from clce_fem.loading import Inflation, StepControl  # noqa: E402
-from clce_fem.measure import Probe  # noqa: E402
-from clce_fem.runner import inflate  # noqa: E402
-from clce_fem.seed import Revolver  # noqa: E402
-from clce_fem.solver import FibreProblem  # noqa: E402
+from clce_fem import make_case  # noqa: E402
+from clce_fem.fem import meridian as aximesh  # noqa: E402
+from clce_fem.fem import mesh as geometry  # noqa: E402
+from clce_fem.fem.axisymmetric import AxisymmetricProblem  # noqa: E402
+from clce_fem.fem.fibre import FibreProblem  # noqa: E402
+from clce_fem.fem.measure import Probe  # noqa: E402
+from clce_fem.output.tables import read_csv  # noqa: E402
+from clce_fem.solvers.inflation import Inflation, StepControl  # noqa: E402
+from clce_fem.solvers.runner import inflate  # noqa: E402
+from clce_fem.solvers.seed import Revolver  # noqa: E402
 
 
 @pytest.fixture(scope="module")
@@ -87,8 +89,8 @@ def test_axisymmetric_run_that_balloons_ends_with_the_status(tmp_path):
 def test_seed_option_errors():
     """A seed for a kinematics that has nothing to seed, an unknown kinematics or a mesh of
     the other kinematics: one ParameterError naming the option."""
-    from clce_fem.params import ParameterError
-    from clce_fem.runner import check_options
+    from clce_fem.model.params import ParameterError
+    from clce_fem.solvers.runner import check_options
 
     for args, name in ((("axisymmetric", None, "axisymmetric"), "seed"),
                        (("2d", None, None), "kinematics"),
@@ -102,7 +104,7 @@ def test_seed_option_errors():
 def test_seeder_lands_past_a_snap_without_interpolating_across_it(twisted):
     """The recorded path's state at a pressure past a snap is the landing state, not a blend
     of the two branches."""
-    from clce_fem.seed import AxisymmetricPath
+    from clce_fem.solvers.seed import AxisymmetricPath
 
     case, axi = twisted
     path = AxisymmetricPath(axi)

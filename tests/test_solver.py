@@ -13,13 +13,13 @@ import pytest
 pytest.importorskip("dolfinx")
 pytestmark = pytest.mark.dolfinx
 
-from clce_fem import geometry as geo  # noqa: E402
-from clce_fem import io as table_io  # noqa: E402
-from clce_fem.loading import Inflation, StepControl  # noqa: E402
-from clce_fem.material import sample_terms  # noqa: E402
-from clce_fem.params import make_case  # noqa: E402
-from clce_fem.solver import FibreProblem  # noqa: E402
-from clce_fem.thickwall import equilibrium  # noqa: E402
+from clce_fem.fem import mesh as geo  # noqa: E402
+from clce_fem.fem.fibre import FibreProblem  # noqa: E402
+from clce_fem.model.material import sample_terms  # noqa: E402
+from clce_fem.model.params import make_case  # noqa: E402
+from clce_fem.output import tables as table_io  # noqa: E402
+from clce_fem.reduced.thickwall import equilibrium  # noqa: E402
+from clce_fem.solvers.inflation import Inflation, StepControl  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -90,7 +90,7 @@ def test_newton_converges_quadratically_and_directors_minimise(fibre):
     # every helix sample's director minimises its energy at the converged F
     F = prob.rule.evaluate(prob.F)[prob.in_fibre]
     F = F / np.cbrt(np.linalg.det(F))[:, None, None]
-    from clce_fem.quadrature import read
+    from clce_fem.fem.quadrature import read
 
     n = read(prob.directors, (prob.case.programme.ns, 3))[prob.in_fibre]
     n0 = prob.n0[prob.in_fibre]
@@ -170,8 +170,8 @@ def test_user_director_field(fibre):
     """A user-supplied director field: the programme's own field, given as a function of the
     reference points, reproduces the programmed directors; a nematic (N, 3) field is repeated
     over the helix samples and normalised; a wrong shape is a clear error."""
-    from clce_fem.director import cylindrical_basis, helix_angles, programmed_directors
-    from clce_fem.params import ParameterError
+    from clce_fem.model.director import cylindrical_basis, helix_angles, programmed_directors
+    from clce_fem.model.params import ParameterError
 
     case, mesh = fibre.case, fibre.fibre
     theta = helix_angles(case.programme, case.geometry.rout) + fibre.opts.imperfection
@@ -192,7 +192,7 @@ def test_user_director_field(fibre):
 def test_colour_observable_is_exact_in_the_reference_state(fibre):
     """At u = 0 the outer layer stretch is 1, so the wavelength is the initial one (the band
     average divides two integrals that must use one quadrature rule: it read 0.889 before)."""
-    from clce_fem.measure import Probe
+    from clce_fem.fem.measure import Probe
 
     prob = FibreProblem(fibre.case, fibre.fibre)
     obs = Probe(prob).observables()
@@ -203,8 +203,8 @@ def test_colour_observable_is_exact_in_the_reference_state(fibre):
 def test_displacement_degree_option():
     """P3-P2 on request: the spaces and quadrature follow ``degree``; other degrees are
     refused with the parameter named."""
-    from clce_fem.params import ParameterError
-    from clce_fem.solver import SolverOptions, facet_degree
+    from clce_fem.fem.fibre import SolverOptions, facet_degree
+    from clce_fem.model.params import ParameterError
 
     assert SolverOptions().quad_degree == 2 and SolverOptions(degree=3).quad_degree == 4
     assert SolverOptions(degree=3, quad_degree=5).quad_degree == 5
@@ -219,8 +219,8 @@ def test_p3_tube_agrees_with_p2():
     same mid-length diameter strain to 1% (measured: 0.17%), both converged in a few Newton
     iterations. (The pointwise |J - 1| is *not* smaller with P3-P2: 3.3e-3 against 1.4e-3 in
     the middle third here; J - 1 is orthogonal to the multiplier space, not zero.)"""
-    from clce_fem.measure import Probe
-    from clce_fem.solver import SolverOptions
+    from clce_fem.fem.fibre import SolverOptions
+    from clce_fem.fem.measure import Probe
 
     case = make_case("longitudinal", r=1.0, alpha=0.0, mu=350.0, ns=2, tip_load=False,
                      length=4.0, pmax=10.0, dp=10.0)
@@ -244,8 +244,8 @@ def test_volumetric_penalty_keeps_volume_without_locking():
     1e-3 (measured 4.9e-3 without, 2.6e-4 with)."""
     import ufl
 
-    from clce_fem.measure import Probe
-    from clce_fem.solver import SolverOptions
+    from clce_fem.fem.fibre import SolverOptions
+    from clce_fem.fem.measure import Probe
 
     case = make_case("circumferential", pmax=20.0, dp=10.0)
     fibre = geo.build_mesh(case.geometry, "coarse")
@@ -278,7 +278,7 @@ def test_inversion_guard_halves_an_inverting_update(fibre):
     from dolfinx import fem
     from dolfinx.fem import petsc as fem_petsc
 
-    from clce_fem.stepguard import InversionGuard
+    from clce_fem.fem.stepguard import InversionGuard
 
     prob = fibre
     guard = InversionGuard(prob)

@@ -1,4 +1,4 @@
-"""Tests of ``clce-fem sweep`` (clce_fem.sweep): reduced-model sweeps run for real (seconds),
+"""Tests of ``clce-fem sweep`` (clce_fem.cli.sweep): reduced-model sweeps run for real (seconds),
 finite-element (3d, axisymmetric) sweeps with a stand-in for ``demos/inflate.py`` that writes
 the same files (run.json, results.csv, checkpoint/) so that skipping, resuming, ballooning,
 failures and interruption are checked without a solve. Fast: no mesh is built."""
@@ -15,9 +15,10 @@ from pathlib import Path
 
 import pytest
 
-from clce_fem import cli, sweep
-from clce_fem.io import read_csv, write_csv
-from clce_fem.options import case_from_args
+from clce_fem.cli import main as cli
+from clce_fem.cli import parsers, sweep
+from clce_fem.cli.options import case_from_args
+from clce_fem.output.tables import read_csv, write_csv
 
 ROOT = Path(__file__).resolve().parents[1]
 REDUCED = ["--alignment", "twisted", "--pmax", "20", "--dp", "10", "--no-paths"]
@@ -133,7 +134,7 @@ def _fake_inflate(behaviour: Callable[[float, bool], str], calls: list[list[str]
 
     def run(argv: list[str]) -> int:
         calls.append(list(argv))
-        args = cli.inflate_parser().parse_args(argv)
+        args = parsers.inflate_parser().parse_args(argv)
         out = Path(args.resume or args.output)
         if args.resume:
             record = json.loads((out / "run.json").read_text())
@@ -271,7 +272,7 @@ def test_two_ranks_agree_on_done_cases(tmp_path, monkeypatch):
     argv = _sweep_3d(tmp_path, ["6", "9"])
     assert _code(argv) == 0
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
-    res = subprocess.run([mpiexec, "-n", "2", sys.executable, "-m", "clce_fem.cli", *argv],
+    res = subprocess.run([mpiexec, "-n", "2", sys.executable, "-m", "clce_fem.cli.main", *argv],
                          env=env, capture_output=True, text=True, timeout=120)
     assert res.returncode == 0, res.stderr[-2000:]
     assert res.stdout.count("skipped (completed)") == 2  # printed by rank 0 only

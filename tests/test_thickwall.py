@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 from scipy import integrate, optimize
 
-from clce_fem.membrane import MembraneModel
-from clce_fem.params import Material, make_case
-from clce_fem.pathfollow import continuation, pressure_sweep
-from clce_fem.thickwall import ThickWallModel, equilibrium
+from clce_fem.model.params import Material, make_case
+from clce_fem.reduced.membrane import MembraneModel
+from clce_fem.reduced.paths import continuation, pressure_sweep
+from clce_fem.reduced.thickwall import ThickWallModel, equilibrium
 
 
 @pytest.mark.parametrize("kind,q", [(MembraneModel, [0.8, 1.4, 0.2]),

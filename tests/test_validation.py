@@ -1,26 +1,21 @@
 """Fast versions of the issue-5 validation (``validation/v_*.py``): Rivlin's exact solution
 against the thick-wall model and against itself, the helpers, the thin-wall rate, one coarse 3D
 inflation against the exact solution with the work-energy balance, and the report built from
-cached tables. The long versions are ``@pytest.mark.slow`` or ``python validation/run_all.py``.
+cached tables. The long versions are ``@pytest.mark.slow`` or ``python -m validation.run_all``.
 """
 
 import math
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "validation"))
 
-import vimport  # noqa: E402
-import vlib  # noqa: E402
-import vrun  # noqa: E402
-
-from clce_fem.params import make_case  # noqa: E402
-from clce_fem.rivlin import Tube  # noqa: E402
-from clce_fem.thickwall import equilibrium  # noqa: E402
+from clce_fem.model.params import make_case  # noqa: E402
+from clce_fem.reduced.rivlin import Tube  # noqa: E402
+from clce_fem.reduced.thickwall import equilibrium  # noqa: E402
+from validation import vimport, vlib, vrun  # noqa: E402
 
 TUBE = Tube(0.5, 0.85, 350.0)
 
@@ -83,7 +78,7 @@ def test_helpers():
 def test_pressure_at_inverts_the_thick_wall_branch(figures):
     """The pressure that reaches a given diameter strain or twist density on the cached
     thick-wall branch, up to where the quantity stops rising (NaN beyond, and past a jump)."""
-    import v_thickwall
+    from validation import v_thickwall
 
     length = v_thickwall.long_case("longitudinal").geometry.length
     tau = [0.0, 0.01, 0.03, 0.02, 0.05]  # rad/mm: stops rising after 2 kPa
@@ -108,7 +103,7 @@ def test_validation_scripts_reject_bad_input(figures, capsys, script, args, need
     """A bad option ends with argparse's one-line error naming it, before anything runs."""
     import importlib
 
-    mod = importlib.import_module(script)
+    mod = importlib.import_module(f"validation.{script}")
     with pytest.raises(SystemExit) as exc:
         mod.main(args)
     assert exc.value.code == 2 and needle in capsys.readouterr().err
@@ -116,7 +111,7 @@ def test_validation_scripts_reject_bad_input(figures, capsys, script, args, need
 
 def test_membrane_limit_rate(figures):
     """The membrane model's error against the thick-wall model falls like t/R."""
-    import v_membrane_limit
+    from validation import v_membrane_limit
 
     rows = v_membrane_limit.reduced_rows()
     w = [r["w"] for r in rows]
@@ -131,7 +126,7 @@ def test_coarse_3d_tube_matches_rivlin_and_conserves_energy(figures):
     the stored energy up to the quadrature error of the same two-interval rule applied to the
     exact solution, and the report section from the cached table."""
     pytest.importorskip("dolfinx")
-    import v_rivlin
+    from validation import v_rivlin
 
     tube = v_rivlin.exact_tube()
     _, p_lim = tube.limit_point()
@@ -152,7 +147,7 @@ def test_coarse_3d_tube_matches_rivlin_and_conserves_energy(figures):
 
 def test_report_builds_without_tables(figures):
     """Every section renders (saying which command makes it) when nothing is cached."""
-    import report
+    from validation import report
 
     text = report.build(quick=True)
     for k in (1, 2, 3, 5, 6, 7):
@@ -164,7 +159,7 @@ def test_report_builds_without_tables(figures):
 def test_long_circumferential_tube_matches_thick_wall(figures):
     """Long circumferential tube, coarse mesh, 10 kPa: 3D far field within 2% of the thick-wall
     model (b, t, lam)."""
-    import v_thickwall
+    from validation import v_thickwall
 
     v_thickwall.run(["circumferential"], None, quick=True, reuse=False)
     rows = vlib.read_table("thickwall_circumferential_coarse_quick")
@@ -180,8 +175,7 @@ def test_penalty_long_tube_keeps_volume_and_agrees(figures):
     """v_penalty.py --quick: the long circumferential tube at 10 kPa with kappa = 100 mu holds
     |J - 1| within 1e-3 in its middle third, stays within 2% of the thick-wall model and within
     1% of the run without the penalty (no locking); the section and its target row build."""
-    import v_penalty
-    import v_thickwall
+    from validation import v_penalty, v_thickwall
 
     v_thickwall.run(["circumferential"], None, quick=True, reuse=False)
     v_penalty.run(["circumferential"], ["coarse"], quick=True, reuse=False)
@@ -197,8 +191,8 @@ def _fake_run(path: Path, case, rows: list[dict], jumps: list[dict], **solver) -
     """A run folder as ``demos/inflate.py`` writes it (only what :func:`vlib.import_run` reads)."""
     import json
 
-    from clce_fem.io import write_csv
-    from clce_fem.solver import SolverOptions
+    from clce_fem.fem.fibre import SolverOptions
+    from clce_fem.output.tables import write_csv
 
     path.mkdir(parents=True)
     meta = {"case": case.to_dict(), "solver": {**vars(SolverOptions()), **solver},
@@ -214,7 +208,7 @@ def test_import_run_checks_the_case_and_keeps_the_pressure_controlled_path(figur
     """A demo run is adopted only if it is the sample's case, mesh and solver options; the
     arc-length states past a pressure maximum are dropped and the landing row is marked."""
     pytest.importorskip("dolfinx")
-    import v_samples
+    from validation import v_samples
 
     case = v_samples.sample_case("longitudinal")
     state = {"length_strain": 0.0, "diameter_strain": 0.1, "twist_deg": 0.0,
@@ -247,9 +241,9 @@ def test_import_run_adds_the_far_field_of_the_checkpointed_state(figures, tmp_pa
     """A real run folder (coarse circumferential fibre to 4 kPa): the import adds the far-field
     columns of its last state from the checkpoint and writes that state's axial profile."""
     pytest.importorskip("dolfinx")
-    from clce_fem import geometry as geo
-    from clce_fem.loading import Inflation, StepControl
-    from clce_fem.solver import FibreProblem
+    from clce_fem.fem import mesh as geo
+    from clce_fem.fem.fibre import FibreProblem
+    from clce_fem.solvers.inflation import Inflation, StepControl
 
     case = make_case("circumferential", pmax=4.0, dp=4.0)
     fibre = geo.build_mesh(case.geometry, "coarse")
@@ -272,7 +266,7 @@ def test_import_run_adds_the_far_field_of_the_checkpointed_state(figures, tmp_pa
 def test_discretisation_compares_curved_with_straight():
     """Section 5 pairs every curved level with its straight-sided one and with the finest curved
     level, and states the straight-sided diameter deficit at the default level from the data."""
-    import v_discretisation as vd
+    from validation import v_discretisation as vd
 
     d = {"mesh_coarse": 0.0734, "mesh_default": 0.0745, "mesh_fine": 0.0749,
          "curved_coarse": 0.0753, "curved_default": 0.0754, "curved_fine": 0.0755}

@@ -1,6 +1,6 @@
 """The axisymmetric section's runs (``v_axisymmetric.py``): a case on a meridian mesh level
-through its pressure programme with :class:`clce_fem.loading.Inflation`, every recorded state
-with its far-field observables (:func:`far_field`), cached as ``figures/v_axi_<name>.csv``."""
+through its pressure programme with :class:`clce_fem.solvers.inflation.Inflation`, every recorded
+state with its far-field observables (:func:`far_field`), cached as ``figures/v_axi_<name>.csv``."""
 
 from __future__ import annotations
 
@@ -8,11 +8,11 @@ import math
 import time
 
 import numpy as np
-import vlib
 
-from clce_fem import aximesh
-from clce_fem.axisymmetric import AxisymmetricProblem
-from clce_fem.loading import Inflation, StepControl
+from clce_fem.fem import meridian as aximesh
+from clce_fem.fem.axisymmetric import AxisymmetricProblem
+from clce_fem.solvers.inflation import Inflation, StepControl
+from validation import vlib
 
 #: Far-field sections at ``L0/2 -+ L0/6`` (as the 3D validation's), sampled at these fractions
 #: of the wall.
@@ -76,10 +76,11 @@ def run(name: str, case, level: str, reuse: bool = False, stability: bool = Fals
     """The rows of ``case`` on mesh ``level`` (cached as ``v_axi_<name>``), each with
     :func:`far_field_row`; logs the run (``vlib.log_run``)."""
     table = f"axi_{name}"
-    if reuse:
+    if reuse:  # cached tables only: a missing one is said, not recomputed
         rows = vlib.read_table(table)
-        if rows is not None:
-            return rows
+        if rows is None:
+            raise KeyError(f"no cached table v_{table}.csv")
+        return rows
     t0 = time.perf_counter()
     problem = AxisymmetricProblem(case, aximesh.build_mesh(case.geometry, level))
     sampler = far_field(problem)
@@ -96,7 +97,7 @@ def run(name: str, case, level: str, reuse: bool = False, stability: bool = Fals
                          "cells": problem.fibre.num_cells, "dofs": dofs, "ranks": 1,
                          "newton_its": sum(int(r["newton_its"]) for r in rows),
                          "run_s": round(time.perf_counter() - t0, 1),
-                         "command": "python validation/v_axisymmetric.py --only "
+                         "command": "python -m validation.v_axisymmetric --only "
                                     + PART.get(name.split("_")[0], name)})
     return rows
 

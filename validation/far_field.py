@@ -1,5 +1,5 @@
 """Far-field observables of a 3D inflation (:class:`FarField`), added to the
-:class:`clce_fem.measure.Probe` columns by :func:`vrun.run_3d`: the tip-based
+:class:`clce_fem.fem.measure.Probe` columns by :func:`vrun.run_3d`: the tip-based
 ``length_strain`` includes the clamp and the cap, so the axial stretch ``lam_ff`` and the twist
 density ``tau_ff`` (rad/mm, per reference length; ``twist_ff_deg = -deg(tau_ff L0)`` has the
 sign convention of ``twist_deg``) are read from the mean axial displacement and the mean
@@ -28,7 +28,7 @@ def _rotation(X: np.ndarray, x: np.ndarray, ref: np.ndarray | float) -> np.ndarr
 
 
 class FarField:
-    """Far-field axial stretch and twist density of a :class:`~clce_fem.solver.FibreProblem`
+    """Far-field axial stretch and twist density of a :class:`~clce_fem.fem.fibre.FibreProblem`
     from two cross-sections, and the stored elastic energy (uJ) by the solver's own
     quadrature rule. MPI-safe (owned dofs, then allreduce)."""
 
@@ -65,7 +65,7 @@ class FarField:
     def _section(self, k: int) -> tuple[float, float]:
         """Mean axial displacement (mm) and rho^2-weighted mean rotation (rad, unwrapped) of
         section ``k``. The rotation is measured relative to the section's last one (as
-        :class:`clce_fem.measure.Probe` does for the tip), so it has no branch cut at +-180 deg
+        :class:`clce_fem.fem.measure.Probe` does for the tip), so it has no branch cut at +-180 deg
         as long as a section turns by less than that between two calls."""
         from mpi4py import MPI
 
@@ -87,8 +87,8 @@ class FarField:
 
         from dolfinx import fem
 
-        from clce_fem.material import isochoric_response
-        from clce_fem.quadrature import assign
+        from clce_fem.fem.quadrature import assign
+        from clce_fem.model.material import isochoric_response
 
         p = self.problem
         F = p.rule.evaluate(p.F)
@@ -109,7 +109,7 @@ class FarField:
         fibre (away from the clamp edge and the bonded plug, where the maximum sits)."""
         from mpi4py import MPI
 
-        from clce_fem.quadrature import read
+        from clce_fem.fem.quadrature import read
 
         dJ = read(self.problem.volume_change, ())[self.mid_points]
         comm = self.problem.comm

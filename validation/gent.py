@@ -12,7 +12,7 @@ bisects the largest Jm for which the circumferential fibre has no limit point be
 Everything goes to ``figures/gent_summary.json``; the tables of ``validation/gent.md`` are
 printed (markdown). Paper parameters, 0.6 g tip clamp, Ns = 8, right-handed twisted 18 deg/mm.
 
-    PYTHONPATH=. python validation/gent.py [--quick] [--threshold-m2]
+    PYTHONPATH=. python -m validation.gent [--quick] [--threshold-m2]
 
 Runtime ~10 min (model 2 is ~20x slower than model 1; its ballooning paths dominate);
 ``--quick``: model 1 only, ~1.5 min.
@@ -32,10 +32,10 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from clce_fem.params import make_case  # noqa: E402
-from clce_fem.pathfollow import Sweep, continuation, pressure_sweep  # noqa: E402
-from clce_fem.plots import PANELS, observation_points  # noqa: E402
-from clce_fem.study import make_model  # noqa: E402
+from clce_fem.model.params import make_case  # noqa: E402
+from clce_fem.pictures.curves import PANELS, observation_points  # noqa: E402
+from clce_fem.reduced.paths import Sweep, continuation, pressure_sweep  # noqa: E402
+from clce_fem.reduced.study import make_model  # noqa: E402
 
 FIG = Path(__file__).resolve().parent / "figures"
 P_MAX = 200.0  # kPa: the top of the range the real fibres survive
@@ -52,7 +52,7 @@ JM_FIGURE_MODEL2: float = 1.0
 
 def variant(label: str, model: int = 1, energy: str = "neoclassical",
             jm: float | None = None) -> dict:
-    """A named set of :func:`~clce_fem.params.make_case` material arguments."""
+    """A named set of :func:`~clce_fem.model.params.make_case` material arguments."""
     kw: dict = {"model": model}
     if energy != "neoclassical":
         kw.update(energy=energy, jm=jm)

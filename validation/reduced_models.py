@@ -5,7 +5,7 @@ pressure-controlled sweeps only, its kernel is ~20x slower) for the paper's four
 9 deg/mm twisted fibre, writes ``validation/figures/<sample>_<kinematics>_m<model>.png`` and
 ``validation/figures/summaries.json``, and prints one line per run.
 
-    PYTHONPATH=. python validation/reduced_models.py [--model 1|2|both]
+    PYTHONPATH=. python -m validation.reduced_models [--model 1|2|both]
 """
 
 from __future__ import annotations
@@ -14,9 +14,9 @@ import argparse
 import json
 from pathlib import Path
 
-from clce_fem.params import make_case
-from clce_fem.plots import observation_points, plot_curves
-from clce_fem.study import run
+from clce_fem.model.params import make_case
+from clce_fem.pictures.curves import observation_points, plot_curves
+from clce_fem.reduced.study import run
 
 FIG = Path(__file__).resolve().parent / "figures"
 SAMPLES = {"polydomain": {}, "longitudinal": {}, "circumferential": {},

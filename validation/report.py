@@ -4,7 +4,7 @@ Nothing is computed here except the reduced-model references (seconds) and the f
 section comes from the ``report()`` of its script, which reads ``figures/v_*.csv``. Missing
 tables give a section that says which command produces them.
 
-    python validation/report.py [--quick] [--output PATH]
+    python -m validation.report [--quick] [--output PATH]
 
 The page goes beside the figures' folder (``validation/REPORT.md``), so its links
 ``figures/v_*.png`` resolve.
@@ -18,15 +18,17 @@ import platform
 import sys
 from datetime import UTC, datetime
 
-import v_axisymmetric
-import v_discretisation
-import v_membrane_limit
-import v_parallel
-import v_penalty
-import v_rivlin
-import v_samples
-import v_thickwall
-import vlib
+from validation import (
+    v_axisymmetric,
+    v_discretisation,
+    v_membrane_limit,
+    v_parallel,
+    v_penalty,
+    v_rivlin,
+    v_samples,
+    v_thickwall,
+    vlib,
+)
 
 #: Report sections in issue 5's order (item 4, conservation, is part of the Rivlin section).
 SECTIONS = (v_rivlin, v_thickwall, v_penalty, v_membrane_limit, v_discretisation, v_parallel,
@@ -134,7 +136,7 @@ def findings(quick: bool = False) -> str:
         r0 = [r for r in rows or [] if r["pressure_kPa"] == 0]
         if r0 and "outer_radial_stretch" in r0[0]:
             rest.append(f"{label} {r0[0]['outer_radial_stretch']:.4f}")
-    lines.append("- **Colour measurement defect (clce_fem.measure.Probe), fixed.** "
+    lines.append("- **Colour measurement defect (clce_fem.fem.measure.Probe), fixed.** "
                  "`outer_radial_stretch` (hence `wavelength_nm`) was 0.889 instead of 1 in the "
                  "undeformed state: the band average divided `int band * stretch dA` by "
                  "`int band dA` with different estimated quadrature degrees. Since the fix (one "
@@ -165,14 +167,14 @@ def findings(quick: bool = False) -> str:
 def not_done(quick: bool = False) -> str:
     """The planned runs whose tables are missing, with the command that makes them."""
     q = "_quick" if quick else ""
-    planned = [("rivlin_finer", "python validation/v_rivlin.py --levels finer"),
+    planned = [("rivlin_finer", "python -m validation.v_rivlin --levels finer"),
                *[(f"thickwall_{c}_default",
-                  f"python validation/v_thickwall.py --cases {c} --levels default")
+                  f"python -m validation.v_thickwall --cases {c} --levels default")
                  for c in v_thickwall.CASES],
-               *[(f"disc_{c}_{v}", f"python validation/v_discretisation.py --cases {c} "
+               *[(f"disc_{c}_{v}", f"python -m validation.v_discretisation --cases {c} "
                   f"--variants {v}") for c in v_discretisation.CASES
                  for v in v_discretisation.DEFAULT_VARIANTS[c]],
-               *[(f"samples_{n}", f"python validation/v_samples.py --samples {n}")
+               *[(f"samples_{n}", f"python -m validation.v_samples --samples {n}")
                  for n in v_samples.SAMPLES]]
     missing = [(n, cmd) for n, cmd in planned
                if not (vlib.table_path(n + q).exists()
@@ -190,8 +192,8 @@ def build(quick: bool = False) -> str:
     now = datetime.now(UTC).strftime("%Y-%m-%d %H:%M UTC")
     parts = [
         "# Validation report (issue 5)" + (" - quick mode" if quick else ""), "",
-        f"Generated {now} by `python validation/report.py{' --quick' if quick else ''}` "
-        "(called by `python validation/run_all.py`, which also runs the computations; "
+        f"Generated {now} by `python -m validation.report{' --quick' if quick else ''}` "
+        "(called by `python -m validation.run_all`, which also runs the computations; "
         "`--reuse` regenerates this page from the cached tables in `validation/figures/v_*.csv`"
         " without recomputing). Software: " + versions() + f". Machine: {os.cpu_count()} "
         "CPU cores, shared with other jobs while these runs were made, so wall times are "
@@ -203,7 +205,7 @@ def build(quick: bool = False) -> str:
         "Every section states the command that produced it, the measured errors and whether "
         "the issue's target is met; a missed target is marked **MISSED** with the reason.", "",
         "Related page: [programming.md](programming.md), the simulated programming of the "
-        "fibres against the paper's assumed profiles (`python validation/v_programming.py`).",
+        "fibres against the paper's assumed profiles (`python -m validation.v_programming`).",
         ""]
     rows = []
     for mod in SECTIONS:
@@ -233,7 +235,7 @@ def main(argv: list[str] | None = None) -> int:
     text = build(args.quick)
     from pathlib import Path
 
-    from clce_fem.io import atomic_write
+    from clce_fem.output.tables import atomic_write
 
     path = Path(args.output) if args.output else vlib.FIG.parent / "REPORT.md"
     atomic_write(path, text)

@@ -4,10 +4,9 @@ cached tables."""
 
 from __future__ import annotations
 
-import vlib
-from rivlin_tube import QUANTITIES, TARGET_REL_ERR, compare, convergence, tube_case
-
-from clce_fem.rivlin import Tube
+from clce_fem.reduced.rivlin import Tube
+from validation import vlib
+from validation.rivlin_tube import QUANTITIES, TARGET_REL_ERR, compare, convergence, tube_case
 
 
 def figures(tables: dict[str, list[dict]], tube: Tube) -> dict:

@@ -6,9 +6,11 @@ from __future__ import annotations
 
 import math
 
-import vlib
-from rivlin_figures import figures
-from rivlin_tube import (
+from clce_fem.fem.mesh import CURVED_SUFFIX
+from clce_fem.reduced.rivlin import Tube
+from validation import vlib
+from validation.rivlin_figures import figures
+from validation.rivlin_tube import (
     LEVEL_NAMES,
     QUANTITIES,
     TARGET_J,
@@ -21,9 +23,6 @@ from rivlin_tube import (
     table_name,
     work_check,
 )
-
-from clce_fem.geometry import CURVED_SUFFIX
-from clce_fem.rivlin import Tube
 
 
 def _variant_note(label: str, degree: int, bulk: float, flags: str, summary: dict,
@@ -50,7 +49,7 @@ def _variant_note(label: str, degree: int, bulk: float, flags: str, summary: dic
                      f"whole fibre {a2:.2e} -> {a3:.2e}{its}")
     if not parts:
         return []
-    return [f"**{label}** (`python validation/v_rivlin.py --levels LEVEL {flags}`), the default "
+    return [f"**{label}** (`python -m validation.v_rivlin --levels LEVEL {flags}`), the default "
             "P2-P1 without penalty -> the variant, same mesh and pressures: "
             + "; ".join(parts) + "."]
 
@@ -71,9 +70,9 @@ def report(quick: bool = False) -> str:
     rates, curved = by_geometry["straight"], by_geometry["curved"]
     log = vlib.run_log()
     lines = ["## 1. Rivlin's exact solution (neo-Hookean closed tube) and conservation", "",
-             "Command: `python validation/v_rivlin.py` (cached: `--reuse`). Tube: Rin 0.5, "
+             "Command: `python -m validation.v_rivlin` (cached: `--reuse`). Tube: Rin 0.5, "
              "Rout 0.85, L0 18 mm (L0/Rout = 21), mu = 350 kPa, r = 1, alpha = 0, no tip "
-             "load. Exact solution `clce_fem.rivlin` (closed-form equilibrium integrals, "
+             "load. Exact solution `clce_fem.reduced.rivlin` (closed-form equilibrium integrals, "
              f"independent of `thickwall`): limit point P_max = {p_lim:.3f} kPa at "
              f"a/Rin = {a_lim / 0.5:.4f}. `thickwall.equilibrium` with r = 1, alpha = 0 agrees "
              "with it to ~1e-10 (tests/test_validation.py). 3D values: mid-length outer/inner "

@@ -4,7 +4,7 @@ pressure against the stored energy."""
 
 from __future__ import annotations
 
-from rivlin_tube import (
+from validation.rivlin_tube import (
     QUANTITIES,
     TARGET_J,
     TARGET_REL_ERR,

@@ -8,12 +8,11 @@ from __future__ import annotations
 
 from dataclasses import replace
 
-import vlib
-
-from clce_fem.geometry import CURVED_SUFFIX, LEVELS, MeshSizes
-from clce_fem.numerics import PENALTY_BULK_RATIO
-from clce_fem.params import make_case
-from clce_fem.rivlin import Tube
+from clce_fem.fem.mesh import CURVED_SUFFIX, LEVELS, MeshSizes
+from clce_fem.fem.numerics import PENALTY_BULK_RATIO
+from clce_fem.model.params import make_case
+from clce_fem.reduced.rivlin import Tube
+from validation import vlib
 
 #: The tube (mm, kPa): the longitudinal sample's cross-section and length.
 ALIGNMENT = "longitudinal"
@@ -22,7 +21,7 @@ MU = 350.0
 DP_FRACTION = {"coarse": 0.05, "default": 0.1, "fine": 0.25, "finer": 0.5}
 PMAX_FRACTION = {"coarse": 0.95, "default": 0.95, "fine": 0.95, "finer": 0.5}
 #: The levels run by default, straight-sided; ``<level>-p2`` (curved, quadratic geometry:
-#: :data:`clce_fem.geometry.CURVED_SUFFIX`) takes its level's pressures.
+#: :data:`clce_fem.fem.mesh.CURVED_SUFFIX`) takes its level's pressures.
 LEVEL_NAMES = ("coarse", "default", "fine", "finer")
 #: One level beyond fine: 1.5x the fine resolution through the wall and around.
 FINER = MeshSizes(n_wall=6, n_circ=48, axial_size=0.35, end_axial_size=0.175)
@@ -51,13 +50,13 @@ def sizes_of(level: str) -> MeshSizes:
 
 
 def tube_case(pmax: float, dp: float):
-    """The neo-Hookean closed tube as a :class:`clce_fem.params.Case` (ns = 2: with ``r = 1``
+    """The neo-Hookean closed tube as a :class:`clce_fem.model.params.Case` (ns = 2: with ``r = 1``
     the directors carry no energy)."""
     return make_case(ALIGNMENT, r=1.0, alpha=0.0, mu=MU, ns=2, tip_load=False, pmax=pmax, dp=dp)
 
 
 def exact_tube() -> Tube:
-    """Rivlin's exact solution for the tube (:class:`clce_fem.rivlin.Tube`)."""
+    """Rivlin's exact solution for the tube (:class:`clce_fem.reduced.rivlin.Tube`)."""
     g = tube_case(1.0, 1.0).geometry
     return Tube(g.rin, g.rout, MU)
 

@@ -4,9 +4,9 @@ programming page (``v_programming.py``), the slow 3D validations of the test sui
 (``v_*.py``, 3D against exact and reduced models, each caching its tables in
 ``validation/figures/v_*.csv``) and the page ``validation/REPORT.md`` built from those tables.
 
-    python validation/run_all.py            # everything (hours on a 2-core machine)
-    python validation/run_all.py --reuse    # only REPORT.md (and figures) from cached tables
-    python validation/run_all.py --quick    # coarse, few steps: minutes (the tests' version)
+    python -m validation.run_all            # everything (hours on a 2-core machine)
+    python -m validation.run_all --reuse    # only REPORT.md (and figures) from cached tables
+    python -m validation.run_all --quick    # coarse, few steps: minutes (the tests' version)
 """
 
 import argparse

@@ -10,12 +10,11 @@ import math
 from collections.abc import Callable
 
 import numpy as np
-import vlib
-import vrun
 
-from clce_fem.geometry import level_names
-from clce_fem.params import make_case
-from clce_fem.solver import SolverOptions
+from clce_fem.fem.fibre import SolverOptions
+from clce_fem.fem.mesh import level_names
+from clce_fem.model.params import make_case
+from validation import vlib, vrun
 
 #: The twisted tubes' levels (kPa): 10 kPa apart, then the last thick-wall level before its
 #: first snap (52.8-53.0 kPa, :func:`first_limit`), the end of the range item 2 asks for.

@@ -6,11 +6,9 @@ from __future__ import annotations
 
 import math
 
-import thickwall_cases as tw
-import vlib
-import vrun
-
-from clce_fem.geometry import CURVED_SUFFIX, LEVELS, level_names, polygon_area_defect
+from clce_fem.fem.mesh import CURVED_SUFFIX, LEVELS, level_names, polygon_area_defect
+from validation import thickwall_cases as tw
+from validation import vlib, vrun
 
 
 def twist(tables: dict, quick: bool) -> list[str]:
@@ -100,7 +98,7 @@ def geometry(tables: dict, quick: bool) -> list[str]:
     return ["", "**Straight-sided against curved geometry.** The relative error of the 3D "
             "diameter strain at each tube's first level (`<level>-p2`: the same mesh with "
             "quadratic tetrahedra whose edge midpoints lie on the cylinders, the same unknowns; "
-            "`python validation/v_thickwall.py --levels default-p2`):", "",
+            "`python -m validation.v_thickwall --levels default-p2`):", "",
             vlib.md_table(["tube (first level)", *levels], body), "",
             "On the straight-sided meshes the strain is low by about the polygonal "
             "cross-section's area defect, whatever the alignment; at small pressures this is "

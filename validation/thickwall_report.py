@@ -6,9 +6,11 @@ from __future__ import annotations
 
 import math
 
-import thickwall_notes as notes
-import vlib
-from thickwall_cases import (
+from clce_fem.fem.mesh import level_names
+from clce_fem.model.presets import DEFAULT_LINE_SEARCH
+from validation import thickwall_notes as notes
+from validation import vlib
+from validation.thickwall_cases import (
     CASES,
     NEAR_LIMIT_KPA,
     TARGET_REL_ERR,
@@ -21,9 +23,6 @@ from thickwall_cases import (
     reference,
     worst_errors,
 )
-
-from clce_fem.geometry import level_names
-from clce_fem.presets import DEFAULT_LINE_SEARCH
 
 #: Where the runs with the default `basic` line search stopped, for the tubes whose tables were
 #: then made with another one (``--line-search``): (case, mesh level) -> what happened.
@@ -81,7 +80,7 @@ def report(quick: bool = False) -> str:
     figure(tables, quick)
     log = vlib.run_log()
     lines = [head.strip(), "",
-             "Command: `python validation/v_thickwall.py` (cached: `--reuse`). Paper "
+             "Command: `python -m validation.v_thickwall` (cached: `--reuse`). Paper "
              "material (model 1, r = 5.5, alpha = 0.05, Ns = 8), long tubes (L0: polydomain "
              "22, longitudinal 18, circumferential 30, twisted 17 mm; L0/Rout >= 20), no tip "
              "load, helix angles biased by the 3D solver's imperfection (1e-3 rad) in both "

@@ -6,7 +6,8 @@ from __future__ import annotations
 
 import math
 
-from thickwall_cases import (
+from clce_fem.fem.mesh import CURVED_SUFFIX
+from validation.thickwall_cases import (
     CASES,
     NEAR_LIMIT_KPA,
     TARGET_REL_ERR,
@@ -19,8 +20,6 @@ from thickwall_cases import (
     reference,
     worst_errors,
 )
-
-from clce_fem.geometry import CURVED_SUFFIX
 
 
 def targets(quick: bool = False) -> list[dict]:

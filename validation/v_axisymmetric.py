@@ -1,7 +1,7 @@
 """The axisymmetric solver with twist: exact solutions, the thick-wall far field, its own mesh
 convergence and its agreement with the 3D solver.
 
-    python validation/v_axisymmetric.py [--quick] [--reuse] [--only NAME ...]
+    python -m validation.v_axisymmetric [--quick] [--reuse] [--only NAME ...]
 
 Sections (tables ``figures/v_axi_*.csv``):
 
@@ -21,12 +21,9 @@ from __future__ import annotations
 import math
 import sys
 
-import axi_runs
-import rivlin_tube
-import thickwall_cases
-import vlib
-
-from clce_fem import aximesh, make_case
+from clce_fem import make_case
+from clce_fem.fem import meridian as aximesh
+from validation import axi_runs, rivlin_tube, thickwall_cases, vlib
 
 RIVLIN_LEVELS = ("coarse", "default", "fine", "finer", "finest", "ultra")
 CONVERGENCE_LEVELS = ("coarse", "default", "fine", "finer", "finest", "ultra")
@@ -73,7 +70,7 @@ def rivlin(levels, reuse: bool) -> dict[str, list[dict]]:
 
 def rivlin_section(errs: dict[str, list[dict]]) -> list[str]:
     lines = ["### Rivlin's tube on the meridian mesh", "",
-             "`python validation/v_axisymmetric.py --only rivlin` (neo-Hookean, the longitudinal "
+             "`python -m validation.v_axisymmetric --only rivlin` (neo-Hookean, the longitudinal "
              "sample's tube with clamp and plug, no tip load; pressures 0.05 to 0.95 of the "
              "exact limit pressure). Worst relative error over the pressures, and the rate in "
              "the radial element size (all levels):", ""]
@@ -138,7 +135,7 @@ def far_field(names, reuse: bool) -> dict[str, list[dict]]:
 
 def far_field_section(errs: dict[str, list[dict]]) -> list[str]:
     lines = ["### The far field against the thick-wall model", "",
-             f"`python validation/v_axisymmetric.py --only thickwall` (the long tubes of the "
+             f"`python -m validation.v_axisymmetric --only thickwall` (the long tubes of the "
              f"thick-wall section, meridian level `{FAR_FIELD_LEVEL}`, no tip load; sections "
              "at L0/2 -+ L0/6; the longitudinal tube followed by arc length through its twist "
              "turn, as in 3D). Worst relative error at equal pressure over the section's "
@@ -196,7 +193,7 @@ def convergence_section(runs: dict[str, list[dict]]) -> list[str]:
     ref_level = list(runs)[-1]
     ref = runs[ref_level]
     lines = ["### Mesh convergence of the twisted fibre", "",
-             f"`python validation/v_axisymmetric.py --only convergence` (the paper's "
+             f"`python -m validation.v_axisymmetric --only convergence` (the paper's "
              f"right-handed 18 deg/mm fibre with clamp, plug and tip load, 0 to "
              f"{CONVERGENCE_PMAX:g} kPa). Largest difference over the levels 10-50 kPa from "
              f"the `{ref_level}` level: strains and the thickness ratio absolute, the twist in "
@@ -219,10 +216,10 @@ def convergence_section(runs: dict[str, list[dict]]) -> list[str]:
 
 
 def samples_section(reuse: bool) -> list[str]:
-    import v_samples
+    from validation import v_samples
 
     lines = ["### The paper's samples against the 3D runs", "",
-             "`python validation/v_axisymmetric.py --only samples`: each sample of "
+             "`python -m validation.v_axisymmetric --only samples`: each sample of "
              "`v_samples.py` (clamp, plug, tip load) on the axisymmetric `coarse` level (the 3D "
              "runs' wall and axial resolution) against the cached 3D runs on the coarse, "
              "straight-sided mesh, at equal pressure on the first branch. The straight-sided "
@@ -284,7 +281,7 @@ CURVED = {"twisted": ({"alignment": "twisted", "twist_density": 18.0}, 20.0,
 def curved_section(reuse: bool) -> list[str]:
     """Against the curved (``-p2``) 3D meshes of ``v_discretisation.py`` at the same level."""
     lines = ["### Against the 3D solver on curved meshes of the same resolution", "",
-             "`python validation/v_axisymmetric.py --only curved`: the samples of the "
+             "`python -m validation.v_axisymmetric --only curved`: the samples of the "
              "discretisation study (paper geometry, tip load; twisted at 20 kPa, "
              "circumferential at 30 kPa) on the meridian level of the same name as the "
              "curved 3D mesh (`<level>-p2`: the same wall and axial layers; 16/24/32 "
@@ -351,11 +348,11 @@ def report(quick: bool = False) -> str:
         lines += convergence_section(convergence(CONVERGENCE_LEVELS, reuse=True))
         lines += samples_section(reuse=True)
         lines += curved_section(reuse=True)
-        import v_fourier
+        from validation import v_fourier
 
         lines += v_fourier.section(reuse=True)
     except (TypeError, KeyError) as err:  # a table is missing: say how to make it
-        lines += [f"(tables missing: run `python validation/v_axisymmetric.py`; {err})", ""]
+        lines += [f"(tables missing: run `python -m validation.v_axisymmetric`; {err})", ""]
     return "\n".join(lines)
 
 

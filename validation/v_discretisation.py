@@ -14,7 +14,7 @@ change with
 
 Issue 5 requires the default level's strains within 2% of the fine level's.
 
-    python validation/v_discretisation.py [--quick] [--reuse] [--cases circumferential,twisted]
+    python -m validation.v_discretisation [--quick] [--reuse] [--cases circumferential,twisted]
                                           [--variants mesh_coarse,...]
 
 Outputs ``figures/v_disc_<case>_<variant>.csv``, ``figures/v_discretisation.png``. Runtime:
@@ -28,12 +28,10 @@ import argparse
 import math
 import sys
 
-import vlib
-import vrun
-
-from clce_fem.geometry import LEVELS, MeshSizes, polygon_area_defect
-from clce_fem.params import make_case
-from clce_fem.solver import SolverOptions
+from clce_fem.fem.fibre import SolverOptions
+from clce_fem.fem.mesh import LEVELS, MeshSizes, polygon_area_defect
+from clce_fem.model.params import make_case
+from validation import vlib, vrun
 
 CASES: dict[str, tuple[dict, float]] = {
     "circumferential": ({"alignment": "circumferential"}, 30.0),
@@ -195,7 +193,7 @@ def report(quick: bool = False) -> str:
         return head + "\n\nNo cached results: run `validation/v_discretisation.py`.\n"
     figure(tables)
     log = vlib.run_log()
-    lines = [head, "", "Command: `python validation/v_discretisation.py` (cached: `--reuse`). "
+    lines = [head, "", "Command: `python -m validation.v_discretisation` (cached: `--reuse`). "
              "Paper geometry, material and 0.6 g tip load; circumferential at 30 kPa, twisted "
              "18 deg/mm (right) at 20 kPa; observables as measured (tip-based length strain "
              "and rotation, mid-length outer diameter, outer-surface wavelength).", ""]

@@ -1,7 +1,7 @@
 """The non-axisymmetric (Fourier-mode) stability of the axisymmetric solver against the 3D
 inertia, and the axisymmetric bulge of Rivlin's tube against its closed-form onset.
 
-    python validation/v_fourier.py [--reuse]
+    python -m validation.v_fourier [--reuse]
 
 1. The paper's twisted fibre (clamp, plug, tip load) on the meridian ``coarse`` level to 85 kPa,
    through its snaps; at states before, at and after the pressure maximum and past the snaps, the
@@ -12,7 +12,7 @@ inertia, and the axisymmetric bulge of Rivlin's tube against its closed-form ons
    a quarter wave). Table ``figures/v_axi_fourier.csv``.
 2. Rivlin's neo-Hookean tube (closed, no tip load): a localised axisymmetric bulge sets in
    where ``det d(P, N)/d(a, lam) = 0`` along the uniform inflation (``P`` the pressure, ``N``
-   the axial force, both in closed form, :mod:`clce_fem.rivlin`). For this tube the
+   the axial force, both in closed form, :mod:`clce_fem.reduced.rivlin`). For this tube the
    determinant stays positive, so no bulge precedes the pressure maximum: the meridian
    solver's ``m = 0`` count must stay 0 up to the exact limit pressure and turn positive past
    it. Table ``figures/v_axi_bulge.csv``.
@@ -25,14 +25,16 @@ import sys
 import time
 
 import numpy as np
-import vlib
 
-from clce_fem import aximesh, geometry, make_case
-from clce_fem.axisymmetric import AxisymmetricProblem
-from clce_fem.fourier import FourierStability
-from clce_fem.loading import Inflation, StepControl
-from clce_fem.seed import AxisymmetricPath, Revolver
-from clce_fem.solver import FibreProblem
+from clce_fem import make_case
+from clce_fem.fem import meridian as aximesh
+from clce_fem.fem import mesh as geometry
+from clce_fem.fem.axisymmetric import AxisymmetricProblem
+from clce_fem.fem.fibre import FibreProblem
+from clce_fem.fem.fourier import FourierStability
+from clce_fem.solvers.inflation import Inflation, StepControl
+from clce_fem.solvers.seed import AxisymmetricPath, Revolver
+from validation import vlib
 
 WAVENUMBERS = tuple(range(1, 9))
 PMAX = 85.0
@@ -80,7 +82,7 @@ def bulge_check(reuse: bool) -> dict:
     three times the limit point's inner radius (positive: no bulge sets in before the
     pressure maximum), the exact limit pressure, and the meridian solver's run past it: its
     branch end and its ``m = 0`` counts before and after."""
-    import rivlin_tube
+    from validation import rivlin_tube
 
     tube = rivlin_tube.exact_tube()
 
@@ -120,14 +122,14 @@ def section(reuse: bool = True) -> list[str]:
     """The report's Fourier subsection from the cached tables."""
     rows = fourier_vs_3d(reuse) if reuse and vlib.read_table("axi_fourier") else None
     lines = ["### Non-axisymmetric stability against the 3D inertia", "",
-             "`python validation/v_fourier.py` (the paper's twisted fibre with clamp, plug and "
+             "`python -m validation.v_fourier` (the paper's twisted fibre with clamp, plug and "
              f"tip load, meridian level `{LEVEL}`, 0 to {PMAX:g} kPa through its snaps; every "
              "recorded state from 30 kPa on, revolved onto the 3D `coarse` mesh and converged "
              "there by 3D Newton at the same pressure). `n_m`: unstable complex modes of "
              "wavenumber m; predicted 3D count `n_0 + 2 sum n_m` (m <= 8, what 16 divisions "
              "around resolve):", ""]
     if rows is None:
-        return lines + ["(table missing: run `python validation/v_fourier.py`)", ""]
+        return lines + ["(table missing: run `python -m validation.v_fourier`)", ""]
     keys = ["pressure_kPa", *[f"n_m{m}" for m in range(9)], "predicted_3d", "count_3d",
             "newton_3d"]
     lines.append(vlib.md_table(keys, [[vlib.fmt(r[k], ".4g") for k in keys] for r in rows]))
@@ -158,7 +160,7 @@ def section(reuse: bool = True) -> list[str]:
                   + _fine_summary(fine), ""]
     b = bulge_check(True) if vlib.read_table("axi_bulge") else None
     if b is not None:
-        lines += ["Rivlin's tube, the axisymmetric bulge (`python validation/v_fourier.py`, "
+        lines += ["Rivlin's tube, the axisymmetric bulge (`python -m validation.v_fourier`, "
                   "meridian level `fine`): the smallest `det d(P, N)/d(a, lam)` along the "
                   f"uniform inflation is {b['min_det']:.3g} > 0, so no bulge sets in before "
                   f"the pressure maximum, {b['p_lim_exact']:.3f} kPa exactly; the meridian "

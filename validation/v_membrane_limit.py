@@ -4,9 +4,10 @@ The circumferential fibre (paper material, model 1) with inner radius ``Rin = 1`
 ``t = w Rin`` for ``w = t/Rin`` from 0.5 down to 0.02, a long tube (``L0 = 20 Rout``), no tip load,
 at the pressure ``P = PHAT mu w`` (kPa; the membrane's load parameter ``P Rin/(mu t)`` is then
 the same for every wall, so the states are comparable). The paper's membrane model
-(:mod:`clce_fem.membrane`) is compared with
+(:mod:`clce_fem.reduced.membrane`) is compared with
 
-* the thick-wall model (:mod:`clce_fem.thickwall`) for every ``w`` (**a proxy for 3D**: it is
+* the thick-wall model (:mod:`clce_fem.reduced.thickwall`) for every ``w`` (**a proxy for 3D**: it
+is
   exact for a long tube and item 2 checks it against 3D), and
 * the 3D far field for the thicker walls (``w >= 0.1``; at ``w = 0.1`` the element aspect
   ratio near 4 takes 72 126 cells, 376 077 unknowns, ~3 min; every halving of ``w`` needs 4x
@@ -16,7 +17,7 @@ Errors: the membrane's hoop strain ``eta - 1`` against the outer- and the mean-r
 strain of the reference, and its axial strain against ``lam - 1``; the log-log slope against
 ``w`` is the rate (expected 1: the membrane drops O(t/R) terms).
 
-    python validation/v_membrane_limit.py [--quick] [--reuse] [--no-3d]
+    python -m validation.v_membrane_limit [--quick] [--reuse] [--no-3d]
 
 Outputs ``figures/v_membrane_limit.csv``, ``figures/v_membrane_limit_3d_<w>.csv``,
 ``figures/v_membrane_limit.png``. Runtime: reduced models seconds; 3D ~6 min.
@@ -28,11 +29,9 @@ import argparse
 import math
 import sys
 
-import vlib
-import vrun
-
-from clce_fem.geometry import MeshSizes
-from clce_fem.params import make_case
+from clce_fem.fem.mesh import MeshSizes
+from clce_fem.model.params import make_case
+from validation import vlib, vrun
 
 RIN = 1.0
 WALLS = (0.5, 0.35, 0.2, 0.1, 0.05, 0.02)
@@ -43,7 +42,7 @@ ALIGNMENT = "circumferential"
 
 def wall_case(w: float):
     rout = RIN * (1 + w)
-    from clce_fem import presets
+    from clce_fem.model import presets
 
     P = PHAT * presets.MU[ALIGNMENT] * w
     return make_case(ALIGNMENT, rin=RIN, rout=rout, length=float(math.ceil(20 * rout)),
@@ -166,7 +165,7 @@ def report(quick: bool = False) -> str:
              vlib.fmt(r["tw_mean_dD"], ".5f"), vlib.fmt(r["memb_lam_m1"], ".5f"),
              vlib.fmt(r["tw_lam_m1"], ".5f"), vlib.fmt(r["err_dD_outer"], ".2e"),
              vlib.fmt(r["err_dD_mean"], ".2e"), vlib.fmt(r["err_dL"], ".2e")] for r in red]
-    lines = [head, "", "Command: `python validation/v_membrane_limit.py` (cached: `--reuse`). "
+    lines = [head, "", "Command: `python -m validation.v_membrane_limit` (cached: `--reuse`). "
              f"Circumferential LCE, Rin = {RIN:g} mm, L0 = 20 Rout, no tip load, "
              f"P = {PHAT:g} mu t/Rin. Reference: **the thick-wall model as a proxy for 3D** "
              "for all walls (exact for a long tube; item 2 checks it against 3D), and the 3D "

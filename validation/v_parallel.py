@@ -6,8 +6,8 @@ The circumferential fibre (paper geometry, material and tip load) on the coarse 
 (``tests/test_solver.py::test_one_and_two_ranks_give_the_same_table`` does the same for the
 demo's table at 4 kPa.)
 
-    python validation/v_parallel.py [--quick] [--reuse]      # spawns both runs
-    mpiexec -n 2 python validation/v_parallel.py --child     # one run at the current size
+    python -m validation.v_parallel [--quick] [--reuse]      # spawns both runs
+    mpiexec -n 2 python -m validation.v_parallel --child     # one run at the current size
 
 Outputs ``figures/v_parallel_n1.csv``, ``figures/v_parallel_n2.csv``. Runtime ~2 min.
 """
@@ -17,10 +17,8 @@ from __future__ import annotations
 import argparse
 import sys
 
-import vlib
-import vrun
-
-from clce_fem.params import make_case
+from clce_fem.model.params import make_case
+from validation import vlib, vrun
 
 KEYS = ("length_strain", "diameter_strain", "twist_deg", "thickness_ratio", "wavelength_nm",
         "volume_mm3", "lam_ff", "tau_ff", "stored_energy_uJ", "max_J_error", "J_err_mid_max")
@@ -75,7 +73,7 @@ def report(quick: bool = False) -> str:
     worst = _worst(d)
     body = [[k, vlib.fmt(v, ".1e")] for k, v in d.items()]
     return "\n".join([
-        head, "", "Command: `python validation/v_parallel.py` (runs the same case serially "
+        head, "", "Command: `python -m validation.v_parallel` (runs the same case serially "
         "and under `mpiexec -n 2`). Circumferential fibre, paper geometry and tip load, coarse "
         f"mesh, 10 and 20 kPa. Wall time: 1 rank {t[0]} s, 2 ranks {t[1]} s (the machine's "
         "2 cores are shared with other jobs, so these are no speed-up measurement).", "",

@@ -14,7 +14,7 @@ for each ``kappa / mu`` whose table is cached (``--rivlin-kappas 300,1000`` runs
 ``|J - 1|`` falls, and how much the errors against the exact solution and the Newton
 iterations rise.
 
-    python validation/v_penalty.py [--quick] [--reuse] [--cases circumferential,...]
+    python -m validation.v_penalty [--quick] [--reuse] [--cases circumferential,...]
                                    [--levels coarse] [--snap arc-length]
                                    [--rivlin-kappas 100,300,1000]
 
@@ -30,14 +30,12 @@ import argparse
 import math
 import sys
 
-import v_rivlin as rv
-import v_thickwall as tw
-import vlib
-import vrun
-
-from clce_fem.numerics import PENALTY_BULK_RATIO
-from clce_fem.presets import SNAP_METHODS
-from clce_fem.solver import SolverOptions
+from clce_fem.fem.fibre import SolverOptions
+from clce_fem.fem.numerics import PENALTY_BULK_RATIO
+from clce_fem.model.presets import SNAP_METHODS
+from validation import v_rivlin as rv
+from validation import v_thickwall as tw
+from validation import vlib, vrun
 
 #: The penalty over the fibre's shear modulus, ``kappa / mu``.
 BULK = PENALTY_BULK_RATIO
@@ -226,7 +224,7 @@ def sweep_lines(quick: bool = False) -> list[str]:
         + f"; max |J - 1| in the middle third up to there {r['J_mid']:.2e})" for r in short)
         + ".") if short else ""
     return ["### The penalty's strength (Rivlin's tube)", "",
-            f"Command: `python validation/v_penalty.py --rivlin-kappas {ks}` (runs "
+            f"Command: `python -m validation.v_penalty --rivlin-kappas {ks}` (runs "
             f"`v_rivlin.py --levels {SWEEP_LEVEL} --bulk-ratio K` for each"
             + (f"; `--rivlin-levels {','.join(others)}` the other meshes" if others else "")
             + "). Neo-Hookean tube of section 1, pressures to 0.95 P_max:", "",
@@ -246,7 +244,7 @@ def report(quick: bool = False) -> str:
     found = _present(quick)
     head = "## 4b. Incompressibility of the LCE long tubes with the volumetric penalty"
     if not found:
-        return (f"{head}\n\nNo cached results: run `python validation/v_penalty.py`"
+        return (f"{head}\n\nNo cached results: run `python -m validation.v_penalty`"
                 f"{' --quick' if quick else ''}.\n")
     body, stopped = [], []
     for name, level, s in found:
@@ -261,7 +259,7 @@ def report(quick: bool = False) -> str:
                      f"{s['J_all_0']:.2e} -> {s['J_all_k']:.2e}",
                      f"{s['its_0']} -> {s['its_k']}"])
     lines = [head, "",
-             f"Command: `python validation/v_penalty.py` (`--reuse`: from the tables). The long "
+             f"Command: `python -m validation.v_penalty` (`--reuse`: from the tables). The long "
              f"tubes of section 2 (L0/Rout >= 20, no tip load) with `SolverOptions(bulk_ratio="
              f"{BULK:g})` (`--bulk-ratio {BULK:g}`: kappa/2 (J - 1)^2, kappa = {BULK:g} mu, on "
              "top of the P1 multiplier), against the runs without it (section 2's tables) and "

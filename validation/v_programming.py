@@ -5,9 +5,9 @@ measurements; the thick-wall inflation of the programmed fibre beside the prescr
 fibre and the experiments; the ``relaxed = 0.8`` variants; the helix-sample convergence; a
 decomposition of the difference into geometry and profile; and a coarse 3D run.
 
-    python validation/v_programming.py                  # reduced models (~1 min) + the page
-    python validation/v_programming.py --3d             # also the coarse 3D run (~4 min)
-    python validation/v_programming.py --3d-from RUN    # import a `demos/program.py --3d` run
+    python -m validation.v_programming                  # reduced models (~1 min) + the page
+    python -m validation.v_programming --3d             # also the coarse 3D run (~4 min)
+    python -m validation.v_programming --3d-from RUN    # import a `demos/program.py --3d` run
 
 Writes ``figures/programming_<variant>.png``, ``figures/programming_table.csv`` (one row per
 variant), ``figures/programming_ns.csv``, ``figures/programming_parts.csv``,
@@ -27,15 +27,14 @@ import time
 from datetime import UTC, datetime
 from pathlib import Path
 
-import vlib
-from v_programming_page import page, plot_3d
-
-from clce_fem import presets  # (vlib put the checkout on sys.path)
-from clce_fem import programming_study as ps
-from clce_fem.io import atomic_write, read_csv, write_csv
-from clce_fem.pathfollow import pressure_sweep
-from clce_fem.programming import Protocol, prescribed_case, program, source_case
-from clce_fem.thickwall import ThickWallModel
+from clce_fem.model import presets  # (vlib put the checkout on sys.path)
+from clce_fem.output.tables import atomic_write, read_csv, write_csv
+from clce_fem.programming import compare as ps
+from clce_fem.programming.simulate import Protocol, prescribed_case, program, source_case
+from clce_fem.reduced.paths import pressure_sweep
+from clce_fem.reduced.thickwall import ThickWallModel
+from validation import vlib
+from validation.v_programming_page import page, plot_3d
 
 RELAXED = presets.STRESS_RELAXED_MEASURED
 #: variant -> Protocol keywords (right-handed twisted fibres; Ns = 8, the package default).

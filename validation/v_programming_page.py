@@ -8,10 +8,9 @@ import math
 import platform
 from datetime import UTC, datetime
 
-import vlib
-
-from clce_fem import presets
-from clce_fem.plots import Curve, plot_curve_set
+from clce_fem.model import presets
+from clce_fem.pictures.curves import Curve, plot_curve_set
+from validation import vlib
 
 F = vlib.fmt
 
@@ -127,7 +126,7 @@ def plot_3d(fem: tuple[list[dict], list[dict], dict]) -> None:
 
 
 def three_d_section(fem: tuple[list[dict], list[dict], dict] | None) -> str:
-    cmd = "python validation/v_programming.py --3d"
+    cmd = "python -m validation.v_programming --3d"
     if fem is None:
         return f"## 3D inflation of the programmed fibre\n\nNot run: `{cmd}` makes it.\n"
     rows3d, tw, info = fem
@@ -276,13 +275,13 @@ def page(table: list[dict], ns_rows: list[dict], parts: list[dict],
 
     now = datetime.now(UTC).strftime("%Y-%m-%d %H:%M UTC")
     parts_md = ["# Simulated programming against the paper's prescribed profiles", "",
-                f"Generated {now} by `python validation/v_programming.py` ({seconds:.0f} s; "
+                f"Generated {now} by `python -m validation.v_programming` ({seconds:.0f} s; "
                 f"Python {platform.python_version()}, NumPy {numpy.__version__}, SciPy "
                 f"{scipy.__version__}). Every number below comes from that run (the 3D section "
                 "from the cached run it names). Units: mm, kPa, deg, rad, nm.", "",
-                "The programming is simulated by `clce_fem.programming` (thick-wall kinematics "
-                "of a long free tube: impose the protocol, re-reference the network, release) "
-                "and compared with `clce_fem.programming_study`; the same as "
+                "The programming is simulated by `clce_fem.programming.simulate` (thick-wall "
+                "kinematics of a long free tube: impose the protocol, re-reference the network, "
+                "release) and compared with `clce_fem.programming.compare`; the same as "
                 "`clce-fem program --protocol P` (`demos/program.py`). Paper's parameters "
                 "(model 1, r = 5.5, alpha = 0.05), Ns = 8 helix samples unless stated, "
                 "right-handed twist, 0.6 g tip load during inflation; the programmed fibres "

@@ -3,7 +3,7 @@
 A long closed neo-Hookean tube (``r = 1``, ``alpha = 0``; the longitudinal sample's cross-section
 ``Rin = 0.5``, ``Rout = 0.85`` mm and length 18 mm, ``L0/Rout = 21``; ``mu = 350`` kPa; no tip
 load) is inflated in 3D up to 95% of the pressure maximum (limit point) of the exact solution
-:mod:`clce_fem.rivlin`, on the mesh levels coarse, default, fine and one finer level, each
+:mod:`clce_fem.reduced.rivlin`, on the mesh levels coarse, default, fine and one finer level, each
 also with curved (quadratic) geometry (``coarse-p2``, ...: ``--levels`` selects). At every
 pressure the mid-length outer radius ``b``, the far-field axial stretch ``lam`` (two
 cross-sections, :class:`vlib.FarField`) and the wall thickness ``b - a`` are compared with the
@@ -16,8 +16,8 @@ Conservation (item 4): ``max |J - 1|`` at the quadrature points (everywhere, and
 third of the tube), and the work of the pressure ``int P dV`` along the path against the stored
 energy ``int W dX`` (fibre + plug) of the final state.
 
-    python validation/v_rivlin.py [--quick] [--reuse] [--levels coarse,default,fine,finer]
-    python validation/v_rivlin.py --levels coarse-p2,default-p2,fine-p2
+    python -m validation.v_rivlin [--quick] [--reuse] [--levels coarse,default,fine,finer]
+    python -m validation.v_rivlin --levels coarse-p2,default-p2,fine-p2
 
 Outputs: ``figures/v_rivlin_<level>.csv`` (one row per pressure), ``figures/v_rivlin.png``,
 ``figures/v_rivlin_convergence.png``. Runtime (2-core machine, shared): coarse ~1 min, default
@@ -28,11 +28,11 @@ from __future__ import annotations
 
 import sys
 
-import vlib
-import vrun
-from rivlin_report import report
-from rivlin_targets import targets
-from rivlin_tube import (
+from clce_fem.fem.numerics import DEGREES
+from validation import vlib, vrun
+from validation.rivlin_report import report
+from validation.rivlin_targets import targets
+from validation.rivlin_tube import (
     DP_FRACTION,
     LEVEL_NAMES,
     PMAX_FRACTION,
@@ -48,8 +48,6 @@ from rivlin_tube import (
     work_check,
 )
 
-from clce_fem.numerics import DEGREES
-
 #: Items 1 and 4's names that the other scripts and the tests use, re-exported (the tube and
 #: its comparison: :mod:`rivlin_tube`; the figures: :mod:`rivlin_figures`; the targets:
 #: :mod:`rivlin_targets`; the section: :mod:`rivlin_report`).
@@ -61,7 +59,7 @@ def run(levels: list[str], quick: bool, reuse: bool, degree: int = 2, bulk: floa
         ) -> None:
     """Run (or with ``reuse`` load) each level; ``degree``: the displacement's (P3-P2 for 3);
     ``bulk``: the volumetric penalty ``kappa / mu`` (``SolverOptions.bulk_ratio``)."""
-    from clce_fem.solver import SolverOptions
+    from clce_fem.fem.fibre import SolverOptions
 
     tube = exact_tube()
     _, p_lim = tube.limit_point()

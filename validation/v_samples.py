@@ -17,8 +17,8 @@ End effects: the 3D tip-based length strain and twist over the thick-wall values
 tube), and the axial profile of the outer radius and of the local axial stretch at the last
 pressure (``figures/v_samples_<sample>_profile.csv``, native runs only).
 
-    python validation/v_samples.py [--quick] [--reuse] [--level coarse] [--samples A,B]
-    python validation/v_samples.py --import longitudinal=DIR --import twisted18=DIR
+    python -m validation.v_samples [--quick] [--reuse] [--level coarse] [--samples A,B]
+    python -m validation.v_samples --import longitudinal=DIR --import twisted18=DIR
 
 Outputs ``figures/v_samples_<sample>.csv``, ``figures/v_samples.png``,
 ``figures/v_end_effects.png``. Runtime ~2 min for the polydomain and circumferential samples;
@@ -33,13 +33,11 @@ import math
 import sys
 
 import numpy as np
-import vimport
-import vlib
-import vrun
 
-from clce_fem import presets
-from clce_fem.params import make_case
-from clce_fem.plots import observation_points
+from clce_fem.model import presets
+from clce_fem.model.params import make_case
+from clce_fem.pictures.curves import observation_points
+from validation import vimport, vlib, vrun
 
 #: sample -> (make_case arguments, 3D pressure levels kPa, how the end of a branch is passed:
 #: None stops there, "relax" goes through the snap)
@@ -304,7 +302,7 @@ def report(quick: bool = False) -> str:
         return head + "\n\nNo cached results: run `validation/v_samples.py`.\n"
     figures(tables, quick)
     log = vlib.run_log()
-    lines = [head, "", "Command: `python validation/v_samples.py` (cached: `--reuse`). Paper "
+    lines = [head, "", "Command: `python -m validation.v_samples` (cached: `--reuse`). Paper "
              "geometry, material and tip load, coarse mesh. 3D tip-based observables (as "
              "measured), reduced models over the experiment's range.", ""]
     dates = sorted({log.get(table(n, quick), {}).get("date", "?")

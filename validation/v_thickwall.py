@@ -12,11 +12,11 @@ snap at 52.8-53.0; thick-wall values with the 3D solver's imperfection, 0.2 kPa 
 (:func:`pressure_at_diameter`) is compared as well.
 At every level the mid- length outer radius ``b``, wall thickness ``t``, the far-field axial
 stretch ``lam`` and twist density ``tau`` (two cross-sections, :class:`vlib.FarField`) are
-compared with :func:`vrun.reduced_sweep` of :class:`clce_fem.thickwall.ThickWallModel` at the
-same pressures. Target: relative error < 1% on the default mesh (for ``tau``: of the twist
+compared with :func:`vrun.reduced_sweep` of :class:`clce_fem.reduced.thickwall.ThickWallModel` at
+the same pressures. Target: relative error < 1% on the default mesh (for ``tau``: of the twist
 density itself).
 
-    python validation/v_thickwall.py [--quick] [--reuse] [--levels coarse,default]
+    python -m validation.v_thickwall [--quick] [--reuse] [--levels coarse,default]
                                      [--cases polydomain,longitudinal,...] [--pmax 40]
                                      [--snap arc-length] [--line-search cp]
 
@@ -33,9 +33,11 @@ from __future__ import annotations
 import argparse
 import sys
 
-import vlib
-import vrun
-from thickwall_cases import (
+from clce_fem.fem.fibre import SolverOptions
+from clce_fem.model.params import ParameterError
+from clce_fem.model.presets import LINE_SEARCHES, SNAP_METHODS
+from validation import vlib, vrun
+from validation.thickwall_cases import (
     CASES,
     DEFAULT_LEVELS,
     compare,
@@ -46,12 +48,8 @@ from thickwall_cases import (
     quick_pressures,
     reference,
 )
-from thickwall_report import report
-from thickwall_targets import targets
-
-from clce_fem.params import ParameterError
-from clce_fem.presets import LINE_SEARCHES, SNAP_METHODS
-from clce_fem.solver import SolverOptions
+from validation.thickwall_report import report
+from validation.thickwall_targets import targets
 
 #: Item 2's names that the other scripts and the tests use, re-exported (the cases and their
 #: comparison: :mod:`thickwall_cases`; the targets: :mod:`thickwall_targets`; the section and

@@ -16,8 +16,7 @@ import sys
 from datetime import UTC, datetime
 from pathlib import Path
 
-import vlib
-import vrun
+from validation import vlib, vrun
 
 #: SolverOptions fields that change a run's physics (an imported run must match them)
 _PHYSICAL_OPTIONS = ("degree", "quad_degree", "imperfection", "bulk_ratio", "cap_ratio")
@@ -42,9 +41,9 @@ def _far_field_at_checkpoint(run_dir: Path, case, level: str, options, last: dic
     profile rows (``pressure_kPa`` first); ``[]`` (nothing added) for another state."""
     from mpi4py import MPI
 
-    from clce_fem import checkpoint
-    from clce_fem import geometry as geo
-    from clce_fem.solver import FibreProblem
+    from clce_fem.fem import mesh as geo
+    from clce_fem.fem.fibre import FibreProblem
+    from clce_fem.output import checkpoint
 
     fibre = geo.build_mesh(case.geometry, level, comm=MPI.COMM_WORLD)
     problem = FibreProblem(case, fibre, options)
@@ -74,8 +73,8 @@ def import_run(name: str, run_dir: str | os.PathLike, case, level: str,
     checkpoint holds its last state, the far-field columns and the axial profile
     (``v_<name>_profile.csv``) of that state are added (:class:`vlib.FarField`).
     Raises ``ValueError`` naming the first field that differs."""
-    from clce_fem.io import read_csv
-    from clce_fem.solver import SolverOptions
+    from clce_fem.fem.fibre import SolverOptions
+    from clce_fem.output.tables import read_csv
 
     run_dir = Path(run_dir)
     meta = json.loads((run_dir / "run.json").read_text())

@@ -22,7 +22,10 @@ from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
-from far_field import FarField as FarField  # re-exported: the reports cite `vlib.FarField`
+
+from validation.far_field import (
+    FarField as FarField,  # re-exported: the reports cite `vlib.FarField`
+)
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
@@ -52,7 +55,7 @@ def cli(description: str, argv: Sequence[str] | None = None) -> argparse.Namespa
 def long_length(alignment: str, ratio: float = LONG_RATIO) -> float:
     """Length (mm) of the "long tube" version of a sample: the paper's length, or
     ``ratio * Rout`` rounded up to whole mm if that is longer."""
-    from clce_fem import presets
+    from clce_fem.model import presets
 
     g = presets.GEOMETRY[alignment]
     return float(max(g["length"], math.ceil(ratio * g["rout"])))
@@ -79,7 +82,7 @@ def table_path(name: str) -> Path:
 
 def read_table(name: str) -> list[dict] | None:
     """Cached table ``v_<name>.csv`` as rows of floats/strings, or ``None`` if missing."""
-    from clce_fem.io import read_csv
+    from clce_fem.output.tables import read_csv
 
     path = table_path(name)
     return read_csv(path) if path.exists() else None
@@ -87,7 +90,7 @@ def read_table(name: str) -> list[dict] | None:
 
 def write_table(name: str, rows: list[dict]) -> Path:
     """Write rows to ``v_<name>.csv`` (atomic). Returns the path."""
-    from clce_fem.io import write_csv
+    from clce_fem.output.tables import write_csv
 
     path = table_path(name)
     write_csv(path, rows, columns=_columns(rows))

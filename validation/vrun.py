@@ -13,8 +13,8 @@ from dataclasses import dataclass
 from datetime import UTC, datetime
 from pathlib import Path
 
-import vlib
-from far_field import FarField
+from validation import vlib
+from validation.far_field import FarField
 
 
 @dataclass
@@ -27,11 +27,11 @@ class Run3D:
 
 
 def step_control(**kw):
-    """:class:`clce_fem.loading.StepControl` with those of ``kw`` it has (the driver's options
-    evolve; unknown ones are dropped)."""
+    """:class:`clce_fem.solvers.inflation.StepControl` with those of ``kw`` it has (the driver's
+    options evolve; unknown ones are dropped)."""
     from dataclasses import fields
 
-    from clce_fem.loading import StepControl
+    from clce_fem.solvers.inflation import StepControl
 
     names = {f.name for f in fields(StepControl)}
     return StepControl(**{k: v for k, v in kw.items() if k in names})
@@ -41,10 +41,10 @@ def run_3d(name: str, case, sizes, options=None, reuse: bool = False,
            progress: Callable[[str], None] | None = print, stability: bool = False,
            extra: dict | None = None, profile: bool = False, snap: str | None = None) -> Run3D:
     """Inflate ``case`` (its loading programme: levels ``dp`` apart up to ``pmax``, kPa) on
-    the mesh ``sizes`` (a level name or :class:`clce_fem.geometry.MeshSizes`) with
-    :class:`clce_fem.loading.Inflation`, recording the Probe columns plus :class:`FarField`'s
-    at every level, into ``v_<name>.csv``; the run is logged in ``v_runs.csv``. With
-    ``reuse`` and a cached table, nothing is computed. ``extra``: constant columns added to
+    the mesh ``sizes`` (a level name or :class:`clce_fem.fem.mesh.MeshSizes`) with
+    :class:`clce_fem.solvers.inflation.Inflation`, recording the Probe columns plus
+    :class:`FarField`'s at every level, into ``v_<name>.csv``; the run is logged in ``v_runs.csv``.
+    With ``reuse`` and a cached table, nothing is computed. ``extra``: constant columns added to
     every row (e.g. the mesh size). ``profile``: also the axial profiles of every level
     (:meth:`FarField.profile`) into ``v_<name>_profile.csv``. ``snap``: how the driver passes
     the end of the pressure-controlled branch ("relax" or "arc-length"; None: the run stops
@@ -57,9 +57,9 @@ def run_3d(name: str, case, sizes, options=None, reuse: bool = False,
             return Run3D(rows, info.get("status", "cached"), info)
     from mpi4py import MPI
 
-    from clce_fem import geometry as geo
-    from clce_fem.loading import Inflation
-    from clce_fem.solver import FibreProblem
+    from clce_fem.fem import mesh as geo
+    from clce_fem.fem.fibre import FibreProblem
+    from clce_fem.solvers.inflation import Inflation
 
     comm = MPI.COMM_WORLD
     t0 = time.perf_counter()
@@ -119,10 +119,10 @@ def reduced_sweep(case, kinematics: str, pressures: Sequence[float],
     ``jumped_before`` = 1 on the first row after it). Stops at ballooning. ``imperfection``
     (rad): the bias of every helix angle *as the 3D solver applies it* (unsigned; the reduced
     models sign theirs by the hand), default the reduced models' own."""
-    from clce_fem.membrane import MembraneModel
-    from clce_fem.pathfollow import pressure_sweep
-    from clce_fem.study import make_model
-    from clce_fem.thickwall import ThickWallModel
+    from clce_fem.reduced.membrane import MembraneModel
+    from clce_fem.reduced.paths import pressure_sweep
+    from clce_fem.reduced.study import make_model
+    from clce_fem.reduced.thickwall import ThickWallModel
 
     if imperfection is None:
         model = make_model(case, kinematics)

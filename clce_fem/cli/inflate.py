@@ -1,0 +1,154 @@
+"""The ``clce-fem inflate`` command (and ``python demos/inflate.py``, its literate page): the
+options, the case, and the run of :func:`clce_fem.solvers.runner.inflate` (3D or axisymmetric)
+or of the reduced study (membrane, thickwall). Exit codes: 0 done (or ballooned), 2 bad input,
+3 a run that could not go on (everything computed so far is written).
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from dataclasses import replace
+from pathlib import Path
+
+from mpi4py import MPI
+
+from clce_fem.cli.config import write_config
+from clce_fem.cli.options import case_from_args
+from clce_fem.cli.parsers import inflate_parser
+from clce_fem.cli.progress import progress_for
+from clce_fem.fem import mesh as geometry
+from clce_fem.fem.fibre import SolverOptions
+from clce_fem.model.params import ParameterError
+from clce_fem.output import checkpoint
+from clce_fem.output.tables import read_csv
+from clce_fem.run import inflate
+from clce_fem.solvers import runner
+from clce_fem.solvers.inflation import StepControl
+
+# ## Command line
+#
+# The options (with units and defaults in `--help`) are those of `clce-fem inflate`, which runs
+# this file; `--config run.toml` reads them from a TOML file.
+
+
+#: The options a resumed run honours; every other one given with --resume is an error.
+RESUME_OPTIONS: frozenset[str] = frozenset({"resume", "pmax", "quiet", "render", "config",
+                                            "output"})
+
+
+def reduced(args, case, parser) -> int:
+    """`--kinematics membrane|thickwall`: the reduced model's study (seconds)."""
+    from clce_fem.reduced.study import summary_text
+    from clce_fem.run import inflate, write_study
+
+    run = inflate(case, args.kinematics)
+    out = args.output or f"runs/{case.programme.alignment}-{args.kinematics}"
+    write_study(run.study, out)
+    run.write(out)
+    write_config(args, out, parser)  # run.toml: repeat it exactly
+    print(summary_text(run.study))
+    return 0
+
+
+def resumed_case(args, parser):
+    """The case, kinematics and mesh of the run in ``args.resume`` (from its run.json), its
+    programme extended to ``--pmax`` if given; raises ParameterError for an option the resumed
+    run cannot honour."""
+    given = sorted(a.dest for a in parser._actions
+                   if a.dest not in RESUME_OPTIONS and a.dest != "help"
+                   and getattr(args, a.dest, None) != parser.get_default(a.dest))
+    if given:
+        raise ParameterError(f"--{given[0].replace('_', '-')} cannot change a resumed run (its "
+                             "case, kinematics, mesh and solver are the run's own): allowed "
+                             "with --resume: --pmax (extends the programme), --quiet, --render")
+    out = Path(args.resume)
+    try:
+        record = json.loads((out / "run.json").read_text())
+        case = checkpoint.case_from_record(record["case"])
+        args.mesh = record["mesh_level"]
+    except (OSError, KeyError, ValueError) as err:
+        raise ParameterError(f"resume = {out}: not a run folder with a run.json ({err})"
+                             ) from None
+    args.kinematics = record.get("kinematics", "3d")
+    args.seed = "none"  # the seeded part already ran; the rest steps on its own
+    # the run's own physics (runs from before the option had no penalty)
+    args.bulk_ratio = record.get("solver", {}).get("bulk_ratio", 0.0)
+    if args.pmax is not None:
+        table = out / "results.csv"
+        rows = read_csv(table) if table.exists() else []
+        reached = max((r["pressure_kPa"] for r in rows), default=0.0)
+        if args.pmax < reached:
+            raise ParameterError(f"pmax = {args.pmax:g} is out of range for the resumed run: "
+                                 f"allowed >= {reached:g} kPa")
+        case = replace(case, loading=replace(case.loading, pmax=args.pmax))
+    return case, out
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``clce-fem inflate [options]``; returns the exit code."""
+    parser = inflate_parser()
+    args = parser.parse_args(argv)
+    comm = MPI.COMM_WORLD
+    say = progress_for(args.quiet, comm)  # plain lines, or one live line on a terminal
+    try:
+        if args.resume:
+            case, out = resumed_case(args, parser)
+        else:
+            case = case_from_args(args)
+            if args.kinematics in ("membrane", "thickwall"):
+                return reduced(args, case, parser)
+        mesh, seed = runner.check_options(args.kinematics, args.mesh, args.seed)
+        if args.kinematics == "3d" and not args.resume:  # estimated cells vs memory
+            geometry.check_mesh_size(case.geometry, mesh)
+        options = SolverOptions(line_search=args.line_search, bulk_ratio=args.bulk_ratio)
+        control = StepControl(stability=not args.no_stability, snap=args.snap)
+    except ParameterError as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 2
+    if not args.resume:
+        suffix = "-axisymmetric" if args.kinematics == "axisymmetric" else ""
+        out = Path(args.output or f"runs/{case.programme.alignment}{suffix}")
+        if comm.rank == 0:  # the effective options, to repeat the run exactly
+            write_config(args, out, parser)
+    say(header(case))
+
+    # gmsh builds the tube (3D: `n_wall` tetrahedra through the wall, `n_circ` around, graded
+    # axial layers; axisymmetric: the meridian section with the same wall and axial layers);
+    # `clce_fem.inflate` builds the problem, runs the seed and drives the stepping.
+    try:
+        run = inflate(case, args.kinematics, mesh, out, seed=seed, seed_mesh=args.seed_mesh,
+                      control=control, options=options, resume=bool(args.resume),
+                      progress=say, comm=comm)
+    except ParameterError as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 2
+    say.close()
+    rows = run.rows
+    if rows:
+        shortest = min(rows, key=lambda r: r["length_strain"])
+        widest = max(rows, key=lambda r: r["diameter_strain"])
+        say(f"summary: {len(rows)} states up to {rows[-1]['pressure_kPa']:g} kPa; "
+            f"shortest: length strain {shortest['length_strain']:+.1%} at "
+            f"{shortest['pressure_kPa']:g} kPa; max diameter strain "
+            f"{widest['diameter_strain']:.1%}; final twist {rows[-1]['twist_deg']:+.1f} deg; "
+            f"wavelength {rows[0]['wavelength_nm']:.0f} -> {rows[-1]['wavelength_nm']:.0f} nm;"
+            f" {len(run.jumps)} jump(s)")
+    if run.status == "ballooned":
+        say(f"ballooned: no equilibrium above {run.limit_kPa:g} kPa ({run.stop_reason})")
+    say(f"files: {out}/results.csv, {out}/fields.xdmf, {out}/run.json, {out}/run.toml "
+        f"({run.timings['total_s']:.0f} s)")
+    if args.render and comm.rank == 0:  # pictures must never fail a finished run
+        from clce_fem.pictures.render import render_after_run
+
+        render_after_run(out, say)
+    return 0 if run.status in ("completed", "ballooned") else 3
+
+
+def header(case) -> str:
+    """The run's first line: the geometry and every material value it uses (derived ones
+    included), so that no value is silent."""
+    g, m, pr = case.geometry, case.material, case.programme
+    return (f"{pr.alignment} fibre ({pr.hand}, {pr.twist_density:g} deg/mm): Rin {g.rin} mm, "
+            f"Rout {g.rout} mm, L0 {g.length} mm; mu {m.mu:g} kPa, r {m.r:g}, "
+            f"alpha {m.alpha:g}, model {m.model}")

@@ -1,0 +1,133 @@
+"""The ``clce-fem`` command: ``clce-fem inflate | membrane | program | render | validate | sweep
+[options]``.
+
+Units everywhere: lengths mm, moduli and pressures kPa, forces mN, twist deg (positive
+clockwise seen from the cap end), wavelengths nm. Every subcommand takes ``--config FILE``
+(TOML of its options, :mod:`clce_fem.cli.config`); ``inflate`` and ``membrane`` write the effective
+options back as ``OUTPUT/run.toml``. Bad input: one line naming the parameter, exit code 2; a 3D
+run that cannot go on: exit code 3 after writing every state computed so far.
+"""
+
+from __future__ import annotations
+
+import difflib
+import subprocess
+import sys
+from collections.abc import Callable
+from pathlib import Path
+
+from clce_fem.cli.parsers import COMMANDS, UNITS, render_parser
+
+
+def inflate(argv: list[str]) -> int:
+    """``clce-fem inflate``: :func:`clce_fem.cli.inflate.main` (results.csv, fields, run.json,
+    run.toml, checkpoint/)."""
+    from clce_fem.cli.inflate import main as inflate_main
+
+    return inflate_main(argv)
+
+
+def membrane(argv: list[str]) -> int:
+    """``clce-fem membrane``: :func:`clce_fem.cli.membrane.main` (a reduced-model study)."""
+    from clce_fem.cli.membrane import main as membrane_main
+
+    return membrane_main(argv)
+
+
+def program(argv: list[str]) -> int:
+    """``clce-fem program``: :func:`clce_fem.cli.program.main` (programmed.csv,
+    prescribed.csv, programming.json, curves.png, run.toml; with --kinematics 3d OUTPUT/3d)."""
+    from clce_fem.cli.program import main as program_main
+
+    return program_main(argv)
+
+
+def render(argv: list[str]) -> int:
+    """``clce-fem render RUN_DIR``: images of the fields and the curve figure."""
+    p = render_parser()
+    args = p.parse_args(argv)
+    run_dir = Path(args.run_dir)
+    if not (run_dir / "fields.xdmf").exists():
+        p.error(f"run_dir = {run_dir}: no fields.xdmf there (a folder written by inflate)")
+    if args.height < 64:
+        p.error(f"height = {args.height} is out of range: allowed >= 64 px")
+    from clce_fem.pictures.render import curve_figure, render_run
+
+    try:
+        files = render_run(run_dir, args.pressures, montage_image=not args.no_montage,
+                           animation=not args.no_animation, glyphs=args.glyphs,
+                           output=args.output, height=args.height)
+    except ValueError as err:
+        p.error(str(err))
+    if not args.no_curves and (run_dir / "run.json").exists():
+        out = Path(args.output) if args.output else run_dir / "render"
+        files.append(curve_figure(run_dir, out / "curves.png"))
+    print("files: " + ", ".join(str(f) for f in files))
+    return 0
+
+
+def validate(argv: list[str]) -> int:
+    """``clce-fem validate``: ``validation/run_all.py`` of the source checkout."""
+    script = Path(__file__).resolve().parents[2] / "validation" / "run_all.py"
+    if any(a in ("-h", "--help") for a in argv):
+        print("usage: clce-fem validate\n\nRuns validation/run_all.py of the source checkout: "
+              "the reduced-model page and figures, then pytest -m slow.")
+        return 0
+    if not script.exists():
+        print(f"error: {script} not found (validate needs a source checkout)", file=sys.stderr)
+        return 2
+    return subprocess.call([sys.executable, "-m", "validation.run_all", *argv],
+                           cwd=script.parents[1])
+
+
+def sweep(argv: list[str]) -> int:
+    """``clce-fem sweep``: cases one after another over one option (:mod:`clce_fem.cli.sweep`)."""
+    from clce_fem.cli.sweep import main as sweep_main
+
+    return sweep_main(argv)
+
+
+HANDLERS: dict[str, Callable[[list[str]], int]] = {
+    "inflate": inflate, "membrane": membrane, "program": program, "render": render,
+    "validate": validate, "sweep": sweep}
+
+
+def usage() -> str:
+    """The top-level help text."""
+    width = max(map(len, COMMANDS))
+    lines = ["usage: clce-fem COMMAND [options]   (clce-fem COMMAND --help for its options)",
+             "", "Pneumatic actuation of programmed cholesteric LCE hollow fibres.", "",
+             "commands:"]
+    lines += [f"  {name:<{width}}  {text}" for name, text in COMMANDS.items()]
+    lines += ["", UNITS + ".", "Every command takes --config FILE (TOML of its options; "
+              "command-line options override it)."]
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of ``clce-fem``; returns the exit code."""
+    argv = sys.argv[1:] if argv is None else list(argv)
+    if not argv or argv[0] in ("-h", "--help"):
+        print(usage())
+        return 0 if argv else 2
+    if argv[0] == "--version":
+        from clce_fem import __version__
+
+        print(f"clce-fem {__version__}")
+        return 0
+    command, rest = argv[0], argv[1:]
+    if command not in HANDLERS:
+        close = difflib.get_close_matches(command, HANDLERS, n=1)
+        hint = f"; did you mean '{close[0]}'?" if close else ""
+        print(f"error: unknown command '{command}'{hint} (choose "
+              f"{' | '.join(HANDLERS)})", file=sys.stderr)
+        return 2
+    from clce_fem.fem.parallel import (
+        run_collectively,  # under MPI, one rank's failure stops all ranks
+    )
+
+    return run_collectively(HANDLERS[command], rest)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,77 @@
+"""Command-line options shared by every command (``demos/*.py``): the same names everywhere.
+
+Bad input gives one line naming the parameter and its allowed range, and exit code 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from clce_fem.model import presets
+from clce_fem.model.params import Case, ParameterError, make_case
+
+
+class Parser(argparse.ArgumentParser):
+    """An ``ArgumentParser`` whose errors are one line and exit code 2 (no traceback), with
+    ``--config FILE``: a TOML file of the same options, overridden by the command line
+    (:mod:`clce_fem.cli.config`)."""
+
+    def error(self, message: str):
+        print(f"error: {message}", file=sys.stderr)
+        raise SystemExit(2)
+
+    def parse_args(self, args=None, namespace=None):
+        from clce_fem.cli.config import parse_args_with_config
+
+        return parse_args_with_config(self, args, namespace)
+
+
+def add_render_argument(p: argparse.ArgumentParser) -> None:
+    """Add ``--render``: pictures of the run when it ends
+    (:func:`clce_fem.pictures.render.render_run`)."""
+    p.add_argument("--render", action="store_true",
+                   help="when the run ends, render a PNG per pressure, a montage and a GIF "
+                        "into OUTPUT/render (needs pyvista)")
+
+
+def add_case_arguments(p: argparse.ArgumentParser, alignment: str = "twisted") -> None:
+    """Add the case options: alignment, hand, twist density, model, geometry and material
+    overrides, loading (units in the help texts; defaults are the paper's)."""
+    p.add_argument("--alignment", default=alignment, choices=presets.ALIGNMENTS,
+                   help=f"director programme (default {alignment})")
+    p.add_argument("--model", type=int, default=1, choices=(1, 2),
+                   help="1: non-ideal neo-classical; 2: Theory-2 with mu2 (default 1)")
+    p.add_argument("--energy", default="neoclassical", choices=presets.ENERGIES,
+                   help="neoclassical (default); gent: finite extensibility per helix sample; "
+                        "gent-averaged: applied to the helix average (both need --jm)")
+    p.add_argument("--jm", type=float,
+                   help="Gent extensibility limit Jm of 2w/mu - 3 (dimensionless, > 0)")
+    p.add_argument("--hand", default="right", choices=presets.HANDS,
+                   help="handedness of a twisted fibre (default right)")
+    p.add_argument("--twist-density", type=float, default=presets.TWIST_DENSITY_DEG_PER_MM,
+                   help="programmed twist density of a twisted fibre, deg/mm (default "
+                        f"{presets.TWIST_DENSITY_DEG_PER_MM:g})")
+    p.add_argument("--no-tip-load", action="store_true",
+                   help=f"no {presets.TIP_MASS_G:g} g clamp hanging from the tip")
+    p.add_argument("--pmax", type=float, help="maximum pressure, kPa (default: the sample's)")
+    p.add_argument("--dp", type=float, default=presets.PRESSURE_STEP_KPA,
+                   help=f"pressure step, kPa (default {presets.PRESSURE_STEP_KPA:g})")
+    for name, unit in (("rin", "mm"), ("rout", "mm"), ("length", "mm"), ("mu", "kPa"),
+                       ("r", "anisotropy, > 1"), ("alpha", "non-ideality, >= 0"),
+                       ("mu2", "kPa, model 2"), ("delta", "helix wobble amplitude, rad")):
+        p.add_argument(f"--{name}", type=float, help=f"override ({unit}; default: the paper's)")
+    p.add_argument("--ns", type=int, default=8, help="helix samples per point (default 8)")
+
+
+def case_from_args(args: argparse.Namespace) -> Case:
+    """The :class:`Case` of parsed options; a bad value prints one line and exits with 2."""
+    try:
+        return make_case(args.alignment, hand=args.hand, twist_density=args.twist_density,
+                         model=args.model, rin=args.rin, rout=args.rout, length=args.length,
+                         mu=args.mu, r=args.r, alpha=args.alpha, mu2=args.mu2,
+                         delta=args.delta, ns=args.ns, pmax=args.pmax, dp=args.dp,
+                         tip_load=not args.no_tip_load, energy=args.energy, jm=args.jm)
+    except ParameterError as err:
+        print(f"error: {err}", file=sys.stderr)
+        raise SystemExit(2) from None

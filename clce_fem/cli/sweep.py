@@ -1,0 +1,413 @@
+"""``clce-fem sweep``: several cases one after another over one case option, one table.
+
+``clce-fem sweep --over OPTION --values V1 V2 ... --kinematics K [case options]`` runs one case
+per value into ``OUTPUT/<option>=<value>/``: for ``K`` = ``axisymmetric`` or ``3d``, ``clce-fem
+inflate`` (results.csv, run.json, checkpoint/ ...); for ``membrane`` or ``thickwall``, the
+reduced study of ``clce-fem membrane`` (summary.json, CSV tables). ``--model-kind`` is an old
+name of ``--kinematics``. ``OPTION`` is any case option of that command (``twist-density``,
+``rout``, ``pmax``, ``alignment``, ``mesh``, ``seed``, ``n-quad``, a flag such as
+``no-tip-load`` with values true/false, ...); every other option (``--pmax 60``, ``--mesh
+coarse``, ``--config case.toml``) is passed to each case.
+
+Every case is checked (options, parameter ranges, the kinematics' mesh levels and seed, the 3D
+mesh size) before the first one runs. A case done (``run.json`` / ``summary.json`` of the same
+case with status ``completed`` or ``ballooned``, a result of the model) is skipped; an
+interrupted finite-element case with a checkpoint is continued with ``--resume``; one that
+*stopped* (the solver could not go on) is kept unless ``--retry``; a case that fails (exit code,
+exception) is recorded with a one-line reason (traceback in its ``traceback.txt``) and the sweep
+goes on. Ctrl-C during a case ends the sweep after that case's clean shutdown (its checkpoint);
+run it again to continue. ``OUTPUT/sweep.csv`` (per case: value, status, maximum contraction and
+diameter strain, final pressure and twist, snap and ballooning pressures, wall time) and
+``OUTPUT/sweep.json`` are rewritten after every case.
+
+Parallel runs: ``mpiexec -n N clce-fem sweep --kinematics 3d ...`` runs each case, in turn, on
+the same N MPI ranks (the solver's own parallelism; the sweep adds none, and independent sweeps
+are independent ``mpiexec`` jobs with different ``--output``). The reduced models are serial
+(seconds per case): run them without ``mpiexec``.
+
+Units: lengths mm, moduli and pressures kPa, twist deg, times s. Exit codes: 0 every case done
+(completed or ballooned), 3 some case not (failed, stopped, interrupted), 2 bad input.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import difflib
+import gc
+import json
+import sys
+import time
+import traceback
+from collections.abc import Callable
+from pathlib import Path
+
+from clce_fem.cli import parsers
+from clce_fem.cli.options import Parser, case_from_args
+from clce_fem.cli.parsers import ALL_KINEMATICS
+from clce_fem.output.tables import atomic_write, read_csv, write_csv
+
+#: The reduced models (``clce-fem membrane``, serial); the other kinematics run ``inflate``.
+REDUCED: tuple[str, ...] = ("membrane", "thickwall")
+#: Statuses of a case that is done: ``ballooned`` is a result of the model, not a failure.
+DONE: tuple[str, ...] = ("completed", "ballooned")
+#: Options of the case commands a sweep cannot vary (set per case, or not of the case).
+NOT_SWEPT: frozenset[str] = frozenset({"output", "config", "resume", "kinematics", "quiet",
+                                       "render", "help"})
+#: Columns of ``sweep.csv`` after the swept option (units: -, -, -, kPa, deg, kPa, kPa, s).
+COLUMNS: tuple[str, ...] = ("status", "action", "exit_code", "max_contraction",
+                            "max_diameter_strain", "final_pressure_kPa", "final_twist_deg",
+                            "snap_pressure_kPa", "ballooning_kPa", "wall_time_s", "folder",
+                            "error")
+_TRUE, _FALSE = ("true", "yes", "on", "1"), ("false", "no", "off", "0")
+
+
+def _membrane(argv: list[str]) -> int:
+    from clce_fem.cli.membrane import main
+
+    return main(argv)
+
+
+def _inflate(argv: list[str]) -> int:
+    from clce_fem.cli.inflate import main
+
+    return main(argv)
+
+
+#: The command run per case, by kinematics (tests replace them).
+RUNNERS: dict[str, Callable[[list[str]], int]] = {
+    k: _membrane if k in REDUCED else _inflate for k in ALL_KINEMATICS}
+
+
+def sweep_parser() -> Parser:
+    """Options of ``clce-fem sweep`` itself (every other option goes to each case)."""
+    p = Parser(prog="clce-fem sweep", allow_abbrev=False,
+               description="Run several cases one after another over one case option and "
+                           "tabulate them (OUTPUT/sweep.csv, OUTPUT/sweep.json). Any other "
+                           "option is an option of 'clce-fem inflate' (axisymmetric, 3d) or "
+                           "'clce-fem membrane' (membrane, thickwall), passed to every case.",
+               epilog="mpiexec -n N clce-fem sweep --kinematics 3d ... runs each case on N MPI "
+                      "ranks, one case after another (no other parallelism). Done cases are "
+                      "skipped, interrupted finite-element cases resumed from their checkpoint;"
+                      " exit code 0 if every case completed or ballooned, 3 otherwise, 2 for "
+                      "bad input. Units: lengths mm, moduli and pressures kPa, twist deg, "
+                      "twist density deg/mm.")
+    p.add_argument("--over", required=True, metavar="OPTION",
+                   help="the case option to vary, e.g. twist-density, rout, pmax, mesh")
+    p.add_argument("--values", required=True, nargs="+", metavar="V",
+                   help="its values, one case each (in the option's units; true/false for a "
+                        "flag such as no-tip-load)")
+    p.add_argument("--kinematics", choices=ALL_KINEMATICS,
+                   help="required: membrane or thickwall, the reduced study per case "
+                        "(seconds); axisymmetric (a minute) or 3d (minutes to hours), "
+                        "'clce-fem inflate' per case")
+    p.add_argument("--model-kind", dest="kinematics", choices=ALL_KINEMATICS,
+                   help=argparse.SUPPRESS)  # the old name, for old scripts
+    p.add_argument("--output", default=None,
+                   help="sweep folder (default runs/sweep-OPTION); case k in OUTPUT/OPTION=V")
+    p.add_argument("--retry", action="store_true",
+                   help="also re-run finite-element cases that stopped (from their "
+                        "checkpoint if any)")
+    return p
+
+
+def _fail(message: str) -> int:
+    print(f"error: {message}", file=sys.stderr)
+    return 2
+
+
+def _label(value: object) -> str:
+    if isinstance(value, bool):
+        return str(value).lower()
+    if isinstance(value, float) and value.is_integer():
+        return str(int(value))
+    return repr(value) if isinstance(value, float) else str(value)
+
+
+def _plain(value: object) -> object:
+    """``value`` as it reads back from a JSON record (inf, None, lists)."""
+    return json.loads(json.dumps(value, default=str))
+
+
+def _difference(a: object, b: object, path: str = "") -> str | None:
+    """The first key path where the records ``a`` and ``b`` differ, with both values."""
+    if isinstance(a, dict) and isinstance(b, dict):
+        for key in sorted(set(a) | set(b)):
+            found = _difference(a.get(key), b.get(key), f"{path}.{key}" if path else key)
+            if found:
+                return found
+        return None
+    return None if a == b else f"{path} = {a!r} there, {b!r} now"
+
+
+def _read_json(path: Path) -> dict | None:
+    try:
+        data = json.loads(path.read_text())
+    except (OSError, ValueError):
+        return None
+    return data if isinstance(data, dict) else None
+
+
+def plan(argv: list[str]) -> tuple[argparse.Namespace, list[dict]]:
+    """The sweep options and the checked cases (value, folder, argv, case record) of ``argv``.
+    Bad input prints one line and raises ``SystemExit(2)`` before any case runs."""
+    sp = sweep_parser()
+    sargs, rest = sp.parse_known_args(argv)
+    kind = sargs.kinematics
+    if kind is None:
+        sp.error("the following arguments are required: --kinematics")
+    fe = kind not in REDUCED
+    parser_of = parsers.inflate_parser if fe else parsers.membrane_parser
+    actions = {a.dest: a for a in parser_of()._actions
+               if a.option_strings and a.dest not in NOT_SWEPT}
+    name = sargs.over.lstrip("-")
+    dest = name.replace("-", "_")
+    if dest not in actions:
+        names = sorted(a.option_strings[0].lstrip("-") for a in actions.values())
+        close = [n for n in names if n.startswith(name)] or difflib.get_close_matches(name, names)
+        hint = f"; did you mean '{close[0]}'?" if close else ""
+        sp.error(f"--over '{name}' is not a case option of --kinematics {kind}{hint} (choose "
+                 f"{' | '.join(names)})")
+    action = actions[dest]
+    option, flag = action.option_strings[0], action.nargs == 0
+    name = option.lstrip("-")
+    owned = {option: "the swept option: its values go in --values only",
+             "--resume": "not a sweep option: the sweep resumes interrupted cases itself"}
+    for key in (token.split("=", 1)[0] for token in rest):
+        if key in owned:
+            sp.error(f"{key} is {owned[key]}")
+    root = Path(sargs.output or f"runs/sweep-{name}")
+    cases, seen = [], {}
+    for text in sargs.values:
+        if flag and text.lower() not in _TRUE + _FALSE:
+            sp.error(f"--values {text!r} for the flag {option}: allowed true | false")
+        extra = ([option] if text.lower() in _TRUE else []) if flag else [option, text]
+        base = [*rest, *extra, "--kinematics", kind]
+        folder = root / "pending"  # the label needs the parsed value
+        args = parser_of().parse_args([*base, "--output", str(folder)])  # exits 2 if bad
+        value = getattr(args, dest)
+        label = f"{name}={_label(value)}"
+        if label in seen:
+            sp.error(f"--values repeats {name} = {_label(value)} ({seen[label]!r} and {text!r})")
+        seen[label] = text
+        folder = root / label
+        args.output = str(folder)
+        case = case_from_args(args)  # exits 2 with one line if a parameter is out of range
+        ident = {"case": _plain(case.to_dict()), "kinematics": kind}
+        if fe:
+            from clce_fem.fem import mesh as geometry
+            from clce_fem.model.params import ParameterError
+            from clce_fem.solvers import runner
+
+            try:
+                ident["mesh_level"], _ = runner.check_options(kind, args.mesh, args.seed)
+                if kind == "3d":  # estimated cells vs memory
+                    geometry.check_mesh_size(case.geometry, ident["mesh_level"])
+            except ParameterError as err:
+                sp.error(f"{label}: {err}")
+        elif args.n_quad < 2:
+            sp.error(f"n_quad = {args.n_quad} is out of range: allowed integer >= 2")
+        cases.append({"value": value, "label": label, "folder": folder, "ident": ident,
+                      "argv": [*base, "--output", str(folder)]})
+    sargs.over, sargs.option, sargs.root = name, option, root
+    return sargs, cases
+
+
+def inspect(case: dict, kind: str, retry: bool = False) -> dict:
+    """What to do with ``case``'s folder: ``{"action": skip | resume | run, "status"}``, or
+    ``{"error": ...}`` when it holds a run of another case."""
+    folder, fe = case["folder"], kind not in REDUCED
+    record = _read_json(folder / ("run.json" if fe else "summary.json"))
+    if record is None:
+        return {"action": "run", "status": None}
+    here = {"case": record.get("case")}
+    if fe:  # runs from before the axisymmetric solver were 3D runs
+        here.update(kinematics=record.get("kinematics", "3d"),
+                    mesh_level=record.get("mesh_level"))
+    else:
+        here["kinematics"] = (record.get("summary") or {}).get("kinematics")
+    diff = _difference(here, case["ident"])
+    if diff:
+        return {"error": f"{folder} holds a run of another case ({diff}): remove that folder "
+                         f"or choose another --output"}
+    status = str(record.get("status", "unfinished"))
+    if status in DONE or (status.startswith("stopped") and not retry):
+        return {"action": "skip", "status": status}
+    if fe and (folder / "checkpoint" / "state.json").exists():
+        return {"action": "resume", "status": status}
+    return {"action": "run", "status": status}
+
+
+def results(folder: Path, kind: str) -> dict:
+    """The key results of a case folder (whatever is there, also for a failed case)."""
+    out: dict = {}
+    if kind not in REDUCED:
+        record = _read_json(folder / "run.json") or {}
+        try:
+            rows = read_csv(folder / "results.csv")
+        except (OSError, ValueError):
+            rows = []
+        if rows:
+            out["max_contraction"] = max(0.0, -min(r["length_strain"] for r in rows))
+            out["max_diameter_strain"] = max(r["diameter_strain"] for r in rows)
+            out["final_pressure_kPa"] = rows[-1]["pressure_kPa"]
+            out["final_twist_deg"] = rows[-1]["twist_deg"]
+        out.update(snap_pressure_kPa=(record.get("jumps") or [{}])[0].get("pressure_kPa"),
+                   ballooning_kPa=record.get("limit_pressure_kPa"),  # None unless ballooned
+                   status=record.get("status"))
+        timings = record.get("timings") or {}
+        if "total_s" in timings:
+            out["wall_time_s"] = timings["total_s"] + float(record.get("setup_s", 0.0))
+        return out
+    record = _read_json(folder / "summary.json") or {}
+    s, final = record.get("summary") or {}, (record.get("summary") or {}).get("final") or {}
+    jumps = s.get("jumps_up") or []
+    out.update(max_contraction=s.get("max_contraction"),
+               max_diameter_strain=s.get("max_diameter_strain"),
+               final_pressure_kPa=final.get("pressure_kPa"),
+               final_twist_deg=final.get("twist_deg"),
+               snap_pressure_kPa=jumps[0]["p_critical_kPa"] if jumps else None,
+               ballooning_kPa=s.get("ballooning_kPa"), wall_time_s=record.get("wall_time_s"),
+               status=record.get("status"))
+    return out
+
+
+class _LastLine:
+    """A text stream forwarding to ``stream`` and keeping the last non-empty line written."""
+
+    def __init__(self, stream) -> None:
+        self.stream, self.last = stream, ""
+
+    def write(self, text: str) -> int:
+        lines = [line.strip() for line in text.splitlines() if line.strip()]
+        if lines:
+            self.last = lines[-1]
+        return self.stream.write(text)
+
+    def __getattr__(self, name: str):
+        return getattr(self.stream, name)
+
+
+def run_case(case: dict, kind: str, argv: list[str]) -> dict:
+    """Run one case (``RUNNERS[kind](argv)``): ``{"exit_code", "error", "interrupted",
+    "seconds"}``; exceptions are caught (one-line reason; traceback in traceback.txt), in
+    serial. Under MPI an exception is re-raised: it may have happened on one rank only, with
+    the others blocked in a collective, so the run is aborted on all ranks with the message."""
+    tee, t0 = _LastLine(sys.stderr), time.perf_counter()
+    out = {"exit_code": None, "error": None, "interrupted": False}
+    try:
+        with contextlib.redirect_stderr(tee):
+            out["exit_code"] = int(RUNNERS[kind](argv) or 0)
+    except SystemExit as err:
+        out["exit_code"] = err.code if isinstance(err.code, int) else 1
+    except KeyboardInterrupt:
+        out.update(error="interrupted (Ctrl-C)", interrupted=True)
+    except Exception as err:  # any failure of one case is recorded, not fatal...
+        comm = _comm()
+        if comm is not None and comm.size > 1:  # ...except under MPI: the other ranks may be
+            raise  # waiting in a collective; clce_fem.fem.parallel aborts them all (no hang), and
+        # a rerun of the sweep skips the cases already done
+        first = (str(err).strip().splitlines() or [""])[0]
+        out["error"] = f"{type(err).__name__}: {first}" if first else type(err).__name__
+        case["folder"].mkdir(parents=True, exist_ok=True)
+        (case["folder"] / "traceback.txt").write_text(traceback.format_exc())
+    if out["exit_code"] not in (None, 0) and tee.last:
+        out["error"] = tee.last.removeprefix("error: ")
+    out["seconds"] = time.perf_counter() - t0
+    gc.collect()  # the previous case's mesh and PETSc objects before the next one
+    return out
+
+
+def _status(ran: dict, found: dict) -> str:
+    """The status of a case that just ran: the run's own (completed, ballooned, stopped: ...,
+    interrupted ...) when it ended normally, else ``failed: <one-line reason>``."""
+    status = str(found.get("status") or "")
+    if ran["interrupted"] or status.startswith("interrupted"):
+        return status if status.startswith("interrupted") else "interrupted (Ctrl-C)"
+    if ran["error"] is None and ran["exit_code"] == 0:
+        return status or "completed"
+    if ran["exit_code"] == 3 and status.startswith("stopped"):
+        return status  # the solver could not go on: a result, with every state computed
+    return f"failed: {ran['error'] or 'exit code ' + str(ran['exit_code'])}"
+
+
+def _comm():
+    try:
+        from mpi4py import MPI
+    except ImportError:  # pragma: no cover - NumPy-only install: serial
+        return None
+    return MPI.COMM_WORLD
+
+
+def _write_tables(sargs: argparse.Namespace, rows: list[dict], cases: list[dict],
+                  state: str, t0: float) -> None:
+    sargs.root.mkdir(parents=True, exist_ok=True)
+    write_csv(sargs.root / "sweep.csv", rows, columns=[sargs.over, *COLUMNS])
+    record = {"over": sargs.over, "option": sargs.option, "kinematics": sargs.kinematics,
+              "values": [c["value"] for c in cases], "status": state,
+              "wall_time_s": time.perf_counter() - t0,
+              "cases": [{**row, "argv": c["argv"]} for row, c in zip(rows, cases, strict=True)]}
+    atomic_write(sargs.root / "sweep.json", json.dumps(record, indent=1, default=str))
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of ``clce-fem sweep``; returns the exit code (module docstring)."""
+    argv = sys.argv[1:] if argv is None else list(argv)
+    sargs, cases = plan(argv)
+    kind, comm = sargs.kinematics, _comm()
+    size = comm.size if comm is not None else 1
+    rank0 = comm is None or comm.rank == 0
+    if kind in REDUCED and size > 1:
+        return _fail(f"--kinematics {kind} runs serially (seconds per case): run the sweep "
+                     f"without mpiexec (here {size} ranks)") if rank0 else 2
+
+    def shared(fn: Callable[[], object]) -> object:  # rank 0 reads the files, all ranks agree
+        value = fn() if rank0 else None
+        return comm.bcast(value, root=0) if comm is not None and size > 1 else value
+
+    todo = shared(lambda: [inspect(c, kind, sargs.retry) for c in cases])
+    bad = [t["error"] for t in todo if "error" in t]
+    if bad:
+        return _fail(bad[0]) if rank0 else 2
+    t0 = time.perf_counter()
+    rows = [{sargs.over: c["value"], "status": "pending", "action": t["action"],
+             "folder": c["label"]} for c, t in zip(cases, todo, strict=True)]
+    say = print if rank0 else (lambda *a, **k: None)
+    say(f"sweep: {len(cases)} case(s) of {sargs.over} ({kind}, {size} rank(s)) in {sargs.root}")
+    state = "completed"
+    try:
+        for k, (case, what) in enumerate(zip(cases, todo, strict=True)):
+            row, tag = rows[k], f"[{k + 1}/{len(cases)}] {case['label']}"
+            if what["action"] == "skip":
+                row.update(shared(lambda c=case: results(c["folder"], kind)), exit_code=None)
+                say(f"{tag}: skipped ({row['status']})")
+            else:
+                resume = ["--resume", str(case["folder"])] if what["action"] == "resume" else []
+                say(f"{tag}: {'resuming' if resume else 'running'} ...", flush=True)
+                ran = run_case(case, kind, case["argv"] + resume)
+                if rank0 and kind in REDUCED and ran["exit_code"] == 0:
+                    path = case["folder"] / "summary.json"  # the reduced study's 'done' mark
+                    data = {**(_read_json(path) or {}), "status": "completed",
+                            "wall_time_s": ran["seconds"]}
+                    atomic_write(path, json.dumps(data, indent=1))
+                found = shared(lambda c=case: results(c["folder"], kind))
+                row.update(found, exit_code=ran["exit_code"], status=_status(ran, found))
+                if row["status"].startswith("failed"):
+                    row["error"] = ran["error"] or f"exit code {ran['exit_code']}"
+                if row.get("wall_time_s") is None:
+                    row["wall_time_s"] = ran["seconds"]
+                say(f"{tag}: {row['status']} ({ran['seconds']:.1f} s)")
+            if row["status"] not in DONE:
+                state = "some cases did not complete"
+            if rank0:
+                _write_tables(sargs, rows, cases, "running", t0)
+            if str(row["status"]).startswith("interrupted"):
+                raise KeyboardInterrupt
+    except KeyboardInterrupt:  # a case was interrupted, or Ctrl-C between two cases
+        state = "interrupted"
+        say("sweep interrupted: run the same command again to continue")
+    if rank0:
+        _write_tables(sargs, rows, cases, state, t0)
+        done = sum(r["status"] in DONE for r in rows)
+        say(f"sweep: {done}/{len(rows)} done; table {sargs.root / 'sweep.csv'}")
+    return 0 if state == "completed" else 3

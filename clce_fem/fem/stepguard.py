@@ -1,0 +1,52 @@
+"""An optional safeguard of Newton's update: no inverted element in the trial state.
+
+With the full Newton step (the ``basic`` line search) an update that makes ``J = det F <= 0`` at
+some quadrature point poisons the residual
+(:meth:`clce_fem.fem.fibre.FibreProblem.update_material`), the SNES solve fails and the load step
+is cut. :class:`InversionGuard`, a PETSc line-search pre-check
+(``SolverOptions(guard_steps=True)``), halves such an update instead until the trial state is
+admissible. Measured on the coarse twisted fibre to 40 kPa it does not pay: the same steps still
+fail, only later (``python -m benchmarks.bench_linesearch --alignments twisted --kinds
+basic,basic+guard``), so it is off by default.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from dolfinx.fem import petsc as fem_petsc
+from petsc4py import PETSc
+
+from clce_fem.fem.numerics import MAX_STEP_HALVINGS
+from clce_fem.fem.snes import land
+
+
+class InversionGuard:
+    """``guard(x, y)``: halve the Newton update ``y`` in place (the step is ``x - y``) until
+    ``J > 0`` at every quadrature point of ``problem`` (a ``FibreProblem``), at most
+    :data:`~clce_fem.fem.numerics.MAX_STEP_HALVINGS` times, on every rank alike. ``halvings``:
+    the count per guarded update."""
+
+    def __init__(self, problem) -> None:
+        self.problem = problem
+        self.halvings: list[int] = []
+        self._trial: PETSc.Vec | None = None
+
+    def admissible(self, x: PETSc.Vec, y: PETSc.Vec) -> bool:
+        """Is ``x - y`` free of inverted elements (on every rank)?"""
+        pb = self.problem
+        if self._trial is None:
+            self._trial = x.duplicate()
+        x.copy(self._trial)
+        self._trial.axpy(-1.0, y)
+        self._trial.ghostUpdate(addv=PETSc.InsertMode.INSERT, mode=PETSc.ScatterMode.FORWARD)
+        fem_petsc.assign(self._trial, pb.w)
+        J = np.linalg.det(pb.rule.evaluate(pb.F))
+        fem_petsc.assign(x, pb.w)  # the current state again
+        return pb.comm.allreduce(bool(np.all(J > 0)), op=land())
+
+    def __call__(self, x: PETSc.Vec, y: PETSc.Vec) -> None:
+        halvings = 0
+        while halvings < MAX_STEP_HALVINGS and not self.admissible(x, y):
+            y.scale(0.5)
+            halvings += 1
+        self.halvings.append(halvings)

@@ -1,0 +1,316 @@
+"""The cholesteric helix as a sub-grid set of directors, and the local director minimisation.
+
+The helix axis is radial and its pitch (~0.35 um) is ~1000x smaller than the wall, so every
+material point carries ``Ns`` helix samples ``s_k = (k + 1/2)/Ns`` with programmed directors
+
+    n0_k = cos(theta(s_k)) e_z + sin(theta(s_k)) e_theta,
+
+and each sample its own current director ``n_k`` (an internal variable). This module holds the
+``theta(s)`` profiles and the two local minimisers over the unit sphere:
+
+* model 1: ``n`` is the eigenvector of the smallest eigenvalue of a symmetric 3x3 matrix
+  (closed form, :func:`smallest_eigenpair`);
+* model 2: no eigenproblem; a vectorised Riemannian Newton method on the sphere started from
+  several seeds (the previous director, the model-1 eigenvectors, the stretch direction and the
+  best point of a fixed spherical grid), with a negative-curvature escape, so that the point it
+  returns is always a local minimum and, in practice, the global one (tested against a dense
+  search) - :func:`minimise_on_sphere`.
+
+Everything is vectorised over points: arrays have a leading axis ``N``; no Python loop per point.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+
+import numpy as np
+
+from clce_fem.model.params import ParameterError, Programme
+from clce_fem.model.presets import DELTA, THETA0, bias_angle
+
+Profile = Callable[[np.ndarray], np.ndarray]
+
+
+def helix_samples(ns: int) -> np.ndarray:
+    """Midpoint positions ``s_k = (k + 1/2)/ns`` of the helix samples over one pitch."""
+    return (np.arange(ns) + 0.5) / ns
+
+
+def helix_angles(programme: Programme, rout: float, profile: Profile | None = None) -> np.ndarray:
+    """Angles ``theta(s_k)`` (rad, shape ``(Ns,)``) between ``n0`` and the fibre axis.
+
+    Profiles (physics.md section 3): polydomain ``2 pi s``; longitudinal ``delta sin 2 pi s``;
+    circumferential ``pi/2 + delta sin 2 pi s``; twisted ``theta0 + delta sin 2 pi s`` with
+    ``theta0`` the bias angle of the twist density (``rout`` in mm). A left-handed fibre is the
+    mirror image: ``theta -> -theta``. ``profile``: a user function of ``s`` replacing all this.
+    """
+    s = helix_samples(programme.ns)
+    if profile is not None:
+        theta = np.asarray(profile(s), dtype=float)
+        if theta.shape != s.shape or not np.all(np.isfinite(theta)):
+            raise ValueError(f"profile(s) must return {s.size} finite angles (rad)")
+        return theta
+    a = programme.alignment
+    delta = DELTA[a] if programme.delta is None else programme.delta
+    if a == "polydomain":
+        return 2 * math.pi * s
+    if a == "twisted":
+        theta0 = bias_angle(programme.twist_density, rout)
+    else:
+        theta0 = THETA0[a]
+    if programme.theta0 is not None:
+        theta0 = programme.theta0
+    theta = theta0 + delta * np.sin(2 * math.pi * s)
+    return -theta if programme.hand == "left" else theta
+
+
+def programmed_directors(theta: np.ndarray, e_z: np.ndarray, e_theta: np.ndarray) -> np.ndarray:
+    """``n0 = cos(theta) e_z + sin(theta) e_theta``: shape ``(N, Ns, 3)`` from ``theta (Ns,)``
+    and the local unit vectors ``e_z, e_theta`` of shape ``(N, 3)`` (or ``(3,)``)."""
+    e_z = np.atleast_2d(e_z)[:, None, :]
+    e_theta = np.atleast_2d(e_theta)[:, None, :]
+    return np.cos(theta)[None, :, None] * e_z + np.sin(theta)[None, :, None] * e_theta
+
+
+def cylindrical_basis(x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Unit vectors ``(e_z, e_theta, e_rho)`` at reference points ``x (N, 3)`` (axis = z)."""
+    rho = np.hypot(x[:, 0], x[:, 1])
+    rho = np.where(rho > 1e-14, rho, 1.0)
+    e_rho = np.stack([x[:, 0] / rho, x[:, 1] / rho, np.zeros(len(x))], axis=1)
+    e_theta = np.stack([-x[:, 1] / rho, x[:, 0] / rho, np.zeros(len(x))], axis=1)
+    e_z = np.zeros_like(e_rho)
+    e_z[:, 2] = 1.0
+    return e_z, e_theta, e_rho
+
+
+def smallest_eigenpair(M: np.ndarray, n_prev: np.ndarray | None = None):
+    """Eigen-decomposition of symmetric ``M (N,3,3)`` sorted ascending.
+
+    Returns ``(lam (N,3), vec (N,3,3))`` with ``vec[:, :, 0]`` the minimiser of ``n.M n`` on the
+    sphere, its sign aligned with ``n_prev`` (the head-tail symmetry ``n -> -n`` is exact).
+    When only ``vec[:, :, 0]`` is needed, :func:`smallest_eigenvector` is faster.
+    """
+    lam, vec = np.linalg.eigh(M)
+    if n_prev is not None:
+        sign = np.where(np.einsum("ni,ni->n", vec[:, :, 0], n_prev) < 0, -1.0, 1.0)
+        vec[:, :, 0] *= sign[:, None]
+    return lam, vec
+
+
+def _null_vector(m: np.ndarray, lam: np.ndarray) -> np.ndarray:
+    """Unit null vector ``(3, N)`` of ``M - lam I`` (the largest cross product of two of its rows);
+    ``m (6, N)``: the components ``M00, M01, M02, M11, M12, M22``."""
+    m00, m01, m02, m11, m12, m22 = m
+    a0, a1, a2 = m00 - lam, m11 - lam, m22 - lam
+    c = np.empty((3, 3, lam.size))
+    c[0, 0], c[0, 1], c[0, 2] = m01 * m12 - m02 * a1, m02 * m01 - a0 * m12, a0 * a1 - m01 * m01
+    c[1, 0], c[1, 1], c[1, 2] = m01 * a2 - m02 * m12, m02 * m02 - a0 * a2, a0 * m12 - m01 * m02
+    c[2, 0], c[2, 1], c[2, 2] = a1 * a2 - m12 * m12, m12 * m02 - m01 * a2, m01 * m12 - a1 * m02
+    sq = np.einsum("kin,kin->kn", c, c)
+    k = np.argmax(sq, axis=0)
+    cols = np.arange(lam.size)
+    return c[k, :, cols].T / np.sqrt(np.maximum(sq[k, cols], 1e-300))
+
+
+def smallest_eigenvector(M: np.ndarray, ref: np.ndarray, rtol: float = 1e-3) -> np.ndarray:
+    """Unit eigenvector ``(N,3)`` of the smallest eigenvalue of symmetric ``M (N,3,3)``.
+
+    Closed form: trigonometric roots of the characteristic cubic, the eigenvector as a cross
+    product of two rows of ``M - lam I``, one Rayleigh-quotient refinement of ``lam``. Points
+    whose two smallest eigenvalues are closer than ``rtol`` times the spectral radius (where the
+    eigenvector is ill-conditioned) fall back to :func:`numpy.linalg.eigh`. The sign is aligned
+    with ``ref (N,3)`` (``n.ref >= 0``), as in :func:`smallest_eigenpair`; ~3x faster than eigh.
+    """
+    m = M.reshape(-1, 9)[:, [0, 1, 2, 4, 5, 8]].T.copy()
+    m00, m01, m02, m11, m12, m22 = m
+    q = (m00 + m11 + m22) / 3
+    d0, d1, d2 = m00 - q, m11 - q, m22 - q
+    p = np.sqrt((d0 * d0 + d1 * d1 + d2 * d2 + 2 * (m01 * m01 + m02 * m02 + m12 * m12)) / 6)
+    det = d0 * (d1 * d2 - m12 * m12) - m01 * (m01 * d2 - m12 * m02) + m02 * (m01 * m12 - d1 * m02)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        phi = np.arccos(np.clip(det / (2 * p**3), -1.0, 1.0)) / 3
+    lam_max = q + 2 * p * np.cos(phi)
+    lam_min = q + 2 * p * np.cos(phi + 2 * math.pi / 3)
+    gap = 3 * q - lam_max - 2 * lam_min
+    bad = ~(gap > rtol * np.maximum(np.abs(lam_min), np.abs(lam_max)))
+    x, y, z = _null_vector(m, np.where(bad, q, lam_min))
+    rayleigh = (m00 * x * x + m11 * y * y + m22 * z * z
+                + 2 * (m01 * x * y + m02 * x * z + m12 * y * z))
+    n = _null_vector(m, rayleigh)
+    if bad.any():
+        n[:, bad] = np.linalg.eigh(M[bad])[1][:, :, 0].T
+    n *= np.where(np.einsum("in,ni->n", n, ref) < 0, -1.0, 1.0)
+    return n.T
+
+
+def eigh2(H: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Closed-form ``numpy.linalg.eigh`` of symmetric ``H (N,2,2)``: ascending eigenvalues
+    ``(N,2)`` and orthonormal eigenvectors as columns ``(N,2,2)`` (a Jacobi rotation)."""
+    a, b, d = H[:, 0, 0], 0.5 * (H[:, 0, 1] + H[:, 1, 0]), H[:, 1, 1]
+    mean, half = 0.5 * (a + d), 0.5 * (a - d)
+    rad = np.hypot(half, b)
+    theta = 0.5 * np.arctan2(-2 * b, -2 * half)  # the eigenvector of the smaller eigenvalue
+    c, s = np.cos(theta), np.sin(theta)
+    w = np.stack([mean - rad, mean + rad], axis=1)
+    V = np.stack([np.stack([c, -s], axis=1), np.stack([s, c], axis=1)], axis=1)
+    return w, V
+
+
+def tangent_basis(n: np.ndarray) -> np.ndarray:
+    """Orthonormal tangent vectors ``(N, 2, 3)`` of the unit sphere at ``n (N, 3)``."""
+    k = np.argmin(np.abs(n), axis=1)
+    a = np.zeros_like(n)
+    a[np.arange(len(n)), k] = 1.0
+    t1 = a - np.einsum("ni,ni->n", a, n)[:, None] * n
+    t1 /= np.linalg.norm(t1, axis=1)[:, None]
+    t2 = np.cross(n, t1)
+    return np.stack([t1, t2], axis=1)
+
+
+def _fibonacci_hemisphere(m: int) -> np.ndarray:
+    """``m`` nearly uniform unit vectors with z >= 0 (a fixed search grid)."""
+    k = np.arange(m) + 0.5
+    z = k / m
+    phi = math.pi * (1 + 5**0.5) * k
+    s = np.sqrt(1 - z**2)
+    return np.stack([s * np.cos(phi), s * np.sin(phi), z], axis=1)
+
+
+_GRID = _fibonacci_hemisphere(48)
+
+
+class SphereObjective:
+    """An even objective on the unit sphere at ``N`` independent points.
+
+    Subclasses implement ``evaluate(n, idx, order)`` for the points ``idx`` (int array) at
+    directors ``n (len(idx), 3)``, returning the value and, for ``order = 2``, the Euclidean
+    gradient and Hessian.
+    """
+
+    def evaluate(self, n: np.ndarray, idx: np.ndarray, order: int = 2):
+        raise NotImplementedError
+
+    def values(self, dirs: np.ndarray, idx: np.ndarray) -> np.ndarray:
+        """Values ``(len(idx), m)`` at the ``m`` fixed directors ``dirs (m, 3)`` shared by the
+        points ``idx`` (override with a vectorised form where possible)."""
+        return np.stack([self.evaluate(np.broadcast_to(d, (len(idx), 3)), idx, order=0)[0]
+                         for d in dirs], axis=1)
+
+
+class _Tiled(SphereObjective):
+    """``k`` stacked copies of an objective over ``N`` points (one Newton run for all seeds)."""
+
+    def __init__(self, f: SphereObjective, n_points: int):
+        self.f, self.n_points = f, n_points
+
+    def evaluate(self, n, idx, order=2):
+        return self.f.evaluate(n, idx % self.n_points, order)
+
+
+def _riemannian(n: np.ndarray, grad: np.ndarray, hess: np.ndarray):
+    """Tangent basis, Riemannian gradient (N,2) and Hessian (N,2,2) on the sphere at ``n``."""
+    t = tangent_basis(n)
+    g = (t @ grad[:, :, None])[:, :, 0]
+    radial = np.einsum("ni,ni->n", n, grad)
+    H = t @ hess @ t.transpose(0, 2, 1)
+    H[:, 0, 0] -= radial
+    H[:, 1, 1] -= radial
+    return t, g, H
+
+
+def _newton_on_sphere(f: SphereObjective, n: np.ndarray, tol: float, maxit: int) -> np.ndarray:
+    """Damped Riemannian Newton with backtracking and a negative-curvature escape.
+
+    Each iteration works only on the points not yet converged; a point is converged when its
+    Riemannian gradient is below ``tol`` (relative) and its Riemannian Hessian is positive
+    definite, so the result is a local minimum wherever the iteration converged.
+    """
+    n = n / np.linalg.norm(n, axis=1)[:, None]
+    idx = np.arange(len(n))
+    val, grad, hess = f.evaluate(n, idx)
+    for _ in range(maxit):
+        if idx.size == 0:
+            break
+        scale = np.maximum(np.abs(val), 1.0)
+        t, g, H = _riemannian(n[idx], grad, hess)
+        w, V = eigh2(H)
+        gnorm = np.linalg.norm(g, axis=1)
+        small = gnorm <= tol * scale
+        keep = ~(small & (w[:, 0] > 0))
+        if not keep.all():
+            idx, val, g, t, w, V, small, scale = (a[keep] for a in (idx, val, g, t, w, V, small,
+                                                                     scale))
+        if idx.size == 0:
+            break
+        # Newton step on |H| with its eigenvalues floored (always a descent direction) ...
+        floor = np.maximum(1e-8 * scale, 1e-3 * np.abs(w).max(axis=1))
+        wp = np.maximum(np.abs(w), floor[:, None])
+        d = -(V @ ((V.transpose(0, 2, 1) @ g[:, :, None]) / wp[:, :, None]))[:, :, 0]
+        # ... plus a push along negative curvature where the gradient vanishes at a saddle.
+        neg = (w[:, 0] <= 0) & small
+        d[neg] += 0.3 * V[neg, :, 0]
+        step = (d[:, None, :] @ t)[:, 0]
+        step *= np.minimum(1.0, 1.0 / np.maximum(np.linalg.norm(step, axis=1), 1e-300))[:, None]
+        alpha = np.ones(idx.size)
+        pending = np.ones(idx.size, dtype=bool)
+        n_act = n[idx]
+        for _ls in range(40):
+            k = np.flatnonzero(pending)
+            if k.size == 0:
+                break
+            trial = n_act[k] + alpha[k, None] * step[k]
+            trial /= np.linalg.norm(trial, axis=1)[:, None]
+            fv = f.evaluate(trial, idx[k], order=0)[0]
+            ok = fv <= val[k] + 1e-15 * scale[k]
+            acc = k[ok]
+            n[idx[acc]] = trial[ok]
+            pending[acc] = False
+            alpha[k[~ok]] *= 0.5
+        # points whose line search failed have stagnated: keep them as they are and stop them
+        moved = ~pending
+        if not moved.all():
+            idx = idx[moved]
+        if idx.size == 0:
+            break
+        val, grad, hess = f.evaluate(n[idx], idx)
+    return n
+
+
+def minimise_on_sphere(f: SphereObjective, seeds: list[np.ndarray], tol: float = 1e-11,
+                       maxit: int = 60, grid: bool = True) -> np.ndarray:
+    """Minimise the even objective ``f`` over the unit sphere at ``N`` independent points.
+
+    ``seeds``: list of ``(N, 3)`` starting directors; the best point of a fixed 48-point
+    hemispherical grid is added as one more seed (unless ``grid = False``). Each seed is polished
+    by a Riemannian Newton method (all seeds in one stacked run) and the lowest result is kept
+    (shape ``(N, 3)``; ties go to the earliest seed).
+    """
+    N = len(seeds[0])
+    seeds = [np.asarray(s, dtype=float) for s in seeds]
+    if grid:
+        best = np.concatenate([np.argmin(f.values(_GRID, np.arange(i, min(i + 4096, N))), axis=1)
+                               for i in range(0, N, 4096)])
+        seeds.append(_GRID[best])
+    seeds = np.concatenate(seeds)
+    n = _newton_on_sphere(_Tiled(f, N), seeds, tol, maxit)
+    vals = f.evaluate(n, np.arange(len(n)) % N, order=0)[0].reshape(-1, N)
+    best = np.argmin(vals, axis=0)
+    return n.reshape(-1, N, 3)[best, np.arange(N)]
+
+
+def user_directors(field: Callable[[np.ndarray], np.ndarray], X: np.ndarray,
+                    ns: int) -> np.ndarray:
+    """Evaluate and check a user director field ``field(X) -> (N, 3) | (N, Ns, 3)`` at the
+    points ``X (N, 3)`` (mm); returns unit directors ``(N, Ns, 3)``."""
+    n0 = np.asarray(field(X.copy()), dtype=float)
+    if n0.shape == (len(X), 3):
+        n0 = np.repeat(n0[:, None, :], ns, axis=1)
+    if n0.shape != (len(X), ns, 3):
+        raise ParameterError(f"director_field returned shape {n0.shape}: allowed (N, 3) or "
+                             f"(N, Ns, 3) = ({len(X)}, {ns}, 3) for N points")
+    norm = np.linalg.norm(n0, axis=-1, keepdims=True)
+    if not np.all(np.isfinite(n0)) or np.any(norm < 1e-12):
+        raise ParameterError("director_field returned a zero or non-finite vector: allowed "
+                             "finite non-zero vectors (normalised here)")
+    return n0 / norm

@@ -1,0 +1,226 @@
+"""Run parameters: geometry, material, director programme and loading, with input checks.
+
+Every check raises :class:`ParameterError` with one line naming the parameter, the value and the
+allowed range, before any mesh is built. Units: mm, kPa, mN, rad (``*_deg`` names in degrees).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field
+
+from clce_fem.model import presets
+
+#: Most pressure levels ``pmax/dp`` of one programme (a 3D level takes seconds to minutes).
+MAX_PRESSURE_LEVELS: int = 10_000
+
+
+class ParameterError(ValueError):
+    """A parameter outside its allowed range (message: name, value, allowed range)."""
+
+
+def _check(ok: bool, name: str, value: object, allowed: str) -> None:
+    if not ok:
+        raise ParameterError(f"{name} = {value!r} is out of range: allowed {allowed}")
+
+
+def _finite(name: str, value: float) -> float:
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ParameterError(f"{name} = {value!r} is not a number") from None
+    _check(math.isfinite(v), name, value, "a finite number")
+    return v
+
+
+@dataclass(frozen=True)
+class Geometry:
+    """Hollow fibre: inner radius ``rin``, outer radius ``rout``, length ``length`` (mm).
+
+    ``clamp_length``: length (mm) of the needle glued into the bore at Z = 0 (held fixed);
+    ``cap_length``: thickness (mm) of the adhesive plug sealing the bore at Z = length.
+    """
+
+    rin: float
+    rout: float
+    length: float
+    clamp_length: float = 1.0
+    cap_length: float = 0.5
+
+    def __post_init__(self) -> None:
+        rin, rout = _finite("rin", self.rin), _finite("rout", self.rout)
+        length = _finite("length", self.length)
+        _check(rin > 0, "rin", rin, "0 < rin < rout (mm)")
+        _check(rout > rin, "rout", rout, f"rout > rin = {rin} mm")
+        _check(length > 0, "length", length, "length > 0 (mm)")
+        cl, cp = _finite("clamp_length", self.clamp_length), _finite("cap_length", self.cap_length)
+        _check(cl >= 0, "clamp_length", cl, "clamp_length >= 0 (mm)")
+        _check(cp > 0, "cap_length", cp, "cap_length > 0 (mm)")
+        _check(cl + cp < 0.5 * length, "length", length,
+               f"length > 2 (clamp_length + cap_length) = {2 * (cl + cp):g} mm (clamp "
+               f"{cl:g} mm and cap {cp:g} mm leave the middle half of the fibre free)")
+
+    @property
+    def wall(self) -> float:
+        """Wall thickness (mm)."""
+        return self.rout - self.rin
+
+
+@dataclass(frozen=True)
+class Material:
+    """Non-ideal neo-classical elastomer.
+
+    ``model`` 1: the paper's energy with shear modulus ``mu`` (kPa), anisotropy ``r`` and
+    non-ideality ``alpha``; ``model`` 2 (Theory-2) adds ``mu2`` (kPa), the anisotropic-modulus term.
+    ``r = 1, alpha = 0`` is neo-Hookean rubber (the isotropic check).
+    ``energy`` one of :data:`clce_fem.model.presets.ENERGIES`: ``"gent"`` / ``"gent-averaged"``
+    apply the finite extensibility ``Jm = jm`` (dimensionless limit of ``2w/mu - 3``, ``inf`` =
+    none) per helix sample / to the helix average (:mod:`clce_fem.model.gent`).
+    """
+
+    mu: float
+    r: float = presets.R_ANISOTROPY
+    alpha: float = presets.ALPHA
+    model: int = 1
+    mu2: float = 0.0
+    energy: str = "neoclassical"
+    jm: float = math.inf
+
+    def __post_init__(self) -> None:
+        _check(self.model in (1, 2), "model", self.model, "1 or 2")
+        mu, r = _finite("mu", self.mu), _finite("r", self.r)
+        _check(mu > 0, "mu", mu, "mu > 0 (kPa)")
+        _check(r >= 1, "r", r, "r > 1, or r = 1 exactly for the isotropic check")
+        _check(_finite("alpha", self.alpha) >= 0, "alpha", self.alpha, "alpha >= 0")
+        _check(_finite("mu2", self.mu2) >= 0, "mu2", self.mu2, "mu2 >= 0 (kPa)")
+        if self.model == 1 and self.mu2 != 0:
+            raise ParameterError(f"mu2 = {self.mu2!r} needs model = 2 (model 1 has no mu2)")
+        _check(self.energy in presets.ENERGIES, "energy", self.energy,
+               " | ".join(presets.ENERGIES))
+        try:
+            jm = float(self.jm)
+        except (TypeError, ValueError):
+            raise ParameterError(f"jm = {self.jm!r} is not a number") from None
+        _check(jm > 0, "jm", self.jm, "jm > 0 (Gent limit of 2w/mu - 3; inf = no limit)")
+        if self.energy == "neoclassical" and jm != math.inf:
+            raise ParameterError(f"jm = {self.jm!r} needs energy = 'gent' or 'gent-averaged' "
+                                 "(the neo-classical energy has no jm)")
+
+
+@dataclass(frozen=True)
+class Programme:
+    """The programmed cholesteric director profile ``theta(s)`` over one helix pitch.
+
+    ``alignment`` one of :data:`clce_fem.model.presets.ALIGNMENTS`; ``delta`` wobble amplitude
+    (rad); ``theta0`` mean angle from the fibre axis (rad, ``None``: the alignment's default; for
+    twisted fibres the bias angle of ``twist_density`` (deg/mm), signed by ``hand``);
+    ``ns`` helix samples per material point.
+    """
+
+    alignment: str
+    hand: str = "right"
+    twist_density: float = presets.TWIST_DENSITY_DEG_PER_MM
+    delta: float | None = None
+    theta0: float | None = None
+    ns: int = 8
+
+    def __post_init__(self) -> None:
+        _check(self.alignment in presets.ALIGNMENTS, "alignment", self.alignment,
+               " | ".join(presets.ALIGNMENTS))
+        _check(self.hand in presets.HANDS, "hand", self.hand, " | ".join(presets.HANDS))
+        td = _finite("twist_density", self.twist_density)
+        tmax = 2 * presets.TWIST_DENSITY_MAX_DEG_PER_MM
+        _check(0 < td <= tmax, "twist_density", td,
+               f"0 < twist_density <= {tmax} deg/mm (the paper's bore flattens past "
+               f"{presets.TWIST_DENSITY_MAX_DEG_PER_MM:g})")
+        if self.delta is not None:
+            _check(abs(_finite("delta", self.delta)) <= math.pi / 2, "delta", self.delta,
+                   "|delta| <= pi/2 rad")
+        if self.theta0 is not None:
+            _check(abs(_finite("theta0", self.theta0)) <= math.pi, "theta0", self.theta0,
+                   "|theta0| <= pi rad")
+        _check(isinstance(self.ns, int) and self.ns >= 2, "ns", self.ns, "integer ns >= 2")
+
+
+@dataclass(frozen=True)
+class Loading:
+    """Quasi-static pressure programme ``0 -> pmax`` in steps ``dp`` (kPa); tip load (mN)."""
+
+    pmax: float
+    dp: float = presets.PRESSURE_STEP_KPA
+    tip_load: float = presets.TIP_LOAD_MN
+
+    def __post_init__(self) -> None:
+        pmax, dp = _finite("pmax", self.pmax), _finite("dp", self.dp)
+        _check(pmax > 0, "pmax", pmax, "pmax > 0 (kPa)")
+        _check(dp > 0, "dp", dp, "dp > 0 (kPa)")
+        _check(dp <= pmax, "dp", dp, f"0 < dp <= pmax = {pmax} kPa")
+        _check(math.ceil(pmax / dp - 1e-9) <= MAX_PRESSURE_LEVELS, "dp", dp,
+               f"pmax/{MAX_PRESSURE_LEVELS} = {pmax / MAX_PRESSURE_LEVELS:g} <= dp <= pmax = "
+               f"{pmax:g} kPa (at most {MAX_PRESSURE_LEVELS} pressure levels)")
+        _check(_finite("tip_load", self.tip_load) >= 0, "tip_load", self.tip_load,
+               "tip_load >= 0 (mN)")
+
+    def pressures(self) -> list[float]:
+        """The pressure levels (kPa) of the programme, ending exactly at ``pmax``."""
+        n = math.ceil(self.pmax / self.dp - 1e-9)
+        return [min(self.pmax, k * self.dp) for k in range(1, n + 1)]
+
+
+@dataclass(frozen=True)
+class Case:
+    """Everything that defines one inflation: geometry, material, programme, loading."""
+
+    geometry: Geometry
+    material: Material
+    programme: Programme
+    loading: Loading
+    wavelength0: float = field(default=650.0)
+
+    def to_dict(self) -> dict:
+        """Plain-dict record of the case (for JSON/TOML run records)."""
+        return asdict(self)
+
+
+def make_case(alignment: str = "twisted", *, hand: str = "right",
+              twist_density: float = presets.TWIST_DENSITY_DEG_PER_MM, model: int = 1,
+              rin: float | None = None, rout: float | None = None,
+              length: float | None = None, mu: float | None = None, r: float | None = None,
+              alpha: float | None = None, mu2: float | None = None,
+              delta: float | None = None, theta0: float | None = None, ns: int = 8,
+              pmax: float | None = None, dp: float = presets.PRESSURE_STEP_KPA,
+              tip_load: bool | float = True, wavelength0: float | None = None,
+              clamp_length: float = 1.0, cap_length: float = 0.5,
+              energy: str = "neoclassical", jm: float | None = None) -> Case:
+    """A :class:`Case` with the paper's defaults for ``alignment``, overridden by any argument
+    given (mm, kPa, rad, deg/mm). ``tip_load``: True (the 0.6 g clamp), False, or a force in mN.
+    ``energy``/``jm``: see :class:`Material`; a Gent energy needs ``jm`` (the paper has none).
+    """
+    Programme(alignment)  # validates the alignment name first
+    g = presets.GEOMETRY[alignment]
+    geometry = Geometry(rin if rin is not None else g["rin"],
+                        rout if rout is not None else g["rout"],
+                        length if length is not None else g["length"],
+                        clamp_length=clamp_length, cap_length=cap_length)
+    if mu is None:
+        mu = presets.mu_default(alignment, model, twist_density)
+    if mu2 is None:
+        mu2 = presets.MU2_MODEL2 if model == 2 else 0.0
+    if energy != "neoclassical" and jm is None:
+        raise ParameterError(f"jm is needed with energy = {energy!r}: allowed jm > 0")
+    material = Material(mu=mu, r=presets.R_ANISOTROPY if r is None else r,
+                        alpha=presets.ALPHA if alpha is None else alpha, model=model, mu2=mu2,
+                        energy=energy, jm=math.inf if jm is None else jm)
+    programme = Programme(alignment, hand=hand, twist_density=twist_density, delta=delta,
+                          theta0=theta0, ns=ns)
+    if tip_load is True:
+        force = presets.TIP_LOAD_MN
+    elif tip_load is False:
+        force = 0.0
+    else:
+        force = float(tip_load)
+    loading = Loading(pmax if pmax is not None else presets.PRESSURE_MAX_KPA[alignment], dp,
+                      force)
+    lam0 = presets.WAVELENGTH0_NM[alignment] if wavelength0 is None else wavelength0
+    _check(_finite("wavelength0", lam0) > 0, "wavelength0", lam0, "> 0 nm")
+    return Case(geometry, material, programme, loading, lam0)

@@ -1,0 +1,1 @@
+"""Pictures: reflection colour, curve figures, renders of run folders (matplotlib, pyvista)."""

@@ -1,0 +1,301 @@
+"""Matplotlib figures of the reduced models: length, diameter, twist and wavelength against
+pressure, with the equilibrium paths (stable solid, unstable dashed), the pressure-controlled
+sweeps (markers), their jumps (arrows), the limit points (crosses) and the paper's observations
+(black stars, :data:`clce_fem.model.presets.OBSERVATIONS`); :func:`plot_curve_set` draws several
+labelled curves (:class:`Curve`, e.g. a programmed fibre against the prescribed-profile one).
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from clce_fem.model import presets  # noqa: E402
+from clce_fem.reduced.paths import Branch, Jump, Sweep  # noqa: E402
+
+PANELS: tuple[tuple[str, str], ...] = (
+    ("length_strain", "length strain dL/L0"),
+    ("diameter_strain", "outer diameter strain dD/D0"),
+    ("twist_deg", "tip rotation (deg)"),
+    ("wavelength_nm", "reflection wavelength (nm)"),
+)
+
+
+def observation_points(alignment: str, hand: str = "right",
+                       twist_density: float = presets.TWIST_DENSITY_DEG_PER_MM
+                       ) -> list[tuple[str, float, float, str]]:
+    """The paper's observations as ``(column, pressure kPa, value, label)`` points.
+
+    Twist signs are the paper's left-handed ones, mirrored for a right-handed fibre; for the
+    9 deg/mm fibre (only magnitudes quoted) the 18 deg/mm signs are used.
+    """
+    o = presets.OBSERVATIONS
+    pts: list[tuple[str, float, float, str]] = []
+    if alignment == "polydomain":
+        d = o["polydomain"]
+        p = d["p_max_contraction_kPa"]
+        pts += [("length_strain", p, -d["max_contraction"], "max contraction"),
+                ("diameter_strain", p, d["diameter_strain_at_max_contraction"], ""),
+                ("wavelength_nm", 0.0, d["wavelength0_nm"], ""),
+                ("wavelength_nm", 100.0, d["wavelength_100kPa_nm"], "")]
+    elif alignment == "longitudinal":
+        d = o["longitudinal"]
+        p = d["p_jump_kPa"]
+        pts += [("length_strain", p, -d["contraction_after_jump"], "after jump"),
+                ("diameter_strain", p, d["diameter_strain_after_jump"], ""),
+                ("wavelength_nm", p, d["wavelength_before_jump_nm"], ""),
+                ("wavelength_nm", p, d["wavelength_after_jump_nm"], "")]
+    elif alignment == "circumferential":
+        d = o["circumferential"]
+        p = d["p_final_kPa"]
+        pts += [("length_strain", p, d["length_strain_final"], ""),
+                ("diameter_strain", p, d["diameter_strain_final"], ""),
+                ("wavelength_nm", 0.0, d["wavelength0_nm"], ""),
+                ("wavelength_nm", p, d["wavelength_final_nm"], "")]
+    elif alignment == "twisted":
+        d = o["twisted"]
+        # The table holds the paper's left-handed values, whose sign convention the paper does
+        # not define; they are drawn mirrored for right-handed fibres so that the first rotation
+        # has the model's direction (twist_deg > 0: clockwise seen from the cap end).
+        sign = -1.0 if hand == "right" else 1.0
+        p = d["p_jump_kPa"]
+        if abs(twist_density - 9.0) < 1e-9:
+            d9 = o["twisted9"]
+            before = -abs(d9["twist_before_jump_deg"])
+            after = before + abs(d9["twist_reversal_deg"])
+            pts += [("twist_deg", p, -sign * before, "before jump"),
+                    ("twist_deg", p, -sign * after, "after jump"),
+                    ("length_strain", p, -d9["max_contraction"], "")]
+        else:
+            pts += [("twist_deg", p, -sign * d["twist_before_jump_deg"], "before jump"),
+                    ("twist_deg", p, -sign * d["twist_after_jump_deg"], "after jump"),
+                    ("twist_deg", 140.0, -sign * d["twist_140kPa_deg"], ""),
+                    ("length_strain", p, -d["max_contraction"], "")]
+    return pts
+
+
+
+def _save(fig, path) -> None:
+    """Write ``fig`` to ``path`` atomically (a temporary file, then a rename) and close it."""
+    tmp = f"{os.fspath(path)}.tmp-{os.getpid()}.png"
+    fig.savefig(tmp, dpi=110)
+    plt.close(fig)
+    os.replace(tmp, path)
+
+
+def _jump_arrow(ax, jump, key: str, color: str) -> None:
+    """A dotted arrow for a snap: from the limit state to where it lands, at its pressure."""
+    ax.annotate("", xy=(jump.p_critical, jump.to_state[key]),
+                xytext=(jump.p_critical, jump.from_state[key]),
+                arrowprops=dict(arrowstyle="->", color=color, lw=1.0, ls=":"))
+
+
+def _finish_panel(ax, key: str, label: str, observations, pmax: float | None) -> None:
+    """The experiments' points of column ``key`` (gold stars), the label, grid and range."""
+    for col, p, v, _lab in observations:
+        if col == key:
+            ax.plot(p, v, "*", color="k", ms=11, mfc="gold")
+    ax.set_ylabel(label)
+    ax.grid(alpha=0.3)
+    if pmax is not None:
+        ax.set_xlim(-0.02 * pmax, 1.05 * pmax)
+
+def _segments(rows: list[dict], key: str):
+    """Split a branch into runs of equal stability: yields ``(stable, P, values)``."""
+    if not rows:
+        return
+    start = 0
+    for i in range(1, len(rows) + 1):
+        if i == len(rows) or rows[i]["stable"] != rows[start]["stable"]:
+            stop = min(i + 1, len(rows))
+            P = np.array([r["pressure_kPa"] for r in rows[start:stop]])
+            v = np.array([r[key] for r in rows[start:stop]])
+            yield rows[start]["stable"], P, v
+            start = i
+
+
+def _jump_ends(j: dict) -> tuple[float, float]:
+    """From- and to-pressure (kPa) of a 3D run's jump record (either ``run.json`` format)."""
+    return (j.get("from_pressure_kPa", j.get("pressure_kPa")),
+            j.get("to_pressure_kPa", j.get("pressure_kPa")))
+
+
+def _draw_fem(ax, rows: list[dict], jumps: list[dict], key: str) -> None:
+    """A 3D run's rows: black line (broken at jumps), filled dots where stable, open red
+    squares where unstable, open dots where stability was not checked; jumps as arrows."""
+    P = np.array([r["pressure_kPa"] for r in rows])
+    v = np.array([r[key] for r in rows])
+    ends = {_jump_ends(j) for j in jumps}
+    cut = [i for i in range(1, len(rows)) if (P[i - 1], P[i]) in ends and P[i] != P[i - 1]]
+    for a, b in zip([0] + cut, cut + [len(rows)], strict=True):
+        ax.plot(P[a:b], v[a:b], "-", color="k", lw=1.4)
+    for test, style in ((lambda s: s in (True, 1.0), dict(mfc="k")),
+                        (lambda s: s in (False, 0.0), dict(mfc="none", mec="C3", marker="s")),
+                        (lambda s: s not in (True, False, 1.0, 0.0), dict(mfc="none"))):
+        idx = [i for i, r in enumerate(rows) if test(r.get("stable"))]
+        style = {"marker": "o", "mec": "k", **style}
+        ax.plot(P[idx], v[idx], ls="", ms=5, **style)
+    for j in jumps:
+        p0, p1 = _jump_ends(j)
+        ax.annotate("", xy=(p1, j["to"][key]), xytext=(p0, j["from"][key]),
+                    arrowprops=dict(arrowstyle="->", color="k", lw=1.2))
+
+
+def plot_curves(path: str | os.PathLike, sweeps: dict[str, Sweep],
+                branches: list[Branch] = (),
+                observations: list[tuple[str, float, float, str]] = (),
+                title: str = "", pmax: float | None = None,
+                fem: dict[str, Sweep] | None = None, fem_jumps: list[dict] = ()) -> None:
+    """Four panels (length, diameter, twist, wavelength vs pressure) written to ``path``.
+
+    ``sweeps``: label -> pressure-controlled :class:`Sweep` (e.g. inflation, deflation);
+    ``branches``: equilibrium paths from :func:`~clce_fem.reduced.paths.equilibrium_paths`;
+    ``fem``: label -> the rows of a 3D run (``results.csv``) as a :class:`Sweep`, with its
+    jumps ``fem_jumps`` (``run.json``), drawn in black.
+    """
+    fig, axes = plt.subplots(2, 2, figsize=(10, 7.5), sharex=True)
+    markers = ["o", "v", "s", "^"]
+    for ax, (key, label) in zip(axes.flat, PANELS, strict=True):
+        for b in branches:
+            for stable, P, v in _segments(b.rows, key):
+                ax.plot(P, v, "-" if stable else "--", color="C0" if stable else "C3",
+                        lw=1.2 if stable else 1.0)
+            for lp in b.limit_points:
+                ax.plot(lp["pressure_kPa"], lp[key], "x", color="k", ms=7)
+        for k, (name, sw) in enumerate(sweeps.items()):
+            P = [r["pressure_kPa"] for r in sw.rows]
+            ax.plot(P, [r[key] for r in sw.rows], markers[k % 4], color=f"C{k + 1}", ms=4,
+                    mfc="none", label=name)
+            for j in sw.jumps:
+                _jump_arrow(ax, j, key, f"C{k + 1}")
+            if sw.ballooning is not None:
+                bl = sw.ballooning
+                ax.plot(bl["p_critical"], bl["from_state"][key], "*", color="C3", ms=10)
+        for sw in (fem or {}).values():
+            _draw_fem(ax, sw.rows, list(fem_jumps), key)
+        _finish_panel(ax, key, label, observations, pmax)
+    for ax in axes[1]:
+        ax.set_xlabel("pressure (kPa)")
+    handles = [plt.Line2D([], [], color="C0", label="equilibrium path, stable"),
+               plt.Line2D([], [], color="C3", ls="--", label="unstable"),
+               plt.Line2D([], [], color="k", marker="x", ls="", label="limit point"),
+               plt.Line2D([], [], color="C3", marker="*", ls="", label="ballooning"),
+               plt.Line2D([], [], color="k", marker="*", mfc="gold", ls="",
+                          label="experiment (paper)")]
+    handles += [plt.Line2D([], [], color=f"C{k + 1}", marker=markers[k % 4], mfc="none",
+                           ls="", label=f"pressure control: {n}")
+                for k, n in enumerate(sweeps)]
+    for name in fem or {}:
+        handles += [plt.Line2D([], [], color="k", marker="o", mfc="k", label=f"{name}, stable"),
+                    plt.Line2D([], [], color="k", marker="s", mfc="none", mec="C3",
+                               label="unstable"),
+                    plt.Line2D([], [], color="k", marker="o", mfc="none",
+                               label="stability not checked")]
+    fig.legend(handles=handles, loc="lower center", ncol=4, fontsize=8, frameon=False)
+    fig.suptitle(title, fontsize=10)
+    fig.tight_layout(rect=(0, 0.06, 1, 0.97))
+    _save(fig, path)
+
+
+@dataclass
+class Curve:
+    """One labelled curve of :func:`plot_curve_set`: ``rows`` (dicts with ``pressure_kPa`` and
+    any of the :data:`PANELS` columns; a curve is drawn only in the panels whose column its
+    rows have), matplotlib ``style`` keywords, and the snaps (``jumps``: :class:`Jump`, drawn
+    as dotted arrows) and ``ballooning`` (a red star) of a pressure-controlled sweep."""
+
+    label: str
+    rows: list[dict]
+    style: dict = field(default_factory=dict)
+    jumps: list[Jump] = field(default_factory=list)
+    ballooning: dict | None = None
+
+    @classmethod
+    def of_sweep(cls, label: str, sweep: Sweep, **style) -> Curve:
+        """A curve of a :class:`Sweep` (its rows, jumps and ballooning)."""
+        return cls(label, sweep.rows, style, list(sweep.jumps), sweep.ballooning)
+
+
+def plot_curve_set(path: str | os.PathLike, curves: list[Curve],
+                   observations: list[tuple[str, float, float, str]] = (),
+                   title: str = "", pmax: float | None = None) -> None:
+    """The four panels of :data:`PANELS` against pressure (kPa) for several labelled curves
+    (e.g. a programmed fibre against the prescribed-profile one, or a 3D run), with the
+    paper's observations as gold stars; written to ``path`` (PNG, atomically)."""
+    fig, axes = plt.subplots(2, 2, figsize=(10, 7.5), sharex=True)
+    for ax, (key, label) in zip(axes.flat, PANELS, strict=True):
+        for k, c in enumerate(curves):
+            rows = [r for r in c.rows if r.get(key) is not None]
+            if not rows:
+                continue
+            style = {"color": f"C{k}", "marker": "o", "ms": 3.5, "lw": 1.2, **c.style}
+            ax.plot([r["pressure_kPa"] for r in rows], [r[key] for r in rows],
+                    label=c.label, **style)
+            for j in c.jumps:
+                if key in j.from_state and key in j.to_state:
+                    ends = [j.from_state[key], j.to_state[key]]
+                    ax.plot([j.p_critical] * 2, ends, alpha=0)  # inside the axis limits
+                    _jump_arrow(ax, j, key, style["color"])
+            if c.ballooning is not None and key in c.ballooning["from_state"]:
+                ax.plot(c.ballooning["p_critical"], c.ballooning["from_state"][key], "*",
+                        color=style["color"], mec="C3", ms=12)
+        _finish_panel(ax, key, label, observations, pmax)
+    for ax in axes[1]:
+        ax.set_xlabel("pressure (kPa)")
+    handles, seen = [], set()
+    for ax in axes.flat:
+        for h, lab in zip(*ax.get_legend_handles_labels(), strict=True):
+            if lab not in seen:
+                seen.add(lab)
+                handles.append(h)
+    handles += [plt.Line2D([], [], color="w", mec="C3", marker="*", ms=10, ls="",
+                           label="ballooning (last stable state)"),
+                plt.Line2D([], [], color="k", ls=":", label="snap (jump)"),
+                plt.Line2D([], [], color="k", marker="*", mfc="gold", ls="",
+                           label="experiment (paper)")]
+    fig.legend(handles=handles, loc="lower center", ncol=3, fontsize=8, frameon=False)
+    fig.suptitle(title, fontsize=10)
+    fig.tight_layout(rect=(0, 0.08, 1, 0.97))
+    _save(fig, path)
+
+
+def plot_relaxation(path: str | os.PathLike, steps: list[dict], title: str = "") -> None:
+    """The damped flow of a snap (:func:`clce_fem.solvers.relaxation.relax`'s rows): length,
+    diameter and twist against the pseudo-time ``sum 1/k`` (1/kPa), and the out-of-balance
+    force against the pressure load (mN, log scale)."""
+    t = np.array([s["pseudo_time"] for s in steps])
+    fig, axes = plt.subplots(2, 2, figsize=(9, 6.5), sharex=True)
+    for ax, (key, label) in zip(axes.flat[:3], PANELS[:3], strict=True):
+        ax.plot(t, [s[key] for s in steps], "o-", color="k", ms=3, lw=1.2)
+        ax.set_ylabel(label)
+        ax.grid(alpha=0.3)
+    ax = axes.flat[3]
+    ax.semilogy(t, [s["force_mN"] for s in steps], "o-", ms=3, color="C3",
+                label="out-of-balance force")
+    ax.semilogy(t, [s["load_mN"] for s in steps], "-", color="C0", label="pressure load |P dV/du|")
+    ax.set_ylabel("force (mN)")
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3, which="both")
+    for ax in axes[1]:
+        ax.set_xlabel("pseudo-time t / eta (1/kPa)")
+    fig.suptitle(title or "damped flow at fixed pressure", fontsize=10)
+    fig.tight_layout()
+    _save(fig, path)
+
+
+def plot_study(study, path) -> Path:
+    """The curves of a reduced-model study (:class:`~clce_fem.reduced.study.Study`: inflation,
+    deflation, equilibrium paths) beside the paper's observations, written to ``path``."""
+    pr = study.case.programme
+    title = f"{pr.alignment} ({pr.hand}), {study.kinematics}, model {study.case.material.model}"
+    plot_curves(path, {"inflation": study.inflation, "deflation": study.deflation},
+                study.branches, observation_points(pr.alignment, pr.hand, pr.twist_density),
+                title=title, pmax=study.case.loading.pmax)
+    return Path(path)

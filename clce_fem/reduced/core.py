@@ -1,0 +1,161 @@
+"""Common core of the reduced (few-unknown) models: energy, exact gradient and Hessian.
+
+A reduced model describes the fibre by a handful of unknowns ``q`` (membrane: ``lam, eta,
+gamma``; thick wall: ``a, lam, tau``). Each model supplies
+
+* ``kinematics(q)``: the deformation gradients ``F (N,3,3)`` at its ``N`` integration points in
+  the ``(z, theta, rho)`` basis with ``dF/dq (N,3,3,m)`` and ``d2F/dq2 (N,3,3,m,m)``;
+* ``weights``: the reference volume (mm^3) each point stands for (sum = wall volume);
+* ``volume(q)``: the enclosed volume ``V`` (mm^3) with its gradient and Hessian.
+
+The total energy (uJ = kPa mm^3 = mN mm) at gauge pressure ``P`` (kPa) with the tip dead load
+``f`` (mN) hanging from the cap is
+
+    E(q, P) = sum_g w_g Wbar(F_g) - P V(q) - f L0 (lam - 1),
+
+and its derivatives follow by the chain rule from the first Piola stress and the *consistent*
+tangent of :func:`clce_fem.model.material.response` (director relaxation included), so the Hessian
+is exact: Newton converges quadratically and its eigenvalues decide stability.
+
+Imperfection: the programmed angles of every helix sample are biased by ``imperfection`` rad
+(default 1e-4, signed by the hand), which breaks the mirror symmetry ``gamma -> -gamma`` of the
+untwisted programmes just enough to select one branch at their symmetric saddle.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from clce_fem.model.director import helix_angles, programmed_directors
+from clce_fem.model.gent import GentDomainError
+from clce_fem.model.material import response
+from clce_fem.model.network import networks_response
+from clce_fem.model.params import Case
+
+#: Default bias (rad) added to every programmed helix angle (sign follows the hand).
+IMPERFECTION_RAD: float = 1e-4
+
+E_Z = np.array([1.0, 0.0, 0.0])
+E_THETA = np.array([0.0, 1.0, 0.0])
+
+
+class ReducedModel:
+    """Base class: subclasses set ``names``, ``q_ref``, ``q_scale``, ``i_lam``, ``i_twist``,
+    ``weights``, ``p_scale`` and implement ``kinematics``, ``volume`` and ``observables``."""
+
+    names: tuple[str, ...] = ()
+    i_lam: int = 0
+    i_twist: int = 2
+
+    def __init__(self, case: Case, imperfection: float = IMPERFECTION_RAD):
+        self.case = case
+        g = case.geometry
+        self.hand_sign = -1.0 if case.programme.hand == "left" else 1.0
+        self.imperfection = float(imperfection)
+        theta = helix_angles(case.programme, g.rout) + self.hand_sign * self.imperfection
+        self.n0 = programmed_directors(theta, E_Z, E_THETA)[0]  # (Ns, 3)
+        self.tip_load = case.loading.tip_load
+        self.wall_volume = np.pi * (g.rout**2 - g.rin**2) * g.length
+        #: energy scale (uJ): shear modulus times wall volume
+        self.e_scale = case.material.mu * self.wall_volume
+        #: re-referenced networks at the integration points (:mod:`clce_fem.model.network`), set by
+        #: :func:`clce_fem.programming.simulate.programmed_model`; ``None``: the plain programme
+        # ``n0``
+        self.networks: list | None = None
+        self._n_prev: np.ndarray | None = None
+        self._cache: tuple | None = None
+        self.directors: np.ndarray | None = None
+        self.n_evaluations = 0
+
+    # --- to be provided by the subclasses -------------------------------------------------
+    weights: np.ndarray
+    q_ref: np.ndarray
+    q_scale: np.ndarray
+    p_scale: float
+
+    def kinematics(self, q: np.ndarray):
+        """``F (N,3,3)``, ``dF/dq (N,3,3,m)``, ``d2F/dq2 (N,3,3,m,m)`` at unknowns ``q``."""
+        raise NotImplementedError
+
+    def volume(self, q: np.ndarray):
+        """Enclosed volume ``V`` (mm^3), ``dV/dq (m,)`` and ``d2V/dq2 (m,m)``."""
+        raise NotImplementedError
+
+    def admissible(self, q: np.ndarray) -> bool:
+        """True where the kinematics are defined (positive stretches)."""
+        return bool(np.all(np.isfinite(q)))
+
+    def observables(self, q: np.ndarray) -> dict[str, float]:
+        """The table columns at state ``q`` (strains, twist in deg, thickness, wavelength)."""
+        raise NotImplementedError
+
+    # --- energy and its exact derivatives -------------------------------------------------
+    def evaluate(self, q: np.ndarray, P: float, order: int = 2):
+        """Total energy ``E`` (uJ) at pressure ``P`` (kPa); with ``order >= 1`` its gradient
+        ``(m,)`` and with ``order = 2`` its Hessian ``(m,m)`` in the physical unknowns.
+        ``(inf, None, None)`` beyond a Gent energy's extensibility limit (no log is taken)."""
+        q = np.asarray(q, dtype=float)
+        key = (q.tobytes(), float(P))
+        if self._cache is not None and self._cache[0] == key and self._cache[1] >= order:
+            self.directors = self._cache[3]
+            return self._cache[2]
+        F, dF, d2F = self.kinematics(q)
+        try:
+            res = self._response(F, self._n_prev, tangent=order >= 2)
+        except GentDomainError:  # beyond the finite extensibility: an inadmissible state
+            return (np.inf, None, None)
+        self.n_evaluations += 1
+        self._n_prev = res.n
+        self.directors = res.n
+        V, dV, d2V = self.volume(q)
+        w = self.weights
+        lam = q[self.i_lam]
+        L0 = self.case.geometry.length
+        E = float(w @ res.W) - P * V - self.tip_load * L0 * (lam - 1.0)
+        out: tuple = (E, None, None)
+        if order >= 1:
+            g = np.einsum("n,nij,nija->a", w, res.P, dF) - P * dV
+            g[self.i_lam] -= self.tip_load * L0
+            out = (E, g, None)
+        if order >= 2:
+            H = (np.einsum("n,nija,nijkl,nklb->ab", w, dF, res.C, dF)
+                 + np.einsum("n,nij,nijab->ab", w, res.P, d2F) - P * d2V)
+            out = (E, g, 0.5 * (H + H.T))
+        self._cache = (key, order, out, res.n)
+        return out
+
+    def energy(self, q: np.ndarray, P: float) -> float:
+        """Total energy (uJ) at unknowns ``q`` and pressure ``P`` (kPa)."""
+        return self.evaluate(q, P, 0)[0]
+
+    def gradient(self, q: np.ndarray, P: float) -> np.ndarray:
+        """Gradient of the total energy in ``q`` (uJ per unit of each unknown)."""
+        return self.evaluate(q, P, 1)[1]
+
+    def hessian(self, q: np.ndarray, P: float) -> np.ndarray:
+        """Exact Hessian of the total energy in ``q`` (consistent tangent)."""
+        return self.evaluate(q, P, 2)[2]
+
+    def strain_energy(self, q: np.ndarray) -> float:
+        """Elastic energy (uJ) only: no pressure or tip-load work."""
+        F = self.kinematics(np.asarray(q, dtype=float))[0]
+        return float(self.weights @ self._response(F, None, tangent=False).W)
+
+    def _response(self, F: np.ndarray, n_prev: np.ndarray | None, tangent: bool):
+        """The material response at the integration points: one network with the programme's
+        ``n0``, or the re-referenced networks of a programmed fibre."""
+        if self.networks is None:
+            return response(F, self.n0, self.case.material, n_prev=n_prev, tangent=tangent)
+        return networks_response(F, self.networks, self.case.material, n_prev, tangent)
+
+    def pressure_derivative(self, q: np.ndarray) -> np.ndarray:
+        """``d(grad E)/dP = -dV/dq`` (mm^3 per unit of each unknown)."""
+        return -self.volume(np.asarray(q, dtype=float))[1]
+
+    def mean_director_angle_deg(self) -> float:
+        """Mean angle (deg) of the current directors from the fibre axis, over the points and
+        helix samples of the last evaluation (0 = axial, 90 = hoop)."""
+        n = getattr(self, "directors", None)
+        if n is None:
+            return float("nan")
+        return float(np.degrees(np.arccos(np.clip(np.abs(n[..., 0]), 0, 1))).mean())

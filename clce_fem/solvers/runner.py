@@ -1,0 +1,137 @@
+"""One inflation run of either finite-element kinematics, from a case to a run folder.
+
+:func:`inflate` builds the mesh and the problem of ``kinematics`` ("axisymmetric" or "3d"),
+drives :class:`clce_fem.solvers.inflation.Inflation` and writes the run record. A 3D run seeded by
+the axisymmetric solver (``seed="axisymmetric"``) first runs the whole programme axisymmetrically
+(into ``OUTPUT/axisymmetric``; seconds), then starts every 3D pressure step from that run's
+state at the same pressure, revolved onto the 3D mesh (:mod:`clce_fem.solvers.seed`). Units: mm,
+kPa.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import replace
+from pathlib import Path
+
+from mpi4py import MPI
+
+from clce_fem.fem import meridian as aximesh
+from clce_fem.fem import mesh as geometry
+from clce_fem.fem.numerics import SolverOptions
+from clce_fem.model.params import Case, ParameterError
+from clce_fem.solvers.inflation import Inflation, RunResult, StepControl
+
+#: The finite-element kinematics, and the seeds a 3D run can start its steps from.
+KINEMATICS: tuple[str, ...] = ("axisymmetric", "3d")
+SEEDS: tuple[str, ...] = ("axisymmetric", "none")
+
+
+def mesh_levels(kinematics: str) -> tuple[str, ...]:
+    """The mesh level names of ``kinematics``."""
+    return aximesh.level_names() if kinematics == "axisymmetric" else geometry.level_names()
+
+
+def default_mesh(kinematics: str) -> str:
+    """The mesh level a run of ``kinematics`` uses unless told."""
+    return aximesh.DEFAULT_LEVEL if kinematics == "axisymmetric" else "default"
+
+
+def check_options(kinematics: str, mesh: str | None, seed: str | None) -> tuple[str, str]:
+    """``(mesh, seed)`` resolved for ``kinematics``; raises :class:`ParameterError` (one line)
+    for a combination that does not exist."""
+    if kinematics not in KINEMATICS:
+        raise ParameterError(f"kinematics = {kinematics!r} is out of range: allowed "
+                             + " | ".join(KINEMATICS) + " (or membrane | thickwall)")
+    mesh = default_mesh(kinematics) if mesh is None else mesh
+    if mesh not in mesh_levels(kinematics):
+        raise ParameterError(f"mesh = {mesh!r} is out of range for kinematics {kinematics}: "
+                             "allowed " + " | ".join(mesh_levels(kinematics)))
+    if seed is None:
+        seed = "axisymmetric" if kinematics == "3d" else "none"
+    if seed not in SEEDS:
+        raise ParameterError(f"seed = {seed!r} is out of range: allowed " + " | ".join(SEEDS))
+    if seed != "none" and kinematics != "3d":
+        raise ParameterError(f"seed = {seed!r} needs kinematics 3d (a {kinematics} run has "
+                             "nothing to seed): allowed seed none")
+    return mesh, seed
+
+
+def build_problem(case: Case, kinematics: str, mesh: str, comm: MPI.Comm = MPI.COMM_WORLD,
+                  options: SolverOptions | None = None):
+    """The mesh and problem of ``case`` for ``kinematics`` at level ``mesh``."""
+    if kinematics == "axisymmetric":
+        from clce_fem.fem.axisymmetric import AxisymmetricProblem
+
+        return AxisymmetricProblem(case, aximesh.build_mesh(case.geometry, mesh, comm=comm),
+                                   options)
+    from clce_fem.fem.fibre import FibreProblem
+
+    return FibreProblem(case, geometry.build_mesh(case.geometry, mesh, comm=comm), options)
+
+
+def axisymmetric_seed(case: Case, problem3d, output: Path | None, mesh: str,
+                      control: StepControl, progress: Callable[[str], None]):
+    """Run ``case`` axisymmetrically on every rank (its own communicator; rank 0 writes
+    ``output``) and return the :class:`~clce_fem.solvers.seed.Seeder` of ``problem3d``."""
+    from clce_fem.solvers.seed import AxisymmetricPath, Revolver, Seeder
+
+    comm = problem3d.comm
+    axi = build_problem(case, "axisymmetric", mesh, MPI.COMM_SELF)
+    control = replace(control, stable_steps=True)
+    path = AxisymmetricPath(axi)
+    out = output if comm.rank == 0 else None
+    t0 = time.perf_counter()
+    run = Inflation(axi, out, control, progress=progress if comm.rank == 0 else None,
+                    observers=(path,))
+    result = run.run()
+    run.write_record({"mesh_level": mesh})
+    path.finish(result)
+    progress(f"axisymmetric seed: {len(path.states)} states in {time.perf_counter() - t0:.1f} s"
+             f" ({result.status})")
+    return Seeder(path, Revolver(axi, problem3d))
+
+
+def inflate(case: Case, kinematics: str = "3d", mesh: str | None = None,
+            output: str | Path | None = None, seed: str | None = None,
+            seed_mesh: str | None = None, control: StepControl | None = None,
+            options: SolverOptions | None = None, resume: bool = False,
+            progress: Callable[[str], None] | None = print,
+            comm: MPI.Comm = MPI.COMM_WORLD, extra: dict | None = None) -> RunResult:
+    """Inflate ``case`` with the finite-element ``kinematics`` on mesh level ``mesh``, writing
+    ``output`` (results.csv, fields.xdmf, run.json, checkpoint/) if given.
+
+    ``seed``: "axisymmetric" (the default for 3D runs) or "none"; ``seed_mesh``: the
+    axisymmetric level of the seed (default :data:`clce_fem.fem.meridian.DEFAULT_LEVEL`).
+
+    Examples
+    --------
+    >>> from clce_fem import make_case                                   # doctest: +SKIP
+    >>> result = inflate(make_case("twisted", pmax=40), "axisymmetric")  # doctest: +SKIP
+    >>> result.status                                                    # doctest: +SKIP
+    'completed'
+    """
+    mesh, seed = check_options(kinematics, mesh, seed)
+    say = progress or (lambda msg: None)
+    control = control or StepControl()
+    t0 = time.perf_counter()
+    problem = build_problem(case, kinematics, mesh, comm, options)
+    if kinematics == "axisymmetric":  # the inertia of every step is cheap in 2D
+        control = replace(control, stable_steps=control.stability)
+    out = Path(output) if output is not None else None
+    seeder = None
+    if seed == "axisymmetric" and not resume:
+        seed_level = seed_mesh or aximesh.DEFAULT_LEVEL
+        seeder = axisymmetric_seed(case, problem, None if out is None else out / "axisymmetric",
+                                   seed_level, control, say)
+    say(f"{kinematics} fibre: mesh '{mesh}' with {problem.fibre.num_cells} cells, "
+        f"{problem.W.dofmap.index_map.size_global * problem.W.dofmap.index_map_bs} unknowns "
+        f"on {comm.size} rank(s)" + (", each pressure step seeded" if seeder else ""))
+    run = Inflation(problem, out, control, progress=progress, resume=resume, seeder=seeder)
+    record = {"mesh_level": mesh, "setup_s": time.perf_counter() - t0, "seed": seed,
+              **(extra or {})}
+    run.write_record(record)  # status "running": the record exists from the start
+    result = run.run()
+    run.write_record(record)
+    return result
