@@ -5,11 +5,12 @@ VENV   ?= .venv
 PY     := $(VENV)/bin/python
 VENVSH := tools/venv.sh
 
-.PHONY: help venv demo test validate bench lint clean distclean
+.PHONY: help venv demo test test-fast validate bench lint clean distclean
 
 help:
 	@echo "make demo      twisted fibre: thick wall, axisymmetric, 3D seeded to 50 kPa, renders"
 	@echo "make test      run the test suite with pytest (creates .venv on first use)"
+	@echo "make test-fast the NumPy-only tests (no DOLFINx, no MPI; under a minute)"
 	@echo "make validate  run validation/run_all.py"
 	@echo "make bench     run benchmarks/run_all.py"
 	@echo "make lint      ruff check (installs the [dev] extra)"
@@ -31,11 +32,16 @@ demo: venv
 test: venv
 	$(PY) -m pytest -q
 
+# The NumPy-only tier (no DOLFINx, no MPI; under a minute): the models, the command line, the
+# reports, the layering and the docstrings.
+test-fast: venv
+	$(PY) -m pytest -q -m "not dolfinx and not mpi and not slow"
+
 validate: venv
-	$(PY) validation/run_all.py
+	$(PY) -m validation.run_all
 
 bench: venv
-	$(PY) benchmarks/run_all.py
+	$(PY) -m benchmarks.run_all
 
 lint:
 	@VENV=$(VENV) EXTRAS=wheel,render,test,dev bash $(VENVSH)

@@ -1,11 +1,36 @@
-"""Shared test set-up. The DOLFINx wheel needs ``mpi4py.MPI`` imported before dolfinx."""
+"""Shared test set-up. The DOLFINx wheel needs ``mpi4py.MPI`` imported before dolfinx.
+
+Test tiers: every test that needs DOLFINx (or gmsh, petsc4py) is marked ``dolfinx``, every one
+that starts ``mpiexec`` is marked ``mpi``; ``make test-fast`` runs the rest (NumPy only). Where
+DOLFINx is not installed, the marked tests are skipped here, with the reason.
+"""
+
+import importlib.util
+import shutil
 
 import pytest
 
 try:
     from mpi4py import MPI  # noqa: F401
-except ImportError:  # NumPy-only environment: DOLFINx tests skip themselves
+except ImportError:  # NumPy-only environment: DOLFINx tests are skipped below
     pass
+
+
+def _installed(name: str) -> bool:
+    try:
+        return importlib.util.find_spec(name) is not None
+    except (ImportError, ValueError):
+        return False
+
+
+def pytest_collection_modifyitems(config, items):
+    """Skip the ``dolfinx`` tests without DOLFINx and the ``mpi`` ones without mpiexec."""
+    missing = {"dolfinx": not (_installed("dolfinx") and _installed("gmsh")),
+               "mpi": shutil.which("mpiexec") is None}
+    for item in items:
+        for mark, absent in missing.items():
+            if absent and item.get_closest_marker(mark):
+                item.add_marker(pytest.mark.skip(reason=f"needs {mark} (not installed here)"))
 
 
 @pytest.fixture

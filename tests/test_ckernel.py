@@ -136,6 +136,7 @@ def test_accumulation_into_rows(kernel, name):
                                atol=1e-12 * np.abs(got["numpy"][1]).max())
 
 
+@pytest.mark.dolfinx
 @pytest.mark.parametrize("penalty", [False, True])
 def test_volumetric_terms_match_numpy(kernel, penalty):
     from clce_fem.fem.fibre import volumetric

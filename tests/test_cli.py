@@ -75,6 +75,7 @@ def _one_line(capsys, *words: str) -> None:
      ["mesh = 'default-p2'", "kinematics axisymmetric", "allowed coarse", "ultra"]),
     (["--kinematics", "2d"], ["--kinematics", "invalid choice: '2d'", "axisymmetric"]),
 ])
+@pytest.mark.dolfinx
 def test_inflate_kinematics_errors_are_one_line(tmp_path, capsys, argv, words):
     out = tmp_path / "run"
     assert _exit_code(["inflate", *argv, "--pmax", "10", "--output", str(out)]) == 2

@@ -12,6 +12,7 @@ import json
 import numpy as np
 import pytest
 
+pytest.importorskip("dolfinx")
 pytestmark = pytest.mark.dolfinx
 
 from mpi4py import MPI  # noqa: E402

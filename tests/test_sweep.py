@@ -108,6 +108,7 @@ def test_bad_sweeps_are_one_line_exit_2_before_any_case(tmp_path, capsys, extra,
     ("thickwall", ["--over", "mesh", "--values", "coarse"], ["'mesh'", "not a case option"]),
     (None, ["--over", "pmax", "--values", "10"], ["required", "--kinematics"]),
 ])
+@pytest.mark.dolfinx
 def test_fe_options_checked_before_any_case(tmp_path, capsys, kind, extra, words):
     argv = ["sweep", "--output", str(tmp_path / "o"), *extra]
     assert _code(argv + (["--kinematics", kind] if kind else [])) == 2
@@ -177,6 +178,7 @@ def _sweep_3d(tmp_path: Path, values: list[str], *extra: str, kind: str = "3d") 
             "--mesh", "coarse", "--pmax", "10", "--output", str(tmp_path / "s3"), *extra]
 
 
+@pytest.mark.dolfinx
 def test_3d_sweep_records_failures_goes_on_then_skips_and_resumes(tmp_path, monkeypatch):
     calls: list[list[str]] = []
     first = {6: "complete", 9: "raise", 12: "stop", 18: "exit2"}
@@ -212,6 +214,7 @@ def test_3d_sweep_records_failures_goes_on_then_skips_and_resumes(tmp_path, monk
     assert len(calls) == 1 and "--twist-density" in calls[0] and "12" in calls[0]
 
 
+@pytest.mark.dolfinx
 def test_axisymmetric_sweep_counts_a_ballooned_case_as_done(tmp_path, monkeypatch, capsys):
     calls: list[list[str]] = []
     monkeypatch.setitem(sweep.RUNNERS, "axisymmetric", _fake_inflate(
@@ -236,6 +239,7 @@ def test_axisymmetric_sweep_counts_a_ballooned_case_as_done(tmp_path, monkeypatc
     _one_line_error(capsys, "another case", "kinematics = 'axisymmetric' there, '3d' now")
 
 
+@pytest.mark.dolfinx
 @pytest.mark.parametrize("how", ["interrupt", "ctrl-c"])
 def test_3d_sweep_stops_when_a_case_is_interrupted(tmp_path, monkeypatch, how):
     calls: list[list[str]] = []

@@ -75,6 +75,7 @@ def test_helpers():
     assert "| a |" in vlib.md_table(["a"], [[1]])
 
 
+@pytest.mark.dolfinx
 def test_pressure_at_inverts_the_thick_wall_branch(figures):
     """The pressure that reaches a given diameter strain or twist density on the cached
     thick-wall branch, up to where the quantity stops rising (NaN beyond, and past a jump)."""
@@ -99,6 +100,7 @@ def test_pressure_at_inverts_the_thick_wall_branch(figures):
     ("v_thickwall", ["--cases", "twisted"], "--cases twisted: unknown"),
     ("v_penalty", ["--rivlin-kappas", "-5"], "allowed >= 0"),
     ("v_penalty", ["--rivlin-kappas", "a"], "expected numbers")])
+@pytest.mark.dolfinx
 def test_validation_scripts_reject_bad_input(figures, capsys, script, args, needle):
     """A bad option ends with argparse's one-line error naming it, before anything runs."""
     import importlib
@@ -145,6 +147,7 @@ def test_coarse_3d_tube_matches_rivlin_and_conserves_energy(figures):
     assert "coarse" in text and (figures / "v_rivlin.png").exists()
 
 
+@pytest.mark.dolfinx
 def test_report_builds_without_tables(figures):
     """Every section renders (saying which command makes it) when nothing is cached."""
     from validation import report
@@ -263,6 +266,7 @@ def test_import_run_adds_the_far_field_of_the_checkpointed_state(figures, tmp_pa
     assert max(r["r_out_mm"] for r in prof) > case.geometry.rout
 
 
+@pytest.mark.dolfinx
 def test_discretisation_compares_curved_with_straight():
     """Section 5 pairs every curved level with its straight-sided one and with the finest curved
     level, and states the straight-sided diameter deficit at the default level from the data."""

@@ -11,26 +11,17 @@ import sys
 from dataclasses import replace
 from pathlib import Path
 
-from mpi4py import MPI
-
 from clce_fem.cli.config import write_config
 from clce_fem.cli.options import case_from_args
 from clce_fem.cli.parsers import inflate_parser
 from clce_fem.cli.progress import progress_for
-from clce_fem.fem import mesh as geometry
-from clce_fem.fem.fibre import SolverOptions
 from clce_fem.model.params import ParameterError
 from clce_fem.output import checkpoint
 from clce_fem.output.tables import read_csv
 from clce_fem.run import inflate
-from clce_fem.solvers import runner
-from clce_fem.solvers.inflation import StepControl
 
-# ## Command line
-#
-# The options (with units and defaults in `--help`) are those of `clce-fem inflate`, which runs
-# this file; `--config run.toml` reads them from a TOML file.
-
+# The finite-element modules are imported in main(), after the reduced kinematics have
+# returned: `clce-fem inflate --kinematics thickwall` runs on a NumPy-only install.
 
 #: The options a resumed run honours; every other one given with --resume is an error.
 RESUME_OPTIONS: frozenset[str] = frozenset({"resume", "pmax", "quiet", "render", "config",
@@ -89,8 +80,6 @@ def main(argv: list[str] | None = None) -> int:
     """``clce-fem inflate [options]``; returns the exit code."""
     parser = inflate_parser()
     args = parser.parse_args(argv)
-    comm = MPI.COMM_WORLD
-    say = progress_for(args.quiet, comm)  # plain lines, or one live line on a terminal
     try:
         if args.resume:
             case, out = resumed_case(args, parser)
@@ -98,6 +87,19 @@ def main(argv: list[str] | None = None) -> int:
             case = case_from_args(args)
             if args.kinematics in ("membrane", "thickwall"):
                 return reduced(args, case, parser)
+    except ParameterError as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 2
+    from mpi4py import MPI
+
+    from clce_fem.fem import mesh as geometry
+    from clce_fem.fem.numerics import SolverOptions
+    from clce_fem.solvers import runner
+    from clce_fem.solvers.control import StepControl
+
+    comm = MPI.COMM_WORLD
+    say = progress_for(args.quiet, comm)  # plain lines, or one live line on a terminal
+    try:
         mesh, seed = runner.check_options(args.kinematics, args.mesh, args.seed)
         if args.kinematics == "3d" and not args.resume:  # estimated cells vs memory
             geometry.check_mesh_size(case.geometry, mesh)
