@@ -13,6 +13,7 @@ from clce_fem.cli import inflate as inflate_command
 from clce_fem.cli import main as cli
 from clce_fem.cli import parsers
 from clce_fem.cli.config import config_text, load_config, write_config
+from clce_fem.cli.options import case_from_args
 from clce_fem.cli.progress import Progress
 from clce_fem.output.tables import read_csv
 
@@ -90,22 +91,25 @@ CASE = ["--alignment", "twisted", "--hand", "left", "--twist-density", "9", "--p
 @pytest.mark.parametrize("kind", ["axisymmetric", "3d"])
 def test_membrane_with_fe_kinematics_is_inflate(tmp_path, monkeypatch, kind):
     """``clce-fem membrane --kinematics axisymmetric|3d ...`` runs ``clce-fem inflate`` with the
-    same case options (here a stand-in recording them)."""
-    seen: list[list[str]] = []
-    monkeypatch.setattr(inflate_command, "main", lambda argv: seen.append(list(argv)) or 0)
+    same case and options (here a stand-in recording them)."""
+    seen: list = []
+    monkeypatch.setattr(inflate_command, "execute", lambda case, args: seen.append(
+        (case, args)) or 0)
     out = ["--output", str(tmp_path / "fe")]
     assert cli.main(["membrane", "--kinematics", kind, *CASE, *out]) == 0
     p = parsers.inflate_parser()
-    assert vars(p.parse_args(seen[0])) == vars(p.parse_args(["--kinematics", kind, *CASE, *out]))
+    want = p.parse_args(["--kinematics", kind, *CASE, *out])
+    assert vars(seen[0][1]) == vars(want)
+    assert seen[0][0] == case_from_args(want)
     # this command's own defaults hold (longitudinal fibre); the output is inflate's default
     assert cli.main(["membrane", "--kinematics", kind]) == 0
-    args = p.parse_args(seen[1])
+    args = seen[1][1]
     assert (args.alignment, args.kinematics, args.output) == ("longitudinal", kind, None)
 
 
 @pytest.mark.parametrize("option", [["--n-quad", "4"], ["--no-paths"]])
 def test_membrane_only_options_with_fe_kinematics_exit_2(monkeypatch, capsys, option):
-    monkeypatch.setattr(inflate_command, "main", lambda argv: pytest.fail("must not run"))
+    monkeypatch.setattr(inflate_command, "execute", lambda *a: pytest.fail("must not run"))
     assert _exit_code(["membrane", "--kinematics", "axisymmetric", *option]) == 2
     _one_line(capsys, option[0], "reduced models", "not of kinematics axisymmetric")
 

@@ -16,8 +16,7 @@ from pathlib import Path
 import pytest
 
 from clce_fem.cli import main as cli
-from clce_fem.cli import parsers, sweep
-from clce_fem.cli.options import case_from_args
+from clce_fem.cli import sweep
 from clce_fem.output.tables import read_csv, write_csv
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -128,19 +127,18 @@ def test_a_folder_of_another_case_is_refused(tmp_path, capsys):
 
 # --- 3D sweeps with a stand-in for demos/inflate.py -------------------------------------------
 
-def _fake_inflate(behaviour: Callable[[float, bool], str], calls: list[list[str]]):
+def _fake_inflate(behaviour: Callable[[float, bool], str], calls: list):
     """A stand-in for ``demos/inflate.py``'s main: writes run.json (and results.csv,
     checkpoint/state.json) as the real one does; ``behaviour(twist density, resumed)`` is
     complete | balloon | raise | stop | exit2 | interrupt | ctrl-c."""
 
-    def run(argv: list[str]) -> int:
-        calls.append(list(argv))
-        args = parsers.inflate_parser().parse_args(argv)
+    def run(case, args) -> int:
+        calls.append((case, args))
         out = Path(args.resume or args.output)
         if args.resume:
             record = json.loads((out / "run.json").read_text())
         else:
-            record = {"case": case_from_args(args).to_dict(), "mesh_level": args.mesh,
+            record = {"case": case.to_dict(), "mesh_level": args.mesh,
                       "kinematics": args.kinematics, "jumps": [], "timings": {},
                       "setup_s": 1.0, "stop_reason": "", "limit_pressure_kPa": None}
         td = record["case"]["programme"]["twist_density"]
@@ -180,7 +178,7 @@ def _sweep_3d(tmp_path: Path, values: list[str], *extra: str, kind: str = "3d") 
 
 @pytest.mark.dolfinx
 def test_3d_sweep_records_failures_goes_on_then_skips_and_resumes(tmp_path, monkeypatch):
-    calls: list[list[str]] = []
+    calls: list = []
     first = {6: "complete", 9: "raise", 12: "stop", 18: "exit2"}
     monkeypatch.setitem(sweep.RUNNERS, "3d",
                         _fake_inflate(lambda td, resumed: first[int(td)], calls))
@@ -203,26 +201,26 @@ def test_3d_sweep_records_failures_goes_on_then_skips_and_resumes(tmp_path, monk
     calls.clear()
     monkeypatch.setitem(sweep.RUNNERS, "3d", _fake_inflate(lambda td, r: "complete", calls))
     assert _code(argv) == 3  # 12 stopped: kept as it is without --retry
-    ran = {int(float(c[c.index("--twist-density") + 1])): c for c in calls}
+    ran = {int(case.programme.twist_density): args for case, args in calls}
     assert sorted(ran) == [9, 18]
-    assert ran[9][-2:] == ["--resume", str(tmp_path / "s3" / "twist-density=9")]
-    assert "--resume" not in ran[18]  # no checkpoint: a fresh run
+    assert ran[9].resume == str(tmp_path / "s3" / "twist-density=9")
+    assert ran[18].resume is None  # no checkpoint: a fresh run
     rows = read_csv(tmp_path / "s3" / "sweep.csv")
     assert [r["action"] for r in rows] == ["skip", "resume", "skip", "run"]
     calls.clear()
     assert _code([*argv, "--retry"]) == 0
-    assert len(calls) == 1 and "--twist-density" in calls[0] and "12" in calls[0]
+    assert len(calls) == 1 and calls[0][0].programme.twist_density == 12
 
 
 @pytest.mark.dolfinx
 def test_axisymmetric_sweep_counts_a_ballooned_case_as_done(tmp_path, monkeypatch, capsys):
-    calls: list[list[str]] = []
+    calls: list = []
     monkeypatch.setitem(sweep.RUNNERS, "axisymmetric", _fake_inflate(
         lambda td, r: "balloon" if td == 18 else "complete", calls))
     monkeypatch.setitem(sweep.RUNNERS, "3d", None)  # not called: an axisymmetric sweep
     argv = _sweep_3d(tmp_path, ["9", "18"], kind="axisymmetric")
     assert _code(argv) == 0  # ballooned: a result, not a stopped case
-    assert all(c[c.index("--kinematics") + 1] == "axisymmetric" for c in calls)
+    assert all(args.kinematics == "axisymmetric" for _, args in calls)
     rows = {int(r["twist-density"]): r for r in read_csv(tmp_path / "s3" / "sweep.csv")}
     assert rows[18]["status"] == "ballooned" and rows[18]["exit_code"] == 0
     assert rows[18]["ballooning_kPa"] == 8.5 and rows[18]["error"] is None
@@ -242,7 +240,7 @@ def test_axisymmetric_sweep_counts_a_ballooned_case_as_done(tmp_path, monkeypatc
 @pytest.mark.dolfinx
 @pytest.mark.parametrize("how", ["interrupt", "ctrl-c"])
 def test_3d_sweep_stops_when_a_case_is_interrupted(tmp_path, monkeypatch, how):
-    calls: list[list[str]] = []
+    calls: list = []
     monkeypatch.setitem(sweep.RUNNERS, "3d", _fake_inflate(lambda td, r: how, calls))
     assert _code(_sweep_3d(tmp_path, ["6", "9"])) == 3
     assert len(calls) == 1

@@ -42,10 +42,9 @@ def reduced(args, case, parser) -> int:
     return 0
 
 
-def resumed_case(args, parser):
-    """The case, kinematics and mesh of the run in ``args.resume`` (from its run.json), its
-    programme extended to ``--pmax`` if given; raises ParameterError for an option the resumed
-    run cannot honour."""
+def reject_resume_options(args, parser) -> None:
+    """Raise ParameterError for an option given with ``--resume`` that the resumed run cannot
+    honour (its case, kinematics, mesh and solver are the run's own)."""
     given = sorted(a.dest for a in parser._actions
                    if a.dest not in RESUME_OPTIONS and a.dest != "help"
                    and getattr(args, a.dest, None) != parser.get_default(a.dest))
@@ -53,6 +52,11 @@ def resumed_case(args, parser):
         raise ParameterError(f"--{given[0].replace('_', '-')} cannot change a resumed run (its "
                              "case, kinematics, mesh and solver are the run's own): allowed "
                              "with --resume: --pmax (extends the programme), --quiet, --render")
+
+
+def resumed_case(args):
+    """The case, kinematics and mesh of the run in ``args.resume`` (from its run.json), its
+    programme extended to ``args.pmax`` (kPa) if given; sets those in ``args``."""
     out = Path(args.resume)
     try:
         record = json.loads((out / "run.json").read_text())
@@ -82,11 +86,24 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         if args.resume:
-            case, out = resumed_case(args, parser)
-        else:
-            case = case_from_args(args)
-            if args.kinematics in ("membrane", "thickwall"):
-                return reduced(args, case, parser)
+            reject_resume_options(args, parser)
+        case = None if args.resume else case_from_args(args)
+    except ParameterError as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 2
+    return execute(case, args)
+
+
+def execute(case, args) -> int:
+    """Run ``case`` with the other options of ``args`` (the parsed options of
+    :func:`~clce_fem.cli.parsers.inflate_parser`; with ``args.resume`` the case is the resumed
+    run's own); returns the exit code. The sweep calls this for each of its cases."""
+    parser = inflate_parser()
+    try:
+        if args.resume:
+            case, out = resumed_case(args)
+        elif args.kinematics in ("membrane", "thickwall"):
+            return reduced(args, case, parser)
     except ParameterError as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
@@ -121,7 +138,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         run = inflate(case, args.kinematics, mesh, out, seed=seed, seed_mesh=args.seed_mesh,
                       control=control, options=options, resume=bool(args.resume),
-                      progress=say, comm=comm)
+                      progress=say, comm=comm, mesh_file=args.mesh_file)
     except ParameterError as err:
         print(f"error: {err}", file=sys.stderr)
         return 2

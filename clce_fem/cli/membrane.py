@@ -11,7 +11,7 @@ import time
 from clce_fem.cli import inflate as inflate_command
 from clce_fem.cli.config import write_config
 from clce_fem.cli.options import add_case_arguments, case_from_args
-from clce_fem.cli.parsers import membrane_parser
+from clce_fem.cli.parsers import inflate_parser, membrane_parser
 from clce_fem.reduced.study import summary_text
 from clce_fem.run import inflate, write_study
 
@@ -21,20 +21,17 @@ from clce_fem.run import inflate, write_study
 # traceback), whether argparse or the parameter checks of `clce_fem.model.params` catch it.
 
 
-def inflate_argv(args: argparse.Namespace) -> list[str]:
-    """The `clce-fem inflate` options of the parsed case options `args` (and `--kinematics`,
-    `--output` if given): every case option explicit, so this command's defaults hold."""
+def inflate_options(args: argparse.Namespace) -> argparse.Namespace:
+    """The `clce-fem inflate` options for the case options of `args` (this command's
+    defaults hold) and its `--kinematics` and `--output`; inflate's defaults for the rest."""
+    ns = inflate_parser().parse_args([])
     case_options = argparse.ArgumentParser(add_help=False)
     add_case_arguments(case_options)
-    argv = ["--kinematics", args.kinematics]
     for action in case_options._actions:
-        value = getattr(args, action.dest)
-        if action.nargs == 0:  # a flag
-            argv += [action.option_strings[0]] if value else []
-        elif value is not None:
-            argv += [action.option_strings[0], repr(value) if isinstance(value, float)
-                     else str(value)]
-    return argv + (["--output", args.output] if args.output else [])
+        if action.dest != "help":
+            setattr(ns, action.dest, getattr(args, action.dest))
+    ns.kinematics, ns.output = args.kinematics, args.output
+    return ns
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -46,11 +43,19 @@ def main(argv: list[str] | None = None) -> int:
         if given:
             parser.error(f"{given[0]} is an option of the reduced models (membrane, "
                          f"thickwall), not of kinematics {args.kinematics}")
-        return inflate_command.main(inflate_argv(args))
+        return inflate_command.execute(case_from_args(args), inflate_options(args))
     args.output = args.output or "runs/membrane"
     if args.n_quad < 2:
         parser.error(f"n_quad = {args.n_quad} is out of range: allowed integer >= 2")
-    case = case_from_args(args)
+    return execute(case_from_args(args), args)
+
+
+def execute(case, args: argparse.Namespace) -> int:
+    """The reduced study of ``case`` with the other options of ``args`` (the parsed options of
+    :func:`~clce_fem.cli.parsers.membrane_parser`); returns the exit code. The sweep calls this
+    for each of its cases."""
+    parser = membrane_parser()
+    args.output = args.output or "runs/membrane"
 
     # ## Pressure control, jumps and the equilibrium paths
     #

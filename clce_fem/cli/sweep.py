@@ -9,6 +9,10 @@ name of ``--kinematics``. ``OPTION`` is any case option of that command (``twist
 ``no-tip-load`` with values true/false, ...); every other option (``--pmax 60``, ``--mesh
 coarse``, ``--config case.toml``) is passed to each case.
 
+Each case is the common options' :class:`~clce_fem.model.params.Case` with the swept field
+replaced (``dataclasses.replace``: nothing else changes; the alignment, model and energy select
+the paper's defaults again), run by the command's ``execute(case, options)``.
+
 Every case is checked (options, parameter ranges, the kinematics' mesh levels and seed, the 3D
 mesh size) before the first one runs. A case done (``run.json`` / ``summary.json`` of the same
 case with status ``completed`` or ``ballooned``, a result of the model) is skipped; an
@@ -40,11 +44,13 @@ import sys
 import time
 import traceback
 from collections.abc import Callable
+from dataclasses import replace
 from pathlib import Path
 
 from clce_fem.cli import parsers
-from clce_fem.cli.options import Parser, case_from_args
+from clce_fem.cli.options import Parser, add_case_arguments, case_from_args
 from clce_fem.cli.parsers import ALL_KINEMATICS
+from clce_fem.model.params import Case, ParameterError, make_case
 from clce_fem.output.tables import atomic_write, read_csv, write_csv
 
 #: The reduced models (``clce-fem membrane``, serial); the other kinematics run ``inflate``.
@@ -62,21 +68,49 @@ COLUMNS: tuple[str, ...] = ("status", "action", "exit_code", "max_contraction",
 _TRUE, _FALSE = ("true", "yes", "on", "1"), ("false", "no", "off", "0")
 
 
-def _membrane(argv: list[str]) -> int:
-    from clce_fem.cli.membrane import main
+def _membrane(case, args: argparse.Namespace) -> int:
+    from clce_fem.cli.membrane import execute
 
-    return main(argv)
-
-
-def _inflate(argv: list[str]) -> int:
-    from clce_fem.cli.inflate import main
-
-    return main(argv)
+    return execute(case, args)
 
 
-#: The command run per case, by kinematics (tests replace them).
-RUNNERS: dict[str, Callable[[list[str]], int]] = {
+def _inflate(case, args: argparse.Namespace) -> int:
+    from clce_fem.cli.inflate import execute
+
+    return execute(case, args)
+
+
+#: The run of one case, by kinematics: ``runner(case, options) -> exit code`` (tests replace
+#: them); ``options`` are the command's parsed options with the case's own output folder.
+RUNNERS: dict[str, Callable[[Case, argparse.Namespace], int]] = {
     k: _membrane if k in REDUCED else _inflate for k in ALL_KINEMATICS}
+#: Case options that are one field of the :class:`Case`: the sweep varies them with
+#: ``dataclasses.replace``; the others (alignment, model, energy) select the paper's defaults
+#: and rebuild the case from the options.
+CASE_FIELDS: dict[str, tuple[str, str]] = {
+    "rin": ("geometry", "rin"), "rout": ("geometry", "rout"), "length": ("geometry", "length"),
+    "mu": ("material", "mu"), "r": ("material", "r"), "alpha": ("material", "alpha"),
+    "mu2": ("material", "mu2"), "jm": ("material", "jm"),
+    "hand": ("programme", "hand"), "twist_density": ("programme", "twist_density"),
+    "delta": ("programme", "delta"), "ns": ("programme", "ns"),
+    "pmax": ("loading", "pmax"), "dp": ("loading", "dp"), "no_tip_load": ("loading", "tip_load"),
+}
+
+
+def vary(case: Case, dest: str, value: object) -> Case:
+    """``case`` with its field for the option ``dest`` set to ``value`` (option units: mm,
+    kPa, deg/mm), nothing else changed.
+
+    Examples
+    --------
+    >>> from clce_fem import make_case
+    >>> vary(make_case("twisted"), "twist_density", 9.0).programme.twist_density
+    9.0
+    """
+    part, name = CASE_FIELDS[dest]
+    if dest == "no_tip_load":
+        value = 0.0 if value else make_case(case.programme.alignment).loading.tip_load
+    return replace(case, **{part: replace(getattr(case, part), **{name: value})})
 
 
 def sweep_parser() -> Parser:
@@ -149,7 +183,8 @@ def _read_json(path: Path) -> dict | None:
 
 
 def plan(argv: list[str]) -> tuple[argparse.Namespace, list[dict]]:
-    """The sweep options and the checked cases (value, folder, argv, case record) of ``argv``.
+    """The sweep options and the checked cases (value, folder, Case, options, record) of
+    ``argv``.
     Bad input prints one line and raises ``SystemExit(2)`` before any case runs."""
     sp = sweep_parser()
     sargs, rest = sp.parse_known_args(argv)
@@ -177,26 +212,27 @@ def plan(argv: list[str]) -> tuple[argparse.Namespace, list[dict]]:
         if key in owned:
             sp.error(f"{key} is {owned[key]}")
     root = Path(sargs.output or f"runs/sweep-{name}")
+    common = parser_of().parse_args([*rest, "--kinematics", kind])  # exits 2 if bad
+    base = case_from_args(common)  # exits 2 with one line if a parameter is out of range
     cases, seen = [], {}
     for text in sargs.values:
         if flag and text.lower() not in _TRUE + _FALSE:
             sp.error(f"--values {text!r} for the flag {option}: allowed true | false")
-        extra = ([option] if text.lower() in _TRUE else []) if flag else [option, text]
-        base = [*rest, *extra, "--kinematics", kind]
-        folder = root / "pending"  # the label needs the parsed value
-        args = parser_of().parse_args([*base, "--output", str(folder)])  # exits 2 if bad
-        value = getattr(args, dest)
+        value = _parse_value(sp, action, text, flag)
         label = f"{name}={_label(value)}"
         if label in seen:
             sp.error(f"--values repeats {name} = {_label(value)} ({seen[label]!r} and {text!r})")
         seen[label] = text
         folder = root / label
-        args.output = str(folder)
-        case = case_from_args(args)  # exits 2 with one line if a parameter is out of range
+        args = argparse.Namespace(**{**vars(common), dest: value, "output": str(folder)})
+        try:  # one field replaced, or (alignment, model, energy) the paper's defaults again
+            case = (vary(base, dest, value) if dest in CASE_FIELDS
+                    else case_from_args(args) if dest in _case_dests() else base)
+        except ParameterError as err:
+            sp.error(f"{label}: {err}")
         ident = {"case": _plain(case.to_dict()), "kinematics": kind}
         if fe:
             from clce_fem.fem import mesh as geometry
-            from clce_fem.model.params import ParameterError
             from clce_fem.solvers import runner
 
             try:
@@ -208,9 +244,32 @@ def plan(argv: list[str]) -> tuple[argparse.Namespace, list[dict]]:
         elif args.n_quad < 2:
             sp.error(f"n_quad = {args.n_quad} is out of range: allowed integer >= 2")
         cases.append({"value": value, "label": label, "folder": folder, "ident": ident,
-                      "argv": [*base, "--output", str(folder)]})
+                      "case": case, "args": args})
     sargs.over, sargs.option, sargs.root = name, option, root
     return sargs, cases
+
+
+def _parse_value(sp: argparse.ArgumentParser, action: argparse.Action, text: str,
+                 flag: bool) -> object:
+    """``text`` as a value of the option ``action`` (its type and choices)."""
+    if flag:
+        return text.lower() in _TRUE
+    try:
+        value = action.type(text) if action.type is not None else text
+    except (TypeError, ValueError):
+        sp.error(f"--values for {action.option_strings[0]}: invalid "
+                 f"{getattr(action.type, '__name__', '')} value: {text!r}")
+    if action.choices is not None and value not in action.choices:
+        sp.error(f"--values {text!r} for {action.option_strings[0]}: allowed "
+                 + " | ".join(map(str, action.choices)))
+    return value
+
+
+def _case_dests() -> set[str]:
+    """The destinations of the case options (:func:`add_case_arguments`)."""
+    p = argparse.ArgumentParser(add_help=False)
+    add_case_arguments(p)
+    return {a.dest for a in p._actions}
 
 
 def inspect(case: dict, kind: str, retry: bool = False) -> dict:
@@ -288,8 +347,8 @@ class _LastLine:
         return getattr(self.stream, name)
 
 
-def run_case(case: dict, kind: str, argv: list[str]) -> dict:
-    """Run one case (``RUNNERS[kind](argv)``): ``{"exit_code", "error", "interrupted",
+def run_case(case: dict, kind: str, args: argparse.Namespace) -> dict:
+    """Run one case (``RUNNERS[kind](case["case"], args)``): ``{"exit_code", "error", "interrupted",
     "seconds"}``; exceptions are caught (one-line reason; traceback in traceback.txt), in
     serial. Under MPI an exception is re-raised: it may have happened on one rank only, with
     the others blocked in a collective, so the run is aborted on all ranks with the message."""
@@ -297,7 +356,7 @@ def run_case(case: dict, kind: str, argv: list[str]) -> dict:
     out = {"exit_code": None, "error": None, "interrupted": False}
     try:
         with contextlib.redirect_stderr(tee):
-            out["exit_code"] = int(RUNNERS[kind](argv) or 0)
+            out["exit_code"] = int(RUNNERS[kind](case["case"], args) or 0)
     except SystemExit as err:
         out["exit_code"] = err.code if isinstance(err.code, int) else 1
     except KeyboardInterrupt:
@@ -346,7 +405,8 @@ def _write_tables(sargs: argparse.Namespace, rows: list[dict], cases: list[dict]
     record = {"over": sargs.over, "option": sargs.option, "kinematics": sargs.kinematics,
               "values": [c["value"] for c in cases], "status": state,
               "wall_time_s": time.perf_counter() - t0,
-              "cases": [{**row, "argv": c["argv"]} for row, c in zip(rows, cases, strict=True)]}
+              "cases": [{**row, "case": c["ident"]["case"]}
+                        for row, c in zip(rows, cases, strict=True)]}
     atomic_write(sargs.root / "sweep.json", json.dumps(record, indent=1, default=str))
 
 
@@ -382,9 +442,10 @@ def main(argv: list[str] | None = None) -> int:
                 row.update(shared(lambda c=case: results(c["folder"], kind)), exit_code=None)
                 say(f"{tag}: skipped ({row['status']})")
             else:
-                resume = ["--resume", str(case["folder"])] if what["action"] == "resume" else []
+                resume = str(case["folder"]) if what["action"] == "resume" else None
                 say(f"{tag}: {'resuming' if resume else 'running'} ...", flush=True)
-                ran = run_case(case, kind, case["argv"] + resume)
+                ran = run_case(case, kind, argparse.Namespace(**{**vars(case["args"]),
+                                                                 "resume": resume}))
                 if rank0 and kind in REDUCED and ran["exit_code"] == 0:
                     path = case["folder"] / "summary.json"  # the reduced study's 'done' mark
                     data = {**(_read_json(path) or {}), "status": "completed",
