@@ -1,5 +1,5 @@
 """The ``clce-fem`` command: ``clce-fem inflate | membrane | program | render | validate | sweep
-[options]``.
+| mesh [options]``.
 
 Units everywhere: lengths mm, moduli and pressures kPa, forces mN, twist deg (positive
 clockwise seen from the cap end), wavelengths nm. Every subcommand takes ``--config FILE``
@@ -16,7 +16,7 @@ import sys
 from collections.abc import Callable
 from pathlib import Path
 
-from clce_fem.cli.parsers import COMMANDS, UNITS, render_parser
+from clce_fem.cli.parsers import COMMANDS, UNITS
 
 
 def inflate(argv: list[str]) -> int:
@@ -43,27 +43,10 @@ def program(argv: list[str]) -> int:
 
 
 def render(argv: list[str]) -> int:
-    """``clce-fem render RUN_DIR``: images of the fields and the curve figure."""
-    p = render_parser()
-    args = p.parse_args(argv)
-    run_dir = Path(args.run_dir)
-    if not (run_dir / "fields.xdmf").exists():
-        p.error(f"run_dir = {run_dir}: no fields.xdmf there (a folder written by inflate)")
-    if args.height < 64:
-        p.error(f"height = {args.height} is out of range: allowed >= 64 px")
-    from clce_fem.pictures.render import curve_figure, render_run
+    """``clce-fem render RUN_DIR``: :func:`clce_fem.cli.render.main`."""
+    from clce_fem.cli.render import main as render_main
 
-    try:
-        files = render_run(run_dir, args.pressures, montage_image=not args.no_montage,
-                           animation=not args.no_animation, glyphs=args.glyphs,
-                           output=args.output, height=args.height)
-    except ValueError as err:
-        p.error(str(err))
-    if not args.no_curves and (run_dir / "run.json").exists():
-        out = Path(args.output) if args.output else run_dir / "render"
-        files.append(curve_figure(run_dir, out / "curves.png"))
-    print("files: " + ", ".join(str(f) for f in files))
-    return 0
+    return render_main(argv)
 
 
 def validate(argv: list[str]) -> int:
@@ -87,9 +70,17 @@ def sweep(argv: list[str]) -> int:
     return sweep_main(argv)
 
 
+def mesh(argv: list[str]) -> int:
+    """``clce-fem mesh``: :func:`clce_fem.cli.mesh.main` (mesh.msh, mesh.xdmf,
+    mesh.geo_unrolled, mesh.json)."""
+    from clce_fem.cli.mesh import main as mesh_main
+
+    return mesh_main(argv)
+
+
 HANDLERS: dict[str, Callable[[list[str]], int]] = {
     "inflate": inflate, "membrane": membrane, "program": program, "render": render,
-    "validate": validate, "sweep": sweep}
+    "validate": validate, "sweep": sweep, "mesh": mesh}
 
 
 def usage() -> str:

@@ -6,6 +6,7 @@ Bad input gives one line naming the parameter and its allowed range, and exit co
 from __future__ import annotations
 
 import argparse
+import difflib
 import sys
 
 from clce_fem.model import presets
@@ -18,6 +19,11 @@ class Parser(argparse.ArgumentParser):
     (:mod:`clce_fem.cli.config`)."""
 
     def error(self, message: str):
+        if message.startswith("unrecognized arguments:"):  # a mistyped option: the nearest
+            typed = next((w for w in message.split()[2:] if w.startswith("--")), None)
+            close = difflib.get_close_matches(typed.split("=")[0], self._option_string_actions,
+                                              n=1) if typed else []
+            message += f"; did you mean {close[0]}?" if close else ""
         print(f"error: {message}", file=sys.stderr)
         raise SystemExit(2)
 
