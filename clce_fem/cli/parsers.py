@@ -16,6 +16,7 @@ COMMANDS: dict[str, str] = {
     "render": "pictures and curves of a finished 3D run folder (pyvista)",
     "validate": "regenerate the validation page and run the slow checks",
     "sweep": "several cases over one option (any kinematics), one table (sweep.csv)",
+    "mesh": "write a mesh level of a fibre: gmsh .msh, XDMF, .geo_unrolled, mesh.json",
 }
 UNITS = ("units: lengths mm, moduli and pressures kPa, forces mN, twist deg, wavelengths nm; "
          "twist density deg/mm")
@@ -49,16 +50,33 @@ def add_kinematics_argument(p: Parser, default: str) -> None:
                         f"(minutes to hours); default {default}")
 
 
+class InflateParser(Parser):
+    """The parser of ``clce-fem inflate``: :class:`Parser` that also refuses ``--mesh`` with
+    ``--mesh-file`` (from the command line or a ``--config`` file alike)."""
+
+    def parse_args(self, args=None, namespace=None):
+        parsed = super().parse_args(args, namespace)
+        if getattr(parsed, "mesh", None) is not None and getattr(parsed, "mesh_file", None):
+            self.error(f"mesh = {parsed.mesh!r} and mesh_file = '{parsed.mesh_file}' are both "
+                       "given: allowed one of --mesh LEVEL or --mesh-file PATH")
+        return parsed
+
+
 def inflate_parser() -> Parser:
     """Options of ``clce-fem inflate`` and ``demos/inflate.py``."""
-    p = Parser(prog="clce-fem inflate", epilog=UNITS,
-               description="Inflate a programmed CLCE hollow fibre (3D finite elements)")
+    p = InflateParser(prog="clce-fem inflate", epilog=UNITS,
+                      description="Inflate a programmed CLCE hollow fibre (3D finite elements)")
     add_case_arguments(p, alignment="twisted")
     add_kinematics_argument(p, "3d")
     p.add_argument("--mesh", default=None, choices=_mesh_levels(("3d", "axisymmetric")),
                    help="mesh level (default: default for 3d, fine for axisymmetric); 3d: "
                         "<level>-p2 the same with curved (quadratic) geometry; axisymmetric "
                         "also finer, finest, ultra")
+    p.add_argument("--mesh-file", default=None, metavar="PATH",
+                   help="run on the mesh of this gmsh .msh instead of a --mesh level: one "
+                        "written by 'clce-fem mesh' or made in gmsh with the same physical "
+                        "group names (2D: --kinematics axisymmetric, 3D: 3d; its rin, rout, "
+                        "length must be the case's)")
     p.add_argument("--seed", default=None, choices=("axisymmetric", "none"),
                    help="3d: start every pressure step from the axisymmetric run's state at "
                         "that pressure, revolved (axisymmetric, the default for 3d), or from "
@@ -87,6 +105,29 @@ def inflate_parser() -> Parser:
                    help="continue an interrupted run from its checkpoint (the case, mesh and "
                         "output folder are the run's own; other case options are ignored)")
     add_render_argument(p)
+    return p
+
+
+def mesh_parser() -> Parser:
+    """Options of ``clce-fem mesh``."""
+    p = Parser(prog="clce-fem mesh", epilog=UNITS,
+               description="Write the mesh of a fibre at a mesh level: gmsh mesh.msh (with "
+                           "the physical groups the solvers use), mesh.xdmf + mesh.h5 with "
+                           "the cell and facet tags (ParaView), gmsh's geometry "
+                           "mesh.geo_unrolled, and mesh.json (geometry, level, sizes, cells, "
+                           "tag ids). Only the geometry options matter (--alignment gives the "
+                           "paper's sample; --rin, --rout, --length override it); "
+                           "'clce-fem inflate --mesh-file OUTPUT/mesh.msh' runs on it.")
+    add_case_arguments(p, alignment="twisted")
+    p.add_argument("--kinematics", default="3d", choices=("3d", "axisymmetric"),
+                   help="3d tetrahedral mesh of the tube, clamp and cap, or the axisymmetric "
+                        "solver's 2D meridian (R, Z) mesh; default 3d")
+    p.add_argument("--mesh", default=None, choices=_mesh_levels(("3d", "axisymmetric")),
+                   help="mesh level (default: default for 3d, fine for axisymmetric); 3d: "
+                        "<level>-p2 the same with curved (quadratic) geometry; axisymmetric "
+                        "also finer, finest, ultra")
+    p.add_argument("--output", default=None,
+                   help="output directory (default meshes/<alignment>-<kinematics>-<level>)")
     return p
 
 

@@ -25,7 +25,8 @@ Axial layers are ``axial_size`` (mm) long in the middle of the fibre and graded 
 strain; the clamp and cap segments are uniform at ``end_axial_size``.
 
 gmsh runs on rank 0 only; :func:`dolfinx.io.gmsh.model_to_mesh` distributes the mesh. Physical
-groups are the module constants below (names in :data:`PHYSICAL_NAMES`).
+groups are the module constants below (names in :data:`PHYSICAL_NAMES`). The mesh files
+(``clce-fem mesh``, runs from ``--mesh-file``) are :mod:`clce_fem.fem.meshfile`.
 """
 
 from __future__ import annotations
@@ -435,32 +436,7 @@ def read_mesh(path: str | Path, comm: MPI.Comm = MPI.COMM_WORLD,
     else:
         data = dgmsh.model_to_mesh(None, comm, 0, gdim=3, partitioner=partitioner)
     if geometry is None:
-        geometry = _recover_geometry(data.mesh, data.cell_tags, data.facet_tags)
+        from clce_fem.fem.meshfile import recover_geometry
+
+        geometry = recover_geometry(data.mesh, data.cell_tags, data.facet_tags)
     return FibreMesh(data.mesh, data.cell_tags, data.facet_tags, geometry, None)
-
-
-def _recover_geometry(mesh: dolfinx.mesh.Mesh, cell_tags: dolfinx.mesh.MeshTags,
-                      facet_tags: dolfinx.mesh.MeshTags) -> Geometry:
-    """The :class:`Geometry` (mm) spanned by the tagged mesh (see :func:`read_mesh`)."""
-    from dolfinx.mesh import entities_to_geometry
-
-    x, comm, tdim = mesh.geometry.x, mesh.comm, mesh.topology.dim
-    mesh.topology.create_connectivity(tdim - 1, 0)
-
-    def nodes(dim: int, tags: dolfinx.mesh.MeshTags, value: int) -> np.ndarray:
-        entities = tags.find(value)
-        return x[entities_to_geometry(mesh, dim, entities).reshape(-1)] if entities.size else \
-            np.empty((0, 3))
-
-    def reduce(values: np.ndarray, op: MPI.Op, empty: float) -> float:
-        local = float(values.max() if op == MPI.MAX else values.min()) if values.size else empty
-        return comm.allreduce(local, op=op)
-
-    fib, cap, clamp = nodes(tdim, cell_tags, FIBRE), nodes(tdim, cell_tags, CAP), \
-        nodes(tdim - 1, facet_tags, CLAMP)
-    rho = np.hypot(x[:, 0], x[:, 1])
-    length = reduce(x[:, 2], MPI.MAX, -math.inf)
-    return Geometry(rin=round(reduce(np.hypot(fib[:, 0], fib[:, 1]), MPI.MIN, math.inf), 12),
-                    rout=round(reduce(rho, MPI.MAX, -math.inf), 12), length=round(length, 12),
-                    clamp_length=round(reduce(clamp[:, 2], MPI.MAX, 0.0), 12),
-                    cap_length=round(length - reduce(cap[:, 2], MPI.MIN, math.inf), 12))

@@ -1,15 +1,16 @@
 """One inflation run of either finite-element kinematics, from a case to a run folder.
 
-:func:`inflate` builds the mesh and the problem of ``kinematics`` ("axisymmetric" or "3d"),
-drives :class:`clce_fem.solvers.inflation.Inflation` and writes the run record. A 3D run seeded by
-the axisymmetric solver (``seed="axisymmetric"``) first runs the whole programme axisymmetrically
-(into ``OUTPUT/axisymmetric``; seconds), then starts every 3D pressure step from that run's
-state at the same pressure, revolved onto the 3D mesh (:mod:`clce_fem.solvers.seed`). Units: mm,
-kPa.
+:func:`inflate` builds the mesh (of a level, or read from a ``.msh`` file) and the problem of
+``kinematics`` ("axisymmetric" or "3d"), drives :class:`clce_fem.solvers.inflation.Inflation`
+and writes the run record. A 3D run seeded by the axisymmetric solver (``seed="axisymmetric"``)
+first runs the whole programme axisymmetrically (into ``OUTPUT/axisymmetric``; seconds), then
+starts every 3D pressure step from that run's state at the same pressure, revolved onto the 3D
+mesh (:mod:`clce_fem.solvers.seed`). Units: mm, kPa.
 """
 
 from __future__ import annotations
 
+import json
 import time
 from collections.abc import Callable
 from dataclasses import replace
@@ -38,16 +39,27 @@ def default_mesh(kinematics: str) -> str:
     return aximesh.DEFAULT_LEVEL if kinematics == "axisymmetric" else "default"
 
 
-def check_options(kinematics: str, mesh: str | None, seed: str | None) -> tuple[str, str]:
+def check_options(kinematics: str, mesh: str | None, seed: str | None,
+                  mesh_file: str | Path | None = None) -> tuple[str | None, str]:
     """``(mesh, seed)`` resolved for ``kinematics``; raises :class:`ParameterError` (one line)
-    for a combination that does not exist."""
+    for a combination that does not exist. With ``mesh_file`` (a ``.msh``, in place of a
+    level) ``mesh`` must be None and comes back None."""
     if kinematics not in KINEMATICS:
         raise ParameterError(f"kinematics = {kinematics!r} is out of range: allowed "
                              + " | ".join(KINEMATICS) + " (or membrane | thickwall)")
-    mesh = default_mesh(kinematics) if mesh is None else mesh
-    if mesh not in mesh_levels(kinematics):
-        raise ParameterError(f"mesh = {mesh!r} is out of range for kinematics {kinematics}: "
-                             "allowed " + " | ".join(mesh_levels(kinematics)))
+    if mesh_file is not None:
+        if mesh is not None:
+            raise ParameterError(f"mesh = {mesh!r} and mesh_file = '{mesh_file}' are both "
+                                 "given: allowed one of --mesh LEVEL or --mesh-file PATH")
+        if not Path(mesh_file).is_file():
+            raise ParameterError(f"mesh_file = '{mesh_file}': no such file: allowed a .msh "
+                                 "written by clce-fem mesh (or by gmsh with its physical "
+                                 "group names)")
+    else:
+        mesh = default_mesh(kinematics) if mesh is None else mesh
+        if mesh not in mesh_levels(kinematics):
+            raise ParameterError(f"mesh = {mesh!r} is out of range for kinematics "
+                                 f"{kinematics}: allowed " + " | ".join(mesh_levels(kinematics)))
     if seed is None:
         seed = "axisymmetric" if kinematics == "3d" else "none"
     if seed not in SEEDS:
@@ -58,17 +70,30 @@ def check_options(kinematics: str, mesh: str | None, seed: str | None) -> tuple[
     return mesh, seed
 
 
-def build_problem(case: Case, kinematics: str, mesh: str, comm: MPI.Comm = MPI.COMM_WORLD,
-                  options: SolverOptions | None = None):
-    """The mesh and problem of ``case`` for ``kinematics`` at level ``mesh``."""
+def build_problem(case: Case, kinematics: str, mesh: str | None,
+                  comm: MPI.Comm = MPI.COMM_WORLD, options: SolverOptions | None = None,
+                  mesh_file: str | Path | None = None):
+    """The mesh and problem of ``case`` for ``kinematics`` at level ``mesh``, or on the mesh
+    of the ``.msh`` file ``mesh_file`` (:func:`clce_fem.fem.meshfile.read_fibre_mesh`; its
+    dimension must be that of ``kinematics``, its ``rin``, ``rout``, ``length`` (mm) the
+    case's, and the problem's case takes its clamp and cap lengths)."""
+    if mesh_file is not None:
+        from clce_fem.fem import meshfile
+
+        fibre = meshfile.read_fibre_mesh(mesh_file, comm)
+        meshfile.check_kinematics(fibre, kinematics)
+        case = meshfile.case_on_mesh(case, fibre)
+    elif kinematics == "axisymmetric":
+        fibre = aximesh.build_mesh(case.geometry, mesh, comm=comm)
+    else:
+        fibre = geometry.build_mesh(case.geometry, mesh, comm=comm)
     if kinematics == "axisymmetric":
         from clce_fem.fem.axisymmetric import AxisymmetricProblem
 
-        return AxisymmetricProblem(case, aximesh.build_mesh(case.geometry, mesh, comm=comm),
-                                   options)
+        return AxisymmetricProblem(case, fibre, options)
     from clce_fem.fem.fibre import FibreProblem
 
-    return FibreProblem(case, geometry.build_mesh(case.geometry, mesh, comm=comm), options)
+    return FibreProblem(case, fibre, options)
 
 
 def axisymmetric_seed(case: Case, problem3d, output: Path | None, mesh: str,
@@ -98,12 +123,17 @@ def inflate(case: Case, kinematics: str = "3d", mesh: str | None = None,
             seed_mesh: str | None = None, control: StepControl | None = None,
             options: SolverOptions | None = None, resume: bool = False,
             progress: Callable[[str], None] | None = print,
-            comm: MPI.Comm = MPI.COMM_WORLD, extra: dict | None = None) -> RunResult:
+            comm: MPI.Comm = MPI.COMM_WORLD, extra: dict | None = None,
+            mesh_file: str | Path | None = None) -> RunResult:
     """Inflate ``case`` with the finite-element ``kinematics`` on mesh level ``mesh``, writing
     ``output`` (results.csv, fields.xdmf, run.json, checkpoint/) if given.
 
     ``seed``: "axisymmetric" (the default for 3D runs) or "none"; ``seed_mesh``: the
     axisymmetric level of the seed (default :data:`clce_fem.fem.meridian.DEFAULT_LEVEL`).
+    ``mesh_file``: a ``.msh`` (``clce-fem mesh``) to run on instead of a level; ``mesh`` is
+    then None or the kinematics' default (what :func:`clce_fem.run.inflate` resolves None
+    to), run.json records the file, and a seeded 3D run still seeds at ``seed_mesh``. A resumed
+    run finds its mesh file in its run.json.
 
     Examples
     --------
@@ -112,26 +142,44 @@ def inflate(case: Case, kinematics: str = "3d", mesh: str | None = None,
     >>> result.status                                                    # doctest: +SKIP
     'completed'
     """
-    mesh, seed = check_options(kinematics, mesh, seed)
+    if mesh_file is None and resume and output is not None:
+        mesh_file = _recorded_mesh_file(Path(output))
+        mesh = None if mesh_file is not None else mesh  # the record's level is the file's
+    if mesh_file is not None and mesh == default_mesh(kinematics):
+        mesh = None
+    mesh, seed = check_options(kinematics, mesh, seed, mesh_file)
     say = progress or (lambda msg: None)
     control = control or StepControl()
     t0 = time.perf_counter()
-    problem = build_problem(case, kinematics, mesh, comm, options)
+    problem = build_problem(case, kinematics, mesh, comm, options, mesh_file)
     if kinematics == "axisymmetric":  # the inertia of every step is cheap in 2D
         control = replace(control, stable_steps=control.stability)
     out = Path(output) if output is not None else None
     seeder = None
     if seed == "axisymmetric" and not resume:
         seed_level = seed_mesh or aximesh.DEFAULT_LEVEL
-        seeder = axisymmetric_seed(case, problem, None if out is None else out / "axisymmetric",
+        # the problem's case: a mesh file's clamp and cap lengths, the same fibre in 2D
+        seeder = axisymmetric_seed(problem.case, problem,
+                                   None if out is None else out / "axisymmetric",
                                    seed_level, control, say)
-    say(f"{kinematics} fibre: mesh '{mesh}' with {problem.fibre.num_cells} cells, "
+    label = f"file '{mesh_file}'" if mesh_file is not None else f"'{mesh}'"
+    say(f"{kinematics} fibre: mesh {label} with {problem.fibre.num_cells} cells, "
         f"{problem.W.dofmap.index_map.size_global * problem.W.dofmap.index_map_bs} unknowns "
         f"on {comm.size} rank(s)" + (", each pressure step seeded" if seeder else ""))
     run = Inflation(problem, out, control, progress=progress, resume=resume, seeder=seeder)
-    record = {"mesh_level": mesh, "setup_s": time.perf_counter() - t0, "seed": seed,
-              **(extra or {})}
+    record = {"mesh_level": mesh if mesh_file is None else problem.fibre.level,
+              "setup_s": time.perf_counter() - t0, "seed": seed, **(extra or {})}
+    if mesh_file is not None:
+        record["mesh_file"] = str(Path(mesh_file).resolve())
     run.write_record(record)  # status "running": the record exists from the start
     result = run.run()
     run.write_record(record)
     return result
+
+
+def _recorded_mesh_file(output: Path) -> str | None:
+    """The mesh file the run in ``output`` was made on (its run.json), or None."""
+    try:
+        return json.loads((output / "run.json").read_text()).get("mesh_file")
+    except (OSError, ValueError, AttributeError):
+        return None
