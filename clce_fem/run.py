@@ -260,7 +260,7 @@ def inflate(case: Case, kinematics: str = "3d", mesh: str | None = None,
     result = fe_inflate(case, kinematics, mesh, output, **options)
     return Run(case, kinematics, result.rows, result.jumps, result.status, result.stop_reason,
                result.limit_kPa, result.timings, Path(output) if output is not None else None,
-               mesh)
+               str(options["mesh_file"]) if options.get("mesh_file") else mesh)
 
 
 def _jump_dict(jump) -> dict:
