@@ -190,8 +190,10 @@ class Run:
                 raise ParameterError(f"pmax = {pmax:g} is out of range for this resumed run: "
                                      f"allowed >= {reached:g} kPa (the pressure it reached)")
             case = replace(case, loading=replace(case.loading, pmax=pmax))
-        return inflate(case, self.kinematics, self.mesh, self._folder(), seed="none",
-                       resume=True, progress=progress)
+        from_file = self.mesh is not None and self.mesh.endswith(".msh")
+        return inflate(case, self.kinematics, None if from_file else self.mesh, self._folder(),
+                       seed="none", resume=True, progress=progress,
+                       **({"mesh_file": self.mesh} if from_file else {}))
 
     def _folder(self) -> Path:
         if self.folder is None:
