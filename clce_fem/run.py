@@ -267,9 +267,10 @@ def inflate(case: Case, kinematics: str = "3d", mesh: str | None = None,
 
 def _jump_dict(jump) -> dict:
     """A reduced model's :class:`~clce_fem.reduced.paths.Jump` as a finite-element run's jump."""
+    at = {"pressure_kPa": jump.p_critical}  # the landing is found just above it
     return {"pressure_kPa": jump.p_critical, "to_pressure_kPa": jump.p_critical,
-            "snap": True, "via": "energy descent", "from": jump.from_state,
-            "to": jump.to_state}
+            "snap": True, "via": "energy descent", "from": {**jump.from_state, **at},
+            "to": {**jump.to_state, **at}}
 
 
 def _number(value) -> float:
