@@ -1,4 +1,4 @@
-"""The Gent-type finite-extensibility variant (issue 10): the neo-classical limit, the initial
+"""The Gent-type finite-extensibility variant: the neo-classical limit, the initial
 modulus, stress and tangent against finite differences, the domain guard, the reduced models
 (no limit point for the circumferential fibre to 200 kPa) and the command line."""
 

@@ -108,8 +108,8 @@ def test_newton_converges_quadratically_and_directors_minimise(fibre):
 # thick-wall value plus 1e-3 absolute (strains are ~1% here, so this is a ~1e-3 agreement), and
 # the tip twist within 25% + 2 deg: the clamp (1 mm) and the rigid cap (0.5 mm) do not twist,
 # which alone removes ~10% of the thick-wall twist over the full length.
-# The twisted fibre converges too, but slowly (its soft twist mode makes Newton linear, see
-# issue 4's note): ~5 min on the coarse mesh, so it runs with the slow validation (-m slow).
+# The twisted fibre converges too, but slowly (its soft twist mode makes Newton linear): ~5 min
+# on the coarse mesh, so it runs with the slow validation (-m slow).
 @pytest.mark.parametrize("alignment", ["polydomain", "longitudinal", "circumferential",
                                        pytest.param("twisted", marks=pytest.mark.slow)])
 def test_coarse_run_matches_thick_wall(alignment):

@@ -1,4 +1,4 @@
-"""Fast versions of the issue-5 validation (``validation/v_*.py``): Rivlin's exact solution
+"""Fast versions of the validation (``validation/v_*.py``): Rivlin's exact solution
 against the thick-wall model and against itself, the helpers, the thin-wall rate, one coarse 3D
 inflation against the exact solution with the work-energy balance, and the report built from
 cached tables. The long versions are ``@pytest.mark.slow`` or ``python -m validation.run_all``.

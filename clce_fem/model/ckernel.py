@@ -2,15 +2,21 @@
 
 The NumPy kernels of :mod:`clce_fem.model.material` are the reference; ``kernel.c`` translates them
 line by line into C (stress, consistent tangent with the director relaxation, the isochoric
-pull-back, and model 1's closed-form director), which makes the 3D solver's material update
-several times faster (``benchmarks/bench_kernel.py``). It needs only a C compiler, which the
-stack has anyway: FFCx compiles every form with one.
+pull-back, and model 1's closed-form director), because in NumPy the material update is a large
+share of the 3D solver's Newton iteration (benchmarks/RESULTS.md, the material kernel). It needs
+only a C compiler, which the stack has anyway: FFCx compiles every form with one.
 
 The shared library is cached in ``$CLCE_FEM_CACHE_DIR`` (default ``$XDG_CACHE_HOME/clce_fem``,
 i.e. ``~/.cache/clce_fem``), named by a hash of the source and the compile command, built under
 a file lock so that MPI ranks started together compile it once. ``CLCE_FEM_KERNEL`` selects the
 kernel: ``auto`` (default: C, or NumPy with a warning when it cannot be built), ``c`` (an error
 if it cannot be built) or ``numpy``.
+
+Examples
+--------
+>>> from clce_fem.model import ckernel
+>>> ckernel.KERNELS
+('auto', 'c', 'numpy')
 """
 
 from __future__ import annotations
@@ -38,7 +44,27 @@ _state: dict[str, object] = {}
 
 
 class KernelError(RuntimeError):
-    """The C kernel was asked for (``CLCE_FEM_KERNEL=c``) but cannot be built or loaded."""
+    """The C kernel was asked for (``CLCE_FEM_KERNEL=c``) but cannot be built or loaded.
+
+    Parameters
+    ----------
+    message : str
+        Why (the compiler's error, or an unknown ``CLCE_FEM_KERNEL``).
+
+    Examples
+    --------
+    >>> import os
+    >>> from unittest import mock
+    >>> from clce_fem.model import ckernel
+    >>> with mock.patch.dict(os.environ, {"CLCE_FEM_KERNEL": "fortran"}):
+    ...     ckernel.reset()
+    ...     try:
+    ...         ckernel.available()
+    ...     except ckernel.KernelError as err:
+    ...         print(err)
+    CLCE_FEM_KERNEL = 'fortran': allowed auto, c, numpy
+    >>> ckernel.reset()
+    """
 
 
 def _compiler() -> list[str]:
@@ -47,7 +73,23 @@ def _compiler() -> list[str]:
 
 
 def cache_dir() -> Path:
-    """Where the compiled kernel is kept (see the module docstring)."""
+    """Where the compiled kernel is kept.
+
+    Returns
+    -------
+    Path
+        ``$CLCE_FEM_CACHE_DIR``, else ``$XDG_CACHE_HOME/clce_fem``, else
+        ``~/.cache/clce_fem``.
+
+    Examples
+    --------
+    >>> import os
+    >>> from unittest import mock
+    >>> from clce_fem.model.ckernel import cache_dir
+    >>> with mock.patch.dict(os.environ, {"CLCE_FEM_CACHE_DIR": "/tmp/kernels"}):
+    ...     print(cache_dir())
+    /tmp/kernels
+    """
     if os.environ.get("CLCE_FEM_CACHE_DIR"):
         return Path(os.environ["CLCE_FEM_CACHE_DIR"])
     base = os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache"
@@ -113,13 +155,37 @@ def _load():
 
 
 def available() -> bool:
-    """Whether the material functions use the compiled kernel (builds it on first call)."""
+    """Whether the material functions use the compiled kernel (builds it on first call).
+
+    Returns
+    -------
+    bool
+        False with ``CLCE_FEM_KERNEL=numpy``, inside :func:`numpy_only`, or when ``auto``
+        found no working C compiler (with a ``RuntimeWarning``).
+
+    Examples
+    --------
+    >>> from clce_fem.model.ckernel import available
+    >>> isinstance(available(), bool)
+    True
+    """
     return _load() is not None
 
 
 @contextlib.contextmanager
 def numpy_only() -> Iterator[None]:
-    """Inside this block the material functions use the NumPy reference kernel (benchmarks)."""
+    """Inside this block the material functions use the NumPy reference kernel.
+
+    For comparisons of the two kernels (tests, benchmarks); the previous state is restored on
+    exit.
+
+    Examples
+    --------
+    >>> from clce_fem.model.ckernel import available, numpy_only
+    >>> with numpy_only():
+    ...     print(available())
+    False
+    """
     saved = dict(_state)
     _state["lib"] = None
     try:
@@ -130,7 +196,19 @@ def numpy_only() -> Iterator[None]:
 
 
 def reset() -> None:
-    """Forget the loaded kernel, so that ``CLCE_FEM_KERNEL`` is read again (tests, benchmarks)."""
+    """Forget the loaded kernel, so that ``CLCE_FEM_KERNEL`` is read again (tests, benchmarks).
+
+    Examples
+    --------
+    >>> import os
+    >>> from unittest import mock
+    >>> from clce_fem.model import ckernel
+    >>> with mock.patch.dict(os.environ, {"CLCE_FEM_KERNEL": "numpy"}):
+    ...     ckernel.reset()
+    ...     print(ckernel.available())
+    False
+    >>> ckernel.reset()  # read the environment again on next use
+    """
     _state.clear()
 
 
@@ -146,13 +224,46 @@ def response(F: np.ndarray, n0: np.ndarray, n: np.ndarray, mu: float, r: float, 
              mu2: float, model2: bool, tangent: bool, relax: bool, iso: bool,
              into: tuple[np.ndarray, np.ndarray | None, np.ndarray] | None = None
              ) -> tuple[np.ndarray, np.ndarray | None, np.ndarray | None]:
-    """Helix-averaged energy ``W (N,)``, stress ``P (N,3,3)`` and tangent ``C (N,9,9)`` (kPa) at
-    ``F (N,3,3)`` with programmed and current directors ``n0, n (N,Ns,3)``; moduli ``mu, mu2``
-    kPa. ``iso``: on ``J^(-1/3) F``, pulled back to ``F`` (raises FloatingPointError for
-    ``det F <= 0``). The compiled twin of ``material.response`` / ``isochoric_response``.
-    ``into = (P_all, C_all, rows)``: add point ``k``'s stress and tangent to row ``rows[k]`` of
-    the C-contiguous ``P_all (M,3,3)`` and ``C_all (M,3,3,3,3)`` instead (then ``P, C`` are
-    returned as ``None``)."""
+    """The compiled twin of ``material.response`` / ``isochoric_response`` (needs the kernel).
+
+    Parameters
+    ----------
+    F : ndarray, shape (N, 3, 3)
+        Deformation gradients.
+    n0, n : ndarray, shape (N, Ns, 3)
+        Programmed and current (minimising) directors.
+    mu, r, alpha, mu2 : float
+        Moduli (kPa), anisotropy and non-ideality (-), model 2's modulus (kPa).
+    model2, tangent, relax : bool
+        Include model 2's term; compute the tangent; with the director relaxation.
+    iso : bool
+        Evaluate on ``J^(-1/3) F`` and pull back to ``F``.
+    into : tuple (P_all, C_all, rows), optional
+        Add point ``k``'s stress and tangent to row ``rows[k]`` of the C-contiguous
+        ``P_all (M,3,3)`` and ``C_all (M,3,3,3,3)`` instead of returning them.
+
+    Returns
+    -------
+    tuple
+        ``(W (N,), P (N,3,3), C (N,9,9) or None)`` in kPa; ``P, C`` are ``None`` with
+        ``into``.
+
+    Raises
+    ------
+    FloatingPointError
+        With ``iso``, where ``det F <= 0``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from clce_fem.model import ckernel
+    >>> F = np.array([[[1.1, 0.0, 0.0], [0.3, 1.0, 0.0], [0.0, 0.0, 1 / 1.1]]])
+    >>> n0 = np.array([[[1.0, 0.0, 0.0]]])
+    >>> n = np.array([[[0.95421651, 0.29911677, 0.0]]])  # the minimiser (material.py)
+    >>> W, P, C = ckernel.response(F, n0, n, 350.0, 5.5, 0.05, 0.0, False, True, True, False)
+    >>> round(float(W[0]), 3), C.shape
+    (536.54, (1, 9, 9))
+    """
     lib = _load()
     F, n0, n = _c(F), _c(n0), _c(n)
     N, ns = n.shape[:2]
@@ -173,9 +284,35 @@ def response(F: np.ndarray, n0: np.ndarray, n: np.ndarray, mu: float, r: float, 
 
 
 def volumetric(F: np.ndarray, p: np.ndarray, kappa: np.ndarray | None, tangent: bool):
-    """The mixed form's volumetric part at ``F (N,3,3)`` with pressure-like ``p (N,)`` (kPa):
-    ``(J (N,), cof = J F^-T, S = p cof (N,3,3), C = p d2J/dF2 + kappa cof (x) cof
-    (N,3,3,3,3) or None)``; ``None`` instead of the whole tuple where ``det F <= 0``."""
+    """The mixed form's volumetric part (needs the kernel).
+
+    Parameters
+    ----------
+    F : ndarray, shape (N, 3, 3)
+        Deformation gradients.
+    p : ndarray, shape (N,)
+        Pressure-like multiplier (kPa).
+    kappa : ndarray, shape (N,), or None
+        Penalty modulus (kPa) of the ``cof (x) cof`` term; ``None``: no penalty.
+    tangent : bool
+        Compute ``C``.
+
+    Returns
+    -------
+    tuple or None
+        ``(J (N,), cof = J F^-T (N,3,3), S = p cof (N,3,3) (kPa), C = p d2J/dF2 + kappa
+        cof (x) cof (N,3,3,3,3) (kPa) or None)``; ``None`` where any ``det F <= 0``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from clce_fem.model.ckernel import volumetric
+    >>> J, cof, S, C = volumetric(1.1 * np.eye(3)[None], np.array([10.0]), None, True)
+    >>> round(float(J[0]), 6), round(float(cof[0, 0, 0]), 6), round(float(S[0, 0, 0]), 6)
+    (1.331, 1.21, 12.1)
+    >>> volumetric(-np.eye(3)[None], np.array([10.0]), None, False) is None
+    True
+    """
     lib = _load()
     F, p = _c(F), _c(p)
     N = len(F)
@@ -189,10 +326,37 @@ def volumetric(F: np.ndarray, p: np.ndarray, kappa: np.ndarray | None, tangent: 
 
 def directors_model1(F: np.ndarray, n0: np.ndarray, ref: np.ndarray, g1: float, gd: float,
                      iso: bool, rtol: float = 1e-3) -> np.ndarray:
-    """Model 1's minimising directors ``(N,Ns,3)``: the smallest eigenvector of
-    ``M = g1 F F^T + gd (F n0)(F n0)^T`` per sample (``F -> J^(-1/3) F`` with ``iso``), signs
-    aligned with ``ref (N,Ns,3)``; ``rtol``: relative eigenvalue gap below which the Jacobi
-    fallback is used. The compiled twin of ``material._directors`` for model 1."""
+    """Model 1's minimising directors: the compiled twin of ``material._directors`` for model 1.
+
+    Parameters
+    ----------
+    F : ndarray, shape (N, 3, 3)
+        Deformation gradients (``J^(-1/3) F`` is used with ``iso``).
+    n0, ref : ndarray, shape (N, Ns, 3)
+        Programmed directors; sign references.
+    g1, gd : float
+        ``M = g1 F F^T + gd (F n0)(F n0)^T`` (dimensionless; see ``material._coefficients``).
+    iso : bool
+        Use the isochoric part of ``F``.
+    rtol : float, default 1e-3
+        Relative eigenvalue gap below which the Jacobi fallback is used.
+
+    Returns
+    -------
+    ndarray, shape (N, Ns, 3)
+        The smallest eigenvectors of ``M``, signs aligned with ``ref``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from clce_fem.model.ckernel import directors_model1
+    >>> F = np.array([[[1.1, 0.0, 0.0], [0.3, 1.0, 0.0], [0.0, 0.0, 1 / 1.1]]])
+    >>> n0 = np.array([[[1.0, 0.0, 0.0]]])
+    >>> c = 1 - 1 / 5.5  # r = 5.5, alpha = 0.05
+    >>> n = directors_model1(F, n0, n0, 0.05 - c, -0.05 - c * 4.5, iso=False)
+    >>> np.round(n, 6)
+    array([[[0.954217, 0.299117, 0.      ]]])
+    """
     lib = _load()
     F, n0, ref = _c(F), _c(n0), _c(ref)
     out = np.empty(n0.shape)

@@ -17,6 +17,14 @@ and each sample its own current director ``n_k`` (an internal variable). This mo
   search) - :func:`minimise_on_sphere`.
 
 Everything is vectorised over points: arrays have a leading axis ``N``; no Python loop per point.
+
+Examples
+--------
+>>> import numpy as np
+>>> from clce_fem.model.director import helix_angles
+>>> from clce_fem.model.params import Programme
+>>> np.round(np.degrees(helix_angles(Programme("twisted", ns=4), rout=0.85)), 2)
+array([22.86, 22.86,  6.65,  6.65])
 """
 
 from __future__ import annotations
@@ -33,17 +41,60 @@ Profile = Callable[[np.ndarray], np.ndarray]
 
 
 def helix_samples(ns: int) -> np.ndarray:
-    """Midpoint positions ``s_k = (k + 1/2)/ns`` of the helix samples over one pitch."""
+    """Midpoint positions of the helix samples over one pitch.
+
+    Parameters
+    ----------
+    ns : int
+        Number of samples.
+
+    Returns
+    -------
+    ndarray, shape (ns,)
+        ``s_k = (k + 1/2)/ns`` (fractions of the pitch).
+
+    Examples
+    --------
+    >>> from clce_fem.model.director import helix_samples
+    >>> helix_samples(4)
+    array([0.125, 0.375, 0.625, 0.875])
+    """
     return (np.arange(ns) + 0.5) / ns
 
 
 def helix_angles(programme: Programme, rout: float, profile: Profile | None = None) -> np.ndarray:
-    """Angles ``theta(s_k)`` (rad, shape ``(Ns,)``) between ``n0`` and the fibre axis.
+    """Angles ``theta(s_k)`` between the programmed directors ``n0`` and the fibre axis.
 
     Profiles (physics.md section 3): polydomain ``2 pi s``; longitudinal ``delta sin 2 pi s``;
     circumferential ``pi/2 + delta sin 2 pi s``; twisted ``theta0 + delta sin 2 pi s`` with
-    ``theta0`` the bias angle of the twist density (``rout`` in mm). A left-handed fibre is the
-    mirror image: ``theta -> -theta``. ``profile``: a user function of ``s`` replacing all this.
+    ``theta0`` the bias angle of the twist density. A left-handed fibre is the mirror image:
+    ``theta -> -theta``.
+
+    Parameters
+    ----------
+    programme : Programme
+        Alignment, hand, ``delta``, ``theta0``, twist density and ``ns``.
+    rout : float
+        Outer radius (mm), for the bias angle of a twisted fibre.
+    profile : callable, optional
+        A user function of ``s`` (array of fractions of the pitch) returning the angles
+        (rad); replaces all of the above.
+
+    Returns
+    -------
+    ndarray, shape (Ns,)
+        Angles (rad).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from clce_fem.model.director import helix_angles
+    >>> from clce_fem.model.params import Programme
+    >>> np.degrees(helix_angles(Programme("circumferential", delta=0.0, ns=2), rout=1.5))
+    array([90., 90.])
+    >>> np.round(np.degrees(helix_angles(Programme("twisted", hand="left", delta=0.0, ns=2),
+    ...                                  rout=0.85)), 2)
+    array([-14.75, -14.75])
     """
     s = helix_samples(programme.ns)
     if profile is not None:
@@ -66,15 +117,56 @@ def helix_angles(programme: Programme, rout: float, profile: Profile | None = No
 
 
 def programmed_directors(theta: np.ndarray, e_z: np.ndarray, e_theta: np.ndarray) -> np.ndarray:
-    """``n0 = cos(theta) e_z + sin(theta) e_theta``: shape ``(N, Ns, 3)`` from ``theta (Ns,)``
-    and the local unit vectors ``e_z, e_theta`` of shape ``(N, 3)`` (or ``(3,)``)."""
+    """Programmed directors ``n0 = cos(theta) e_z + sin(theta) e_theta``.
+
+    Parameters
+    ----------
+    theta : ndarray, shape (Ns,)
+        Helix angles (rad), e.g. from :func:`helix_angles`.
+    e_z, e_theta : ndarray, shape (N, 3) or (3,)
+        The local axial and hoop unit vectors.
+
+    Returns
+    -------
+    ndarray, shape (N, Ns, 3)
+        Unit directors.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from clce_fem.model.director import programmed_directors
+    >>> n0 = programmed_directors(np.array([0.0, np.pi / 2]), np.array([1.0, 0.0, 0.0]),
+    ...                           np.array([0.0, 1.0, 0.0]))
+    >>> n0.shape, np.round(n0[0], 6) + 0.0
+    ((1, 2, 3), array([[1., 0., 0.],
+           [0., 1., 0.]]))
+    """
     e_z = np.atleast_2d(e_z)[:, None, :]
     e_theta = np.atleast_2d(e_theta)[:, None, :]
     return np.cos(theta)[None, :, None] * e_z + np.sin(theta)[None, :, None] * e_theta
 
 
 def cylindrical_basis(x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Unit vectors ``(e_z, e_theta, e_rho)`` at reference points ``x (N, 3)`` (axis = z)."""
+    """The cylindrical unit vectors at points about the z axis.
+
+    Parameters
+    ----------
+    x : ndarray, shape (N, 3)
+        Reference points (mm).
+
+    Returns
+    -------
+    tuple of ndarray, each shape (N, 3)
+        ``(e_z, e_theta, e_rho)``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from clce_fem.model.director import cylindrical_basis
+    >>> e_z, e_theta, e_rho = cylindrical_basis(np.array([[0.0, 2.0, 5.0]]))
+    >>> e_theta + 0.0, e_rho
+    (array([[-1.,  0.,  0.]]), array([[0., 1., 0.]]))
+    """
     rho = np.hypot(x[:, 0], x[:, 1])
     rho = np.where(rho > 1e-14, rho, 1.0)
     e_rho = np.stack([x[:, 0] / rho, x[:, 1] / rho, np.zeros(len(x))], axis=1)
@@ -85,11 +177,31 @@ def cylindrical_basis(x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray
 
 
 def smallest_eigenpair(M: np.ndarray, n_prev: np.ndarray | None = None):
-    """Eigen-decomposition of symmetric ``M (N,3,3)`` sorted ascending.
+    """Eigen-decomposition of symmetric 3x3 matrices, sorted ascending.
 
-    Returns ``(lam (N,3), vec (N,3,3))`` with ``vec[:, :, 0]`` the minimiser of ``n.M n`` on the
-    sphere, its sign aligned with ``n_prev`` (the head-tail symmetry ``n -> -n`` is exact).
     When only ``vec[:, :, 0]`` is needed, :func:`smallest_eigenvector` is faster.
+
+    Parameters
+    ----------
+    M : ndarray, shape (N, 3, 3)
+        Symmetric matrices.
+    n_prev : ndarray, shape (N, 3), optional
+        Sign reference of the first eigenvector (the head-tail symmetry ``n -> -n`` is exact).
+
+    Returns
+    -------
+    lam : ndarray, shape (N, 3)
+        Ascending eigenvalues.
+    vec : ndarray, shape (N, 3, 3)
+        Eigenvectors as columns; ``vec[:, :, 0]`` minimises ``n.M n`` on the sphere.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from clce_fem.model.director import smallest_eigenpair
+    >>> lam, vec = smallest_eigenpair(np.diag([3.0, 1.0, 2.0])[None], np.array([[0, -1.0, 0]]))
+    >>> lam, vec[:, :, 0] + 0.0
+    (array([[1., 2., 3.]]), array([[ 0., -1.,  0.]]))
     """
     lam, vec = np.linalg.eigh(M)
     if n_prev is not None:
@@ -119,8 +231,28 @@ def smallest_eigenvector(M: np.ndarray, ref: np.ndarray, rtol: float = 1e-3) -> 
     Closed form: trigonometric roots of the characteristic cubic, the eigenvector as a cross
     product of two rows of ``M - lam I``, one Rayleigh-quotient refinement of ``lam``. Points
     whose two smallest eigenvalues are closer than ``rtol`` times the spectral radius (where the
-    eigenvector is ill-conditioned) fall back to :func:`numpy.linalg.eigh`. The sign is aligned
-    with ``ref (N,3)`` (``n.ref >= 0``), as in :func:`smallest_eigenpair`; ~3x faster than eigh.
+    eigenvector is ill-conditioned) fall back to :func:`numpy.linalg.eigh`, which is slower.
+
+    Parameters
+    ----------
+    M : ndarray, shape (N, 3, 3)
+        Symmetric matrices.
+    ref : ndarray, shape (N, 3)
+        Sign reference: ``n.ref >= 0``, as in :func:`smallest_eigenpair`.
+    rtol : float, default 1e-3
+        Relative eigenvalue gap below which :func:`numpy.linalg.eigh` is used.
+
+    Returns
+    -------
+    ndarray, shape (N, 3)
+        Unit eigenvectors of the smallest eigenvalues.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from clce_fem.model.director import smallest_eigenvector
+    >>> smallest_eigenvector(np.diag([3.0, 1.0, 2.0])[None], np.array([[0, 1.0, 0]])) + 0.0
+    array([[0., 1., 0.]])
     """
     m = M.reshape(-1, 9)[:, [0, 1, 2, 4, 5, 8]].T.copy()
     m00, m01, m02, m11, m12, m22 = m
@@ -145,8 +277,28 @@ def smallest_eigenvector(M: np.ndarray, ref: np.ndarray, rtol: float = 1e-3) -> 
 
 
 def eigh2(H: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Closed-form ``numpy.linalg.eigh`` of symmetric ``H (N,2,2)``: ascending eigenvalues
-    ``(N,2)`` and orthonormal eigenvectors as columns ``(N,2,2)`` (a Jacobi rotation)."""
+    """Closed-form :func:`numpy.linalg.eigh` of symmetric 2x2 matrices (a Jacobi rotation).
+
+    Parameters
+    ----------
+    H : ndarray, shape (N, 2, 2)
+        Symmetric matrices.
+
+    Returns
+    -------
+    w : ndarray, shape (N, 2)
+        Ascending eigenvalues.
+    V : ndarray, shape (N, 2, 2)
+        Orthonormal eigenvectors as columns.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from clce_fem.model.director import eigh2
+    >>> w, V = eigh2(np.array([[[2.0, 1.0], [1.0, 2.0]]]))
+    >>> w, np.round(np.abs(V[0, :, 0]), 4)
+    (array([[1., 3.]]), array([0.7071, 0.7071]))
+    """
     a, b, d = H[:, 0, 0], 0.5 * (H[:, 0, 1] + H[:, 1, 0]), H[:, 1, 1]
     mean, half = 0.5 * (a + d), 0.5 * (a - d)
     rad = np.hypot(half, b)
@@ -158,7 +310,26 @@ def eigh2(H: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 def tangent_basis(n: np.ndarray) -> np.ndarray:
-    """Orthonormal tangent vectors ``(N, 2, 3)`` of the unit sphere at ``n (N, 3)``."""
+    """Orthonormal tangent vectors of the unit sphere.
+
+    Parameters
+    ----------
+    n : ndarray, shape (N, 3)
+        Unit vectors.
+
+    Returns
+    -------
+    ndarray, shape (N, 2, 3)
+        ``t1, t2`` orthogonal to ``n`` and to each other, ``t2 = n x t1``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from clce_fem.model.director import tangent_basis
+    >>> tangent_basis(np.array([[0.0, 0.0, 1.0]]))
+    array([[[1., 0., 0.],
+            [0., 1., 0.]]])
+    """
     k = np.argmin(np.abs(n), axis=1)
     a = np.zeros_like(n)
     a[np.arange(len(n)), k] = 1.0
@@ -181,19 +352,83 @@ _GRID = _fibonacci_hemisphere(48)
 
 
 class SphereObjective:
-    """An even objective on the unit sphere at ``N`` independent points.
+    """An even objective on the unit sphere at ``N`` independent points (a base class).
 
-    Subclasses implement ``evaluate(n, idx, order)`` for the points ``idx`` (int array) at
-    directors ``n (len(idx), 3)``, returning the value and, for ``order = 2``, the Euclidean
-    gradient and Hessian.
+    Subclasses implement :meth:`evaluate`; :func:`minimise_on_sphere` minimises them.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from clce_fem.model.director import SphereObjective
+    >>> class Quadratic(SphereObjective):  # f(n) = n.A n at each point
+    ...     def __init__(self, A):
+    ...         self.A = A
+    ...     def evaluate(self, n, idx, order=2):
+    ...         A = self.A[idx]
+    ...         val = np.einsum("ni,nij,nj->n", n, A, n)
+    ...         return (val,) if order < 2 else (val, 2 * (A @ n[:, :, None])[:, :, 0], 2 * A)
+    >>> f = Quadratic(np.diag([3.0, 1.0, 2.0])[None])
+    >>> f.evaluate(np.array([[0.0, 0.0, 1.0]]), np.array([0]), order=0)
+    (array([2.]),)
     """
 
     def evaluate(self, n: np.ndarray, idx: np.ndarray, order: int = 2):
+        """The objective at the points ``idx`` (to be implemented by subclasses).
+
+        Parameters
+        ----------
+        n : ndarray, shape (len(idx), 3)
+            Unit directors.
+        idx : ndarray of int
+            The points.
+        order : {0, 2}
+            0: the value only; 2: also the Euclidean gradient and Hessian.
+
+        Returns
+        -------
+        tuple
+            ``(value (len(idx),),)`` or ``(value, gradient (len(idx), 3), Hessian
+            (len(idx), 3, 3))``.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from clce_fem.model.director import SphereObjective
+        >>> SphereObjective().evaluate(np.zeros((1, 3)), np.array([0]))
+        Traceback (most recent call last):
+            ...
+        NotImplementedError
+        """
         raise NotImplementedError
 
     def values(self, dirs: np.ndarray, idx: np.ndarray) -> np.ndarray:
-        """Values ``(len(idx), m)`` at the ``m`` fixed directors ``dirs (m, 3)`` shared by the
-        points ``idx`` (override with a vectorised form where possible)."""
+        """Values at ``m`` fixed directors shared by the points ``idx``.
+
+        Override with a vectorised form where possible.
+
+        Parameters
+        ----------
+        dirs : ndarray, shape (m, 3)
+            Unit directors.
+        idx : ndarray of int
+            The points.
+
+        Returns
+        -------
+        ndarray, shape (len(idx), m)
+            The objective of each point at each director.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from clce_fem.model.director import SphereObjective
+        >>> class Axial(SphereObjective):  # f(n) = n_z^2
+        ...     def evaluate(self, n, idx, order=2):
+        ...         return (n[:, 2] ** 2,)
+        >>> Axial().values(np.eye(3), np.array([0, 1]))
+        array([[0., 0., 1.],
+               [0., 0., 1.]])
+        """
         return np.stack([self.evaluate(np.broadcast_to(d, (len(idx), 3)), idx, order=0)[0]
                          for d in dirs], axis=1)
 
@@ -281,10 +516,39 @@ def minimise_on_sphere(f: SphereObjective, seeds: list[np.ndarray], tol: float =
                        maxit: int = 60, grid: bool = True) -> np.ndarray:
     """Minimise the even objective ``f`` over the unit sphere at ``N`` independent points.
 
-    ``seeds``: list of ``(N, 3)`` starting directors; the best point of a fixed 48-point
-    hemispherical grid is added as one more seed (unless ``grid = False``). Each seed is polished
-    by a Riemannian Newton method (all seeds in one stacked run) and the lowest result is kept
-    (shape ``(N, 3)``; ties go to the earliest seed).
+    Each seed is polished by a Riemannian Newton method (all seeds in one stacked run) and the
+    lowest result is kept (ties go to the earliest seed).
+
+    Parameters
+    ----------
+    f : SphereObjective
+        The objective.
+    seeds : list of ndarray, each shape (N, 3)
+        Starting directors.
+    tol : float, default 1e-11
+        Relative tolerance of the Riemannian gradient.
+    maxit : int, default 60
+        Most Newton iterations.
+    grid : bool, default True
+        Add the best point of a fixed 48-point hemispherical grid as one more seed.
+
+    Returns
+    -------
+    ndarray, shape (N, 3)
+        Unit directors, each a local minimum where the iteration converged.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from clce_fem.model.director import SphereObjective, minimise_on_sphere
+    >>> class Quadratic(SphereObjective):  # f(n) = n.A n: the smallest eigenvector wins
+    ...     def evaluate(self, n, idx, order=2):
+    ...         A = np.diag([3.0, 1.0, 2.0])
+    ...         val = np.einsum("ni,ij,nj->n", n, A, n)
+    ...         return (val,) if order < 2 else (val, 2 * n @ A, np.broadcast_to(2 * A,
+    ...                                                                        (len(n), 3, 3)))
+    >>> np.round(np.abs(minimise_on_sphere(Quadratic(), [np.array([[1.0, 1.0, 1.0]])])), 6)
+    array([[0., 1., 0.]])
     """
     N = len(seeds[0])
     seeds = [np.asarray(s, dtype=float) for s in seeds]
@@ -301,8 +565,37 @@ def minimise_on_sphere(f: SphereObjective, seeds: list[np.ndarray], tol: float =
 
 def user_directors(field: Callable[[np.ndarray], np.ndarray], X: np.ndarray,
                     ns: int) -> np.ndarray:
-    """Evaluate and check a user director field ``field(X) -> (N, 3) | (N, Ns, 3)`` at the
-    points ``X (N, 3)`` (mm); returns unit directors ``(N, Ns, 3)``."""
+    """Evaluate and check a user director field at points.
+
+    Parameters
+    ----------
+    field : callable
+        ``field(X)`` returning ``(N, 3)`` (the same at every helix sample) or ``(N, Ns, 3)``
+        finite non-zero vectors.
+    X : ndarray, shape (N, 3)
+        Reference points (mm).
+    ns : int
+        Helix samples per point.
+
+    Returns
+    -------
+    ndarray, shape (N, Ns, 3)
+        Unit directors.
+
+    Raises
+    ------
+    ParameterError
+        On a wrong shape, or a zero or non-finite vector.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from clce_fem.model.director import user_directors
+    >>> X = np.array([[1.0, 0.0, 2.0], [0.0, 1.0, 3.0]])
+    >>> n0 = user_directors(lambda X: np.tile([0.0, 0.0, 2.0], (len(X), 1)), X, ns=4)
+    >>> n0.shape, n0[0, 0]
+    ((2, 4, 3), array([0., 0., 1.]))
+    """
     n0 = np.asarray(field(X.copy()), dtype=float)
     if n0.shape == (len(X), 3):
         n0 = np.repeat(n0[:, None, :], ns, axis=1)

@@ -36,6 +36,17 @@ Two ways to apply it to the helix (``Material.energy``):
 
 Both hand per-point NumPy arrays (stress, tangent, directors) to the callers exactly as the
 neo-classical kernel does, so the 3D forms do not change. Units: kPa.
+
+Examples
+--------
+>>> import numpy as np
+>>> from clce_fem.model.material import response
+>>> from clce_fem.model.params import Material
+>>> F = np.diag([1.5, 1.5**-0.5, 1.5**-0.5])[None]
+>>> n0 = np.array([[1.0, 0.0, 0.0]])
+>>> [round(float(response(F, n0, Material(mu=350.0, **kw)).W[0]), 3)
+...  for kw in ({}, {"energy": "gent", "jm": 20.0})]  # the limit stiffens
+[627.083, 628.602]
 """
 
 from __future__ import annotations
@@ -53,21 +64,86 @@ _ROWS = 16384
 
 
 class GentDomainError(ValueError):
-    """A state beyond the finite extensibility: ``x = 2w/mu - 3 >= Jm`` at some helix sample."""
+    """A state beyond the finite extensibility: ``x = 2w/mu - 3 >= Jm`` at some helix sample.
+
+    Parameters
+    ----------
+    message : str
+        The largest ``x``, ``Jm`` and the number of samples outside the domain.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from clce_fem.model.gent import GentDomainError, gent_transform
+    >>> from clce_fem.model.params import Material
+    >>> mat = Material(mu=350.0, energy="gent", jm=20.0)
+    >>> try:  # psi = 4200 kPa: x = 2 psi/mu - 3 = 21 > jm
+    ...     gent_transform(np.array([[4200.0]]), np.zeros((1, 1, 3, 3)), None, mat)
+    ... except GentDomainError as err:
+    ...     print(err)
+    Gent energy outside its domain: 2w/mu - 3 = 21 >= jm = 20 at 1 helix samples ...
+    """
 
 
 def base_material(mat: Material) -> Material:
-    """The neo-classical material (model 1 or 2) that the Gent variant of ``mat`` transforms."""
+    """The neo-classical material (model 1 or 2) that the Gent variant of ``mat`` transforms.
+
+    Parameters
+    ----------
+    mat : Material
+        Any material.
+
+    Returns
+    -------
+    Material
+        ``mat`` with ``energy = "neoclassical"`` and ``jm = inf``.
+
+    Examples
+    --------
+    >>> from clce_fem.model.gent import base_material
+    >>> from clce_fem.model.params import Material
+    >>> base_material(Material(mu=350.0, energy="gent", jm=20.0)).energy
+    'neoclassical'
+    """
     return replace(mat, energy="neoclassical", jm=math.inf)
 
 
 def gent_transform(psi: np.ndarray, P: np.ndarray, C: np.ndarray | None, mat: Material):
-    """Gent transform of energies ``psi (N,k)`` (kPa), stresses ``P (N,k,3,3)`` and tangents
-    ``C (N,k,9,9)`` (or ``None``) of ``k`` helix samples (``k = 1``: the helix average), each
-    averaged over ``k``. Returns ``(W (N,), P (N,3,3), C (N,9,9) | None)`` in kPa.
+    """Gent transform of the relaxed energies, stresses and tangents of ``k`` helix samples.
 
-    Raises :class:`GentDomainError` if ``x = 2 psi/mu - 3 >= Jm`` anywhere (checked first), and
-    ``FloatingPointError`` on non-finite energies.
+    Parameters
+    ----------
+    psi : ndarray, shape (N, k)
+        Relaxed sample energies (kPa); ``k = 1``: the helix average.
+    P : ndarray, shape (N, k, 3, 3)
+        Their stresses (kPa).
+    C : ndarray, shape (N, k, 9, 9), or None
+        Their tangents (kPa).
+    mat : Material
+        ``mu`` (kPa) and ``jm`` (-).
+
+    Returns
+    -------
+    tuple
+        ``(W (N,), P (N,3,3), C (N,9,9) or None)`` in kPa, each averaged over the samples.
+
+    Raises
+    ------
+    GentDomainError
+        If ``x = 2 psi/mu - 3 >= Jm`` anywhere (checked before any logarithm).
+    FloatingPointError
+        On non-finite energies.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from clce_fem.model.gent import gent_transform
+    >>> from clce_fem.model.params import Material
+    >>> mat = Material(mu=350.0, energy="gent", jm=20.0)
+    >>> P = 350.0 * np.eye(3)[None, None]
+    >>> W, Pg, _ = gent_transform(np.array([[875.0]]), P, None, mat)  # x = 2
+    >>> round(float(W[0]), 4), round(float(Pg[0, 0, 0]), 4)  # P times jm/(jm - x) = 10/9
+    (893.7618, 388.8889)
     """
     mu, jm = mat.mu, mat.jm
     N, k = psi.shape
@@ -95,11 +171,44 @@ def gent_transform(psi: np.ndarray, P: np.ndarray, C: np.ndarray | None, mat: Ma
 def gent_response(F: np.ndarray, n0: np.ndarray, mat: Material, n_prev: np.ndarray | None,
                   tangent: bool, relax: bool, response: Callable
                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray | None, np.ndarray]:
-    """Helix-averaged Gent energy, stress and tangent (kPa) at ``F (N,3,3)``, from the
-    neo-classical kernel ``response`` (:func:`clce_fem.model.material.response`, which
-    dispatches here when ``mat.energy`` is ``"gent"`` or ``"gent-averaged"``; passed in so that
-    this module does not import it). Returns ``(W, P, C, n)``, the fields of a
-    :class:`~clce_fem.model.material.Response`. ``Jm = inf`` is the neo-classical kernel."""
+    """Helix-averaged Gent energy, stress and tangent from the neo-classical kernel.
+
+    :func:`clce_fem.model.material.response` dispatches here when ``mat.energy`` is
+    ``"gent"`` or ``"gent-averaged"``; ``Jm = inf`` is the neo-classical kernel itself.
+
+    Parameters
+    ----------
+    F : ndarray, shape (N, 3, 3)
+        Deformation gradients.
+    n0 : ndarray, shape (N, Ns, 3) or (Ns, 3)
+        Programmed directors.
+    mat : Material
+        A Gent material (``energy``, ``jm``).
+    n_prev : ndarray or None
+        Previous directors, as in :func:`~clce_fem.model.material.response`.
+    tangent, relax : bool
+        Compute the tangent; include the director relaxation in it.
+    response : callable
+        The neo-classical kernel (passed in so that this module does not import it).
+
+    Returns
+    -------
+    tuple
+        ``(W, P, C, n)`` (kPa), the fields of a :class:`~clce_fem.model.material.Response`.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from clce_fem.model.gent import gent_response
+    >>> from clce_fem.model.material import response
+    >>> from clce_fem.model.params import Material
+    >>> F = np.diag([1.5, 1.5**-0.5, 1.5**-0.5])[None]
+    >>> mat = Material(mu=350.0, energy="gent-averaged", jm=20.0)
+    >>> W, P, C, n = gent_response(F, np.array([[1.0, 0.0, 0.0]]), mat, None, True, True,
+    ...                            response)
+    >>> round(float(W[0]), 3), C.shape
+    (628.602, (1, 3, 3, 3, 3))
+    """
     base = base_material(mat)
     if math.isinf(mat.jm):
         res = response(F, n0, base, n_prev, tangent, relax)

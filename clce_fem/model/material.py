@@ -19,8 +19,16 @@ sample, the director-relaxation term ``- w_Fn H^-1 w_nF`` with ``H`` the Riemann
 
 All kernels are plain NumPy on arrays of deformation gradients ``F (N, 3, 3)`` in any orthonormal
 basis (the director arrays must use the same one). Units: moduli kPa, so energies are kPa
-(= mJ/mm^3... i.e. mN mm / mm^3) and stresses kPa. The UFL version for forms is
-:func:`ufl_sample_energy`.
+(= mN mm / mm^3) and stresses kPa. The UFL version for forms is :func:`ufl_sample_energy`.
+
+Examples
+--------
+>>> import numpy as np
+>>> from clce_fem.model.material import response
+>>> from clce_fem.model.params import Material
+>>> res = response(np.eye(3)[None], np.array([[1.0, 0.0, 0.0]]), Material(mu=350.0))
+>>> round(float(res.W[0]), 6)  # 3 mu/2 in the reference state
+525.0
 """
 
 from __future__ import annotations
@@ -44,8 +52,27 @@ I3 = np.eye(3)
 
 @dataclass
 class Response:
-    """Helix-averaged energy ``W (N,)`` (kPa), first Piola stress ``P (N,3,3)`` (kPa), consistent
-    tangent ``C (N,3,3,3,3)`` (kPa, ``None`` if not asked) and directors ``n (N,Ns,3)``."""
+    """The material response at ``N`` points (what :func:`response` returns).
+
+    Parameters
+    ----------
+    W : ndarray, shape (N,)
+        Helix-averaged energy density (kPa).
+    P : ndarray, shape (N, 3, 3)
+        First Piola stress (kPa).
+    C : ndarray, shape (N, 3, 3, 3, 3), or None
+        Consistent tangent ``dP/dF`` (kPa); ``None`` if not asked for.
+    n : ndarray, shape (N, Ns, 3)
+        The minimising current directors.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from clce_fem.model.material import Response
+    >>> res = Response(W=np.zeros(2), P=np.zeros((2, 3, 3)), C=None, n=np.zeros((2, 8, 3)))
+    >>> res.n.shape
+    (2, 8, 3)
+    """
 
     W: np.ndarray
     P: np.ndarray
@@ -63,15 +90,64 @@ def _sample_matrices(F: np.ndarray, n0: np.ndarray, mat: Material):
 
 
 def model1_matrix(F: np.ndarray, n0: np.ndarray, mat: Material) -> np.ndarray:
-    """``M = F G F^T`` (N,3,3): model 1's ``w = mu/2 [r^(1/3) tr(F l0 F^T) + n.M n]``."""
+    """The matrix ``M`` of model 1's ``w = mu/2 [r^(1/3) tr(F l0 F^T) + n.M n]``.
+
+    Parameters
+    ----------
+    F : ndarray, shape (N, 3, 3)
+        Deformation gradients.
+    n0 : ndarray, shape (N, 3)
+        Programmed directors of one helix sample.
+    mat : Material
+        The elastomer (``r``, ``alpha``).
+
+    Returns
+    -------
+    ndarray, shape (N, 3, 3)
+        ``M = F G F^T`` (dimensionless); its smallest eigenvector is the director.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from clce_fem.model.material import model1_matrix
+    >>> from clce_fem.model.params import Material
+    >>> M = model1_matrix(np.eye(3)[None], np.array([[1.0, 0.0, 0.0]]), Material(mu=350.0))
+    >>> np.round(np.diag(M[0]), 4)  # lowest along n0: the director stays programmed
+    array([-4.5   , -0.7682, -0.7682])
+    """
     _, G = _sample_matrices(F, n0, mat)
     return np.einsum("nij,njk,nlk->nil", F, G, F)
 
 
 def sample_terms(F: np.ndarray, n0: np.ndarray, n: np.ndarray, mat: Material
                  ) -> dict[str, np.ndarray]:
-    """Energy ``w (N,)`` (kPa) and stress ``w_F (N,3,3)`` (kPa) of one helix sample at frozen
-    director; ``F (N,3,3)``, ``n0, n (N,3)``. The tangent is :func:`sample_tangent`."""
+    """Energy and stress of one helix sample at a frozen director.
+
+    Parameters
+    ----------
+    F : ndarray, shape (N, 3, 3)
+        Deformation gradients.
+    n0, n : ndarray, shape (N, 3)
+        Programmed and current directors.
+    mat : Material
+        The elastomer (model 1 or 2; moduli kPa).
+
+    Returns
+    -------
+    dict
+        ``"w"`` (N,): energy density (kPa); ``"w_F"`` (N, 3, 3): ``dw/dF`` (kPa). The tangent
+        is :func:`sample_tangent`.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from clce_fem.model.material import sample_terms
+    >>> from clce_fem.model.params import Material
+    >>> n0 = np.array([[1.0, 0.0, 0.0]])
+    >>> F = np.diag([1.2, 1.0, 1 / 1.2])[None]
+    >>> round(float(sample_terms(F, n0, n0, Material(mu=350.0))["w"][0]), 4)
+    548.5278
+    """
     mu, r = mat.mu, mat.r
     l0, G = _sample_matrices(F, n0, mat)
     r3 = r ** (1 / 3)
@@ -143,12 +219,38 @@ class _Model2Objective(SphereObjective):
 
 def minimise_director(F: np.ndarray, n0: np.ndarray, mat: Material,
                       n_prev: np.ndarray | None = None) -> np.ndarray:
-    """The director ``n (N,3)`` minimising ``w(F, n)`` for one helix sample.
+    """The director minimising ``w(F, n)`` for one helix sample.
 
     Model 1: smallest eigenvector of ``M`` (closed form). Model 2: Riemannian Newton from
     ``n_prev`` (else the model-1 director), certified as the global minimum by
     :meth:`_Model2Objective.global_gap`; uncertified points get :func:`minimise_on_sphere` seeded
     with ``n_prev``, the model-1 director and its fixed search grid.
+
+    Parameters
+    ----------
+    F : ndarray, shape (N, 3, 3)
+        Deformation gradients.
+    n0 : ndarray, shape (N, 3)
+        Programmed directors.
+    mat : Material
+        The elastomer.
+    n_prev : ndarray, shape (N, 3), optional
+        Previous directors (model 2's start; the sign reference).
+
+    Returns
+    -------
+    ndarray, shape (N, 3)
+        Unit directors.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from clce_fem.model.material import minimise_director
+    >>> from clce_fem.model.params import Material
+    >>> F = np.array([[[1.1, 0.0, 0.0], [0.3, 1.0, 0.0], [0.0, 0.0, 1 / 1.1]]])  # a shear
+    >>> n = minimise_director(F, np.array([[1.0, 0.0, 0.0]]), Material(mu=350.0))
+    >>> round(float(np.degrees(np.arctan2(n[0, 1], n[0, 0]))), 2)  # rotates with the shear
+    17.4
     """
     F = np.asarray(F, dtype=float)
     n0 = np.asarray(n0, dtype=float)[:, None]
@@ -158,13 +260,41 @@ def minimise_director(F: np.ndarray, n0: np.ndarray, mat: Material,
 
 def sample_tangent(F: np.ndarray, n0: np.ndarray, n: np.ndarray, mat: Material,
                    relax: bool = True) -> np.ndarray:
-    """Second derivative of one sample's ``min_n w`` at a minimising ``n``: ``(N, 3, 3, 3, 3)``.
+    """Second derivative of one sample's ``min_n w`` at a minimising ``n``.
 
     ``w_FF`` at frozen ``n`` plus (``relax``) the director-relaxation term
     ``- B_a (H^-1)_ab B_b`` with ``t_a`` a tangent basis of the sphere at ``n``,
     ``B_a = d2w/dF dn . t_a`` and ``H_ab = t_a.w_nn.t_b - (n.w_n) delta_ab`` the Riemannian
     Hessian (eigenvalues floored at ``1e-10 mu`` where two eigenvalues of ``M`` coincide).
     Evaluated by the fused kernel of :func:`response` with one sample.
+
+    Parameters
+    ----------
+    F : ndarray, shape (N, 3, 3)
+        Deformation gradients.
+    n0, n : ndarray, shape (N, 3)
+        Programmed and minimising directors.
+    mat : Material
+        The elastomer.
+    relax : bool, default True
+        Include the director relaxation (False: the frozen-director tangent).
+
+    Returns
+    -------
+    ndarray, shape (N, 3, 3, 3, 3)
+        ``d2 psi/dF dF`` (kPa).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from clce_fem.model.material import minimise_director, sample_tangent
+    >>> from clce_fem.model.params import Material
+    >>> mat, n0 = Material(mu=350.0), np.array([[1.0, 0.0, 0.0]])
+    >>> F = np.array([[[1.1, 0.0, 0.0], [0.3, 1.0, 0.0], [0.0, 0.0, 1 / 1.1]]])
+    >>> n = minimise_director(F, n0, mat)
+    >>> [round(float(sample_tangent(F, n0, n, mat, relax)[0, 1, 0, 1, 0]), 1)
+    ...  for relax in (True, False)]  # the director's rotation softens the shear
+    [211.5, 1784.1]
     """
     n0, n = np.asarray(n0, dtype=float)[:, None], np.asarray(n, dtype=float)[:, None]
     v = n0 @ np.asarray(F, dtype=float).transpose(0, 2, 1)
@@ -320,16 +450,44 @@ def _block(F, n0, n, v, mat: Material, tangent: bool, relax: bool):
 def response(F: np.ndarray, n0: np.ndarray, mat: Material, n_prev: np.ndarray | None = None,
              tangent: bool = True, relax: bool = True,
              directors: np.ndarray | None = None) -> Response:
-    """Helix-averaged energy, stress and tangent at deformation gradients ``F (N,3,3)``.
+    """Helix-averaged energy, stress and tangent at deformation gradients ``F``.
 
-    ``n0 (N,Ns,3)`` (or ``(Ns,3)``, shared by all points): programmed directors; ``n_prev``
-    (same shape): previous directors (model 2 starts from them; model 1 aligns signs).
-    ``relax = False`` gives the frozen-director Jacobian instead of the consistent one.
-    ``directors``: the minimising directors at this very ``F``, if already known (the solver's
-    Jacobian at the state of its last residual): the local minimisation is skipped.
     All samples are processed at once, in blocks of points, with the tangent assembled as
     ``delta (x) S + N (x) delta + sum_rows w A A^T`` (rank-one rows in ``(N, 9, 9)`` layout).
     A Gent ``mat.energy`` is evaluated by :func:`clce_fem.model.gent.gent_response`.
+
+    Parameters
+    ----------
+    F : ndarray, shape (N, 3, 3)
+        Deformation gradients.
+    n0 : ndarray, shape (N, Ns, 3) or (Ns, 3)
+        Programmed directors (``(Ns, 3)``: shared by all points).
+    mat : Material
+        The elastomer (kPa).
+    n_prev : ndarray, shape like ``n0``, optional
+        Previous directors (model 2 starts from them; model 1 aligns signs).
+    tangent : bool, default True
+        Compute ``C``.
+    relax : bool, default True
+        False: the frozen-director Jacobian instead of the consistent one.
+    directors : ndarray, shape (N, Ns, 3), optional
+        The minimising directors at this very ``F``, if known (the solver's Jacobian at the
+        state of its last residual): the local minimisation is skipped.
+
+    Returns
+    -------
+    Response
+        ``W`` (kPa), ``P`` (kPa), ``C`` (kPa or None) and the directors ``n``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from clce_fem.model.material import response
+    >>> from clce_fem.model.params import Material
+    >>> F = np.array([[[1.1, 0.0, 0.0], [0.3, 1.0, 0.0], [0.0, 0.0, 1 / 1.1]]])
+    >>> res = response(np.repeat(F, 4, axis=0), np.array([[1.0, 0.0, 0.0]]), Material(mu=350.0))
+    >>> res.W.shape, res.C.shape, round(float(res.W[0]), 3)
+    ((4,), (4, 3, 3, 3, 3), 536.54)
     """
     if mat.energy != "neoclassical":
         return Response(*gent_response(F, n0, mat, n_prev, tangent, relax, response))
@@ -381,11 +539,38 @@ def isochoric_response(F: np.ndarray, n0: np.ndarray, mat: Material,
                        relax: bool = True, directors: np.ndarray | None = None,
                        into: tuple[np.ndarray, np.ndarray | None, np.ndarray] | None = None
                        ) -> Response:
-    """:func:`response` evaluated on the isochoric part ``Fb = J^(-1/3) F``, with the stress and
-    tangent pulled back to ``F`` by the chain rule (for near-incompressible mixed forms).
-    ``into = (P_all, C_all, rows)``: add the stress and tangent of point ``k`` to row ``rows[k]``
-    of ``P_all (M,3,3)``, ``C_all (M,3,3,3,3)`` (C-contiguous) instead of returning them (the
-    solver's quadrature arrays; ``Response.P`` and ``.C`` are then ``None``)."""
+    """:func:`response` on the isochoric part ``Fb = J^(-1/3) F``, pulled back to ``F``.
+
+    The stress and tangent follow by the chain rule (for near-incompressible mixed forms).
+
+    Parameters
+    ----------
+    F : ndarray, shape (N, 3, 3)
+        Deformation gradients, ``det F > 0`` (else ``FloatingPointError``).
+    n0, mat, n_prev, tangent, relax, directors
+        As in :func:`response`.
+    into : tuple (P_all, C_all, rows), optional
+        Add the stress and tangent of point ``k`` to row ``rows[k]`` of the C-contiguous
+        ``P_all (M,3,3)``, ``C_all (M,3,3,3,3)`` (the solver's quadrature arrays) instead of
+        returning them.
+
+    Returns
+    -------
+    Response
+        As :func:`response`; ``P`` and ``C`` are ``None`` with ``into``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from clce_fem.model.material import isochoric_response
+    >>> from clce_fem.model.params import Material
+    >>> F = np.array([[[1.1, 0.0, 0.0], [0.3, 1.0, 0.0], [0.0, 0.0, 1 / 1.1]]])
+    >>> res = isochoric_response(2 * F, np.array([[1.0, 0.0, 0.0]]), Material(mu=350.0))
+    >>> round(float(res.W[0]), 3)  # that of F itself: det F = 1
+    536.54
+    >>> abs(float(np.sum(res.P * 2 * F))) < 1e-9  # P : F = 0: no volumetric stress
+    True
+    """
     F = np.asarray(F, dtype=float)
     J = np.linalg.det(F)
     if np.any(J <= 0):
@@ -430,9 +615,31 @@ def _compiled(F: np.ndarray, n0: np.ndarray, mat: Material, n_prev: np.ndarray |
 
 
 def ufl_sample_energy(F, n0, n, mat: Material):
-    """UFL expression of one sample's energy density (kPa) at frozen director ``n``.
+    """UFL expression of one sample's energy density at a frozen director (needs UFL).
 
-    ``F`` a UFL 3x3 tensor, ``n0, n`` UFL 3-vectors (e.g. quadrature-space coefficients).
+    Parameters
+    ----------
+    F : UFL 3x3 tensor
+        Deformation gradient.
+    n0, n : UFL 3-vectors
+        Programmed and current directors (e.g. quadrature-space coefficients).
+    mat : Material
+        The elastomer.
+
+    Returns
+    -------
+    UFL expression
+        The energy density (kPa), as :func:`sample_terms`'s ``w``.
+
+    Examples
+    --------
+    >>> import ufl  # doctest: +SKIP
+    >>> from clce_fem.model.material import ufl_sample_energy
+    >>> from clce_fem.model.params import Material
+    >>> e_z = ufl.as_vector([1.0, 0.0, 0.0])  # doctest: +SKIP
+    >>> F = ufl.as_matrix([[1.2, 0, 0], [0, 1, 0], [0, 0, 1 / 1.2]])  # doctest: +SKIP
+    >>> round(float(ufl_sample_energy(F, e_z, e_z, Material(mu=350.0))), 4)  # doctest: +SKIP
+    548.5278
     """
     import ufl
 

@@ -22,6 +22,17 @@ approximation in between, where it makes the mixture slightly softer.
 
 Everything is plain NumPy with a leading point axis ``N`` (the solver's quadrature points, or a
 reduced model's integration points). Units: kPa.
+
+Examples
+--------
+>>> import numpy as np
+>>> from clce_fem.model.network import Network, networks_response
+>>> from clce_fem.model.params import Material
+>>> F = np.diag([1.2, 1.2**-0.5, 1.2**-0.5])[None]
+>>> reformed = Network(1.0, np.tile([1.0, 0.0, 0.0], (1, 8, 1)), A=np.linalg.inv(F))
+>>> res = networks_response(F, [reformed], Material(mu=350.0), isochoric=True)
+>>> float(np.abs(res.P).max()) < 1e-9  # re-formed in the state F: stress free there
+True
 """
 
 from __future__ import annotations
@@ -37,27 +48,94 @@ from clce_fem.model.params import Material
 
 @dataclass
 class Network:
-    """One network: weight ``w`` (fraction of the shear modulus, ``0 < w <= 1``), programmed
-    directors ``n0 (N, Ns, 3)`` in its own stress-free state, and the map ``A (N, 3, 3)`` from
-    that state to the reference (``None``: the identity)."""
+    """One network of a re-referenced elastomer.
+
+    Parameters
+    ----------
+    weight : float
+        Fraction of the shear modulus, ``0 < weight <= 1``.
+    n0 : ndarray, shape (N, Ns, 3)
+        Programmed directors in the network's own stress-free state.
+    A : ndarray, shape (N, 3, 3), optional
+        Map from that state to the reference; ``None``: the identity.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from clce_fem.model.network import Network
+    >>> net = Network(0.8, np.tile([1.0, 0.0, 0.0], (5, 8, 1)))
+    >>> net.weight, net.n0.shape, net.A
+    (0.8, (5, 8, 3), None)
+    """
 
     weight: float
     n0: np.ndarray
     A: np.ndarray | None = None
 
     def restrict(self, mask: np.ndarray) -> Network:
-        """The same network at the points ``mask`` only."""
+        """The same network at some of the points only.
+
+        Parameters
+        ----------
+        mask : ndarray of bool or int, shape (N,) or (k,)
+            The points kept.
+
+        Returns
+        -------
+        Network
+            The same weight; ``n0`` and ``A`` at those points.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from clce_fem.model.network import Network
+        >>> net = Network(1.0, np.zeros((2, 8, 3)), A=np.repeat(np.eye(3)[None], 2, axis=0))
+        >>> part = net.restrict(np.array([True, False]))
+        >>> part.n0.shape, part.A.shape
+        ((1, 8, 3), (1, 3, 3))
+        """
         return Network(self.weight, self.n0[mask], None if self.A is None else self.A[mask])
 
 
 def networks_response(F: np.ndarray, networks: Sequence[Network], mat: Material,
                       n_prev: np.ndarray | None = None, tangent: bool = True,
                       isochoric: bool = False) -> Response:
-    """Energy (kPa), stress ``P (N,3,3)`` (kPa) and tangent ``C (N,3,3,3,3)`` of the sum of
-    ``networks`` at ``F (N,3,3)``; ``isochoric`` evaluates each network on the isochoric part
-    of ``F A_i`` (the 3D mixed form), otherwise on ``F A_i`` itself (the exactly incompressible
-    reduced models). The returned directors are those of the first network; ``n_prev`` (its
-    previous directors) starts its minimisation."""
+    """Energy, stress and tangent of a sum of networks.
+
+    Parameters
+    ----------
+    F : ndarray, shape (N, 3, 3)
+        Deformation gradients from the reference (the mesh).
+    networks : sequence of Network
+        The networks, weights summing to 1 for the full shear modulus.
+    mat : Material
+        The elastomer (kPa).
+    n_prev : ndarray, shape (N, Ns, 3), optional
+        Previous directors of the first network (start of its minimisation).
+    tangent : bool, default True
+        Compute the tangent.
+    isochoric : bool, default False
+        Evaluate each network on the isochoric part of ``F A_i`` (the 3D mixed form), else on
+        ``F A_i`` itself (the exactly incompressible reduced models).
+
+    Returns
+    -------
+    Response
+        ``W`` (kPa), ``P`` (N,3,3) (kPa), ``C`` (N,3,3,3,3) (kPa) or None, and the first
+        network's directors.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from clce_fem.model.material import response
+    >>> from clce_fem.model.network import Network, networks_response
+    >>> from clce_fem.model.params import Material
+    >>> n0, mat = np.tile([1.0, 0.0, 0.0], (1, 8, 1)), Material(mu=350.0)
+    >>> F = np.diag([1.2, 1.2**-0.5, 1.2**-0.5])[None]
+    >>> halves = [Network(0.5, n0), Network(0.5, n0, A=np.eye(3)[None])]
+    >>> bool(np.allclose(networks_response(F, halves, mat).P, response(F, n0, mat).P))
+    True
+    """
     kernel = isochoric_response if isochoric else response
     F = np.asarray(F, dtype=float)
     N = len(F)

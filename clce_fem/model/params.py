@@ -16,7 +16,22 @@ MAX_PRESSURE_LEVELS: int = 10_000
 
 
 class ParameterError(ValueError):
-    """A parameter outside its allowed range (message: name, value, allowed range)."""
+    """A parameter outside its allowed range.
+
+    Parameters
+    ----------
+    message : str
+        One line: the parameter's name, its value and the allowed range.
+
+    Examples
+    --------
+    >>> from clce_fem.model.params import Loading, ParameterError
+    >>> try:
+    ...     Loading(pmax=-5.0)
+    ... except ParameterError as err:
+    ...     print(err)
+    pmax = -5.0 is out of range: allowed pmax > 0 (kPa)
+    """
 
 
 def _check(ok: bool, name: str, value: object, allowed: str) -> None:
@@ -35,10 +50,35 @@ def _finite(name: str, value: float) -> float:
 
 @dataclass(frozen=True)
 class Geometry:
-    """Hollow fibre: inner radius ``rin``, outer radius ``rout``, length ``length`` (mm).
+    """Hollow fibre geometry (checked on construction).
 
-    ``clamp_length``: length (mm) of the needle glued into the bore at Z = 0 (held fixed);
-    ``cap_length``: thickness (mm) of the adhesive plug sealing the bore at Z = length.
+    Parameters
+    ----------
+    rin : float
+        Inner radius (mm), ``0 < rin < rout``.
+    rout : float
+        Outer radius (mm).
+    length : float
+        Length (mm); the clamp and the cap must leave the middle half of the fibre free.
+    clamp_length : float, default 1.0
+        Length (mm) of the needle glued into the bore at Z = 0 (held fixed).
+    cap_length : float, default 0.5
+        Thickness (mm) of the adhesive plug sealing the bore at Z = length.
+
+    Raises
+    ------
+    ParameterError
+        If a value is outside its range.
+
+    Examples
+    --------
+    >>> from clce_fem.model.params import Geometry
+    >>> Geometry(rin=0.5, rout=0.85, length=15.0)
+    Geometry(rin=0.5, rout=0.85, length=15.0, clamp_length=1.0, cap_length=0.5)
+    >>> Geometry(rin=0.5, rout=0.4, length=15.0)
+    Traceback (most recent call last):
+        ...
+    clce_fem.model.params.ParameterError: rout = 0.4 is out of range: allowed rout > rin = 0.5 mm
     """
 
     rin: float
@@ -62,20 +102,60 @@ class Geometry:
 
     @property
     def wall(self) -> float:
-        """Wall thickness (mm)."""
+        """Wall thickness (mm).
+
+        Returns
+        -------
+        float
+            ``rout - rin`` (mm).
+
+        Examples
+        --------
+        >>> from clce_fem.model.params import Geometry
+        >>> round(Geometry(0.5, 0.85, 15.0).wall, 4)
+        0.35
+        """
         return self.rout - self.rin
 
 
 @dataclass(frozen=True)
 class Material:
-    """Non-ideal neo-classical elastomer.
+    """Non-ideal neo-classical elastomer (checked on construction).
 
-    ``model`` 1: the paper's energy with shear modulus ``mu`` (kPa), anisotropy ``r`` and
-    non-ideality ``alpha``; ``model`` 2 (Theory-2) adds ``mu2`` (kPa), the anisotropic-modulus term.
     ``r = 1, alpha = 0`` is neo-Hookean rubber (the isotropic check).
-    ``energy`` one of :data:`clce_fem.model.presets.ENERGIES`: ``"gent"`` / ``"gent-averaged"``
-    apply the finite extensibility ``Jm = jm`` (dimensionless limit of ``2w/mu - 3``, ``inf`` =
-    none) per helix sample / to the helix average (:mod:`clce_fem.model.gent`).
+
+    Parameters
+    ----------
+    mu : float
+        Shear modulus (kPa), ``> 0``.
+    r : float, default :data:`~clce_fem.model.presets.R_ANISOTROPY`
+        Polymer anisotropy (-), ``r > 1`` or exactly 1.
+    alpha : float, default :data:`~clce_fem.model.presets.ALPHA`
+        Non-ideality (-), ``>= 0``.
+    model : {1, 2}
+        1: the paper's energy; 2 (Theory-2) adds the anisotropic-modulus term ``mu2``.
+    mu2 : float, default 0.0
+        Anisotropic modulus (kPa) of model 2; must be 0 for model 1.
+    energy : str, default "neoclassical"
+        One of :data:`~clce_fem.model.presets.ENERGIES`: ``"gent"`` / ``"gent-averaged"``
+        apply the finite extensibility ``jm`` per helix sample / to the helix average
+        (:mod:`clce_fem.model.gent`).
+    jm : float, default inf
+        Gent limit (-) of ``2w/mu - 3``; ``inf``: none (the only value the neo-classical
+        energy accepts).
+
+    Raises
+    ------
+    ParameterError
+        If a value is outside its range or the combination is inconsistent.
+
+    Examples
+    --------
+    >>> from clce_fem.model.params import Material
+    >>> Material(mu=350.0)
+    Material(mu=350.0, r=5.5, alpha=0.05, model=1, mu2=0.0, energy='neoclassical', jm=inf)
+    >>> Material(mu=350.0, energy="gent", jm=20.0).jm
+    20.0
     """
 
     mu: float
@@ -111,10 +191,36 @@ class Material:
 class Programme:
     """The programmed cholesteric director profile ``theta(s)`` over one helix pitch.
 
-    ``alignment`` one of :data:`clce_fem.model.presets.ALIGNMENTS`; ``delta`` wobble amplitude
-    (rad); ``theta0`` mean angle from the fibre axis (rad, ``None``: the alignment's default; for
-    twisted fibres the bias angle of ``twist_density`` (deg/mm), signed by ``hand``);
-    ``ns`` helix samples per material point.
+    Parameters
+    ----------
+    alignment : str
+        One of :data:`~clce_fem.model.presets.ALIGNMENTS`.
+    hand : {"right", "left"}
+        Handedness; a left-handed fibre is the mirror image (``theta -> -theta``).
+    twist_density : float, default 18.0
+        Programmed twist density (deg/mm) of a twisted fibre, at most twice the paper's 18.
+    delta : float or None
+        Wobble amplitude (rad), ``|delta| <= pi/2``; ``None``: the alignment's default.
+    theta0 : float or None
+        Mean angle from the fibre axis (rad); ``None``: the alignment's default (twisted
+        fibres: the bias angle of ``twist_density``, signed by ``hand``).
+    ns : int, default 8
+        Helix samples per material point, ``>= 2``.
+
+    Raises
+    ------
+    ParameterError
+        If a value is outside its range.
+
+    Examples
+    --------
+    >>> from clce_fem.model.params import Programme
+    >>> Programme("twisted", hand="left").ns
+    8
+    >>> Programme("helical")
+    Traceback (most recent call last):
+        ...
+    clce_fem.model.params.ParameterError: alignment = 'helical' is out of range: allowed ...
     """
 
     alignment: str
@@ -144,7 +250,28 @@ class Programme:
 
 @dataclass(frozen=True)
 class Loading:
-    """Quasi-static pressure programme ``0 -> pmax`` in steps ``dp`` (kPa); tip load (mN)."""
+    """Quasi-static pressure programme ``0 -> pmax`` in steps ``dp``, with a tip dead load.
+
+    Parameters
+    ----------
+    pmax : float
+        Final gauge pressure (kPa), ``> 0``.
+    dp : float, default 10.0
+        Pressure step (kPa), ``0 < dp <= pmax``, at most ``MAX_PRESSURE_LEVELS`` levels.
+    tip_load : float, default 5.886
+        Dead load (mN) hanging from the capped end, ``>= 0`` (the paper's 0.6 g clamp).
+
+    Raises
+    ------
+    ParameterError
+        If a value is outside its range.
+
+    Examples
+    --------
+    >>> from clce_fem.model.params import Loading
+    >>> Loading(pmax=140.0).tip_load
+    5.886
+    """
 
     pmax: float
     dp: float = presets.PRESSURE_STEP_KPA
@@ -162,14 +289,47 @@ class Loading:
                "tip_load >= 0 (mN)")
 
     def pressures(self) -> list[float]:
-        """The pressure levels (kPa) of the programme, ending exactly at ``pmax``."""
+        """The pressure levels of the programme, ending exactly at ``pmax``.
+
+        Returns
+        -------
+        list of float
+            ``dp, 2 dp, ..., pmax`` (kPa); the last step may be shorter.
+
+        Examples
+        --------
+        >>> from clce_fem.model.params import Loading
+        >>> Loading(pmax=25.0, dp=10.0).pressures()
+        [10.0, 20.0, 25.0]
+        """
         n = math.ceil(self.pmax / self.dp - 1e-9)
         return [min(self.pmax, k * self.dp) for k in range(1, n + 1)]
 
 
 @dataclass(frozen=True)
 class Case:
-    """Everything that defines one inflation: geometry, material, programme, loading."""
+    """Everything that defines one inflation (usually made by :func:`make_case`).
+
+    Parameters
+    ----------
+    geometry : Geometry
+        The hollow fibre (mm).
+    material : Material
+        The elastomer (kPa).
+    programme : Programme
+        The programmed director profile.
+    loading : Loading
+        The pressure programme (kPa) and the tip load (mN).
+    wavelength0 : float, default 650.0
+        Initial Bragg reflection wavelength (nm).
+
+    Examples
+    --------
+    >>> from clce_fem.model.params import make_case
+    >>> case = make_case("longitudinal")
+    >>> case.geometry.rout, case.material.mu, case.wavelength0
+    (0.85, 350.0, 655.0)
+    """
 
     geometry: Geometry
     material: Material
@@ -178,7 +338,24 @@ class Case:
     wavelength0: float = field(default=650.0)
 
     def to_dict(self) -> dict:
-        """Plain-dict record of the case (for JSON/TOML run records)."""
+        """Plain-dict record of the case (for JSON/TOML run records).
+
+        Returns
+        -------
+        dict
+            Nested dicts ``geometry``, ``material``, ``programme``, ``loading`` and the float
+            ``wavelength0`` (nm); :func:`clce_fem.output.checkpoint.case_from_record` reads
+            it back.
+
+        Examples
+        --------
+        >>> from clce_fem.model.params import make_case
+        >>> record = make_case("twisted").to_dict()
+        >>> sorted(record)
+        ['geometry', 'loading', 'material', 'programme', 'wavelength0']
+        >>> record["geometry"]["rin"]
+        0.5
+        """
         return asdict(self)
 
 
@@ -192,9 +369,50 @@ def make_case(alignment: str = "twisted", *, hand: str = "right",
               tip_load: bool | float = True, wavelength0: float | None = None,
               clamp_length: float = 1.0, cap_length: float = 0.5,
               energy: str = "neoclassical", jm: float | None = None) -> Case:
-    """A :class:`Case` with the paper's defaults for ``alignment``, overridden by any argument
-    given (mm, kPa, rad, deg/mm). ``tip_load``: True (the 0.6 g clamp), False, or a force in mN.
-    ``energy``/``jm``: see :class:`Material`; a Gent energy needs ``jm`` (the paper has none).
+    """A :class:`Case` with the paper's defaults for ``alignment``, overridden by any argument.
+
+    Parameters
+    ----------
+    alignment : str, default "twisted"
+        One of :data:`~clce_fem.model.presets.ALIGNMENTS`; selects the paper's geometry
+        (Table 1), modulus, pressure range and initial wavelength.
+    hand, twist_density, delta, theta0, ns
+        The director programme: see :class:`Programme` (deg/mm, rad).
+    model : {1, 2}
+        The energy: see :class:`Material`.
+    rin, rout, length, clamp_length, cap_length : float, optional
+        Geometry overrides (mm): see :class:`Geometry`.
+    mu, r, alpha, mu2 : float, optional
+        Material overrides (kPa, -, -, kPa); ``None``: the paper's values.
+    pmax, dp : float, optional
+        Final pressure and step (kPa); ``pmax`` defaults to the paper's range.
+    tip_load : bool or float, default True
+        True: the paper's 0.6 g clamp (5.886 mN); False: none; a float: the force in mN.
+    wavelength0 : float, optional
+        Initial Bragg wavelength (nm); ``None``: the paper's.
+    energy : str, default "neoclassical"
+        See :class:`Material`; a Gent energy needs ``jm``.
+    jm : float, optional
+        Gent limit (-), required with a Gent energy (the paper has none).
+
+    Returns
+    -------
+    Case
+        The checked case.
+
+    Raises
+    ------
+    ParameterError
+        If any parameter is outside its range.
+
+    Examples
+    --------
+    >>> from clce_fem.model.params import make_case
+    >>> make_case("twisted").material.mu
+    370.0
+    >>> case = make_case("circumferential", pmax=50.0, tip_load=False)
+    >>> case.loading.pressures()[-1], case.loading.tip_load
+    (50.0, 0.0)
     """
     Programme(alignment)  # validates the alignment name first
     g = presets.GEOMETRY[alignment]

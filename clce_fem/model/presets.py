@@ -6,6 +6,14 @@ wavelengths nm. Nothing else in the package repeats these numbers; everything re
 
 Source: "Beyond mechanochromism: programmable multimodal actuation in cholesteric liquid crystal
 elastomer hollow fibers" (``../shared/seed``), restated in ``../shared/docs/physics.md``.
+
+Examples
+--------
+>>> from clce_fem.model import presets
+>>> presets.GEOMETRY["twisted"]
+{'rin': 0.5, 'rout': 0.85, 'length': 15.0}
+>>> presets.TIP_LOAD_MN
+5.886
 """
 
 from __future__ import annotations
@@ -22,20 +30,16 @@ SNAP_METHODS: tuple[str, ...] = ("relax", "arc-length")
 
 #: SNES line searches of the 3D solver (``SolverOptions.line_search``, ``--line-search``):
 #: basic takes the full Newton step (one residual per iteration), cp minimises the energy along
-#: it (two), bt backtracks on the residual norm. The default is basic: along whole load paths
-#: of the four alignments it reaches the same states as cp in 0.53-1.02x the time (the twisted
-#: fibre 0.53x, with fewer step cuts), and through the twisted snap the same landing state,
-#: while bt fails the twisted fibre's tip-load step (benchmarks/RESULTS.md, line searches).
+#: it (two), bt backtracks on the residual norm. The default is basic: it reaches cp's states
+#: sooner and bt fails the twisted tip-load step (benchmarks/RESULTS.md, line searches).
 LINE_SEARCHES: tuple[str, ...] = ("basic", "cp", "bt")
 DEFAULT_LINE_SEARCH: str = "basic"
 #: Predictors of a pressure step (loading.StepControl.predictor): "secant" through the last two
 #: converged states of the ramp (none on its first step), "tangent" the path's tangent dw/dP at
 #: the last state (FibreProblem.pressure_tangent: one extra linear solve per step), "auto" the
-#: tangent where there is no secant yet (a ramp's first step), else the secant. Measured to
-#: 40 kPa on the coarse mesh (python -m benchmarks.bench_linesearch --kinds
-#: basic,basic/tangent,basic/auto): twisted 81 / 99 / 87 Newton iterations (1.00 / 1.26 / 1.14
-#: the time), circumferential 22 / 18 / 19 (1.00 / 0.80 / 0.85): no predictor wins on both, so
-#: the default stays the secant.
+#: tangent where there is no secant yet (a ramp's first step), else the secant. The default
+#: stays the secant: no predictor wins on both the twisted and the circumferential fibre
+#: (``python -m benchmarks.bench_linesearch --kinds basic,basic/tangent,basic/auto``).
 PREDICTORS: tuple[str, ...] = ("secant", "tangent", "auto")
 DEFAULT_PREDICTOR: str = "secant"
 
@@ -130,9 +134,30 @@ OBSERVATIONS: dict[str, dict[str, float]] = {
 
 def mu_default(alignment: str, model: int = 1,
                twist_density_deg_per_mm: float = TWIST_DENSITY_DEG_PER_MM) -> float:
-    """Paper's shear modulus (kPa) for ``alignment`` and ``model`` (1 or 2).
+    """The paper's shear modulus of a fibre.
 
-    Twisted fibres use the value fitted to the nearest of the paper's twist densities.
+    Parameters
+    ----------
+    alignment : str
+        One of :data:`ALIGNMENTS`.
+    model : {1, 2}
+        The energy; model 2 uses its own ``mu1`` (:data:`MU1_MODEL2`) for every alignment.
+    twist_density_deg_per_mm : float, default 18.0
+        Twist density (deg/mm) of a twisted fibre: the value fitted to the nearest of the
+        paper's densities (:data:`MU_TWISTED`) is used.
+
+    Returns
+    -------
+    float
+        Shear modulus ``mu`` (kPa).
+
+    Examples
+    --------
+    >>> from clce_fem.model.presets import mu_default
+    >>> mu_default("twisted"), mu_default("twisted", twist_density_deg_per_mm=10.0)
+    (370.0, 400.0)
+    >>> mu_default("circumferential", model=2)
+    350.0
     """
     if model == 2:
         return MU1_MODEL2
@@ -143,10 +168,29 @@ def mu_default(alignment: str, model: int = 1,
 
 
 def bias_angle(twist_density_deg_per_mm: float, rout: float) -> float:
-    """Bias angle theta0 (rad, >= 0) of a twisted fibre of outer radius ``rout`` (mm).
+    """Bias angle ``theta0`` of a twisted fibre: the mean director angle from the fibre axis.
 
-    The paper's measured angle when the density (deg/mm) is one of its samples, otherwise
-    ``atan(Rout * tau0)`` with ``tau0`` in rad/mm.
+    Parameters
+    ----------
+    twist_density_deg_per_mm : float
+        Programmed twist density (deg/mm); its sign is ignored.
+    rout : float
+        Outer radius (mm).
+
+    Returns
+    -------
+    float
+        ``theta0`` (rad, ``>= 0``): the paper's measured angle for one of its samples (its
+        density and radius), otherwise ``atan(rout * tau0)`` with ``tau0`` in rad/mm.
+
+    Examples
+    --------
+    >>> import math
+    >>> from clce_fem.model.presets import bias_angle
+    >>> round(math.degrees(bias_angle(18.0, 0.85)), 2)  # the paper's sample: pi/12.2
+    14.75
+    >>> round(math.degrees(bias_angle(9.0, 1.0)), 2)  # atan(1.0 mm * 9 deg/mm in rad)
+    8.93
     """
     d = abs(twist_density_deg_per_mm)
     for key, angle in BIAS_ANGLE_MEASURED.items():

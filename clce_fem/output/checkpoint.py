@@ -11,6 +11,18 @@ After every converged state :class:`clce_fem.solvers.inflation.Inflation` saves
 Both are written to a temporary name and renamed, the arrays first; each carries the same
 serial number, so a checkpoint torn by a kill between the two renames is detected, not used.
 A run resumes on the same number of ranks and the same mesh (the partition must match).
+
+Examples
+--------
+>>> import tempfile, types
+>>> import numpy as np
+>>> from clce_fem.output.checkpoint import load, save
+>>> comm = types.SimpleNamespace(rank=0, size=1, barrier=lambda: None)  # one rank, no MPI
+>>> with tempfile.TemporaryDirectory() as tmp:
+...     save(tmp, comm, {"w": np.arange(3.0)}, {"serial": 1, "pressure": 40.0})
+...     arrays, meta = load(tmp, comm)
+>>> arrays["w"], meta["pressure"]
+(array([0., 1., 2.]), 40.0)
 """
 
 from __future__ import annotations
@@ -31,7 +43,31 @@ def _rank_file(directory: Path, rank: int, size: int) -> Path:
 
 
 def save(directory: str | os.PathLike, comm, arrays: dict[str, np.ndarray], meta: dict) -> None:
-    """Write one checkpoint (collective): this rank's ``arrays``, then rank 0's ``meta``."""
+    """Write one checkpoint (collective): this rank's ``arrays``, then rank 0's ``meta``.
+
+    Parameters
+    ----------
+    directory : str or path
+        The checkpoint folder (created).
+    comm : MPI communicator
+        Anything with ``rank``, ``size`` and ``barrier()``.
+    arrays : dict of str to ndarray
+        This rank's arrays (``rank<r>-of<n>.npz``).
+    meta : dict
+        Rank 0's JSON state (``state.json``); its ``serial`` marks both files.
+
+    Examples
+    --------
+    >>> from pathlib import Path
+    >>> from clce_fem.output.checkpoint import save
+    >>> import tempfile, types
+    >>> import numpy as np
+    >>> comm = types.SimpleNamespace(rank=0, size=1, barrier=lambda: None)  # one rank, no MPI
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     save(tmp, comm, {"w": np.zeros(3)}, {"serial": 1})
+    ...     print(sorted(p.name for p in Path(tmp).iterdir()))
+    ['rank0-of1.npz', 'state.json']
+    """
     directory = Path(directory)
     if comm.rank == 0:
         directory.mkdir(parents=True, exist_ok=True)
@@ -50,8 +86,39 @@ def save(directory: str | os.PathLike, comm, arrays: dict[str, np.ndarray], meta
 
 
 def load(directory: str | os.PathLike, comm) -> tuple[dict[str, np.ndarray], dict]:
-    """Read the checkpoint in ``directory`` for this rank; raises :class:`ParameterError`
-    (one line, the reason) when there is none, it is torn, or the rank count differs."""
+    """Read the checkpoint in ``directory`` for this rank.
+
+    Parameters
+    ----------
+    directory : str or path
+        The checkpoint folder.
+    comm : MPI communicator
+        Anything with ``rank`` and ``size``.
+
+    Returns
+    -------
+    arrays : dict of str to ndarray
+        This rank's arrays.
+    meta : dict
+        The JSON state.
+
+    Raises
+    ------
+    ParameterError
+        One line with the reason: no checkpoint, a torn one, or another rank count.
+
+    Examples
+    --------
+    >>> from clce_fem.output.checkpoint import load
+    >>> import tempfile, types
+    >>> import numpy as np
+    >>> comm = types.SimpleNamespace(rank=0, size=1, barrier=lambda: None)  # one rank, no MPI
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     load(tmp, comm)
+    Traceback (most recent call last):
+        ...
+    clce_fem.model.params.ParameterError: resume: no checkpoint in ... (expected .../state.json)
+    """
     directory = Path(directory)
     state = directory / STATE
     if not state.exists():
@@ -71,10 +138,50 @@ def load(directory: str | os.PathLike, comm) -> tuple[dict[str, np.ndarray], dic
 
 
 def restore(problem, directory: str | os.PathLike) -> tuple[dict[str, np.ndarray], dict]:
-    """Put the checkpointed state in ``directory`` into ``problem`` (a
-    :class:`~clce_fem.fem.fibre.FibreProblem` on the run's mesh): the unknowns, the converged
-    directors, the pressure (kPa) and the tip traction; the material is updated at that state.
-    Returns the checkpoint's arrays and metadata (:func:`load`), for the driver's own state."""
+    """Put the checkpointed state in ``directory`` into ``problem``.
+
+    The unknowns, the converged directors, the pressure (kPa) and the tip traction are set and
+    the material is updated at that state.
+
+    Parameters
+    ----------
+    problem : FibreProblem
+        A :class:`~clce_fem.fem.fibre.FibreProblem` on the run's mesh (or anything with its
+        ``comm``, ``w``, ``pressure``, ``tip_traction``, ``restore_directors`` and
+        ``update_material``).
+    directory : str or path
+        The checkpoint folder.
+
+    Returns
+    -------
+    tuple
+        The checkpoint's arrays and metadata (:func:`load`), for the driver's own state.
+
+    Raises
+    ------
+    ParameterError
+        As :func:`load`, or when the checkpoint is of another mesh.
+
+    Examples
+    --------
+    >>> from types import SimpleNamespace as NS
+    >>> from clce_fem.output.checkpoint import restore, save
+    >>> import tempfile, types
+    >>> import numpy as np
+    >>> comm = types.SimpleNamespace(rank=0, size=1, barrier=lambda: None)  # one rank, no MPI
+    >>> class Problem:  # the parts of a FibreProblem that restore uses
+    ...     comm, pressure, tip_traction = comm, NS(value=0.0), NS(value=0.0)
+    ...     w = NS(x=NS(array=np.zeros(3), scatter_forward=lambda: None))
+    ...     def restore_directors(self, n): self.n = n
+    ...     def update_material(self, tangent): pass
+    >>> problem = Problem()
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     save(tmp, comm, {"w": np.ones(3), "directors": np.zeros((2, 8, 3))},
+    ...          {"serial": 3, "pressure": 40.0, "tip_traction": 0.1})
+    ...     _ = restore(problem, tmp)
+    >>> problem.w.x.array, problem.pressure.value
+    (array([1., 1., 1.]), 40.0)
+    """
     arrays, meta = load(directory, problem.comm)
     if arrays["w"].shape != problem.w.x.array.shape:
         raise ParameterError("resume: the checkpoint was written for another mesh or degree "
@@ -90,7 +197,28 @@ def restore(problem, directory: str | os.PathLike) -> tuple[dict[str, np.ndarray
 
 
 def case_from_record(record: dict) -> Case:
-    """The :class:`Case` of a run record's ``case`` entry (``Case.to_dict`` output)."""
+    """The case of a run record's ``case`` entry.
+
+    Parameters
+    ----------
+    record : dict
+        :meth:`Case.to_dict <clce_fem.model.params.Case.to_dict>` output (e.g. read back from
+        JSON).
+
+    Returns
+    -------
+    Case
+        The checked case.
+
+    Examples
+    --------
+    >>> import json
+    >>> from clce_fem.model.params import make_case
+    >>> from clce_fem.output.checkpoint import case_from_record
+    >>> case = make_case("twisted", energy="gent", jm=20.0)
+    >>> case_from_record(json.loads(json.dumps(case.to_dict()))) == case
+    True
+    """
     return Case(Geometry(**record["geometry"]), Material(**record["material"]),
                 Programme(**record["programme"]), Loading(**record["loading"]),
                 record["wavelength0"])

@@ -4,6 +4,17 @@ The columns every sweep table starts with are :data:`COLUMNS`; any further keys 
 follow as extras, in order of first appearance. Booleans are written ``1``/``0``, floats with 10
 significant digits, missing values empty. A reader never sees a half-written file: every write
 goes to ``<name>.tmp-<pid>`` in the same directory and is renamed over the target.
+
+Examples
+--------
+>>> import tempfile
+>>> from pathlib import Path
+>>> from clce_fem.output.tables import read_csv, write_csv
+>>> with tempfile.TemporaryDirectory() as tmp:
+...     _ = write_csv(Path(tmp) / "sweep.csv", [{"pressure_kPa": 10.0, "stable": True}])
+...     rows = read_csv(Path(tmp) / "sweep.csv")
+>>> rows[0]["pressure_kPa"], rows[0]["stable"], rows[0]["twist_deg"]
+(10.0, 1.0, None)
 """
 
 from __future__ import annotations
@@ -21,7 +32,26 @@ COLUMNS: tuple[str, ...] = ("pressure_kPa", "length_strain", "diameter_strain", 
 
 
 def columns_for(rows: Iterable[dict], columns: Sequence[str] = COLUMNS) -> list[str]:
-    """``columns`` followed by every other key of ``rows`` in order of first appearance."""
+    """The columns of a table of ``rows``.
+
+    Parameters
+    ----------
+    rows : iterable of dict
+        The rows.
+    columns : sequence of str, default :data:`COLUMNS`
+        The leading columns.
+
+    Returns
+    -------
+    list of str
+        ``columns`` followed by every other key of ``rows`` in order of first appearance.
+
+    Examples
+    --------
+    >>> from clce_fem.output.tables import columns_for
+    >>> columns_for([{"pressure_kPa": 0.0, "a": 1}, {"b": 2}], columns=("pressure_kPa",))
+    ['pressure_kPa', 'a', 'b']
+    """
     out = list(columns)
     seen = set(out)
     for row in rows:
@@ -44,6 +74,27 @@ def _fmt(value: object) -> str:
 
 
 def atomic_write(path: Path, text: str) -> None:
+    """Write ``text`` to ``path`` through a temporary file and a rename.
+
+    A reader sees the old file or the new one, never half of it.
+
+    Parameters
+    ----------
+    path : Path
+        The target (its folder is created).
+    text : str
+        The whole content.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from pathlib import Path
+    >>> from clce_fem.output.tables import atomic_write
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     atomic_write(Path(tmp) / "sub" / "note.txt", "done")
+    ...     print(sorted(p.name for p in (Path(tmp) / "sub").iterdir()))
+    ['note.txt']
+    """
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(f"{path.name}.tmp-{os.getpid()}")
     with open(tmp, "w", newline="") as fh:
@@ -65,8 +116,34 @@ def _render(rows: Iterable[dict], columns: Sequence[str], header: bool = True) -
 
 def write_csv(path: str | os.PathLike, rows: list[dict],
               columns: Sequence[str] | None = None) -> list[str]:
-    """Write ``rows`` to ``path`` atomically. ``columns``: the exact column list (default
-    :data:`COLUMNS` plus the rows' extra keys). Returns the columns written."""
+    """Write ``rows`` to ``path`` atomically.
+
+    Parameters
+    ----------
+    path : str or path
+        The CSV file.
+    rows : list of dict
+        The rows (booleans written 1/0, floats with 10 significant digits, missing empty).
+    columns : sequence of str, optional
+        The exact column list; default :data:`COLUMNS` plus the rows' extra keys.
+
+    Returns
+    -------
+    list of str
+        The columns written.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from pathlib import Path
+    >>> from clce_fem.output.tables import write_csv
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     cols = write_csv(Path(tmp) / "t.csv", [{"pressure_kPa": 10.0, "lam": 1.0012345678901}])
+    ...     print(Path(tmp, "t.csv").read_text().splitlines()[1])
+    10,,,,,,,1.001234568
+    >>> cols[-1]
+    'lam'
+    """
     cols = columns_for(rows) if columns is None else list(columns)
     atomic_write(Path(path), _render(rows, cols))
     return cols
@@ -74,10 +151,28 @@ def write_csv(path: str | os.PathLike, rows: list[dict],
 
 def append_row(path: str | os.PathLike, row: dict,
                columns: Sequence[str] | None = None) -> None:
-    """Append one ``row`` to the table at ``path`` (created with a header if missing); the
-    file is rewritten atomically, so it is complete after every call. The columns are those
-    already in the file (new keys of ``row`` are dropped) or, for a new file, ``columns``
-    (default :data:`COLUMNS` plus the row's extra keys)."""
+    """Append one row to a table, rewriting the file atomically (complete after every call).
+
+    Parameters
+    ----------
+    path : str or path
+        The CSV file (created with a header if missing).
+    row : dict
+        The row; keys not among the file's columns are dropped.
+    columns : sequence of str, optional
+        Columns of a new file; default :data:`COLUMNS` plus the row's extra keys.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from pathlib import Path
+    >>> from clce_fem.output.tables import append_row, read_csv
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     for p in (10.0, 20.0):
+    ...         append_row(Path(tmp) / "t.csv", {"pressure_kPa": p, "extra": 1})
+    ...     print([r["pressure_kPa"] for r in read_csv(Path(tmp) / "t.csv")])
+    [10.0, 20.0]
+    """
     path = Path(path)
     if path.exists():
         text = path.read_text()
@@ -91,7 +186,30 @@ def append_row(path: str | os.PathLike, row: dict,
 
 
 def read_csv(path: str | os.PathLike) -> list[dict]:
-    """Read a table written by :func:`write_csv` back as dicts of floats (empty -> None)."""
+    """Read a table written by :func:`write_csv` back.
+
+    Parameters
+    ----------
+    path : str or path
+        The CSV file.
+
+    Returns
+    -------
+    list of dict
+        One dict per row: floats, ``None`` for empty cells, strings where not a number.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from pathlib import Path
+    >>> from clce_fem.output.tables import read_csv, write_csv
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     rows = [{"pressure_kPa": 5, "stable": False, "kind": "max"}]
+    ...     _ = write_csv(Path(tmp) / "t.csv", rows)
+    ...     row = read_csv(Path(tmp) / "t.csv")[0]
+    >>> row["pressure_kPa"], row["stable"], row["kind"], row["length_strain"]
+    (5.0, 0.0, 'max', None)
+    """
     with open(path, newline="") as fh:
         rows = list(csv.DictReader(fh))
     out = []

@@ -23,6 +23,13 @@ Functions", Journal of Computer Graphics Techniques 2(2), 1-11 (2013), eq. (2)-(
 few percent of the tabulated CIE 1931 functions, no data tables.
 
 Everything is vectorised: any array shape of wavelengths gives that shape + ``(3,)``.
+
+Examples
+--------
+>>> from clce_fem.pictures.colour import wavelength_to_rgb8
+>>> wavelength_to_rgb8([650.0, 530.0])  # the twisted fibre's red, then green
+array([[174,   0,  25],
+       [  0, 197, 100]], dtype=uint8)
 """
 
 from __future__ import annotations
@@ -60,8 +67,26 @@ _GRID_NM: NDArray[np.float64] = np.arange(360.0, 831.0, 1.0)
 
 
 def cmf_xyz(wavelength_nm: ArrayLike) -> NDArray[np.float64]:
-    """CIE 1931 2-degree colour matching functions ``[xbar, ybar, zbar]`` at
-    ``wavelength_nm`` (nm), Wyman-Sloan-Shirley multi-lobe fit; shape ``(..., 3)``."""
+    """CIE 1931 2-degree colour matching functions (Wyman-Sloan-Shirley multi-lobe fit).
+
+    Parameters
+    ----------
+    wavelength_nm : array_like
+        Wavelengths (nm), any shape.
+
+    Returns
+    -------
+    ndarray, shape (..., 3)
+        ``[xbar, ybar, zbar]``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from clce_fem.pictures.colour import cmf_xyz
+    >>> np.round(cmf_xyz([450.0, 555.0]), 3)  # ybar peaks near 555 nm
+    array([[0.344, 0.033, 1.782],
+           [0.517, 0.998, 0.006]])
+    """
     lam = np.asarray(wavelength_nm, dtype=float)[..., None]
     out = []
     for key in "xyz":
@@ -75,8 +100,29 @@ def cmf_xyz(wavelength_nm: ArrayLike) -> NDArray[np.float64]:
 
 def band_xyz(peak_nm: ArrayLike, fwhm_nm: float = BAND_FWHM_NM,
              reflectance: float = 1.0) -> NDArray[np.float64]:
-    """CIE XYZ of a Gaussian reflection band (peak ``peak_nm``, width ``fwhm_nm``, nm) under
-    equal-energy light, relative to a perfect white reflector (``Y = 1``); shape ``(..., 3)``."""
+    """CIE XYZ of a Gaussian reflection band under equal-energy light.
+
+    Parameters
+    ----------
+    peak_nm : array_like
+        Band centres (nm), any shape.
+    fwhm_nm : float, default :data:`BAND_FWHM_NM`
+        Full width at half maximum (nm), ``> 0``.
+    reflectance : float, default 1.0
+        Peak reflectance (0-1).
+
+    Returns
+    -------
+    ndarray, shape (..., 3)
+        ``XYZ`` relative to a perfect white reflector (``Y = 1``).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from clce_fem.pictures.colour import band_xyz
+    >>> np.round(band_xyz(555.0), 4)
+    array([0.2629, 0.4506, 0.0098])
+    """
     if not fwhm_nm > 0:
         raise ValueError(f"fwhm_nm = {fwhm_nm}: allowed > 0 nm")
     peak = np.asarray(peak_nm, dtype=float)
@@ -117,15 +163,55 @@ def _full_scale(fwhm_nm: float) -> float:
 
 
 def srgb_encode(linear: ArrayLike) -> NDArray[np.float64]:
-    """The sRGB transfer curve of linear values in [0, 1]."""
+    """The sRGB transfer curve ("gamma").
+
+    Parameters
+    ----------
+    linear : array_like
+        Linear values, clipped to [0, 1].
+
+    Returns
+    -------
+    ndarray
+        Encoded values in [0, 1], the shape of ``linear``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from clce_fem.pictures.colour import srgb_encode
+    >>> np.round(srgb_encode([0.0, 0.002, 0.5, 1.0, 2.0]), 4)
+    array([0.    , 0.0258, 0.7354, 1.    , 1.    ])
+    """
     c = np.clip(np.asarray(linear, dtype=float), 0.0, 1.0)
     return np.where(c <= 0.0031308, 12.92 * c, 1.055 * np.power(c, 1 / 2.4) - 0.055)
 
 
 def wavelength_to_srgb(wavelength_nm: ArrayLike, fwhm_nm: float = BAND_FWHM_NM,
                        reflectance: float = 1.0) -> NDArray[np.float64]:
-    """Displayed sRGB (floats in [0, 1], gamma-encoded) of the reflection band centred at
-    ``wavelength_nm`` (nm); shape ``(..., 3)``. NaN wavelengths give black."""
+    """Displayed sRGB of the reflection band centred at a Bragg wavelength.
+
+    Parameters
+    ----------
+    wavelength_nm : array_like
+        Bragg wavelengths (nm), any shape; NaN gives black.
+    fwhm_nm : float, default :data:`BAND_FWHM_NM`
+        Band width (nm).
+    reflectance : float, default 1.0
+        Peak reflectance (0-1).
+
+    Returns
+    -------
+    ndarray, shape (..., 3)
+        Gamma-encoded floats in [0, 1].
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from clce_fem.pictures.colour import wavelength_to_srgb
+    >>> np.round(wavelength_to_srgb([450.0, np.nan]), 3)
+    array([[0.116, 0.   , 0.747],
+           [0.   , 0.   , 0.   ]])
+    """
     lam = np.asarray(wavelength_nm, dtype=float)
     bad = ~np.isfinite(lam)
     lin = _to_linear_rgb(band_xyz(np.where(bad, 1e4, lam), fwhm_nm, reflectance))
@@ -136,14 +222,52 @@ def wavelength_to_srgb(wavelength_nm: ArrayLike, fwhm_nm: float = BAND_FWHM_NM,
 
 def wavelength_to_rgb8(wavelength_nm: ArrayLike, fwhm_nm: float = BAND_FWHM_NM,
                        reflectance: float = 1.0) -> NDArray[np.uint8]:
-    """:func:`wavelength_to_srgb` as 8-bit integers 0-255 (for images and VTK)."""
+    """:func:`wavelength_to_srgb` as 8-bit integers 0-255 (for images and VTK).
+
+    Parameters
+    ----------
+    wavelength_nm : array_like
+        Bragg wavelengths (nm).
+    fwhm_nm : float, default :data:`BAND_FWHM_NM`
+        Band width (nm).
+    reflectance : float, default 1.0
+        Peak reflectance (0-1).
+
+    Returns
+    -------
+    ndarray of uint8, shape (..., 3)
+        RGB.
+
+    Examples
+    --------
+    >>> from clce_fem.pictures.colour import wavelength_to_rgb8
+    >>> wavelength_to_rgb8([610.0, 800.0])  # orange; near infrared is black
+    array([[255,  95,   0],
+           [  0,   0,   0]], dtype=uint8)
+    """
     rgb = wavelength_to_srgb(wavelength_nm, fwhm_nm, reflectance)
     return np.round(255.0 * rgb).astype(np.uint8)
 
 
 def hue_deg(rgb: ArrayLike) -> NDArray[np.float64]:
-    """HSV hue (deg, 0 red, 120 green, 240 blue) of RGB values (any scale), shape ``(...)``;
-    NaN for greys."""
+    """HSV hue of RGB values.
+
+    Parameters
+    ----------
+    rgb : array_like, shape (..., 3)
+        RGB values, any scale.
+
+    Returns
+    -------
+    ndarray, shape (...)
+        Hue (deg: 0 red, 120 green, 240 blue); NaN for greys.
+
+    Examples
+    --------
+    >>> from clce_fem.pictures.colour import hue_deg
+    >>> hue_deg([[1.0, 0.0, 0.0], [0.5, 0.5, 0.5], [0.0, 0.0, 1.0]])
+    array([  0.,  nan, 240.])
+    """
     c = np.asarray(rgb, dtype=float)
     r, g, b = c[..., 0], c[..., 1], c[..., 2]
     hi, lo = c.max(axis=-1), c.min(axis=-1)

@@ -3,6 +3,12 @@ pressure, with the equilibrium paths (stable solid, unstable dashed), the pressu
 sweeps (markers), their jumps (arrows), the limit points (crosses) and the paper's observations
 (black stars, :data:`clce_fem.model.presets.OBSERVATIONS`); :func:`plot_curve_set` draws several
 labelled curves (:class:`Curve`, e.g. a programmed fibre against the prescribed-profile one).
+
+Examples
+--------
+>>> from clce_fem.pictures.curves import PANELS
+>>> [key for key, _ in PANELS]
+['length_strain', 'diameter_strain', 'twist_deg', 'wavelength_nm']
 """
 
 from __future__ import annotations
@@ -31,10 +37,33 @@ PANELS: tuple[tuple[str, str], ...] = (
 def observation_points(alignment: str, hand: str = "right",
                        twist_density: float = presets.TWIST_DENSITY_DEG_PER_MM
                        ) -> list[tuple[str, float, float, str]]:
-    """The paper's observations as ``(column, pressure kPa, value, label)`` points.
+    """The paper's observations as points of the figures' panels.
 
     Twist signs are the paper's left-handed ones, mirrored for a right-handed fibre; for the
     9 deg/mm fibre (only magnitudes quoted) the 18 deg/mm signs are used.
+
+    Parameters
+    ----------
+    alignment : str
+        One of :data:`~clce_fem.model.presets.ALIGNMENTS`.
+    hand : {"right", "left"}
+        The fibre's hand (the sign of the twists).
+    twist_density : float, default 18.0
+        Twist density (deg/mm) of a twisted fibre: 9 selects the 9 deg/mm sample.
+
+    Returns
+    -------
+    list of tuple
+        ``(column, pressure (kPa), value, label)``; values in the column's unit (strains -,
+        twist deg, wavelength nm).
+
+    Examples
+    --------
+    >>> from clce_fem.pictures.curves import observation_points
+    >>> observation_points("twisted")[:2]
+    [('twist_deg', 80.0, -163.0, 'before jump'), ('twist_deg', 80.0, 167.0, 'after jump')]
+    >>> observation_points("polydomain")[0]
+    ('length_strain', 80.0, -0.17, 'max contraction')
     """
     o = presets.OBSERVATIONS
     pts: list[tuple[str, float, float, str]] = []
@@ -81,7 +110,6 @@ def observation_points(alignment: str, hand: str = "right",
     return pts
 
 
-
 def _save(fig, path) -> None:
     """Write ``fig`` to ``path`` atomically (a temporary file, then a rename) and close it."""
     tmp = f"{os.fspath(path)}.tmp-{os.getpid()}.png"
@@ -106,6 +134,7 @@ def _finish_panel(ax, key: str, label: str, observations, pmax: float | None) ->
     ax.grid(alpha=0.3)
     if pmax is not None:
         ax.set_xlim(-0.02 * pmax, 1.05 * pmax)
+
 
 def _segments(rows: list[dict], key: str):
     """Split a branch into runs of equal stability: yields ``(stable, P, values)``."""
@@ -153,12 +182,37 @@ def plot_curves(path: str | os.PathLike, sweeps: dict[str, Sweep],
                 observations: list[tuple[str, float, float, str]] = (),
                 title: str = "", pmax: float | None = None,
                 fem: dict[str, Sweep] | None = None, fem_jumps: list[dict] = ()) -> None:
-    """Four panels (length, diameter, twist, wavelength vs pressure) written to ``path``.
+    """Four panels (length, diameter, twist, wavelength against pressure) written to a PNG.
 
-    ``sweeps``: label -> pressure-controlled :class:`Sweep` (e.g. inflation, deflation);
-    ``branches``: equilibrium paths from :func:`~clce_fem.reduced.paths.equilibrium_paths`;
-    ``fem``: label -> the rows of a 3D run (``results.csv``) as a :class:`Sweep`, with its
-    jumps ``fem_jumps`` (``run.json``), drawn in black.
+    Parameters
+    ----------
+    path : str or path
+        The PNG file (written atomically).
+    sweeps : dict of str to Sweep
+        Label -> pressure-controlled sweep (e.g. inflation, deflation): markers, jump arrows.
+    branches : list of Branch
+        Equilibrium paths (:func:`~clce_fem.reduced.paths.equilibrium_paths`): stable solid,
+        unstable dashed, limit points crossed.
+    observations : list of tuple
+        :func:`observation_points` (gold stars).
+    title : str
+        Figure title.
+    pmax : float, optional
+        Upper end (kPa) of the pressure axis.
+    fem : dict of str to Sweep, optional
+        Label -> the rows of a 3D run (``results.csv``) as a sweep, drawn in black.
+    fem_jumps : list of dict
+        That run's jumps (``run.json``).
+
+    Examples
+    --------
+    >>> from clce_fem.pictures.curves import observation_points, plot_curves
+    >>> from clce_fem.model.params import make_case
+    >>> from clce_fem.reduced.membrane import MembraneModel
+    >>> from clce_fem.reduced.paths import pressure_sweep
+    >>> sweep = pressure_sweep(MembraneModel(make_case("longitudinal")), [0.0, 40.0, 80.0])
+    >>> plot_curves("longitudinal.png", {"inflation": sweep},
+    ...             observations=observation_points("longitudinal"), pmax=80.0)  # doctest: +SKIP
     """
     fig, axes = plt.subplots(2, 2, figsize=(10, 7.5), sharex=True)
     markers = ["o", "v", "s", "^"]
@@ -206,10 +260,29 @@ def plot_curves(path: str | os.PathLike, sweeps: dict[str, Sweep],
 
 @dataclass
 class Curve:
-    """One labelled curve of :func:`plot_curve_set`: ``rows`` (dicts with ``pressure_kPa`` and
-    any of the :data:`PANELS` columns; a curve is drawn only in the panels whose column its
-    rows have), matplotlib ``style`` keywords, and the snaps (``jumps``: :class:`Jump`, drawn
-    as dotted arrows) and ``ballooning`` (a red star) of a pressure-controlled sweep."""
+    """One labelled curve of :func:`plot_curve_set`.
+
+    Parameters
+    ----------
+    label : str
+        Legend entry.
+    rows : list of dict
+        Rows with ``pressure_kPa`` (kPa) and any of the :data:`PANELS` columns; the curve is
+        drawn only in the panels whose column its rows have.
+    style : dict
+        Matplotlib keywords.
+    jumps : list of Jump
+        Snaps of a pressure-controlled sweep (dotted arrows).
+    ballooning : dict or None
+        A sweep's ballooning record (a red star).
+
+    Examples
+    --------
+    >>> from clce_fem.pictures.curves import Curve
+    >>> curve = Curve("3D", [{"pressure_kPa": 0.0, "twist_deg": 0.0}], {"color": "k"})
+    >>> curve.label, curve.jumps, curve.ballooning
+    ('3D', [], None)
+    """
 
     label: str
     rows: list[dict]
@@ -219,16 +292,65 @@ class Curve:
 
     @classmethod
     def of_sweep(cls, label: str, sweep: Sweep, **style) -> Curve:
-        """A curve of a :class:`Sweep` (its rows, jumps and ballooning)."""
+        """A curve of a pressure-controlled sweep: its rows, jumps and ballooning.
+
+        Parameters
+        ----------
+        label : str
+            Legend entry.
+        sweep : Sweep
+            The sweep.
+        **style
+            Matplotlib keywords.
+
+        Returns
+        -------
+        Curve
+            The curve.
+
+        Examples
+        --------
+        >>> from clce_fem.model.params import make_case
+        >>> from clce_fem.pictures.curves import Curve
+        >>> from clce_fem.reduced.membrane import MembraneModel
+        >>> from clce_fem.reduced.paths import pressure_sweep
+        >>> sweep = pressure_sweep(MembraneModel(make_case("longitudinal")), [0.0, 40.0, 80.0])
+        >>> curve = Curve.of_sweep("membrane", sweep, ls="--")
+        >>> len(curve.rows), len(curve.jumps), curve.style
+        (3, 1, {'ls': '--'})
+        """
         return cls(label, sweep.rows, style, list(sweep.jumps), sweep.ballooning)
 
 
 def plot_curve_set(path: str | os.PathLike, curves: list[Curve],
                    observations: list[tuple[str, float, float, str]] = (),
                    title: str = "", pmax: float | None = None) -> None:
-    """The four panels of :data:`PANELS` against pressure (kPa) for several labelled curves
-    (e.g. a programmed fibre against the prescribed-profile one, or a 3D run), with the
-    paper's observations as gold stars; written to ``path`` (PNG, atomically)."""
+    """The four panels of :data:`PANELS` against pressure for several labelled curves.
+
+    E.g. a programmed fibre against the prescribed-profile one, or a 3D run.
+
+    Parameters
+    ----------
+    path : str or path
+        The PNG file (written atomically).
+    curves : list of Curve
+        The curves.
+    observations : list of tuple
+        :func:`observation_points` (gold stars).
+    title : str
+        Figure title.
+    pmax : float, optional
+        Upper end (kPa) of the pressure axis.
+
+    Examples
+    --------
+    >>> from clce_fem.pictures.curves import Curve, plot_curve_set
+    >>> from clce_fem.model.params import make_case
+    >>> from clce_fem.reduced.membrane import MembraneModel
+    >>> from clce_fem.reduced.paths import pressure_sweep
+    >>> sweep = pressure_sweep(MembraneModel(make_case("longitudinal")), [0.0, 40.0, 80.0])
+    >>> plot_curve_set("compare.png", [Curve.of_sweep("membrane", sweep)])  # doctest: +SKIP
+    """
     fig, axes = plt.subplots(2, 2, figsize=(10, 7.5), sharex=True)
     for ax, (key, label) in zip(axes.flat, PANELS, strict=True):
         for k, c in enumerate(curves):
@@ -267,9 +389,29 @@ def plot_curve_set(path: str | os.PathLike, curves: list[Curve],
 
 
 def plot_relaxation(path: str | os.PathLike, steps: list[dict], title: str = "") -> None:
-    """The damped flow of a snap (:func:`clce_fem.solvers.relaxation.relax`'s rows): length,
-    diameter and twist against the pseudo-time ``sum 1/k`` (1/kPa), and the out-of-balance
-    force against the pressure load (mN, log scale)."""
+    """The damped flow of a snap, written to a PNG.
+
+    Length, diameter and twist against the pseudo-time ``sum 1/k`` (1/kPa), and the
+    out-of-balance force against the pressure load (mN, log scale).
+
+    Parameters
+    ----------
+    path : str or path
+        The PNG file (written atomically).
+    steps : list of dict
+        :func:`clce_fem.solvers.relaxation.relax`'s rows: ``pseudo_time`` (1/kPa),
+        ``length_strain``, ``diameter_strain``, ``twist_deg`` (deg), ``force_mN`` and
+        ``load_mN`` (mN).
+    title : str
+        Figure title (default: "damped flow at fixed pressure").
+
+    Examples
+    --------
+    >>> from clce_fem.pictures.curves import plot_relaxation
+    >>> steps = [{"pseudo_time": 0.1 * k, "length_strain": -0.01 * k, "diameter_strain": 0.02 * k,
+    ...           "twist_deg": 1.0 * k, "force_mN": 10.0**-k, "load_mN": 1.0} for k in range(5)]
+    >>> plot_relaxation("flow.png", steps)  # doctest: +SKIP
+    """
     t = np.array([s["pseudo_time"] for s in steps])
     fig, axes = plt.subplots(2, 2, figsize=(9, 6.5), sharex=True)
     for ax, (key, label) in zip(axes.flat[:3], PANELS[:3], strict=True):
@@ -291,8 +433,28 @@ def plot_relaxation(path: str | os.PathLike, steps: list[dict], title: str = "")
 
 
 def plot_study(study, path) -> Path:
-    """The curves of a reduced-model study (:class:`~clce_fem.reduced.study.Study`: inflation,
-    deflation, equilibrium paths) beside the paper's observations, written to ``path``."""
+    """The curves of a reduced-model study beside the paper's observations, written to a PNG.
+
+    Parameters
+    ----------
+    study : Study
+        A :class:`~clce_fem.reduced.study.Study`: inflation, deflation, equilibrium paths.
+    path : str or path
+        The PNG file.
+
+    Returns
+    -------
+    Path
+        ``path``.
+
+    Examples
+    --------
+    >>> from clce_fem.model.params import make_case
+    >>> from clce_fem.pictures.curves import plot_study
+    >>> from clce_fem.reduced.study import run
+    >>> study = run(make_case("longitudinal", pmax=100.0, dp=20.0), paths=False)
+    >>> plot_study(study, "longitudinal.png")  # doctest: +SKIP
+    """
     pr = study.case.programme
     title = f"{pr.alignment} ({pr.hand}), {study.kinematics}, model {study.case.material.model}"
     plot_curves(path, {"inflation": study.inflation, "deflation": study.deflation},

@@ -20,6 +20,14 @@ is exact: Newton converges quadratically and its eigenvalues decide stability.
 Imperfection: the programmed angles of every helix sample are biased by ``imperfection`` rad
 (default 1e-4, signed by the hand), which breaks the mirror symmetry ``gamma -> -gamma`` of the
 untwisted programmes just enough to select one branch at their symmetric saddle.
+
+Examples
+--------
+>>> from clce_fem.model.params import make_case
+>>> from clce_fem.reduced.membrane import MembraneModel
+>>> model = MembraneModel(make_case("longitudinal", tip_load=False))
+>>> round(float(model.energy(model.q_ref, 0.0) / model.e_scale), 6)  # 3 mu/2 per volume
+1.5
 """
 
 from __future__ import annotations
@@ -40,8 +48,26 @@ E_THETA = np.array([0.0, 1.0, 0.0])
 
 
 class ReducedModel:
-    """Base class: subclasses set ``names``, ``q_ref``, ``q_scale``, ``i_lam``, ``i_twist``,
-    ``weights``, ``p_scale`` and implement ``kinematics``, ``volume`` and ``observables``."""
+    """Base class of the reduced models: the energy and its exact derivatives.
+
+    Subclasses set ``names``, ``q_ref``, ``q_scale``, ``i_lam``, ``i_twist``, ``weights``,
+    ``p_scale`` and implement :meth:`kinematics`, :meth:`volume` and :meth:`observables`.
+
+    Parameters
+    ----------
+    case : Case
+        The fibre, material, programme and tip load.
+    imperfection : float, default :data:`IMPERFECTION_RAD`
+        Bias (rad) of every programmed helix angle, signed by the hand.
+
+    Examples
+    --------
+    >>> from clce_fem.model.params import make_case
+    >>> from clce_fem.reduced.thickwall import ThickWallModel
+    >>> model = ThickWallModel(make_case("twisted"))
+    >>> model.names, model.n0.shape, model.tip_load
+    (('a', 'lam', 'tau'), (8, 3), 5.886)
+    """
 
     names: tuple[str, ...] = ()
     i_lam: int = 0
@@ -58,9 +84,8 @@ class ReducedModel:
         self.wall_volume = np.pi * (g.rout**2 - g.rin**2) * g.length
         #: energy scale (uJ): shear modulus times wall volume
         self.e_scale = case.material.mu * self.wall_volume
-        #: re-referenced networks at the integration points (:mod:`clce_fem.model.network`), set by
-        #: :func:`clce_fem.programming.simulate.programmed_model`; ``None``: the plain programme
-        # ``n0``
+        #: re-referenced networks at the integration points (:mod:`clce_fem.model.network`), set
+        #: by :func:`clce_fem.programming.simulate.programmed_model`; ``None``: the plain ``n0``
         self.networks: list | None = None
         self._n_prev: np.ndarray | None = None
         self._cache: tuple | None = None
@@ -74,26 +99,133 @@ class ReducedModel:
     p_scale: float
 
     def kinematics(self, q: np.ndarray):
-        """``F (N,3,3)``, ``dF/dq (N,3,3,m)``, ``d2F/dq2 (N,3,3,m,m)`` at unknowns ``q``."""
+        """Deformation gradients at the integration points, with their derivatives.
+
+        Parameters
+        ----------
+        q : ndarray, shape (m,)
+            The unknowns.
+
+        Returns
+        -------
+        tuple
+            ``F (N,3,3)``, ``dF/dq (N,3,3,m)``, ``d2F/dq2 (N,3,3,m,m)`` in the ``(z, theta,
+            rho)`` basis.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from clce_fem.model.params import make_case
+        >>> from clce_fem.reduced.core import ReducedModel
+        >>> ReducedModel(make_case("twisted")).kinematics(np.zeros(3))
+        Traceback (most recent call last):
+            ...
+        NotImplementedError
+        """
         raise NotImplementedError
 
     def volume(self, q: np.ndarray):
-        """Enclosed volume ``V`` (mm^3), ``dV/dq (m,)`` and ``d2V/dq2 (m,m)``."""
+        """Enclosed volume with its gradient and Hessian.
+
+        Parameters
+        ----------
+        q : ndarray, shape (m,)
+            The unknowns.
+
+        Returns
+        -------
+        tuple
+            ``V`` (mm^3), ``dV/dq (m,)``, ``d2V/dq2 (m, m)``.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from clce_fem.model.params import make_case
+        >>> from clce_fem.reduced.core import ReducedModel
+        >>> ReducedModel(make_case("twisted")).volume(np.zeros(3))
+        Traceback (most recent call last):
+            ...
+        NotImplementedError
+        """
         raise NotImplementedError
 
     def admissible(self, q: np.ndarray) -> bool:
-        """True where the kinematics are defined (positive stretches)."""
+        """Whether the kinematics are defined at ``q`` (positive stretches).
+
+        Parameters
+        ----------
+        q : ndarray, shape (m,)
+            The unknowns.
+
+        Returns
+        -------
+        bool
+            Here: all finite; subclasses also require positive stretches.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from clce_fem.model.params import make_case
+        >>> from clce_fem.reduced.core import ReducedModel
+        >>> ReducedModel(make_case("twisted")).admissible(np.array([1.0, np.nan, 0.0]))
+        False
+        """
         return bool(np.all(np.isfinite(q)))
 
     def observables(self, q: np.ndarray) -> dict[str, float]:
-        """The table columns at state ``q`` (strains, twist in deg, thickness, wavelength)."""
+        """The table columns at state ``q``.
+
+        Parameters
+        ----------
+        q : ndarray, shape (m,)
+            The unknowns.
+
+        Returns
+        -------
+        dict of str to float
+            Strains (-), twist (deg), thickness ratio (-), wavelength (nm) and extras.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from clce_fem.model.params import make_case
+        >>> from clce_fem.reduced.core import ReducedModel
+        >>> ReducedModel(make_case("twisted")).observables(np.zeros(3))
+        Traceback (most recent call last):
+            ...
+        NotImplementedError
+        """
         raise NotImplementedError
 
     # --- energy and its exact derivatives -------------------------------------------------
     def evaluate(self, q: np.ndarray, P: float, order: int = 2):
-        """Total energy ``E`` (uJ) at pressure ``P`` (kPa); with ``order >= 1`` its gradient
-        ``(m,)`` and with ``order = 2`` its Hessian ``(m,m)`` in the physical unknowns.
-        ``(inf, None, None)`` beyond a Gent energy's extensibility limit (no log is taken)."""
+        """Total energy and its exact derivatives in the physical unknowns.
+
+        Parameters
+        ----------
+        q : ndarray, shape (m,)
+            The unknowns.
+        P : float
+            Gauge pressure (kPa).
+        order : {0, 1, 2}
+            Derivatives wanted.
+
+        Returns
+        -------
+        tuple
+            ``(E, gradient (m,) or None, Hessian (m, m) or None)``, ``E`` in uJ;
+            ``(inf, None, None)`` beyond a Gent energy's extensibility limit.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from clce_fem.model.params import make_case
+        >>> from clce_fem.reduced.membrane import MembraneModel
+        >>> model = MembraneModel(make_case("longitudinal", tip_load=False))
+        >>> E, g, H = model.evaluate(model.q_ref, 0.0)
+        >>> round(float(E), 2), np.round(g, 6) + 0.0, H.shape  # the rest state is an equilibrium
+        (14027.6, array([0., 0., 0.]), (3, 3))
+        """
         q = np.asarray(q, dtype=float)
         key = (q.tobytes(), float(P))
         if self._cache is not None and self._cache[0] == key and self._cache[1] >= order:
@@ -125,19 +257,104 @@ class ReducedModel:
         return out
 
     def energy(self, q: np.ndarray, P: float) -> float:
-        """Total energy (uJ) at unknowns ``q`` and pressure ``P`` (kPa)."""
+        """Total energy at unknowns ``q`` and pressure ``P``.
+
+        Parameters
+        ----------
+        q : ndarray, shape (m,)
+            The unknowns.
+        P : float
+            Gauge pressure (kPa).
+
+        Returns
+        -------
+        float
+            ``E`` (uJ): strain energy less the pressure and tip-load work.
+
+        Examples
+        --------
+        >>> from clce_fem.model.params import make_case
+        >>> from clce_fem.reduced.membrane import MembraneModel
+        >>> model = MembraneModel(make_case("longitudinal", tip_load=False))
+        >>> round(float(model.energy(model.q_ref, 10.0) - model.energy(model.q_ref, 0.0)), 4)
+        -141.3717
+        """
         return self.evaluate(q, P, 0)[0]
 
     def gradient(self, q: np.ndarray, P: float) -> np.ndarray:
-        """Gradient of the total energy in ``q`` (uJ per unit of each unknown)."""
+        """Gradient of the total energy in ``q``.
+
+        Parameters
+        ----------
+        q : ndarray, shape (m,)
+            The unknowns.
+        P : float
+            Gauge pressure (kPa).
+
+        Returns
+        -------
+        ndarray, shape (m,)
+            ``dE/dq`` (uJ per unit of each unknown).
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from clce_fem.model.params import make_case
+        >>> from clce_fem.reduced.membrane import MembraneModel
+        >>> model = MembraneModel(make_case("longitudinal", tip_load=False))
+        >>> np.round(model.gradient(model.q_ref, 10.0), 4) + 0.0  # -P dV/dq
+        array([-141.3717, -282.7433,    0.    ])
+        """
         return self.evaluate(q, P, 1)[1]
 
     def hessian(self, q: np.ndarray, P: float) -> np.ndarray:
-        """Exact Hessian of the total energy in ``q`` (consistent tangent)."""
+        """Exact Hessian of the total energy in ``q`` (consistent tangent).
+
+        Parameters
+        ----------
+        q : ndarray, shape (m,)
+            The unknowns.
+        P : float
+            Gauge pressure (kPa).
+
+        Returns
+        -------
+        ndarray, shape (m, m)
+            ``d2E/dq2`` (uJ per unit of the unknowns squared), symmetric.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from clce_fem.model.params import make_case
+        >>> from clce_fem.reduced.membrane import MembraneModel
+        >>> model = MembraneModel(make_case("longitudinal", tip_load=False))
+        >>> bool(np.linalg.eigvalsh(model.hessian(model.q_ref, 0.0)).min() > 0)  # stable
+        True
+        """
         return self.evaluate(q, P, 2)[2]
 
     def strain_energy(self, q: np.ndarray) -> float:
-        """Elastic energy (uJ) only: no pressure or tip-load work."""
+        """Elastic energy only: no pressure or tip-load work.
+
+        Parameters
+        ----------
+        q : ndarray, shape (m,)
+            The unknowns.
+
+        Returns
+        -------
+        float
+            ``sum_g w_g Wbar(F_g)`` (uJ).
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from clce_fem.model.params import make_case
+        >>> from clce_fem.reduced.membrane import MembraneModel
+        >>> model = MembraneModel(make_case("longitudinal"))
+        >>> round(model.strain_energy(model.q_ref) / model.e_scale, 6)
+        1.5
+        """
         F = self.kinematics(np.asarray(q, dtype=float))[0]
         return float(self.weights @ self._response(F, None, tangent=False).W)
 
@@ -149,12 +366,47 @@ class ReducedModel:
         return networks_response(F, self.networks, self.case.material, n_prev, tangent)
 
     def pressure_derivative(self, q: np.ndarray) -> np.ndarray:
-        """``d(grad E)/dP = -dV/dq`` (mm^3 per unit of each unknown)."""
+        """Derivative of the energy gradient with respect to the pressure.
+
+        Parameters
+        ----------
+        q : ndarray, shape (m,)
+            The unknowns.
+
+        Returns
+        -------
+        ndarray, shape (m,)
+            ``d(grad E)/dP = -dV/dq`` (mm^3 per unit of each unknown).
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from clce_fem.model.params import make_case
+        >>> from clce_fem.reduced.membrane import MembraneModel
+        >>> model = MembraneModel(make_case("longitudinal"))
+        >>> np.round(model.pressure_derivative(model.q_ref), 4) + 0.0
+        array([-14.1372, -28.2743,   0.    ])
+        """
         return -self.volume(np.asarray(q, dtype=float))[1]
 
     def mean_director_angle_deg(self) -> float:
-        """Mean angle (deg) of the current directors from the fibre axis, over the points and
-        helix samples of the last evaluation (0 = axial, 90 = hoop)."""
+        """Mean angle of the current directors from the fibre axis (last evaluation).
+
+        Returns
+        -------
+        float
+            Mean over the points and helix samples (deg; 0 axial, 90 hoop); NaN before any
+            evaluation.
+
+        Examples
+        --------
+        >>> from clce_fem.model.params import make_case
+        >>> from clce_fem.reduced.membrane import MembraneModel
+        >>> model = MembraneModel(make_case("circumferential"))
+        >>> _ = model.energy(model.q_ref, 0.0)
+        >>> round(model.mean_director_angle_deg(), 1)
+        88.1
+        """
         n = getattr(self, "directors", None)
         if n is None:
             return float("nan")

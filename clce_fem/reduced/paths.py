@@ -16,6 +16,15 @@ All numerics run in scaled variables ``x = q / q_scale``, ``f = E / e_scale``,
 * :func:`continuation` - the whole equilibrium path by pseudo-arc-length in ``(x, p)``:
   stable (Hessian positive definite under pressure control) and unstable branches, with the
   pressure limit points located on it.
+
+Examples
+--------
+>>> from clce_fem.model.params import make_case
+>>> from clce_fem.reduced.membrane import MembraneModel
+>>> from clce_fem.reduced.paths import pressure_sweep
+>>> sweep = pressure_sweep(MembraneModel(make_case("longitudinal")), [0.0, 40.0, 80.0])
+>>> [round(r["length_strain"], 3) for r in sweep.rows]  # the snap: 50% contraction
+[0.004, 0.004, -0.536]
 """
 
 from __future__ import annotations
@@ -58,7 +67,25 @@ class _Scaled:
 
 
 def min_eig(H: np.ndarray) -> float:
-    """Smallest eigenvalue of a (scaled) symmetric Hessian."""
+    """Smallest eigenvalue of a (scaled) symmetric Hessian.
+
+    Parameters
+    ----------
+    H : ndarray, shape (m, m)
+        Symmetric matrix.
+
+    Returns
+    -------
+    float
+        Its smallest eigenvalue (stable where above :data:`EIG_TOL`).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from clce_fem.reduced.paths import min_eig
+    >>> min_eig(np.diag([2.0, -1.0]))
+    -1.0
+    """
     return float(np.linalg.eigvalsh(H)[0])
 
 
@@ -90,10 +117,42 @@ def _tr_step(g: np.ndarray, H: np.ndarray, delta: float, seed: np.ndarray) -> np
 def minimise(model: ReducedModel, q0: np.ndarray, P: float, maxit: int = 300,
              delta0: float = 0.05, delta_max: float = 0.5,
              volume_stop: float = VOLUME_STOP) -> tuple[np.ndarray, str]:
-    """Local energy minimum at pressure ``P`` (kPa) reached by trust-region descent from
-    ``q0``. Returns ``(q, status)``: ``'converged'`` (gradient below tolerance, Hessian
-    positive definite), ``'ballooned'`` (the descent ran away: the enclosed volume grew
-    ``volume_stop`` fold, i.e. no minimum at this pressure) or ``'stalled'``."""
+    """Local energy minimum at pressure ``P`` reached by trust-region descent from ``q0``.
+
+    Parameters
+    ----------
+    model : ReducedModel
+        The model.
+    q0 : ndarray, shape (m,)
+        Start of the descent.
+    P : float
+        Gauge pressure (kPa).
+    maxit : int, default 300
+        Most trust-region steps.
+    delta0, delta_max : float
+        Initial and largest trust radius (scaled unknowns).
+    volume_stop : float, default :data:`VOLUME_STOP`
+        Volume growth (fold) taken as ballooning.
+
+    Returns
+    -------
+    q : ndarray, shape (m,)
+        The last state.
+    status : str
+        ``'converged'`` (gradient below tolerance, Hessian positive definite),
+        ``'ballooned'`` (no minimum at this pressure) or ``'stalled'``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from clce_fem.reduced.paths import minimise
+    >>> from clce_fem.model.params import make_case
+    >>> from clce_fem.reduced.membrane import MembraneModel
+    >>> model = MembraneModel(make_case("longitudinal"))
+    >>> q, status = minimise(model, model.q_ref, 30.0)
+    >>> np.round(q, 4) + 0.0, status
+    (array([1.0038, 1.0224, 0.    ]), 'converged')
+    """
     f = _Scaled(model)
     v_start = model.volume(np.asarray(q0, dtype=float))[0]
     seed = np.zeros(len(q0))
@@ -129,8 +188,39 @@ def minimise(model: ReducedModel, q0: np.ndarray, P: float, maxit: int = 300,
 
 def newton(model: ReducedModel, q0: np.ndarray, P: float, maxit: int = 12,
            max_step: float = 0.1) -> tuple[np.ndarray, bool]:
-    """Pure Newton on ``grad E = 0`` from ``q0`` at ``P`` (kPa); fails (``False``) rather than
-    wander: any scaled step longer than ``max_step`` or a singular Hessian counts as failure."""
+    """Pure Newton on ``grad E = 0`` from ``q0``; fails rather than wander.
+
+    Parameters
+    ----------
+    model : ReducedModel
+        The model.
+    q0 : ndarray, shape (m,)
+        Start.
+    P : float
+        Gauge pressure (kPa).
+    maxit : int, default 12
+        Most iterations.
+    max_step : float, default 0.1
+        A longer scaled step (or a singular Hessian, or a growing gradient) is a failure.
+
+    Returns
+    -------
+    q : ndarray, shape (m,)
+        The last iterate.
+    converged : bool
+        Whether the scaled gradient fell below :data:`GTOL`.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from clce_fem.reduced.paths import minimise, newton
+    >>> from clce_fem.model.params import make_case
+    >>> from clce_fem.reduced.membrane import MembraneModel
+    >>> model = MembraneModel(make_case("longitudinal"))
+    >>> q, ok = newton(model, minimise(model, model.q_ref, 30.0)[0], 31.0)
+    >>> np.round(q, 4) + 0.0, ok
+    (array([1.0038, 1.0233, 0.    ]), True)
+    """
     f = _Scaled(model)
     x = np.asarray(q0, dtype=float) / f.s
     g_old = np.inf
@@ -156,10 +246,31 @@ def newton(model: ReducedModel, q0: np.ndarray, P: float, maxit: int = 12,
 
 @dataclass
 class Jump:
-    """A snap under pressure control: the branch ended at ``p_critical`` (kPa, the last stable
-    pressure found by sub-stepping, to ``dp_min``) in ``from_state``; energy descent at
-    ``p_critical + dp_min`` gives ``to_state``; ``p_step`` is the programme level at which the
-    snap is seen (its row holds the state at that level)."""
+    """A snap under pressure control.
+
+    Parameters
+    ----------
+    p_critical : float
+        Where the branch ended (kPa): the last stable pressure found by sub-stepping, to
+        ``dp_min``.
+    p_step : float
+        The programme level (kPa) at which the snap is seen (its row holds that level's state).
+    from_state, to_state : dict
+        Observables of the last state of the branch, and of the state that energy descent at
+        ``p_critical + dp_min`` reaches.
+    q_from, q_to : ndarray, shape (m,)
+        The same two states' unknowns.
+
+    Examples
+    --------
+    >>> from clce_fem.reduced.paths import pressure_sweep
+    >>> from clce_fem.model.params import make_case
+    >>> from clce_fem.reduced.membrane import MembraneModel
+    >>> model = MembraneModel(make_case("longitudinal"))
+    >>> jump = pressure_sweep(model, [0.0, 40.0, 80.0]).jumps[0]
+    >>> round(float(jump.p_critical), 1), jump.p_step, round(jump.to_state["diameter_strain"], 2)
+    (77.2, 80.0, 1.43)
+    """
 
     p_critical: float
     p_step: float
@@ -171,9 +282,26 @@ class Jump:
 
 @dataclass
 class Sweep:
-    """Pressure-controlled path: one row per pressure level (observables + ``pressure_kPa``,
-    ``stable``, ``min_eig``), the states ``q``, the jumps and, if the fibre ballooned (no
-    equilibrium at some level: the sweep stops), ``ballooning`` with the last stable state."""
+    """Pressure-controlled path (what :func:`pressure_sweep` returns).
+
+    Parameters
+    ----------
+    rows : list of dict
+        One row per pressure level: observables, ``pressure_kPa``, ``stable``, ``min_eig``.
+    states : list of ndarray
+        The unknowns ``q`` of each row.
+    jumps : list of Jump
+        The snaps.
+    ballooning : dict or None
+        If the fibre ballooned (no equilibrium at some level: the sweep stops there):
+        ``p_critical``, ``p_step``, ``from_state`` (the last stable state) and ``status``.
+
+    Examples
+    --------
+    >>> from clce_fem.reduced.paths import Sweep
+    >>> Sweep()
+    Sweep(rows=[], states=[], jumps=[], ballooning=None)
+    """
 
     rows: list[dict] = field(default_factory=list)
     states: list[np.ndarray] = field(default_factory=list)
@@ -220,10 +348,35 @@ def _track(model: ReducedModel, q: np.ndarray, p0: float, p1: float, dp_min: flo
 
 def pressure_sweep(model: ReducedModel, pressures: list[float], q0: np.ndarray | None = None,
                    dp_min: float = 1e-2) -> Sweep:
-    """Quasi-static pressure programme ``pressures`` (kPa, monotone; the first level is solved
-    by descent from ``q0``, default the reference state). ``dp_min`` (kPa): resolution of the
-    critical pressure of a snap. If the fibre balloons (no equilibrium at a level) the sweep
-    stops there and ``Sweep.ballooning`` records it."""
+    """Quasi-static pressure programme: the experiment.
+
+    Parameters
+    ----------
+    model : ReducedModel
+        The model.
+    pressures : list of float
+        Monotone levels (kPa); the first is solved by descent from ``q0``.
+    q0 : ndarray, shape (m,), optional
+        Start; default the reference state.
+    dp_min : float, default 1e-2
+        Resolution (kPa) of the critical pressure of a snap.
+
+    Returns
+    -------
+    Sweep
+        One row per level, the jumps, and ``ballooning`` if the fibre found no equilibrium at
+        some level (the sweep stops there).
+
+    Examples
+    --------
+    >>> from clce_fem.reduced.paths import pressure_sweep
+    >>> from clce_fem.model.params import make_case
+    >>> from clce_fem.reduced.membrane import MembraneModel
+    >>> model = MembraneModel(make_case("longitudinal"))
+    >>> sweep = pressure_sweep(model, [0.0, 40.0, 80.0])
+    >>> [round(r["diameter_strain"], 3) for r in sweep.rows], len(sweep.jumps)
+    ([-0.002, 0.031, 1.445], 1)
+    """
     f = _Scaled(model)
     q, _ = minimise(model, model.q_ref if q0 is None else np.asarray(q0, float), pressures[0])
     sweep = Sweep()
@@ -266,9 +419,26 @@ def _is_jump(model: ReducedModel, q_end: np.ndarray, p_end: float, q_snap: np.nd
 
 @dataclass
 class Branch:
-    """Equilibrium path by continuation: one row per point (observables, ``pressure_kPa``,
-    ``stable`` under pressure control, ``n_unstable`` negative Hessian eigenvalues), the states
-    and the pressure limit points (rows with ``kind`` 'max' or 'min')."""
+    """Equilibrium path by continuation (what :func:`continuation` returns).
+
+    Parameters
+    ----------
+    rows : list of dict
+        One row per point: observables, ``pressure_kPa``, ``stable`` under pressure control,
+        ``n_unstable`` (negative Hessian eigenvalues).
+    states : list of ndarray
+        The unknowns of each row.
+    limit_points : list of dict
+        Rows of the pressure limit points, with ``kind`` 'max' or 'min'.
+    message : str
+        Why the path ended.
+
+    Examples
+    --------
+    >>> from clce_fem.reduced.paths import Branch
+    >>> Branch(message="reached p_stop").rows
+    []
+    """
 
     rows: list[dict] = field(default_factory=list)
     states: list[np.ndarray] = field(default_factory=list)
@@ -300,14 +470,49 @@ def continuation(model: ReducedModel, p_stop: float, q0: np.ndarray | None = Non
                  ds: float = 0.005, ds_max: float = 0.05, ds_min: float = 1e-6,
                  ds_bifurcation: float = 1e-4, max_points: int = 3000,
                  volume_stop: float = 10.0) -> Branch:
-    """Equilibrium path through the equilibrium ``q0`` at ``p0`` (kPa; default the rest state
-    at 0) by pseudo-arc-length continuation in the scaled ``(x, p)``, leaving in the direction
-    of increasing (``direction = 1``) or decreasing (``-1``) pressure, until the pressure
-    leaves ``[p_min, p_stop]`` (kPa) or the enclosed volume grows ``volume_stop`` fold.
+    """Equilibrium path by pseudo-arc-length continuation in the scaled ``(x, p)``.
 
     A step that changes the number of unstable modes without a pressure fold has hopped over a
     (nearly perfect, imperfection-split) bifurcation onto another branch: it is refused and the
-    step shortened, down to ``ds_bifurcation``, so the path stays on the connected branch."""
+    step shortened, down to ``ds_bifurcation``, so the path stays on the connected branch.
+
+    Parameters
+    ----------
+    model : ReducedModel
+        The model.
+    p_stop : float
+        Upper pressure (kPa) where the path stops.
+    q0 : ndarray, shape (m,), optional
+        An equilibrium at ``p0`` to start from; default the rest state.
+    p0 : float, default 0.0
+        Its pressure (kPa).
+    direction : {1, -1}
+        Leave towards increasing or decreasing pressure.
+    p_min : float, default 0.0
+        Lower pressure (kPa) where the path stops.
+    ds, ds_max, ds_min, ds_bifurcation : float
+        Initial, largest and smallest arc-length steps, and the shortest step a bifurcation
+        hop is refused down to (scaled).
+    max_points : int, default 3000
+        Most points.
+    volume_stop : float, default 10.0
+        Volume growth (fold) taken as ballooning.
+
+    Returns
+    -------
+    Branch
+        The path, its limit points and why it ended.
+
+    Examples
+    --------
+    >>> from clce_fem.reduced.paths import continuation
+    >>> from clce_fem.model.params import make_case
+    >>> from clce_fem.reduced.membrane import MembraneModel
+    >>> model = MembraneModel(make_case("longitudinal"))
+    >>> path = continuation(model, 100.0)
+    >>> [(lp["kind"], round(lp["pressure_kPa"], 1)) for lp in path.limit_points][:2]
+    [('max', 77.2), ('min', 27.2)]
+    """
     f = _Scaled(model)
     if q0 is None:
         q, _ = minimise(model, model.q_ref, p0)
@@ -377,10 +582,35 @@ def _corrector(f: _Scaled, model: ReducedModel, y: np.ndarray, y0: np.ndarray, t
 
 def equilibrium_paths(model: ReducedModel, p_stop: float, sweeps: list[Sweep] = (),
                       **kwargs) -> list[Branch]:
-    """The equilibrium paths that explain the pressure-controlled sweeps: the path from the
-    rest state, and for every jump of ``sweeps`` whose target is on none of the paths found so
-    far, the path through that target traced both ways (one :class:`Branch`, ordered by arc
-    length). ``kwargs`` go to :func:`continuation`."""
+    """The equilibrium paths that explain the pressure-controlled sweeps.
+
+    Parameters
+    ----------
+    model : ReducedModel
+        The model.
+    p_stop : float
+        Upper pressure (kPa) of the paths.
+    sweeps : list of Sweep
+        Sweeps whose jumps' targets need a path.
+    **kwargs
+        Passed to :func:`continuation`.
+
+    Returns
+    -------
+    list of Branch
+        The path from the rest state, then, for every jump whose target is on none of the
+        paths found so far, the path through that target traced both ways (one branch,
+        ordered by arc length).
+
+    Examples
+    --------
+    >>> from clce_fem.reduced.paths import equilibrium_paths, pressure_sweep
+    >>> from clce_fem.model.params import make_case
+    >>> from clce_fem.reduced.membrane import MembraneModel
+    >>> model = MembraneModel(make_case("longitudinal"))
+    >>> len(equilibrium_paths(model, 100.0, [pressure_sweep(model, [0.0, 40.0, 80.0])]))
+    2
+    """
     branches = [continuation(model, p_stop, **kwargs)]
     for sweep in sweeps:
         for jump in sweep.jumps:

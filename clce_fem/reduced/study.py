@@ -1,6 +1,14 @@
 """One inflation study with a reduced model: the experiment's pressure programme up and back
 down (pressure control, jumps, hysteresis), the equilibrium paths that explain it, a summary,
 and the files (CSV tables, figure). Used by ``demos/membrane.py`` and the validation page.
+
+Examples
+--------
+>>> from clce_fem.model.params import make_case
+>>> from clce_fem.reduced.study import run
+>>> study = run(make_case("longitudinal", pmax=100.0, dp=20.0), paths=False)
+>>> [round(float(j["p_critical_kPa"]), 1) for j in study.summary["jumps_up"]]  # the snap
+[77.2]
 """
 
 from __future__ import annotations
@@ -18,7 +26,34 @@ KINEMATICS: tuple[str, ...] = ("membrane", "thickwall")
 
 
 def make_model(case: Case, kinematics: str = "membrane", n_quad: int = N_QUAD) -> ReducedModel:
-    """The reduced model ``kinematics`` ('membrane' or 'thickwall') of ``case``."""
+    """The reduced model of a case.
+
+    Parameters
+    ----------
+    case : Case
+        The fibre, material, programme and loading.
+    kinematics : {"membrane", "thickwall"}
+        Which model.
+    n_quad : int, default :data:`~clce_fem.reduced.thickwall.N_QUAD`
+        Gauss-Legendre points through the wall (thick wall only).
+
+    Returns
+    -------
+    ReducedModel
+        A :class:`~clce_fem.reduced.membrane.MembraneModel` or
+        :class:`~clce_fem.reduced.thickwall.ThickWallModel`.
+
+    Examples
+    --------
+    >>> from clce_fem.model.params import make_case
+    >>> from clce_fem.reduced.study import make_model
+    >>> type(make_model(make_case("twisted"), "thickwall")).__name__
+    'ThickWallModel'
+    >>> make_model(make_case("twisted"), "3d")
+    Traceback (most recent call last):
+        ...
+    ValueError: kinematics = '3d': allowed membrane | thickwall
+    """
     if kinematics == "membrane":
         return MembraneModel(case)
     if kinematics == "thickwall":
@@ -28,7 +63,31 @@ def make_model(case: Case, kinematics: str = "membrane", n_quad: int = N_QUAD) -
 
 @dataclass
 class Study:
-    """Result of :func:`run`: sweeps (``inflation``, ``deflation``), paths, summary, timings."""
+    """Result of :func:`run`.
+
+    Parameters
+    ----------
+    case : Case
+        What was inflated.
+    kinematics : str
+        ``"membrane"`` or ``"thickwall"``.
+    inflation, deflation : Sweep
+        The pressure programme up, and back down from the last state reached.
+    branches : list of Branch
+        The equilibrium paths (empty without ``paths``).
+    summary : dict
+        :func:`summarise`'s record.
+    timings : dict
+        Wall-clock seconds of ``inflation_s``, ``deflation_s``, ``paths_s``.
+
+    Examples
+    --------
+    >>> from clce_fem.model.params import make_case
+    >>> from clce_fem.reduced.study import run
+    >>> study = run(make_case("longitudinal", pmax=100.0, dp=20.0), paths=False)
+    >>> study.kinematics, len(study.inflation.rows), len(study.deflation.rows)
+    ('membrane', 6, 6)
+    """
 
     case: Case
     kinematics: str
@@ -41,8 +100,32 @@ class Study:
 
 def run(case: Case, kinematics: str = "membrane", n_quad: int = N_QUAD,
         paths: bool = True) -> Study:
-    """Inflate ``0 -> pmax`` in steps ``dp`` (kPa), deflate back from the last state reached,
-    and (``paths``) trace the equilibrium paths up to 1.1 pmax."""
+    """Inflate ``0 -> pmax`` in steps ``dp``, deflate back, and trace the equilibrium paths.
+
+    Parameters
+    ----------
+    case : Case
+        The fibre; its loading gives ``pmax`` and ``dp`` (kPa).
+    kinematics : {"membrane", "thickwall"}
+        Which model.
+    n_quad : int, default :data:`~clce_fem.reduced.thickwall.N_QUAD`
+        Gauss-Legendre points through the wall (thick wall only).
+    paths : bool, default True
+        Trace the equilibrium paths up to 1.1 pmax (the slowest part).
+
+    Returns
+    -------
+    Study
+        The sweeps, paths, summary and timings.
+
+    Examples
+    --------
+    >>> from clce_fem.model.params import make_case
+    >>> from clce_fem.reduced.study import run
+    >>> study = run(make_case("longitudinal", pmax=100.0, dp=20.0), paths=False)
+    >>> round(study.summary["max_contraction"], 4), study.summary["ballooning_kPa"]
+    (0.5355, None)
+    """
     model = make_model(case, kinematics, n_quad)
     levels = [0.0] + case.loading.pressures()
     t0 = time.perf_counter()
@@ -67,7 +150,30 @@ def _state(d: dict) -> dict:
 
 
 def summarise(study: Study) -> dict:
-    """Critical pressures, jumps, maximum contraction, twist reversal, limit points."""
+    """The study's numbers: critical pressures, jumps, contraction, twist reversal, limit points.
+
+    Parameters
+    ----------
+    study : Study
+        A study (its summary is not needed).
+
+    Returns
+    -------
+    dict
+        ``max_contraction``, ``max_diameter_strain`` (-), ``jumps_up``/``jumps_down`` (kPa and
+        the two states), the twist across the first jump (deg), ``ballooning_kPa``,
+        ``limit_points_kPa`` and the ``final`` state, rounded.
+
+    Examples
+    --------
+    >>> from clce_fem.reduced.study import summarise
+    >>> from clce_fem.model.params import make_case
+    >>> from clce_fem.reduced.study import run
+    >>> study = run(make_case("longitudinal", pmax=100.0, dp=20.0), paths=False)
+    >>> summary = summarise(study)
+    >>> round(summary["max_diameter_strain"], 4), summary["jumps_up"][0]["to"]["length_strain"]
+    (1.5945, -0.5362)
+    """
     up, down = study.inflation, study.deflation
     rows = up.rows + [j.from_state for j in up.jumps]
     s: dict = {"kinematics": study.kinematics, "alignment": study.case.programme.alignment,
@@ -102,7 +208,28 @@ def summarise(study: Study) -> dict:
 
 
 def summary_text(study: Study) -> str:
-    """A few human-readable lines of :attr:`Study.summary`."""
+    """A few human-readable lines of :attr:`Study.summary`.
+
+    Parameters
+    ----------
+    study : Study
+        A study with its summary.
+
+    Returns
+    -------
+    str
+        Lines: the case, the snaps, the extremes, the twist reversal, ballooning and the limit
+        points.
+
+    Examples
+    --------
+    >>> from clce_fem.reduced.study import summary_text
+    >>> from clce_fem.model.params import make_case
+    >>> from clce_fem.reduced.study import run
+    >>> study = run(make_case("longitudinal", pmax=100.0, dp=20.0), paths=False)
+    >>> print(summary_text(study).splitlines()[2])
+      snap back on deflation at 27.01 kPa (hysteresis)
+    """
     s = study.summary
     out = [f"{s['alignment']} ({s['hand']}), {s['kinematics']}, model {s['model']}"]
     for j in s["jumps_up"]:

@@ -19,6 +19,14 @@ Observables: diameter strain of the *outer* surface ``r(Rout)/Rout - 1``; tip ro
 the outer layers (physics.md section 6), so ``wavelength_nm = lambda_0 * Rout/(lam r(Rout))``
 (outer-surface radial stretch, column ``outer_radial_stretch``); ``wavelength_mean_nm`` uses the
 mean thickness ratio instead.
+
+Examples
+--------
+>>> from clce_fem.model.params import make_case
+>>> from clce_fem.reduced.thickwall import equilibrium
+>>> state = equilibrium(make_case("twisted"), 20.0)
+>>> round(state["twist_deg"], 1), state["stable"]  # the right-handed fibre untwists
+(-62.0, True)
 """
 
 from __future__ import annotations
@@ -30,13 +38,29 @@ import numpy as np
 from clce_fem.model.params import Case
 from clce_fem.reduced.core import IMPERFECTION_RAD, ReducedModel
 
-#: Default number of Gauss-Legendre points through the wall (convergence: tests/validation).
+#: Default number of Gauss-Legendre points through the wall (converged: tests/test_thickwall.py).
 N_QUAD: int = 8
 
 
 class ThickWallModel(ReducedModel):
-    """Thick-wall semi-inverse model of a :class:`~clce_fem.model.params.Case` (unknowns a, lam,
-    tau).
+    """Thick-wall semi-inverse model of a case: unknowns ``a, lam, tau``.
+
+    Parameters
+    ----------
+    case : Case
+        The fibre (mm), material (kPa), programme and tip load (mN).
+    n_quad : int, default :data:`N_QUAD`
+        Gauss-Legendre points through the wall.
+    imperfection : float, default :data:`~clce_fem.reduced.core.IMPERFECTION_RAD`
+        Bias (rad) of the programmed helix angles.
+
+    Examples
+    --------
+    >>> from clce_fem.model.params import make_case
+    >>> from clce_fem.reduced.thickwall import ThickWallModel
+    >>> model = ThickWallModel(make_case("twisted"))
+    >>> model.R.shape, round(float(model.weights.sum() / model.wall_volume), 10)
+    ((8,), 1.0)
     """
 
     names = ("a", "lam", "tau")
@@ -56,17 +80,83 @@ class ThickWallModel(ReducedModel):
         self._vol_coef = math.pi * g.length
 
     def admissible(self, q: np.ndarray) -> bool:
-        """Positive inner radius and axial stretch."""
+        """Whether the inner radius and the axial stretch are positive (and ``q`` finite).
+
+        Parameters
+        ----------
+        q : ndarray, shape (3,)
+            ``(a, lam, tau)``.
+
+        Returns
+        -------
+        bool
+            True where the kinematics are defined.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from clce_fem.model.params import make_case
+        >>> from clce_fem.reduced.thickwall import ThickWallModel
+        >>> ThickWallModel(make_case("twisted")).admissible(np.array([0.5, -1.0, 0.0]))
+        False
+        """
         return bool(np.all(np.isfinite(q)) and q[0] > 1e-3 * self.q_ref[0] and q[1] > 1e-3)
 
     def radius(self, q: np.ndarray, R: np.ndarray | float) -> np.ndarray:
-        """Deformed radius ``r(R)`` (mm) of the reference radius ``R`` (mm)."""
+        """Deformed radius ``r(R) = sqrt(a^2 + (R^2 - Rin^2)/lam)``.
+
+        Parameters
+        ----------
+        q : ndarray, shape (3,)
+            ``(a, lam, tau)``.
+        R : float or ndarray
+            Reference radii (mm).
+
+        Returns
+        -------
+        ndarray
+            ``r`` (mm), the shape of ``R``.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from clce_fem.model.params import make_case
+        >>> from clce_fem.reduced.thickwall import ThickWallModel
+        >>> model = ThickWallModel(make_case("twisted"))
+        >>> np.round(model.radius(np.array([0.6, 1.0, 0.0]), np.array([0.5, 0.85])), 4)
+        array([0.6   , 0.9124])
+        """
         a, lam, _ = q
         rin = self.case.geometry.rin
         return np.sqrt(a**2 + (np.asarray(R) ** 2 - rin**2) / lam)
 
     def deformation(self, q: np.ndarray, R: np.ndarray) -> np.ndarray:
-        """``F (N,3,3)`` of state ``q`` at reference radii ``R (N,)`` (mm), (z, theta, rho)."""
+        """Deformation gradients of state ``q`` at reference radii ``R``.
+
+        Parameters
+        ----------
+        q : ndarray, shape (3,)
+            ``(a, lam, tau)`` (mm, -, rad/mm).
+        R : ndarray, shape (N,)
+            Reference radii (mm).
+
+        Returns
+        -------
+        ndarray, shape (N, 3, 3)
+            ``F`` in the ``(z, theta, rho)`` basis, ``det F = 1``.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from clce_fem.model.params import make_case
+        >>> from clce_fem.reduced.thickwall import ThickWallModel
+        >>> model = ThickWallModel(make_case("twisted"))
+        >>> F = model.deformation(np.array([0.6, 1.0, 0.1]), np.array([0.85]))
+        >>> np.round(F[0], 4), round(float(np.linalg.det(F[0])), 12)
+        (array([[1.    , 0.    , 0.    ],
+               [0.0912, 1.0734, 0.    ],
+               [0.    , 0.    , 0.9316]]), 1.0)
+        """
         a, lam, tau = q
         R = np.asarray(R, dtype=float)
         r = self.radius(q, R)
@@ -75,7 +165,26 @@ class ThickWallModel(ReducedModel):
         return F
 
     def kinematics(self, q: np.ndarray):
-        """``F (N,3,3)``, ``dF/dq``, ``d2F/dq2`` at the ``N = n_quad`` wall points."""
+        """Deformation gradients at the ``N = n_quad`` wall points, with their derivatives.
+
+        Parameters
+        ----------
+        q : ndarray, shape (3,)
+            ``(a, lam, tau)``.
+
+        Returns
+        -------
+        tuple
+            ``F (N,3,3)``, ``dF/dq (N,3,3,3)``, ``d2F/dq2 (N,3,3,3,3)``.
+
+        Examples
+        --------
+        >>> from clce_fem.model.params import make_case
+        >>> from clce_fem.reduced.thickwall import ThickWallModel
+        >>> model = ThickWallModel(make_case("twisted"))
+        >>> [a.shape for a in model.kinematics(model.q_ref)]
+        [(8, 3, 3), (8, 3, 3, 3), (8, 3, 3, 3, 3)]
+        """
         a, lam, tau = q
         R = self.R
         N = R.size
@@ -111,7 +220,27 @@ class ThickWallModel(ReducedModel):
         return F, dF, d2F
 
     def volume(self, q: np.ndarray):
-        """``V = pi a^2 lam L0`` (mm^3) with gradient and Hessian."""
+        """The enclosed volume ``V = pi a^2 lam L0`` with gradient and Hessian.
+
+        Parameters
+        ----------
+        q : ndarray, shape (3,)
+            ``(a, lam, tau)``.
+
+        Returns
+        -------
+        tuple
+            ``V`` (mm^3), ``dV/dq (3,)``, ``d2V/dq2 (3, 3)``.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from clce_fem.model.params import make_case
+        >>> from clce_fem.reduced.thickwall import ThickWallModel
+        >>> model = ThickWallModel(make_case("twisted"))
+        >>> round(float(model.volume([0.6, 1.0, 0.0])[0] / model.volume(model.q_ref)[0]), 4)
+        1.44
+        """
         a, lam, _ = q
         c = self._vol_coef
         V = c * a**2 * lam
@@ -120,8 +249,28 @@ class ThickWallModel(ReducedModel):
         return V, dV, d2V
 
     def observables(self, q: np.ndarray) -> dict[str, float]:
-        """Table columns at ``q`` (strains, twist deg, mean thickness ratio, wavelength nm from
-        the outer-surface radial stretch) plus extras."""
+        """The table columns at state ``q``.
+
+        Parameters
+        ----------
+        q : ndarray, shape (3,)
+            ``(a, lam, tau)``.
+
+        Returns
+        -------
+        dict of str to float
+            Strains (outer diameter), twist (deg, clockwise seen from the cap end), mean
+            thickness ratio, wavelength (nm, from the outer-surface radial stretch), extras.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from clce_fem.model.params import make_case
+        >>> from clce_fem.reduced.thickwall import ThickWallModel
+        >>> row = ThickWallModel(make_case("twisted")).observables(np.array([0.6, 0.9, 0.1]))
+        >>> round(row["diameter_strain"], 4), round(row["twist_deg"], 2)
+        (0.1068, -85.94)
+        """
         a, lam, tau = (float(v) for v in q)
         g = self.case.geometry
         r_out = float(self.radius(q, g.rout))
@@ -145,9 +294,34 @@ class ThickWallModel(ReducedModel):
 
 
 def equilibrium(case: Case, pressure: float, n_quad: int = N_QUAD) -> dict[str, float]:
-    """Pressure-controlled thick-wall state at ``pressure`` (kPa): the fibre is inflated from 0
-    in steps of at most ``case.loading.dp`` (so any snap on the way is taken as in the
-    experiment) and the observables of the final state are returned (plus ``stable``)."""
+    """Pressure-controlled thick-wall state at one pressure.
+
+    The fibre is inflated from 0 in steps of at most ``case.loading.dp``, so any snap on the
+    way is taken as in the experiment.
+
+    Parameters
+    ----------
+    case : Case
+        The fibre, material, programme and loading.
+    pressure : float
+        Gauge pressure (kPa).
+    n_quad : int, default :data:`N_QUAD`
+        Gauss-Legendre points through the wall.
+
+    Returns
+    -------
+    dict
+        The observables of the final state (:meth:`ThickWallModel.observables`) with
+        ``pressure_kPa``, ``stable`` and ``min_eig``.
+
+    Examples
+    --------
+    >>> from clce_fem.model.params import make_case
+    >>> from clce_fem.reduced.thickwall import equilibrium
+    >>> state = equilibrium(make_case("circumferential"), 30.0)
+    >>> round(state["diameter_strain"], 4), round(state["wavelength_nm"], 1)
+    (0.0754, 563.6)
+    """
     from clce_fem.reduced.paths import pressure_sweep
 
     model = ThickWallModel(case, n_quad=n_quad)
