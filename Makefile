@@ -5,7 +5,7 @@ VENV   ?= .venv
 PY     := $(VENV)/bin/python
 VENVSH := tools/venv.sh
 
-.PHONY: help venv demo test test-fast validate bench lint clean distclean
+.PHONY: help venv demo test test-fast validate bench lint docs clean distclean
 
 help:
 	@echo "make demo      twisted fibre: thick wall, axisymmetric, 3D seeded to 50 kPa, renders"
@@ -14,6 +14,7 @@ help:
 	@echo "make validate  run validation/run_all.py"
 	@echo "make bench     run benchmarks/run_all.py"
 	@echo "make lint      ruff check (installs the [dev] extra)"
+	@echo "make docs      build the documentation into site/ (mkdocs --strict; the [docs] extra)"
 	@echo "make clean     remove caches and build outputs (keeps .venv)"
 	@echo "make distclean clean, and also remove .venv"
 
@@ -47,8 +48,14 @@ lint:
 	@VENV=$(VENV) EXTRAS=wheel,render,test,dev bash $(VENVSH)
 	$(VENV)/bin/ruff check .
 
+# The documentation (mkdocs.yml, docs/, demos/*.py rendered by tools/docs_hooks.py) into site/;
+# --strict: any warning (a broken link or anchor, a docstring that does not parse) fails it.
+docs:
+	@VENV=$(VENV) EXTRAS=docs bash $(VENVSH)
+	$(VENV)/bin/mkdocs build --strict -d site
+
 clean:
-	rm -rf build dist *.egg-info .pytest_cache .ruff_cache runs
+	rm -rf build dist *.egg-info .pytest_cache .ruff_cache runs site
 	find . -path ./$(VENV) -prune -o -name __pycache__ -type d -prune -exec rm -rf {} +
 
 distclean: clean
