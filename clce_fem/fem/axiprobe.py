@@ -63,11 +63,12 @@ class AxiProbe(MidLength):
 
 
 class AxiFieldWriter(FieldWriter):
-    """The ``(R, Z)`` fields, one XDMF time step per converged state (time = its row in
-    results.csv): ``displacement`` ``(u_R, u_Z)`` (mm), ``rotation`` ``phi`` (rad, about +Z)
-    and the fields of :class:`clce_fem.fem.measure.FieldWriter` (multiplier, mean director along
-    ``e_r, e_theta, e_z`` and its order, thickness stretch, wavelength). The mesh's ``x`` is
-    ``R``, its ``y`` is ``Z``."""
+    """The ``(R, Z)`` fields in ``fields.xdmf`` and ``fields.vtkhdf``, one step per converged
+    state (time = its row in results.csv): ``displacement`` ``(u_R, u_Z, 0)`` (mm; a
+    3-vector, so that pyvista warps the meridian section by it), ``rotation`` ``phi`` (rad,
+    about +Z) at the nodes and the other fields of :class:`clce_fem.fem.measure.FieldWriter`
+    (multiplier, mean director along ``e_r, e_theta, e_z`` and its order, thickness stretch,
+    wavelength, pressure). The mesh's ``x`` is ``R``, its ``y`` is ``Z``."""
 
     def _kinematic_fields(self, degree: int) -> list[tuple[fem.Function, object]]:
         msh = self.problem.fibre.mesh

@@ -138,7 +138,7 @@ class Recorder:
         if self.rank0 and self.output is not None:
             table_io.write_csv(self.output / "results.csv", self.result.rows)
         if self.fields is not None:
-            self.fields.write(len(self.result.rows) - 1)  # XDMF time = row of results.csv
+            self.fields.write(len(self.result.rows) - 1, pressure)  # time = row of results.csv
         if self.output is not None:
             self.checkpoint()
         return row
