@@ -1,39 +1,36 @@
 """Pictures of a 3D run: the inflated fibre in its reflection colour, as in the paper's photos.
 
-:func:`render_run` reads a run folder of ``demos/inflate.py`` (``fields.xdmf`` + ``.h5``,
-``results.csv``) and writes into ``<run>/render/``: ``fibre_<k>_<P>kPa.png`` per chosen state
-``k`` at pressure ``P`` (kPa) -- the deformed fibre hanging from the clamp (top), seen from the
-side in parallel projection, its outer surface lit and coloured by the predicted Bragg
-wavelength (:mod:`clce_fem.pictures.colour`), with a scale bar in mm, the pressure and the
-mid-length wavelength, optionally white director glyphs; ``montage.png``, those frames side by side
-like the paper's photo sequences; ``inflation.gif`` of every stored state (and ``.mp4`` when
-``ffmpeg`` is on the PATH). :func:`curve_figure` draws ``results.csv`` against the thick-wall
-and membrane models of the same case and the paper's observations.
+:func:`render_run` reads a run folder of ``demos/inflate.py`` (``fields.vtkhdf``, or
+``fields.xdmf`` + ``.h5`` of older runs; ``results.csv``) and writes into ``<run>/render/``:
+``fibre_<k>_<P>kPa.png`` per chosen state ``k`` at pressure ``P`` (kPa) -- the deformed fibre
+hanging from the clamp (top), seen from the side in parallel projection, its outer surface lit and
+coloured by the predicted Bragg wavelength (:mod:`clce_fem.pictures.colour`), with a scale bar in
+mm, the pressure and the mid-length wavelength, optionally white director glyphs; ``montage.png``,
+those frames side by side like the paper's photo sequences; ``inflation.gif`` of every stored state
+(and ``.mp4`` when ``ffmpeg`` is on the PATH). :func:`curve_figure` draws ``results.csv`` against
+the thick-wall and membrane models of the same case and the paper's observations.
 
-Reading: dolfinx's XDMF refers to its mesh through ``xi:include``, which VTK's XDMF reader (the
-one ``pyvista.read`` uses) cannot follow: it crashes (VTK 9.7). :class:`FieldSeries` reads a
-flat copy instead (mesh in each time step, absolute ``.h5`` paths): no ``h5py`` needed.
+Reading: :class:`clce_fem.pictures.revolve.FieldSeries` (the steps of either file as pyvista
+grids; an XDMF file through a flat copy, which VTK's XDMF reader can follow).
 Rendering is off-screen; without ``DISPLAY`` the VTK wheel's EGL window (Mesa) is used
 (``VTK_DEFAULT_OPENGL_WINDOW=vtkEGLRenderWindow``), or ``Xvfb`` when VTK has no EGL.
 """
 
 from __future__ import annotations
 
-import copy
 import json
 import math
 import os
 import shutil
 import subprocess
 import sys
-import tempfile
-import xml.etree.ElementTree as ET
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
 import numpy as np
 
 from clce_fem.pictures import colour
+from clce_fem.pictures.revolve import FieldSeries, RevolvedSeries, is_axisymmetric
 
 #: Frame height (px) of the fibre images; widths follow the fibre's aspect ratio.
 FRAME_HEIGHT: int = 720
@@ -55,68 +52,6 @@ def _offscreen() -> None:
                 os.environ["VTK_DEFAULT_OPENGL_WINDOW"] = "vtkEGLRenderWindow"
             elif shutil.which("Xvfb"):  # pragma: no cover - system VTK without EGL
                 pyvista.start_xvfb()
-
-
-class FieldSeries:
-    """The time steps (pressures, kPa) of a dolfinx ``fields.xdmf`` as pyvista grids in the
-    reference configuration, with point data ``displacement`` (mm) and cell data
-    ``wavelength_nm``, ``mean_director``, ... Use as a context manager."""
-
-    def __init__(self, path: str | os.PathLike) -> None:
-        import pyvista
-
-        src = Path(path).resolve()
-        root = ET.parse(src).getroot()
-        domain = root.find("Domain")
-        if domain is None:
-            raise ValueError(f"{src}: no <Domain> (not an XDMF file?)")
-        grids = domain.findall("Grid")
-        mesh = next((g for g in grids if g.get("GridType", "Uniform") == "Uniform"), None)
-        steps: dict[float, list[ET.Element]] = {}
-        for coll in (g for g in grids if g.get("GridType") == "Collection"):
-            for g in coll.findall("Grid"):
-                t = float(g.find("Time").get("Value"))
-                steps.setdefault(t, [])
-                if g.find("Topology") is not None:  # a mesh written with each step
-                    steps[t] += [g.find("Topology"), g.find("Geometry")]
-                steps[t] += g.findall("Attribute")
-        if mesh is None or not steps:
-            raise ValueError(f"{src}: no mesh or no time steps")
-        out = ET.Element("Xdmf", Version="2.0")
-        coll = ET.SubElement(ET.SubElement(out, "Domain"), "Grid", Name="fibre",
-                             GridType="Collection", CollectionType="Temporal")
-        for t in sorted(steps):
-            g = ET.SubElement(coll, "Grid", Name="fibre", GridType="Uniform")
-            ET.SubElement(g, "Time", Value=repr(t))
-            own = {e.tag for e in steps[t]}
-            for e in [mesh.find(k) for k in ("Topology", "Geometry") if k not in own]:
-                g.append(copy.deepcopy(e))
-            for e in steps[t]:
-                g.append(copy.deepcopy(e))
-        for item in out.iter("DataItem"):
-            if item.get("Format") == "HDF" and item.text:
-                name, _, dataset = item.text.strip().partition(":")
-                item.text = f"{(src.parent / name).resolve()}:{dataset}"
-        self._tmp = tempfile.TemporaryDirectory(prefix="clce-xdmf-")
-        flat = Path(self._tmp.name) / "flat.xdmf"
-        ET.ElementTree(out).write(flat)
-        self._reader = pyvista.XdmfReader(str(flat))
-        self.times: list[float] = [float(t) for t in self._reader.time_values]
-
-    def grid(self, time: float):
-        """The grid at the stored time nearest to ``time`` (kPa)."""
-        t = min(self.times, key=lambda s: abs(s - time))
-        self._reader.set_active_time_value(t)
-        return self._reader.read()
-
-    def close(self) -> None:
-        self._tmp.cleanup()
-
-    def __enter__(self) -> FieldSeries:
-        return self
-
-    def __exit__(self, *exc) -> None:
-        self.close()
 
 
 def _surface(ds):
@@ -213,10 +148,10 @@ class Framer:
         self.plotter.close()
 
 
-def _deformed_bounds(series: FieldSeries) -> list[float]:
+def _deformed_bounds(series) -> list[float]:
     lo, hi = np.full(3, np.inf), np.full(3, -np.inf)
-    for t in series.times:
-        g = series.grid(t)
+    for k in range(len(series.times)):
+        g = series.grid(k)
         pts = g.points + np.asarray(g.point_data.get("displacement", 0.0))
         lo, hi = np.minimum(lo, pts.min(axis=0)), np.maximum(hi, pts.max(axis=0))
     return [lo[0], hi[0], lo[1], hi[1], lo[2], hi[2]]
@@ -267,21 +202,25 @@ def write_animation(images: Sequence[np.ndarray], path: Path, seconds_per_frame:
 
 
 class States:
-    """The stored states of a run: XDMF time, pressure (kPa), ``results.csv`` row (or None).
+    """The stored states of a run: field-file time, pressure (kPa), ``results.csv`` row (or
+    None).
 
-    Both XDMF conventions are read: time = pressure, and time = row number of
-    ``results.csv`` (needed when an arc-length path visits a pressure more than once)."""
+    Both time conventions are read: time = row number of ``results.csv`` (needed when an
+    arc-length path visits a pressure more than once), and time = pressure (older XDMF files).
+    ``pressures`` (kPa), the ones the field file stores, are used when the rows do not match
+    the times (default: the times)."""
 
-    def __init__(self, times: Sequence[float], rows: Sequence[dict]) -> None:
+    def __init__(self, times: Sequence[float], rows: Sequence[dict],
+                 pressures: Sequence[float] | None = None) -> None:
         self.times = list(times)
         by_row = len(rows) == len(times) and all(abs(t - k) < 1e-9 for k, t in enumerate(times))
         if by_row:
             self.rows: list[dict | None] = list(rows)
-        else:  # time = pressure: the first row at that pressure
-            self.rows = [next((r for r in rows if abs(r["pressure_kPa"] - t) < 1e-9), None)
-                         for t in times]
-        self.pressures = [r["pressure_kPa"] if by_row else t
-                          for t, r in zip(times, self.rows, strict=True)]
+            self.pressures = [r["pressure_kPa"] for r in rows]
+        else:  # the first row at each step's pressure
+            self.pressures = list(times if pressures is None else pressures)
+            self.rows = [next((r for r in rows if abs(r["pressure_kPa"] - p) < 1e-9), None)
+                         for p in self.pressures]
 
     def label(self, k: int) -> str:
         """Frame text of state ``k``: pressure, mid-length wavelength, path and stability."""
@@ -334,17 +273,16 @@ def render_run(run_dir: str | os.PathLike, pressures: Sequence[float] | None = N
     csv = run_dir / "results.csv"
     rows = read_csv(csv) if csv.exists() else []
     files: list[Path] = []
-    from clce_fem.pictures.revolve import RevolvedSeries, is_axisymmetric
-
-    fields = FieldSeries(run_dir / "fields.xdmf")
+    path = run_dir / "fields.vtkhdf"
+    fields = FieldSeries(path if path.exists() else run_dir / "fields.xdmf", rows or None)
     with RevolvedSeries(fields) if is_axisymmetric(run_dir) else fields as series:
-        states = States(series.times, rows)
+        states = States(series.times, rows, series.pressures)
         chosen = states.pick(pressures)
         framer = Framer(_deformed_bounds(series), height)
         try:
             images: dict[int, np.ndarray] = {}
             for k in range(len(series.times)) if animation else chosen:
-                images[k] = framer.frame(series.grid(series.times[k]), states.label(k), glyphs)
+                images[k] = framer.frame(series.grid(k), states.label(k), glyphs)
         finally:
             framer.close()
     for k in chosen:

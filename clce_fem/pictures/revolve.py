@@ -1,16 +1,28 @@
-"""The fields of an axisymmetric run, revolved into 3D grids for pictures.
+"""A run's stored fields as pyvista grids for pictures, an axisymmetric run's revolved into 3D.
 
-:class:`RevolvedSeries` reads the ``(R, Z)`` fields of an axisymmetric run's ``fields.xdmf``
-(:class:`clce_fem.fem.axiprobe.AxiFieldWriter`) and turns each time step into the pyvista grid a 3D
-run would give: every triangle of the meridian section swept into ``n_theta`` wedges, the
-point data ``displacement`` the Cartesian displacement of ``x = (R + u_R) e_r(Theta + phi) +
-(Z + u_Z) e_z`` and the cell data (``wavelength_nm``, ...) copied to the wedges, so that
-:func:`clce_fem.pictures.render.render_run` draws both kinds of run alike. Units: mm, rad, nm.
+:class:`FieldSeries` reads the steps of ``fields.vtkhdf``
+(:class:`clce_fem.fem.measure.VTKHDFSeries`: VTK reads it directly) or, for runs written before it
+existed, ``fields.xdmf``: dolfinx's XDMF refers to its mesh through ``xi:include``, which VTK's
+XDMF reader (the one ``pyvista.read`` uses) cannot follow -- it crashes (VTK 9.7) -- so a flat copy
+is read instead (mesh in each time step, absolute ``.h5`` paths; no ``h5py`` needed).
+
+:class:`RevolvedSeries` turns each step of an axisymmetric run's ``(R, Z)`` fields
+(:class:`clce_fem.fem.axiprobe.AxiFieldWriter`) into the pyvista grid a 3D run would give: every
+triangle of the meridian section swept into ``n_theta`` wedges, the point data ``displacement``
+the Cartesian displacement of ``x = (R + u_R) e_r(Theta + phi) + (Z + u_Z) e_z`` and the cell
+data (``wavelength_nm``, ...) copied to the wedges, so that
+:func:`clce_fem.pictures.render.render_run` draws both kinds of run alike. Units: mm, rad, nm,
+kPa.
 """
 
 from __future__ import annotations
 
+import copy
+import operator
 import os
+import tempfile
+import xml.etree.ElementTree as ET
+from pathlib import Path
 
 import numpy as np
 
@@ -18,12 +30,178 @@ import numpy as np
 N_THETA: int = 64
 
 
+def _flat_xdmf(src: Path, folder: Path) -> Path:
+    """A copy of the dolfinx XDMF ``src`` in ``folder`` that VTK's reader can follow: one grid
+    per time step holding the mesh and every attribute, absolute ``.h5`` paths."""
+    root = ET.parse(src).getroot()
+    domain = root.find("Domain")
+    if domain is None:
+        raise ValueError(f"{src}: no <Domain> (not an XDMF file?)")
+    grids = domain.findall("Grid")
+    mesh = next((g for g in grids if g.get("GridType", "Uniform") == "Uniform"), None)
+    steps: dict[float, list[ET.Element]] = {}
+    for coll in (g for g in grids if g.get("GridType") == "Collection"):
+        for g in coll.findall("Grid"):
+            t = float(g.find("Time").get("Value"))
+            steps.setdefault(t, [])
+            if g.find("Topology") is not None:  # a mesh written with each step
+                steps[t] += [g.find("Topology"), g.find("Geometry")]
+            steps[t] += g.findall("Attribute")
+    if mesh is None or not steps:
+        raise ValueError(f"{src}: no mesh or no time steps")
+    out = ET.Element("Xdmf", Version="2.0")
+    coll = ET.SubElement(ET.SubElement(out, "Domain"), "Grid", Name="fibre",
+                         GridType="Collection", CollectionType="Temporal")
+    for t in sorted(steps):
+        g = ET.SubElement(coll, "Grid", Name="fibre", GridType="Uniform")
+        ET.SubElement(g, "Time", Value=repr(t))
+        own = {e.tag for e in steps[t]}
+        for e in [mesh.find(k) for k in ("Topology", "Geometry") if k not in own]:
+            g.append(copy.deepcopy(e))
+        for e in steps[t]:
+            g.append(copy.deepcopy(e))
+    for item in out.iter("DataItem"):
+        if item.get("Format") == "HDF" and item.text:
+            name, _, dataset = item.text.strip().partition(":")
+            item.text = f"{(src.parent / name).resolve()}:{dataset}"
+    flat = folder / "flat.xdmf"
+    ET.ElementTree(out).write(flat)
+    return flat
+
+
+class FieldSeries:
+    """The stored steps of a run's field file as pyvista grids in the reference configuration,
+    with point data ``displacement`` (mm) and cell data ``wavelength_nm``, ``mean_director``,
+    ... Use as a context manager.
+
+    Parameters
+    ----------
+    path : path
+        ``fields.vtkhdf`` or ``fields.xdmf`` of a run folder.
+    rows : list of dict, optional
+        The run's ``results.csv`` rows (default: read next to ``path`` if there): the
+        pressures of steps whose file does not hold them (XDMF).
+
+    Attributes
+    ----------
+    times : list of float
+        The stored time values: the row of ``results.csv`` (this package's runs), or the
+        pressure (kPa; XDMF files of older runs).
+    pressures : list of float
+        The gauge pressure (kPa) of each step.
+    """
+
+    def __init__(self, path: str | os.PathLike, rows: list[dict] | None = None) -> None:
+        import pyvista
+
+        src = Path(path).resolve()
+        self._tmp = None
+        stored: list[float] | None = None
+        if src.suffix == ".vtkhdf":
+            self._reader = pyvista.get_reader(str(src))
+            self.times, stored = self._vtkhdf_steps()
+        else:
+            self._tmp = tempfile.TemporaryDirectory(prefix="clce-xdmf-")
+            self._reader = pyvista.XdmfReader(str(_flat_xdmf(src, Path(self._tmp.name))))
+            self.times = [float(t) for t in self._reader.time_values]
+        if not self.times:
+            raise ValueError(f"{src}: no time steps")
+        if rows is None and (src.parent / "results.csv").exists():
+            from clce_fem.output.tables import read_csv
+
+            rows = read_csv(src.parent / "results.csv")
+        by_row = (rows is not None and len(rows) == len(self.times)
+                  and all(abs(t - k) < 1e-9 for k, t in enumerate(self.times)))
+        if stored is not None:
+            self.pressures = stored
+        elif by_row:
+            self.pressures = [float(r["pressure_kPa"]) for r in rows]
+        else:  # an older file: time = pressure
+            self.pressures = list(self.times)
+
+    def _vtkhdf_steps(self) -> tuple[list[float], list[float] | None]:
+        """The time values and the field data ``pressure_kPa`` of every step (read with the
+        point and cell arrays switched off)."""
+        vtk = self._reader.reader
+        selections = (vtk.GetPointDataArraySelection(), vtk.GetCellDataArraySelection())
+        for s in selections:
+            s.DisableAllArrays()
+        times, pressures = [], []
+        for k in range(vtk.GetNumberOfSteps()):
+            vtk.SetStep(k)
+            vtk.Update()
+            times.append(float(vtk.GetTimeValue()))
+            p = vtk.GetOutput().GetFieldData().GetArray("pressure_kPa")
+            pressures.append(None if p is None else float(p.GetValue(0)))
+        for s in selections:
+            s.EnableAllArrays()
+        return times, (None if None in pressures else pressures)
+
+    def step_at(self, pressure: float) -> int:
+        """The first stored step at ``pressure`` (kPa, to 1e-6 relative); ``ValueError`` if
+        there is none (an arc-length path may visit a pressure again: use its step)."""
+        tol = 1e-6 * max(1.0, abs(pressure))
+        for k, p in enumerate(self.pressures):
+            if abs(p - pressure) <= tol:
+                return k
+        stored = ", ".join(f"{p:g}" for p in self.pressures)
+        raise ValueError(f"pressure {pressure:g} kPa is not a stored step; stored: {stored}")
+
+    def grid(self, step: int | None = None, *, pressure: float | None = None):
+        """The grid of a stored step.
+
+        Parameters
+        ----------
+        step : int, optional
+            The step's position in :attr:`times` (0, 1, ...).
+        pressure : float, optional
+            Instead of ``step``: the first step at this pressure (kPa; :meth:`step_at`).
+
+        Returns
+        -------
+        pyvista.UnstructuredGrid
+        """
+        if (step is None) == (pressure is None):
+            raise TypeError("grid() takes a step or a pressure (kPa), not both")
+        k = self.step_at(pressure) if step is None else operator.index(step)
+        if self._tmp is None:
+            self._reader.reader.SetStep(k)
+        else:
+            self._reader.set_active_time_value(self.times[k])
+        return self._reader.read()
+
+    def close(self) -> None:
+        if self._tmp is not None:
+            self._tmp.cleanup()
+
+    def __enter__(self) -> FieldSeries:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
 def revolve(grid2d, n_theta: int = N_THETA):
-    """The 3D grid of the meridian grid ``grid2d`` (points ``(R, Z, 0)``; point data
-    ``displacement (u_R, u_Z)`` and ``rotation``; triangles) swept once around the axis."""
+    """The 3D grid of the meridian grid ``grid2d`` swept once around the axis.
+
+    Parameters
+    ----------
+    grid2d : pyvista.UnstructuredGrid
+        Triangles (linear or degree-1 Lagrange) with points ``(R, Z, 0)`` (mm), point data
+        ``displacement`` ``(u_R, u_Z[, 0])`` (mm) and ``rotation`` ``phi`` (rad), cell data.
+    n_theta : int
+        Wedges around the axis.
+
+    Returns
+    -------
+    pyvista.UnstructuredGrid
+        Wedges with the Cartesian ``displacement`` (mm) and the cell data of their triangle.
+    """
     import pyvista
 
-    tri = np.asarray(grid2d.cells_dict[pyvista.CellType.TRIANGLE])
+    cells = grid2d.cells_dict
+    tri = np.asarray(cells.get(pyvista.CellType.TRIANGLE,
+                               cells.get(pyvista.CellType.LAGRANGE_TRIANGLE)))
     pts = np.asarray(grid2d.points)
     R, Z = pts[:, 0], pts[:, 1]
     npts = len(pts)
@@ -53,18 +231,18 @@ def revolve(grid2d, n_theta: int = N_THETA):
 
 
 class RevolvedSeries:
-    """A :class:`clce_fem.pictures.render.FieldSeries` of an axisymmetric run seen as a 3D one: the
-    same ``times`` and ``grid(t)``, the grids revolved (:func:`revolve`). Use as a context
-    manager; it closes the series."""
+    """A :class:`FieldSeries` of an axisymmetric run seen as a 3D one: the same ``times``,
+    ``pressures`` and ``grid(step)`` / ``grid(pressure=...)``, the grids revolved
+    (:func:`revolve`). Use as a context manager; it closes the series."""
 
-    def __init__(self, series, n_theta: int = N_THETA) -> None:
-        self._series = series  # an open clce_fem.pictures.render.FieldSeries of the meridian fields
-        self.times = series.times
+    def __init__(self, series: FieldSeries, n_theta: int = N_THETA) -> None:
+        self._series = series  # an open FieldSeries of the meridian fields
+        self.times, self.pressures = series.times, series.pressures
         self.n_theta = n_theta
 
-    def grid(self, time: float):
-        """The revolved grid at the stored time nearest to ``time``."""
-        return revolve(self._series.grid(time), self.n_theta)
+    def grid(self, step: int | None = None, *, pressure: float | None = None):
+        """The revolved grid of a stored step (:meth:`FieldSeries.grid`)."""
+        return revolve(self._series.grid(step, pressure=pressure), self.n_theta)
 
     def close(self) -> None:
         self._series.close()
@@ -79,7 +257,6 @@ class RevolvedSeries:
 def is_axisymmetric(run_dir: str | os.PathLike) -> bool:
     """Whether the run folder ``run_dir`` holds an axisymmetric run (its ``run.json``)."""
     import json
-    from pathlib import Path
 
     try:
         record = json.loads((Path(run_dir) / "run.json").read_text())
