@@ -13,7 +13,7 @@ Examples
 >>> case = clce_fem.make_case("twisted", pmax=40)
 >>> run = clce_fem.inflate(case, kinematics="thickwall")
 >>> f"{run['length_strain'][-1]:+.3f}"
-'-0.074'
+'-0.076'
 
 The layers, each importing only those before it: :mod:`clce_fem.model` (parameters, the
 paper's data, the energy; NumPy), :mod:`clce_fem.reduced` (membrane and thick-wall models),

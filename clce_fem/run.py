@@ -106,7 +106,8 @@ class Run:
         else:
             files = [out / "results.csv"]
             write_csv(files[0], self.rows)
-        record = {"case": self.case.to_dict(), "kinematics": self.kinematics,
+        record = {"case": self.case.to_dict(), "derived": self.case.derived(),
+                  "kinematics": self.kinematics,
                   "status": self.status, "stop_reason": self.stop_reason,
                   "limit_pressure_kPa": self.limit_kPa, "jumps": self.jumps,
                   "timings": self.timings, "mesh_level": self.mesh}
@@ -135,7 +136,7 @@ class Run:
         out = Path(folder)
         try:
             record = json.loads((out / "run.json").read_text())
-            case = case_from_record(record["case"])
+            case = case_from_record(record["case"], legacy="derived" not in record)
         except (OSError, KeyError, ValueError) as err:
             raise ParameterError(f"run folder = {out}: not a run folder with a run.json "
                                  f"({err})") from None

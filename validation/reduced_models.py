@@ -20,8 +20,7 @@ from clce_fem.reduced.study import run
 
 FIG = Path(__file__).resolve().parent / "figures"
 SAMPLES = {"polydomain": {}, "longitudinal": {}, "circumferential": {},
-           "twisted18": {"alignment": "twisted", "twist_density": 18.0},
-           "twisted9": {"alignment": "twisted", "twist_density": 9.0}}
+           "twisted18": {}, "twisted9": {}}  # the paper's samples (clce_fem.model.presets)
 
 
 def main() -> None:

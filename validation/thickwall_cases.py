@@ -29,8 +29,8 @@ CASES: dict[str, tuple[dict, list[float]]] = {
     "longitudinal": ({"alignment": "longitudinal"}, LONGITUDINAL_LEVELS),
     "circumferential": ({"alignment": "circumferential"},
                         [10.0, 20.0, 30.0, 40.0, 50.0, 60.0]),
-    "twisted_right": ({"alignment": "twisted", "hand": "right"}, TWISTED_LEVELS),
-    "twisted_left": ({"alignment": "twisted", "hand": "left"}, TWISTED_LEVELS),
+    "twisted_right": ({"alignment": "twisted18", "hand": "right"}, TWISTED_LEVELS),
+    "twisted_left": ({"alignment": "twisted18", "hand": "left"}, TWISTED_LEVELS),
 }
 #: Mesh levels run by default per case (default mesh where affordable).
 DEFAULT_LEVELS: dict[str, tuple[str, ...]] = {

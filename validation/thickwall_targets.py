@@ -58,7 +58,7 @@ def targets(quick: bool = False) -> list[dict]:
             if rows and max(r["pressure_kPa"] for r in rows) >= lim[1] - 1e-6:
                 out += _limit_rows(name, level, rows, lim)
     for (name, level), rows in tables.items():  # an imperfection-driven twist
-        if level != "default" or CASES[name][0]["alignment"] == "twisted":
+        if level != "default" or CASES[name][0]["alignment"].startswith("twisted"):
             continue
         c = [r for r in compare(rows, reference(name), long_case(name), None,
                                 pressure_at(name, "twist")) if not math.isnan(r["err_P_at_tau"])]

@@ -185,7 +185,7 @@ def far_field_section(errs: dict[str, list[dict]]) -> list[str]:
 
 def convergence(levels, reuse: bool) -> dict[str, list[dict]]:
     """The paper's twisted fibre to :data:`CONVERGENCE_PMAX` on every level."""
-    case = make_case("twisted", pmax=CONVERGENCE_PMAX)
+    case = make_case("twisted18", pmax=CONVERGENCE_PMAX)
     return {level: axi_runs.run(f"twisted_{level}", case, level, reuse) for level in levels}
 
 
@@ -272,7 +272,7 @@ def _snap(rows: list[dict]) -> tuple[float, dict] | None:
     return max(r["pressure_kPa"] for r in rows[:k]), rows[k]
 
 
-CURVED = {"twisted": ({"alignment": "twisted", "twist_density": 18.0}, 20.0,
+CURVED = {"twisted": ({"alignment": "twisted18"}, 20.0,
                       ("coarse", "default")),
           "circumferential": ({"alignment": "circumferential"}, 30.0,
                               ("coarse", "default", "fine"))}

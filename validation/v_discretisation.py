@@ -35,7 +35,7 @@ from validation import vlib, vrun
 
 CASES: dict[str, tuple[dict, float]] = {
     "circumferential": ({"alignment": "circumferential"}, 30.0),
-    "twisted": ({"alignment": "twisted", "twist_density": 18.0}, 20.0),
+    "twisted": ({"alignment": "twisted18"}, 20.0),
 }
 FINER = MeshSizes(n_wall=6, n_circ=48, axial_size=0.25, end_axial_size=0.125)
 #: variant -> (mesh, quadrature degree, Ns)

@@ -47,7 +47,7 @@ def fourier_vs_3d(reuse: bool) -> list[dict]:
     """Rows per compared state: pressure, path, ``n_m``, the predicted and the 3D count."""
     if reuse and (rows := vlib.read_table("axi_fourier")) is not None:
         return rows
-    case = make_case("twisted", pmax=PMAX)
+    case = make_case("twisted18", pmax=PMAX)
     axi = AxisymmetricProblem(case, aximesh.build_mesh(case.geometry, LEVEL))
     path = AxisymmetricPath(axi)
     Inflation(axi, None, StepControl(stability=True), progress=None, observers=(path,)).run()

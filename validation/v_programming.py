@@ -105,8 +105,8 @@ def parts(key: str, kw: dict) -> list[dict]:
     g, delta = inf.case.geometry, prog.statistics()["delta_equivalent_rad"]
     extra = {}
     if protocol.target == "twisted":  # keep the paper's bias angle on the other geometry
-        extra["theta0"] = presets.bias_angle(protocol.twist_density,
-                                             presets.GEOMETRY["twisted"]["rout"])
+        extra["theta0"] = inf.prescribed.programme.mean_angle(
+            presets.GEOMETRY["twisted"]["rout"])[0]
     out = []
     for label, case in (
             ("prescribed profile, Table 1 geometry", inf.prescribed),

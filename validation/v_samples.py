@@ -46,7 +46,7 @@ SAMPLES: dict[str, tuple[dict, list[float], str | None]] = {
     "longitudinal": ({"alignment": "longitudinal"}, [10.0 * k for k in range(1, 7)], "relax"),
     "circumferential": ({"alignment": "circumferential"},
                         [10.0, 20.0, 30.0, 40.0, 50.0, 60.0], None),
-    "twisted18": ({"alignment": "twisted", "twist_density": 18.0, "hand": "left"},
+    "twisted18": ({"alignment": "twisted18", "hand": "left"},
                   [10.0 * k for k in range(1, 9)], "relax"),
 }
 PANELS = (("length_strain", "length strain dL/L0"), ("diameter_strain", "diameter strain dD/D0"),
@@ -83,7 +83,7 @@ def run(names: list[str], level: str, quick: bool, reuse: bool) -> None:
 def references(name: str) -> dict[str, list[dict]]:
     """Membrane and thick-wall sweeps over the experiment's range in 10 kPa steps (cached)."""
     out = {}
-    alignment = SAMPLES[name][0]["alignment"]
+    alignment = presets.SAMPLES[SAMPLES[name][0]["alignment"]]["alignment"]
     pmax = presets.PRESSURE_MAX_KPA[alignment]
     for kin in ("membrane", "thickwall"):
         tag = f"samples_{name}_{kin}"

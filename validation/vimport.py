@@ -77,8 +77,12 @@ def import_run(name: str, run_dir: str | os.PathLike, case, level: str,
     from clce_fem.output.tables import read_csv
 
     run_dir = Path(run_dir)
+    from clce_fem.output.checkpoint import case_from_record
+
     meta = json.loads((run_dir / "run.json").read_text())
     want = case.to_dict()
+    # the run's case as it ran (a record from before the samples: its derived bias angle)
+    meta["case"] = case_from_record(meta["case"], legacy="derived" not in meta).to_dict()
     for part in (want, meta["case"]):
         part["loading"] = {k: v for k, v in part["loading"].items() if k not in ("pmax", "dp")}
     opts = vars(options or SolverOptions())

@@ -57,7 +57,7 @@ def long_length(alignment: str, ratio: float = LONG_RATIO) -> float:
     ``ratio * Rout`` rounded up to whole mm if that is longer."""
     from clce_fem.model import presets
 
-    g = presets.GEOMETRY[alignment]
+    g = presets.GEOMETRY[presets.SAMPLES[alignment]["alignment"]]  # a sample's alignment
     return float(max(g["length"], math.ceil(ratio * g["rout"])))
 
 

@@ -60,7 +60,7 @@ def resumed_case(args):
     out = Path(args.resume)
     try:
         record = json.loads((out / "run.json").read_text())
-        case = checkpoint.case_from_record(record["case"])
+        case = checkpoint.case_from_record(record["case"], legacy="derived" not in record)
         args.mesh = record["mesh_level"]
     except (OSError, KeyError, ValueError) as err:
         raise ParameterError(f"resume = {out}: not a run folder with a run.json ({err})"
@@ -165,9 +165,11 @@ def execute(case, args) -> int:
 
 
 def header(case) -> str:
-    """The run's first line: the geometry and every material value it uses (derived ones
-    included), so that no value is silent."""
-    g, m, pr = case.geometry, case.material, case.programme
-    return (f"{pr.alignment} fibre ({pr.hand}, {pr.twist_density:g} deg/mm): Rin {g.rin} mm, "
-            f"Rout {g.rout} mm, L0 {g.length} mm; mu {m.mu:g} kPa, r {m.r:g}, "
-            f"alpha {m.alpha:g}, model {m.model}")
+    """The run's first line: the geometry and every material and programme value it uses,
+    the derived ones included (also in run.json's ``derived``), so that none is silent."""
+    g, m, pr, d = case.geometry, case.material, case.programme, case.derived()
+    return (f"{pr.alignment} fibre ({pr.hand}, {pr.twist_density:g} deg/mm, theta0 "
+            f"{d['theta0_deg']:.2f} deg, delta {d['delta_rad']:g} rad, {pr.ns} helix samples): "
+            f"Rin {g.rin} mm, Rout {g.rout} mm, L0 {g.length} mm; mu {m.mu:g} kPa, r {m.r:g}, "
+            f"alpha {m.alpha:g}, model {m.model}; tip load {case.loading.tip_load:g} mN, "
+            f"to {case.loading.pmax:g} kPa in {case.loading.dp:g} kPa levels")

@@ -44,8 +44,11 @@ def add_render_argument(p: argparse.ArgumentParser) -> None:
 def add_case_arguments(p: argparse.ArgumentParser, alignment: str = "twisted") -> None:
     """Add the case options: alignment, hand, twist density, model, geometry and material
     overrides, loading (units in the help texts; defaults are the paper's)."""
-    p.add_argument("--alignment", default=alignment, choices=presets.ALIGNMENTS,
-                   help=f"director programme (default {alignment})")
+    p.add_argument("--alignment", default=alignment, choices=tuple(presets.SAMPLES),
+                   help=f"director programme (default {alignment}), or one of the paper's "
+                        "samples: twisted18, twisted9 also set the sample's twist density, "
+                        "fitted mu and measured bias angle (any option given overrides only "
+                        "itself)")
     p.add_argument("--model", type=int, default=1, choices=(1, 2),
                    help="1: non-ideal neo-classical; 2: Theory-2 with mu2 (default 1)")
     p.add_argument("--energy", default="neoclassical", choices=presets.ENERGIES,
@@ -55,9 +58,13 @@ def add_case_arguments(p: argparse.ArgumentParser, alignment: str = "twisted") -
                    help="Gent extensibility limit Jm of 2w/mu - 3 (dimensionless, > 0)")
     p.add_argument("--hand", default="right", choices=presets.HANDS,
                    help="handedness of a twisted fibre (default right)")
-    p.add_argument("--twist-density", type=float, default=presets.TWIST_DENSITY_DEG_PER_MM,
-                   help="programmed twist density of a twisted fibre, deg/mm (default "
-                        f"{presets.TWIST_DENSITY_DEG_PER_MM:g})")
+    p.add_argument("--twist-density", type=float, default=None,
+                   help="programmed twist density of a twisted fibre, deg/mm (default: the "
+                        f"sample's, else {presets.TWIST_DENSITY_DEG_PER_MM:g}); the bias angle "
+                        "follows it, atan(Rout tau0), unless --theta0 or a sample gives it")
+    p.add_argument("--theta0", type=float,
+                   help="mean director angle from the fibre axis, rad (default: the "
+                        "alignment's; twisted: atan(Rout tau0), the sample's measured one)")
     p.add_argument("--no-tip-load", action="store_true",
                    help=f"no {presets.TIP_MASS_G:g} g clamp hanging from the tip")
     p.add_argument("--pmax", type=float, help="maximum pressure, kPa (default: the sample's)")
@@ -76,7 +83,8 @@ def case_from_args(args: argparse.Namespace) -> Case:
         return make_case(args.alignment, hand=args.hand, twist_density=args.twist_density,
                          model=args.model, rin=args.rin, rout=args.rout, length=args.length,
                          mu=args.mu, r=args.r, alpha=args.alpha, mu2=args.mu2,
-                         delta=args.delta, ns=args.ns, pmax=args.pmax, dp=args.dp,
+                         delta=args.delta, theta0=args.theta0, ns=args.ns, pmax=args.pmax,
+                         dp=args.dp,
                          tip_load=not args.no_tip_load, energy=args.energy, jm=args.jm)
     except ParameterError as err:
         print(f"error: {err}", file=sys.stderr)

@@ -92,7 +92,8 @@ CASE_FIELDS: dict[str, tuple[str, str]] = {
     "mu": ("material", "mu"), "r": ("material", "r"), "alpha": ("material", "alpha"),
     "mu2": ("material", "mu2"), "jm": ("material", "jm"),
     "hand": ("programme", "hand"), "twist_density": ("programme", "twist_density"),
-    "delta": ("programme", "delta"), "ns": ("programme", "ns"),
+    "delta": ("programme", "delta"), "theta0": ("programme", "theta0"),
+    "ns": ("programme", "ns"),
     "pmax": ("loading", "pmax"), "dp": ("loading", "dp"), "no_tip_load": ("loading", "tip_load"),
 }
 

@@ -24,7 +24,7 @@ Examples
 >>> from clce_fem.model.director import helix_angles
 >>> from clce_fem.model.params import Programme
 >>> np.round(np.degrees(helix_angles(Programme("twisted", ns=4), rout=0.85)), 2)
-array([22.86, 22.86,  6.65,  6.65])
+array([23.05, 23.05,  6.85,  6.85])
 """
 
 from __future__ import annotations
@@ -35,7 +35,6 @@ from collections.abc import Callable
 import numpy as np
 
 from clce_fem.model.params import ParameterError, Programme
-from clce_fem.model.presets import DELTA, THETA0, bias_angle
 
 Profile = Callable[[np.ndarray], np.ndarray]
 
@@ -94,7 +93,7 @@ def helix_angles(programme: Programme, rout: float, profile: Profile | None = No
     array([90., 90.])
     >>> np.round(np.degrees(helix_angles(Programme("twisted", hand="left", delta=0.0, ns=2),
     ...                                  rout=0.85)), 2)
-    array([-14.75, -14.75])
+    array([-14.95, -14.95])
     """
     s = helix_samples(programme.ns)
     if profile is not None:
@@ -102,16 +101,9 @@ def helix_angles(programme: Programme, rout: float, profile: Profile | None = No
         if theta.shape != s.shape or not np.all(np.isfinite(theta)):
             raise ValueError(f"profile(s) must return {s.size} finite angles (rad)")
         return theta
-    a = programme.alignment
-    delta = DELTA[a] if programme.delta is None else programme.delta
-    if a == "polydomain":
+    if programme.alignment == "polydomain":
         return 2 * math.pi * s
-    if a == "twisted":
-        theta0 = bias_angle(programme.twist_density, rout)
-    else:
-        theta0 = THETA0[a]
-    if programme.theta0 is not None:
-        theta0 = programme.theta0
+    theta0, delta = programme.mean_angle(rout)
     theta = theta0 + delta * np.sin(2 * math.pi * s)
     return -theta if programme.hand == "left" else theta
 

@@ -247,6 +247,32 @@ class Programme:
                    "|theta0| <= pi rad")
         _check(isinstance(self.ns, int) and self.ns >= 2, "ns", self.ns, "integer ns >= 2")
 
+    def mean_angle(self, rout: float) -> tuple[float, float]:
+        """The mean director angle and the wobble amplitude this programme uses on a fibre of
+        outer radius ``rout`` (mm): ``theta0`` and ``delta`` as given, else derived.
+
+        Returns
+        -------
+        tuple of float
+            ``(theta0, delta)`` in rad, unsigned (a left hand mirrors them); twisted fibres
+            without ``theta0``: :func:`~clce_fem.model.presets.bias_angle`.
+
+        Examples
+        --------
+        >>> import math
+        >>> from clce_fem.model.params import Programme
+        >>> theta0, delta = Programme("twisted").mean_angle(0.85)
+        >>> round(math.degrees(theta0), 2), delta
+        (14.95, 0.2)
+        """
+        a = self.alignment
+        delta = presets.DELTA[a] if self.delta is None else self.delta
+        if self.theta0 is not None:
+            return self.theta0, delta
+        if a == "twisted":
+            return presets.bias_angle(self.twist_density, rout), delta
+        return presets.THETA0.get(a, 0.0), delta
+
 
 @dataclass(frozen=True)
 class Loading:
@@ -358,9 +384,22 @@ class Case:
         """
         return asdict(self)
 
+    def derived(self) -> dict[str, float]:
+        """The values this case uses that it does not state (printed in a run's header and
+        stored in ``run.json``): the mean director angle and wobble (deg, rad).
+
+        Examples
+        --------
+        >>> from clce_fem.model.params import make_case
+        >>> make_case("twisted").derived()
+        {'theta0_deg': 14.9511, 'delta_rad': 0.2}
+        """
+        theta0, delta = self.programme.mean_angle(self.geometry.rout)
+        return {"theta0_deg": round(math.degrees(theta0), 4), "delta_rad": delta}
+
 
 def make_case(alignment: str = "twisted", *, hand: str = "right",
-              twist_density: float = presets.TWIST_DENSITY_DEG_PER_MM, model: int = 1,
+              twist_density: float | None = None, model: int = 1,
               rin: float | None = None, rout: float | None = None,
               length: float | None = None, mu: float | None = None, r: float | None = None,
               alpha: float | None = None, mu2: float | None = None,
@@ -371,13 +410,19 @@ def make_case(alignment: str = "twisted", *, hand: str = "right",
               energy: str = "neoclassical", jm: float | None = None) -> Case:
     """A :class:`Case` with the paper's defaults for ``alignment``, overridden by any argument.
 
+    Every argument overrides only itself: no default follows another parameter.
+
     Parameters
     ----------
     alignment : str, default "twisted"
-        One of :data:`~clce_fem.model.presets.ALIGNMENTS`; selects the paper's geometry
-        (Table 1), modulus, pressure range and initial wavelength.
+        One of :data:`~clce_fem.model.presets.ALIGNMENTS` (the paper's geometry, Table 1,
+        the alignment's modulus, pressure range and initial wavelength), or the name of one of
+        the paper's samples, :data:`~clce_fem.model.presets.SAMPLES` (``twisted18``,
+        ``twisted9``: also its twist density, fitted modulus and measured bias angle).
     hand, twist_density, delta, theta0, ns
-        The director programme: see :class:`Programme` (deg/mm, rad).
+        The director programme: see :class:`Programme` (deg/mm, rad); ``twist_density``
+        ``None``: the sample's, else 18 deg/mm; ``theta0`` ``None``: the sample's, else
+        derived (twisted: ``atan(Rout tau0)``, printed in a run's header).
     model : {1, 2}
         The energy: see :class:`Material`.
     rin, rout, length, clamp_length, cap_length : float, optional
@@ -408,20 +453,32 @@ def make_case(alignment: str = "twisted", *, hand: str = "right",
     Examples
     --------
     >>> from clce_fem.model.params import make_case
-    >>> make_case("twisted").material.mu
-    370.0
+    >>> make_case("twisted").material.mu, make_case("twisted", twist_density=9).material.mu
+    (370.0, 370.0)
+    >>> nine = make_case("twisted9")  # the paper's sample: its fitted mu and measured angle
+    >>> nine.material.mu, nine.programme.twist_density, round(nine.programme.theta0, 4)
+    (400.0, 9.0, 0.1118)
     >>> case = make_case("circumferential", pmax=50.0, tip_load=False)
     >>> case.loading.pressures()[-1], case.loading.tip_load
     (50.0, 0.0)
     """
-    Programme(alignment)  # validates the alignment name first
+    _check(alignment in presets.SAMPLES, "alignment", alignment,
+           " | ".join(presets.SAMPLES) + " (an alignment or one of the paper's samples)")
+    sample = presets.SAMPLES[alignment]
+    alignment = str(sample["alignment"])
+    if twist_density is None:
+        twist_density = float(sample.get("twist_density", presets.TWIST_DENSITY_DEG_PER_MM))
+    if theta0 is None:
+        theta0 = sample.get("theta0")
+    if mu is None and model == 1:
+        mu = sample.get("mu")
     g = presets.GEOMETRY[alignment]
     geometry = Geometry(rin if rin is not None else g["rin"],
                         rout if rout is not None else g["rout"],
                         length if length is not None else g["length"],
                         clamp_length=clamp_length, cap_length=cap_length)
     if mu is None:
-        mu = presets.mu_default(alignment, model, twist_density)
+        mu = presets.mu_default(alignment, model)
     if mu2 is None:
         mu2 = presets.MU2_MODEL2 if model == 2 else 0.0
     if energy != "neoclassical" and jm is None:

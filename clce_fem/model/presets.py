@@ -56,7 +56,8 @@ GEOMETRY: dict[str, dict[str, float]] = {
 }
 
 #: Shear modulus mu (kPa) of model 1 per alignment; twisted depends on the twist density.
-MU: dict[str, float] = {"polydomain": 350.0, "longitudinal": 350.0, "circumferential": 350.0}
+MU: dict[str, float] = {"polydomain": 350.0, "longitudinal": 350.0, "circumferential": 350.0,
+                        "twisted": 370.0}
 #: Twisted fibres: programmed twist density (deg/mm) -> shear modulus (kPa).
 MU_TWISTED: dict[float, float] = {18.0: 370.0, 9.0: 400.0}
 #: Model 2 (Theory-2): mu1 replaces mu, mu2 the anisotropic-modulus term (kPa).
@@ -132,9 +133,9 @@ OBSERVATIONS: dict[str, dict[str, float]] = {
 }
 
 
-def mu_default(alignment: str, model: int = 1,
-               twist_density_deg_per_mm: float = TWIST_DENSITY_DEG_PER_MM) -> float:
-    """The paper's shear modulus of a fibre.
+def mu_default(alignment: str, model: int = 1) -> float:
+    """The shear modulus of a fibre of ``alignment`` unless told (it follows no other value;
+    the paper's per-sample fits come with the samples of :data:`SAMPLES`).
 
     Parameters
     ----------
@@ -142,9 +143,6 @@ def mu_default(alignment: str, model: int = 1,
         One of :data:`ALIGNMENTS`.
     model : {1, 2}
         The energy; model 2 uses its own ``mu1`` (:data:`MU1_MODEL2`) for every alignment.
-    twist_density_deg_per_mm : float, default 18.0
-        Twist density (deg/mm) of a twisted fibre: the value fitted to the nearest of the
-        paper's densities (:data:`MU_TWISTED`) is used.
 
     Returns
     -------
@@ -154,17 +152,26 @@ def mu_default(alignment: str, model: int = 1,
     Examples
     --------
     >>> from clce_fem.model.presets import mu_default
-    >>> mu_default("twisted"), mu_default("twisted", twist_density_deg_per_mm=10.0)
-    (370.0, 400.0)
-    >>> mu_default("circumferential", model=2)
-    350.0
+    >>> mu_default("twisted"), mu_default("circumferential", model=2)
+    (370.0, 350.0)
     """
-    if model == 2:
-        return MU1_MODEL2
-    if alignment == "twisted":
-        key = min(MU_TWISTED, key=lambda k: abs(k - abs(twist_density_deg_per_mm)))
-        return MU_TWISTED[key]
-    return MU[alignment]
+    return MU1_MODEL2 if model == 2 else MU[alignment]
+
+
+#: The paper's samples by name: each is an alignment with the paper's per-sample values
+#: (the fitted modulus of model 1, the measured bias angle), applied only when the sample is
+#: named (``make_case("twisted9")``, ``--sample twisted9``); any value given explicitly
+#: overrides only itself. The alignments' names are samples too (their own defaults).
+SAMPLES: dict[str, dict[str, object]] = {
+    "polydomain": {"alignment": "polydomain"},
+    "longitudinal": {"alignment": "longitudinal"},
+    "circumferential": {"alignment": "circumferential"},
+    "twisted": {"alignment": "twisted"},
+    "twisted18": {"alignment": "twisted", "twist_density": 18.0, "mu": MU_TWISTED[18.0],
+                  "theta0": BIAS_ANGLE_MEASURED[18.0]},
+    "twisted9": {"alignment": "twisted", "twist_density": 9.0, "mu": MU_TWISTED[9.0],
+                 "theta0": BIAS_ANGLE_MEASURED[9.0]},
+}
 
 
 def bias_angle(twist_density_deg_per_mm: float, rout: float) -> float:
@@ -180,20 +187,47 @@ def bias_angle(twist_density_deg_per_mm: float, rout: float) -> float:
     Returns
     -------
     float
-        ``theta0`` (rad, ``>= 0``): the paper's measured angle for one of its samples (its
-        density and radius), otherwise ``atan(rout * tau0)`` with ``tau0`` in rad/mm.
+        ``theta0 = atan(rout * tau0)`` (rad, ``>= 0``), ``tau0`` in rad/mm: the angle of
+        the director at the outer surface to the axis after twisting, which the programme
+        follows (the paper's measured angles come with its samples, :data:`SAMPLES`).
 
     Examples
     --------
     >>> import math
     >>> from clce_fem.model.presets import bias_angle
-    >>> round(math.degrees(bias_angle(18.0, 0.85)), 2)  # the paper's sample: pi/12.2
-    14.75
+    >>> round(math.degrees(bias_angle(18.0, 0.85)), 2)  # the paper measured 14.75
+    14.95
     >>> round(math.degrees(bias_angle(9.0, 1.0)), 2)  # atan(1.0 mm * 9 deg/mm in rad)
     8.93
+    """
+    return math.atan(rout * math.radians(abs(twist_density_deg_per_mm)))
+
+
+def legacy_bias_angle(twist_density_deg_per_mm: float, rout: float) -> float:
+    """The bias angle that runs recorded before :data:`SAMPLES` existed used when theirs was
+    not given: the measured one at the paper's densities and radius, else :func:`bias_angle`.
+    Only for reading such records back (:func:`clce_fem.output.checkpoint.case_from_record`).
+
+    Parameters
+    ----------
+    twist_density_deg_per_mm : float
+        Twist density (deg/mm).
+    rout : float
+        Outer radius (mm).
+
+    Returns
+    -------
+    float
+        ``theta0`` (rad).
+
+    Examples
+    --------
+    >>> from clce_fem.model.presets import legacy_bias_angle
+    >>> round(legacy_bias_angle(18.0, 0.85), 4), round(legacy_bias_angle(12.0, 0.85), 4)
+    (0.2575, 0.1762)
     """
     d = abs(twist_density_deg_per_mm)
     for key, angle in BIAS_ANGLE_MEASURED.items():
         if math.isclose(d, key) and math.isclose(rout, GEOMETRY["twisted"]["rout"]):
             return angle
-    return math.atan(rout * math.radians(d))
+    return bias_angle(d, rout)

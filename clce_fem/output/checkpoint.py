@@ -33,6 +33,7 @@ from pathlib import Path
 
 import numpy as np
 
+from clce_fem.model import presets
 from clce_fem.model.params import Case, Geometry, Loading, Material, ParameterError, Programme
 
 STATE = "state.json"
@@ -196,7 +197,7 @@ def restore(problem, directory: str | os.PathLike) -> tuple[dict[str, np.ndarray
     return arrays, meta
 
 
-def case_from_record(record: dict) -> Case:
+def case_from_record(record: dict, legacy: bool = False) -> Case:
     """The case of a run record's ``case`` entry.
 
     Parameters
@@ -204,6 +205,10 @@ def case_from_record(record: dict) -> Case:
     record : dict
         :meth:`Case.to_dict <clce_fem.model.params.Case.to_dict>` output (e.g. read back from
         JSON).
+    legacy : bool, default False
+        The record predates the ``derived`` entry of ``run.json`` (and the paper's samples):
+        a twisted fibre without ``theta0`` then had the bias angle of
+        :func:`~clce_fem.model.presets.legacy_bias_angle`, which becomes explicit.
 
     Returns
     -------
@@ -219,9 +224,12 @@ def case_from_record(record: dict) -> Case:
     >>> case_from_record(json.loads(json.dumps(case.to_dict()))) == case
     True
     """
+    programme = dict(record["programme"])
+    if legacy and programme["alignment"] == "twisted" and programme.get("theta0") is None:
+        programme["theta0"] = presets.legacy_bias_angle(programme["twist_density"],
+                                                        record["geometry"]["rout"])
     return Case(Geometry(**record["geometry"]), Material(**record["material"]),
-                Programme(**record["programme"]), Loading(**record["loading"]),
-                record["wavelength0"])
+                Programme(**programme), Loading(**record["loading"]), record["wavelength0"])
 
 
 def _plain(value):

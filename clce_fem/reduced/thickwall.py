@@ -26,7 +26,7 @@ Examples
 >>> from clce_fem.reduced.thickwall import equilibrium
 >>> state = equilibrium(make_case("twisted"), 20.0)
 >>> round(state["twist_deg"], 1), state["stable"]  # the right-handed fibre untwists
-(-62.0, True)
+(-62.4, True)
 """
 
 from __future__ import annotations

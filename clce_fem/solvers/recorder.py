@@ -218,6 +218,7 @@ class Recorder:
         p = self.problem
         record = {
             "case": p.case.to_dict(),
+            "derived": p.case.derived(),  # the values the case does not state
             "solver": vars(p.opts),
             "mesh": {"cells": p.fibre.num_cells, "level": str(p.fibre.sizes),
                      "dofs": p.W.dofmap.index_map.size_global * p.W.dofmap.index_map_bs},
