@@ -16,6 +16,7 @@ is saved.
 from __future__ import annotations
 
 import argparse
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -85,6 +86,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--cases", default=DEFAULT_CASES,
                     help="comma-separated kinematics:level (default %(default)s)")
     ap.add_argument("--steps", type=int, default=20, help="steps per file (default 20)")
+    ap.add_argument("--save", metavar="JSON", help="also write the results there (e.g. "
+                    "benchmarks/data/fields.json, which RESULTS.md is rendered from)")
     args = ap.parse_args(argv)
     comm = MPI.COMM_WORLD
     results = []
@@ -96,6 +99,16 @@ def main(argv: list[str] | None = None) -> int:
             comm.barrier()
     if comm.rank == 0:
         print(table(results))
+        if args.save:
+            import json
+            import os
+            from datetime import UTC, datetime
+
+            record = {"command": "python -m benchmarks.bench_fields "
+                                 + " ".join(argv if argv is not None else sys.argv[1:]),
+                      "date": datetime.now(UTC).strftime("%Y-%m-%d"),
+                      "load": os.getloadavg(), "ranks": comm.size, "rows": results}
+            Path(args.save).write_text(json.dumps(record, indent=1))
     return 0
 
 
