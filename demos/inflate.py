@@ -38,7 +38,7 @@
 # *Loading.* The gauge pressure `P` is a follower load `-P J F^-T N` on the bore and the plug's
 # inner face, derived from the enclosed volume `V(u)` so that its linearisation is exact and
 # symmetric. The clamp holds the bore over the needle length and the end face fixed; the plug is
-# a stiff bonded neo-Hookean solid. PETSc's SNES (Newton with a critical-point line search,
+# a stiff bonded neo-Hookean solid. PETSc's SNES (Newton, full steps by default: `--line-search`,
 # MUMPS LU) solves each step; steps adapt. Where the pressure-controlled branch ends (a limit
 # point: the fibre snaps) the fibre moves as in the experiment, by the damped (viscous) flow of
 # its energy at that pressure,

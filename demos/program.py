@@ -59,7 +59,7 @@
 # (its principal direction in the tangent plane), the order parameter `S = (3 q_max - 1)/2`,
 # and the rms wobble of the samples about the bias; `delta = sqrt(2) rms` is the amplitude of
 # the paper's `theta0 + delta sin 2 pi s` with that rms. The helix pitch scales with the radial
-# stretch of the outer layers (physics.md section 6), which predicts the programmed fibre's
+# stretch of the outer layers (docs/model.md section 10), which predicts the programmed fibre's
 # initial wavelength from the source's.
 #
 # Stated simplifications (`clce_fem.programming.simulate`): the 65 C programming uses

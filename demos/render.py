@@ -14,7 +14,7 @@
 #
 # *Colour.* A cholesteric layer reflects a band around its Bragg wavelength
 # `lambda = lambda_0 * (layer stretch)`; the run stores it per cell as `wavelength_nm`
-# (physics.md section 6). `clce_fem.pictures.colour` turns a wavelength into the sRGB colour of
+# (docs/model.md section 10). `clce_fem.pictures.colour` turns a wavelength into the sRGB colour of
 # that band (CIE 1931 colour matching functions, a 50 nm wide band, one brightness scale for all
 # wavelengths, so near-infrared is black). The outer surface, where the light comes from, is
 # painted with it and lit.

@@ -66,7 +66,7 @@ def test_soft_modes_cost_nothing_without_nonideality():
 
 
 def shear_path(psi, r):
-    """The tube's shear-only soft path for n0 = e_z (physics.md section 2)."""
+    """The tube's shear-only soft path for n0 = e_z (docs/model.md section 4)."""
     lam = math.sqrt((1 + (r - 1) * math.cos(psi) ** 2) / r)
     gamma = (r - 1) * math.cos(psi) * math.sin(psi) / (r * lam)
     return np.array([[lam, 0, 0], [gamma, 1 / lam, 0], [0, 0, 1.0]])

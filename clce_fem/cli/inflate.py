@@ -155,7 +155,8 @@ def execute(case, args) -> int:
             f" {len(run.jumps)} jump(s)")
     if run.status == "ballooned":
         say(f"ballooned: no equilibrium above {run.limit_kPa:g} kPa ({run.stop_reason})")
-    say(f"files: {out}/results.csv, {out}/fields.xdmf, {out}/run.json, {out}/run.toml "
+    say(f"files: {out}/results.csv, {out}/fields.vtkhdf (pyvista, ParaView), {out}/fields.xdmf, "
+        f"{out}/run.json, {out}/run.toml "
         f"({run.timings['total_s']:.0f} s)")
     if args.render and comm.rank == 0:  # pictures must never fail a finished run
         from clce_fem.pictures.render import render_after_run

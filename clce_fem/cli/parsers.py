@@ -13,7 +13,7 @@ COMMANDS: dict[str, str] = {
     "inflate": "finite-element inflation of a fibre: 3d (seeded) or axisymmetric (DOLFINx)",
     "membrane": "membrane or thick-wall reduced model of the same case (seconds)",
     "program": "simulate the programming (stretch, stretch-twist, inflate), then inflate",
-    "render": "pictures and curves of a finished 3D run folder (pyvista)",
+    "render": "pictures and curves of a run folder, 3D or axisymmetric (pyvista)",
     "validate": "regenerate the validation page and run the slow checks",
     "sweep": "several cases over one option (any kinematics), one table (sweep.csv)",
     "mesh": "write a mesh level of a fibre: gmsh .msh, XDMF, .geo_unrolled, mesh.json",
@@ -83,7 +83,9 @@ def inflate_parser() -> Parser:
                         "the 3D run's own predictor (none)")
     p.add_argument("--seed-mesh", default=None, choices=_mesh_levels(("axisymmetric",)),
                    help="--seed axisymmetric: the axisymmetric mesh level (default fine)")
-    p.add_argument("--output", default=None, help="output directory (default runs/<alignment>)")
+    p.add_argument("--output", default=None,
+                   help="output directory (default runs/<alignment>, axisymmetric "
+                        "runs/<alignment>-axisymmetric, reduced runs/<alignment>-<kinematics>)")
     p.add_argument("--no-stability", action="store_true",
                    help="skip the stability (inertia) check of each converged state")
     p.add_argument("--snap", default="relax", choices=SNAP_METHODS,
@@ -210,8 +212,9 @@ def program_parser() -> Parser:
 def render_parser() -> Parser:
     """Options of ``clce-fem render``."""
     p = Parser(prog="clce-fem render", epilog=UNITS,
-               description="Render a 3D run folder: a PNG per pressure, a montage, a GIF "
-                           "(MP4 with ffmpeg), and the curves against the reduced models")
+               description="Render a run folder (3D, or axisymmetric revolved): a PNG per "
+                           "pressure, a montage, a GIF (MP4 with ffmpeg), and the curves against "
+                           "the reduced models")
     p.add_argument("run_dir", help="folder written by 'clce-fem inflate' / demos/inflate.py")
     p.add_argument("--pressures", type=float, nargs="+", metavar="P",
                    help="stored pressures to draw, kPa (default: up to seven spread over the run)")

@@ -12,7 +12,7 @@ VTKHDF.
   the reference wall;
 * ``outer_radial_stretch``: the local stretch of the helix axis (layer spacing
   ``1/|F^-T e_R|``) on the outer surface near mid-length, where the reflected light comes from;
-  ``wavelength_nm = wavelength0 * outer_radial_stretch`` (physics.md section 6).
+  ``wavelength_nm = wavelength0 * outer_radial_stretch`` (docs/model.md section 10).
 
 All reductions are MPI-safe (owned entities only, then ``allreduce``). Units: mm, deg, nm.
 """

@@ -65,7 +65,7 @@ class SolverOptions:
     volume integral (``None``: ``2 (degree - 1)``, i.e. 2 for the default P2-P1, exact for the
     squared displacement gradient);
     ``imperfection`` (rad): added to every programmed angle ``theta(s)`` to break the symmetric
-    saddle of the untwisted alignments (physics.md section 2); ``bulk_ratio``: the volumetric
+    saddle of the untwisted alignments (docs/model.md section 4); ``bulk_ratio``: the volumetric
     penalty ``kappa/2 (J - 1)^2`` added to the multiplier, ``kappa`` over the local shear
     modulus; ``cap_ratio``: the plug's shear modulus over the fibre's; ``rtol/atol``: SNES
     tolerances on the residual norm (atol in mN); ``linear_solver``: the LU factorisation

@@ -64,7 +64,7 @@ def helix_samples(ns: int) -> np.ndarray:
 def helix_angles(programme: Programme, rout: float, profile: Profile | None = None) -> np.ndarray:
     """Angles ``theta(s_k)`` between the programmed directors ``n0`` and the fibre axis.
 
-    Profiles (physics.md section 3): polydomain ``2 pi s``; longitudinal ``delta sin 2 pi s``;
+    Profiles (docs/model.md section 3): polydomain ``2 pi s``; longitudinal ``delta sin 2 pi s``;
     circumferential ``pi/2 + delta sin 2 pi s``; twisted ``theta0 + delta sin 2 pi s`` with
     ``theta0`` the bias angle of the twist density. A left-handed fibre is the mirror image:
     ``theta -> -theta``.

@@ -4,8 +4,9 @@ initial reflection wavelengths, the tip mass and the experimental observations.
 Units: lengths mm, moduli and pressures kPa, forces mN, angles rad unless the name says deg,
 wavelengths nm. Nothing else in the package repeats these numbers; everything reads them here.
 
-Source: "Beyond mechanochromism: programmable multimodal actuation in cholesteric liquid crystal
-elastomer hollow fibers" (``../shared/seed``), restated in ``../shared/docs/physics.md``.
+Source: J. Ma, J. S. Biggins, F. Feng and Z. Yang, "Beyond mechanochromism: programmable
+multimodal actuation in cholesteric liquid crystal elastomer hollow fibers" (CITATION.cff),
+restated with the model in docs/model.md (its section 11 lists these values).
 
 Examples
 --------
@@ -109,7 +110,7 @@ PRESSURE_STEP_KPA: float = 10.0
 PRESSURE_MAX_KPA: dict[str, float] = {"polydomain": 120.0, "longitudinal": 140.0,
                                       "circumferential": 200.0, "twisted": 140.0}
 
-#: Experimental observations (physics.md section 7): targets for comparison, never for fitting.
+#: Experimental observations (docs/model.md section 1): targets for comparison, never for fitting.
 #: Strains are fractions; pressures kPa; wavelengths nm; angles deg (left-handed fibre signs).
 OBSERVATIONS: dict[str, dict[str, float]] = {
     "polydomain": {"max_contraction": 0.17, "p_max_contraction_kPa": 80.0,

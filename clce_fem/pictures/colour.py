@@ -1,7 +1,7 @@
 """Reflection colour of a cholesteric layer: Bragg wavelength (nm) -> sRGB.
 
 A cholesteric film reflects a band of wavelengths around its Bragg wavelength
-``lambda = n_ave * pitch`` (physics.md section 6). The colour seen is that band, lit by
+``lambda = n_ave * pitch`` (docs/model.md section 10). The colour seen is that band, lit by
 equal-energy white light, integrated against the CIE 1931 2-degree colour matching functions
 and shown in sRGB:
 
