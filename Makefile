@@ -45,13 +45,13 @@ bench: venv
 	$(PY) -m benchmarks.run_all
 
 lint:
-	@VENV=$(VENV) EXTRAS=wheel,render,test,dev bash $(VENVSH)
+	@VENV=$(VENV) EXTRAS=wheel,render,test,docs,dev bash $(VENVSH)
 	$(VENV)/bin/ruff check .
 
 # The documentation (mkdocs.yml, docs/, demos/*.py rendered by tools/docs_hooks.py) into site/;
 # --strict: any warning (a broken link or anchor, a docstring that does not parse) fails it.
 docs:
-	@VENV=$(VENV) EXTRAS=docs bash $(VENVSH)
+	@VENV=$(VENV) bash $(VENVSH)
 	$(VENV)/bin/mkdocs build --strict -d site
 
 clean:

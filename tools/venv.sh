@@ -3,7 +3,8 @@
 #
 #   tools/venv.sh            create .venv if missing, (re)install when pyproject.toml changed
 #   PYTHON=/path/to/python3.12 tools/venv.sh   use this interpreter to create .venv
-#   EXTRAS=wheel,render,test,dev tools/venv.sh  install other extras (default: wheel,render,test)
+#   EXTRAS=wheel,render,test,dev tools/venv.sh  install other extras (default: wheel,render,test,docs:
+#                                               the docs build is one of the tests)
 #
 # The interpreter is searched for in this order, and each candidate is *run* to check that it
 # works and is Python >= 3.12 (a pyenv shim can exist on PATH and still refuse to run):
@@ -18,7 +19,7 @@ ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$ROOT"
 
 VENV="${VENV:-.venv}"
-EXTRAS="${EXTRAS:-wheel,render,test}"
+EXTRAS="${EXTRAS:-wheel,render,test,docs}"
 STAMP="$VENV/.clce-fem-installed"
 
 log() { printf '[venv] %s\n' "$*" >&2; }
