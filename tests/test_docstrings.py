@@ -20,7 +20,8 @@ def _package(name: str) -> list[str]:
 #: The modules that are ours to document: every public name has an Examples section.
 DOCUMENTED: tuple[str, ...] = (*_package("clce_fem.model"), *_package("clce_fem.reduced"),
                                *_package("clce_fem.output"), "clce_fem.pictures.colour",
-                               "clce_fem.pictures.curves")
+                               "clce_fem.pictures.curves", "clce_fem.pictures.curve_set",
+                               "clce_fem.pictures.panels")
 #: The modules whose examples run (the API's two have examples but are documented elsewhere).
 DOCTESTED: tuple[str, ...] = ("clce_fem", "clce_fem.run", *DOCUMENTED)
 FLAGS = doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE
@@ -74,5 +75,6 @@ def test_documented_modules_do_not_import_dolfinx():
 
 def test_modules_are_found():
     """The package listing finds the modules (a broken listing would test nothing)."""
-    for name in ("clce_fem.model.material", "clce_fem.reduced.paths", "clce_fem.output.tables"):
+    for name in ("clce_fem.model.material", "clce_fem.reduced.paths",
+                 "clce_fem.reduced.continuation", "clce_fem.output.tables"):
         assert name in DOCUMENTED

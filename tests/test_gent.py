@@ -17,8 +17,9 @@ from test_material import finite_differences, helix, random_F
 from clce_fem.model.gent import GentDomainError, base_material
 from clce_fem.model.material import isochoric_response, response
 from clce_fem.model.params import Material, ParameterError, make_case
+from clce_fem.reduced.continuation import continuation
 from clce_fem.reduced.membrane import MembraneModel
-from clce_fem.reduced.paths import continuation, pressure_sweep
+from clce_fem.reduced.paths import pressure_sweep
 from clce_fem.reduced.study import make_model
 from clce_fem.reduced.thickwall import ThickWallModel
 

@@ -8,8 +8,9 @@ import pytest
 from scipy import integrate, optimize
 
 from clce_fem.model.params import Material, make_case
+from clce_fem.reduced.continuation import continuation
 from clce_fem.reduced.membrane import MembraneModel
-from clce_fem.reduced.paths import continuation, pressure_sweep
+from clce_fem.reduced.paths import pressure_sweep
 from clce_fem.reduced.thickwall import ThickWallModel, equilibrium
 
 

@@ -33,8 +33,10 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from clce_fem.model.params import make_case  # noqa: E402
-from clce_fem.pictures.curves import PANELS, observation_points  # noqa: E402
-from clce_fem.reduced.paths import Sweep, continuation, pressure_sweep  # noqa: E402
+from clce_fem.pictures.curves import observation_points  # noqa: E402
+from clce_fem.pictures.panels import PANELS  # noqa: E402
+from clce_fem.reduced.continuation import continuation  # noqa: E402
+from clce_fem.reduced.paths import Sweep, pressure_sweep  # noqa: E402
 from clce_fem.reduced.study import make_model  # noqa: E402
 
 FIG = Path(__file__).resolve().parent / "figures"

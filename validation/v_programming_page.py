@@ -9,7 +9,7 @@ import platform
 from datetime import UTC, datetime
 
 from clce_fem.model import presets
-from clce_fem.pictures.curves import Curve, plot_curve_set
+from clce_fem.pictures.curve_set import Curve, plot_curve_set
 from validation import vlib
 
 F = vlib.fmt

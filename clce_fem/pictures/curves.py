@@ -1,20 +1,21 @@
 """Matplotlib figures of the reduced models: length, diameter, twist and wavelength against
 pressure, with the equilibrium paths (stable solid, unstable dashed), the pressure-controlled
 sweeps (markers), their jumps (arrows), the limit points (crosses) and the paper's observations
-(black stars, :data:`clce_fem.model.presets.OBSERVATIONS`); :func:`plot_curve_set` draws several
-labelled curves (:class:`Curve`, e.g. a programmed fibre against the prescribed-profile one).
+(black stars, :data:`clce_fem.model.presets.OBSERVATIONS`); :func:`plot_relaxation` draws the
+damped flow of a snap. The panels are those of :mod:`clce_fem.pictures.panels`; several
+labelled curves (e.g. a programmed fibre against the prescribed-profile one) are drawn by
+:func:`clce_fem.pictures.curve_set.plot_curve_set`.
 
 Examples
 --------
->>> from clce_fem.pictures.curves import PANELS
->>> [key for key, _ in PANELS]
-['length_strain', 'diameter_strain', 'twist_deg', 'wavelength_nm']
+>>> from clce_fem.pictures.curves import observation_points
+>>> sorted({column for column, *_ in observation_points("longitudinal")})
+['diameter_strain', 'length_strain', 'wavelength_nm']
 """
 
 from __future__ import annotations
 
 import os
-from dataclasses import dataclass, field
 from pathlib import Path
 
 import matplotlib
@@ -24,14 +25,9 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from clce_fem.model import presets  # noqa: E402
-from clce_fem.reduced.paths import Branch, Jump, Sweep  # noqa: E402
-
-PANELS: tuple[tuple[str, str], ...] = (
-    ("length_strain", "length strain dL/L0"),
-    ("diameter_strain", "outer diameter strain dD/D0"),
-    ("twist_deg", "tip rotation (deg)"),
-    ("wavelength_nm", "reflection wavelength (nm)"),
-)
+from clce_fem.pictures.panels import PANELS, finish_panel, jump_arrow, save_figure  # noqa: E402
+from clce_fem.reduced.continuation import Branch  # noqa: E402
+from clce_fem.reduced.paths import Sweep  # noqa: E402
 
 
 def observation_points(alignment: str, hand: str = "right",
@@ -110,31 +106,6 @@ def observation_points(alignment: str, hand: str = "right",
     return pts
 
 
-def _save(fig, path) -> None:
-    """Write ``fig`` to ``path`` atomically (a temporary file, then a rename) and close it."""
-    tmp = f"{os.fspath(path)}.tmp-{os.getpid()}.png"
-    fig.savefig(tmp, dpi=110)
-    plt.close(fig)
-    os.replace(tmp, path)
-
-
-def _jump_arrow(ax, jump, key: str, color: str) -> None:
-    """A dotted arrow for a snap: from the limit state to where it lands, at its pressure."""
-    ax.annotate("", xy=(jump.p_critical, jump.to_state[key]),
-                xytext=(jump.p_critical, jump.from_state[key]),
-                arrowprops=dict(arrowstyle="->", color=color, lw=1.0, ls=":"))
-
-
-def _finish_panel(ax, key: str, label: str, observations, pmax: float | None) -> None:
-    """The experiments' points of column ``key`` (gold stars), the label, grid and range."""
-    for col, p, v, _lab in observations:
-        if col == key:
-            ax.plot(p, v, "*", color="k", ms=11, mfc="gold")
-    ax.set_ylabel(label)
-    ax.grid(alpha=0.3)
-    if pmax is not None:
-        ax.set_xlim(-0.02 * pmax, 1.05 * pmax)
-
 
 def _segments(rows: list[dict], key: str):
     """Split a branch into runs of equal stability: yields ``(stable, P, values)``."""
@@ -191,7 +162,7 @@ def plot_curves(path: str | os.PathLike, sweeps: dict[str, Sweep],
     sweeps : dict of str to Sweep
         Label -> pressure-controlled sweep (e.g. inflation, deflation): markers, jump arrows.
     branches : list of Branch
-        Equilibrium paths (:func:`~clce_fem.reduced.paths.equilibrium_paths`): stable solid,
+        Equilibrium paths (:func:`~clce_fem.reduced.continuation.equilibrium_paths`): stable solid,
         unstable dashed, limit points crossed.
     observations : list of tuple
         :func:`observation_points` (gold stars).
@@ -228,13 +199,13 @@ def plot_curves(path: str | os.PathLike, sweeps: dict[str, Sweep],
             ax.plot(P, [r[key] for r in sw.rows], markers[k % 4], color=f"C{k + 1}", ms=4,
                     mfc="none", label=name)
             for j in sw.jumps:
-                _jump_arrow(ax, j, key, f"C{k + 1}")
+                jump_arrow(ax, j, key, f"C{k + 1}")
             if sw.ballooning is not None:
                 bl = sw.ballooning
                 ax.plot(bl["p_critical"], bl["from_state"][key], "*", color="C3", ms=10)
         for sw in (fem or {}).values():
             _draw_fem(ax, sw.rows, list(fem_jumps), key)
-        _finish_panel(ax, key, label, observations, pmax)
+        finish_panel(ax, key, label, observations, pmax)
     for ax in axes[1]:
         ax.set_xlabel("pressure (kPa)")
     handles = [plt.Line2D([], [], color="C0", label="equilibrium path, stable"),
@@ -255,137 +226,8 @@ def plot_curves(path: str | os.PathLike, sweeps: dict[str, Sweep],
     fig.legend(handles=handles, loc="lower center", ncol=4, fontsize=8, frameon=False)
     fig.suptitle(title, fontsize=10)
     fig.tight_layout(rect=(0, 0.06, 1, 0.97))
-    _save(fig, path)
+    save_figure(fig, path)
 
-
-@dataclass
-class Curve:
-    """One labelled curve of :func:`plot_curve_set`.
-
-    Parameters
-    ----------
-    label : str
-        Legend entry.
-    rows : list of dict
-        Rows with ``pressure_kPa`` (kPa) and any of the :data:`PANELS` columns; the curve is
-        drawn only in the panels whose column its rows have.
-    style : dict
-        Matplotlib keywords.
-    jumps : list of Jump
-        Snaps of a pressure-controlled sweep (dotted arrows).
-    ballooning : dict or None
-        A sweep's ballooning record (a red star).
-
-    Examples
-    --------
-    >>> from clce_fem.pictures.curves import Curve
-    >>> curve = Curve("3D", [{"pressure_kPa": 0.0, "twist_deg": 0.0}], {"color": "k"})
-    >>> curve.label, curve.jumps, curve.ballooning
-    ('3D', [], None)
-    """
-
-    label: str
-    rows: list[dict]
-    style: dict = field(default_factory=dict)
-    jumps: list[Jump] = field(default_factory=list)
-    ballooning: dict | None = None
-
-    @classmethod
-    def of_sweep(cls, label: str, sweep: Sweep, **style) -> Curve:
-        """A curve of a pressure-controlled sweep: its rows, jumps and ballooning.
-
-        Parameters
-        ----------
-        label : str
-            Legend entry.
-        sweep : Sweep
-            The sweep.
-        **style
-            Matplotlib keywords.
-
-        Returns
-        -------
-        Curve
-            The curve.
-
-        Examples
-        --------
-        >>> from clce_fem.model.params import make_case
-        >>> from clce_fem.pictures.curves import Curve
-        >>> from clce_fem.reduced.membrane import MembraneModel
-        >>> from clce_fem.reduced.paths import pressure_sweep
-        >>> sweep = pressure_sweep(MembraneModel(make_case("longitudinal")), [0.0, 40.0, 80.0])
-        >>> curve = Curve.of_sweep("membrane", sweep, ls="--")
-        >>> len(curve.rows), len(curve.jumps), curve.style
-        (3, 1, {'ls': '--'})
-        """
-        return cls(label, sweep.rows, style, list(sweep.jumps), sweep.ballooning)
-
-
-def plot_curve_set(path: str | os.PathLike, curves: list[Curve],
-                   observations: list[tuple[str, float, float, str]] = (),
-                   title: str = "", pmax: float | None = None) -> None:
-    """The four panels of :data:`PANELS` against pressure for several labelled curves.
-
-    E.g. a programmed fibre against the prescribed-profile one, or a 3D run.
-
-    Parameters
-    ----------
-    path : str or path
-        The PNG file (written atomically).
-    curves : list of Curve
-        The curves.
-    observations : list of tuple
-        :func:`observation_points` (gold stars).
-    title : str
-        Figure title.
-    pmax : float, optional
-        Upper end (kPa) of the pressure axis.
-
-    Examples
-    --------
-    >>> from clce_fem.pictures.curves import Curve, plot_curve_set
-    >>> from clce_fem.model.params import make_case
-    >>> from clce_fem.reduced.membrane import MembraneModel
-    >>> from clce_fem.reduced.paths import pressure_sweep
-    >>> sweep = pressure_sweep(MembraneModel(make_case("longitudinal")), [0.0, 40.0, 80.0])
-    >>> plot_curve_set("compare.png", [Curve.of_sweep("membrane", sweep)])  # doctest: +SKIP
-    """
-    fig, axes = plt.subplots(2, 2, figsize=(10, 7.5), sharex=True)
-    for ax, (key, label) in zip(axes.flat, PANELS, strict=True):
-        for k, c in enumerate(curves):
-            rows = [r for r in c.rows if r.get(key) is not None]
-            if not rows:
-                continue
-            style = {"color": f"C{k}", "marker": "o", "ms": 3.5, "lw": 1.2, **c.style}
-            ax.plot([r["pressure_kPa"] for r in rows], [r[key] for r in rows],
-                    label=c.label, **style)
-            for j in c.jumps:
-                if key in j.from_state and key in j.to_state:
-                    ends = [j.from_state[key], j.to_state[key]]
-                    ax.plot([j.p_critical] * 2, ends, alpha=0)  # inside the axis limits
-                    _jump_arrow(ax, j, key, style["color"])
-            if c.ballooning is not None and key in c.ballooning["from_state"]:
-                ax.plot(c.ballooning["p_critical"], c.ballooning["from_state"][key], "*",
-                        color=style["color"], mec="C3", ms=12)
-        _finish_panel(ax, key, label, observations, pmax)
-    for ax in axes[1]:
-        ax.set_xlabel("pressure (kPa)")
-    handles, seen = [], set()
-    for ax in axes.flat:
-        for h, lab in zip(*ax.get_legend_handles_labels(), strict=True):
-            if lab not in seen:
-                seen.add(lab)
-                handles.append(h)
-    handles += [plt.Line2D([], [], color="w", mec="C3", marker="*", ms=10, ls="",
-                           label="ballooning (last stable state)"),
-                plt.Line2D([], [], color="k", ls=":", label="snap (jump)"),
-                plt.Line2D([], [], color="k", marker="*", mfc="gold", ls="",
-                           label="experiment (paper)")]
-    fig.legend(handles=handles, loc="lower center", ncol=3, fontsize=8, frameon=False)
-    fig.suptitle(title, fontsize=10)
-    fig.tight_layout(rect=(0, 0.08, 1, 0.97))
-    _save(fig, path)
 
 
 def plot_relaxation(path: str | os.PathLike, steps: list[dict], title: str = "") -> None:
@@ -429,7 +271,7 @@ def plot_relaxation(path: str | os.PathLike, steps: list[dict], title: str = "")
         ax.set_xlabel("pseudo-time t / eta (1/kPa)")
     fig.suptitle(title or "damped flow at fixed pressure", fontsize=10)
     fig.tight_layout()
-    _save(fig, path)
+    save_figure(fig, path)
 
 
 def plot_study(study, path) -> Path:

@@ -215,7 +215,8 @@ def plot_inflations(path, inf: Inflations, protocol: Protocol, fem: list[dict] |
     """``curves.png`` of a programming run: the programmed fibre (thick wall, with its
     wavelength from the predicted initial one dashed), the prescribed-profile fibre, the 3D
     rows ``fem`` if given, and the paper's observations of the target alignment."""
-    from clce_fem.pictures.curves import Curve, observation_points, plot_curve_set
+    from clce_fem.pictures.curve_set import Curve, plot_curve_set
+    from clce_fem.pictures.curves import observation_points
 
     rows = programmed_rows(inf)
     curves = [Curve.of_sweep("programmed (thick wall)", inf.sweep),

@@ -37,7 +37,8 @@ from clce_fem.model.director import cylindrical_basis
 from clce_fem.model.material import response
 from clce_fem.model.network import Network
 from clce_fem.model.params import Case, Geometry, ParameterError, make_case
-from clce_fem.reduced.paths import minimise, pressure_sweep
+from clce_fem.reduced.equilibria import minimise
+from clce_fem.reduced.paths import pressure_sweep
 from clce_fem.reduced.thickwall import ThickWallModel
 
 #: Pressure step (kPa) of the inflate protocol's search for the length minimum.

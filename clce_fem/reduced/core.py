@@ -2,6 +2,7 @@
 
 A reduced model describes the fibre by a handful of unknowns ``q`` (membrane: ``lam, eta,
 gamma``; thick wall: ``a, lam, tau``). Each model supplies
+(:class:`~clce_fem.reduced.kinematics.ReducedKinematics`)
 
 * ``kinematics(q)``: the deformation gradients ``F (N,3,3)`` at its ``N`` integration points in
   the ``(z, theta, rho)`` basis with ``dF/dq (N,3,3,m)`` and ``d2F/dq2 (N,3,3,m,m)``;
@@ -39,6 +40,7 @@ from clce_fem.model.gent import GentDomainError
 from clce_fem.model.material import response
 from clce_fem.model.network import networks_response
 from clce_fem.model.params import Case
+from clce_fem.reduced.kinematics import ReducedKinematics
 
 #: Default bias (rad) added to every programmed helix angle (sign follows the hand).
 IMPERFECTION_RAD: float = 1e-4
@@ -47,11 +49,12 @@ E_Z = np.array([1.0, 0.0, 0.0])
 E_THETA = np.array([0.0, 1.0, 0.0])
 
 
-class ReducedModel:
+class ReducedModel(ReducedKinematics):
     """Base class of the reduced models: the energy and its exact derivatives.
 
     Subclasses set ``names``, ``q_ref``, ``q_scale``, ``i_lam``, ``i_twist``, ``weights``,
-    ``p_scale`` and implement :meth:`kinematics`, :meth:`volume` and :meth:`observables`.
+    ``p_scale`` and implement ``kinematics``, ``volume`` and ``observables`` (the interface
+    :class:`~clce_fem.reduced.kinematics.ReducedKinematics`).
 
     Parameters
     ----------
@@ -68,10 +71,6 @@ class ReducedModel:
     >>> model.names, model.n0.shape, model.tip_load
     (('a', 'lam', 'tau'), (8, 3), 5.886)
     """
-
-    names: tuple[str, ...] = ()
-    i_lam: int = 0
-    i_twist: int = 2
 
     def __init__(self, case: Case, imperfection: float = IMPERFECTION_RAD):
         self.case = case
@@ -91,111 +90,6 @@ class ReducedModel:
         self._cache: tuple | None = None
         self.directors: np.ndarray | None = None
         self.n_evaluations = 0
-
-    # --- to be provided by the subclasses -------------------------------------------------
-    weights: np.ndarray
-    q_ref: np.ndarray
-    q_scale: np.ndarray
-    p_scale: float
-
-    def kinematics(self, q: np.ndarray):
-        """Deformation gradients at the integration points, with their derivatives.
-
-        Parameters
-        ----------
-        q : ndarray, shape (m,)
-            The unknowns.
-
-        Returns
-        -------
-        tuple
-            ``F (N,3,3)``, ``dF/dq (N,3,3,m)``, ``d2F/dq2 (N,3,3,m,m)`` in the ``(z, theta,
-            rho)`` basis.
-
-        Examples
-        --------
-        >>> import numpy as np
-        >>> from clce_fem.model.params import make_case
-        >>> from clce_fem.reduced.core import ReducedModel
-        >>> ReducedModel(make_case("twisted")).kinematics(np.zeros(3))
-        Traceback (most recent call last):
-            ...
-        NotImplementedError
-        """
-        raise NotImplementedError
-
-    def volume(self, q: np.ndarray):
-        """Enclosed volume with its gradient and Hessian.
-
-        Parameters
-        ----------
-        q : ndarray, shape (m,)
-            The unknowns.
-
-        Returns
-        -------
-        tuple
-            ``V`` (mm^3), ``dV/dq (m,)``, ``d2V/dq2 (m, m)``.
-
-        Examples
-        --------
-        >>> import numpy as np
-        >>> from clce_fem.model.params import make_case
-        >>> from clce_fem.reduced.core import ReducedModel
-        >>> ReducedModel(make_case("twisted")).volume(np.zeros(3))
-        Traceback (most recent call last):
-            ...
-        NotImplementedError
-        """
-        raise NotImplementedError
-
-    def admissible(self, q: np.ndarray) -> bool:
-        """Whether the kinematics are defined at ``q`` (positive stretches).
-
-        Parameters
-        ----------
-        q : ndarray, shape (m,)
-            The unknowns.
-
-        Returns
-        -------
-        bool
-            Here: all finite; subclasses also require positive stretches.
-
-        Examples
-        --------
-        >>> import numpy as np
-        >>> from clce_fem.model.params import make_case
-        >>> from clce_fem.reduced.core import ReducedModel
-        >>> ReducedModel(make_case("twisted")).admissible(np.array([1.0, np.nan, 0.0]))
-        False
-        """
-        return bool(np.all(np.isfinite(q)))
-
-    def observables(self, q: np.ndarray) -> dict[str, float]:
-        """The table columns at state ``q``.
-
-        Parameters
-        ----------
-        q : ndarray, shape (m,)
-            The unknowns.
-
-        Returns
-        -------
-        dict of str to float
-            Strains (-), twist (deg), thickness ratio (-), wavelength (nm) and extras.
-
-        Examples
-        --------
-        >>> import numpy as np
-        >>> from clce_fem.model.params import make_case
-        >>> from clce_fem.reduced.core import ReducedModel
-        >>> ReducedModel(make_case("twisted")).observables(np.zeros(3))
-        Traceback (most recent call last):
-            ...
-        NotImplementedError
-        """
-        raise NotImplementedError
 
     # --- energy and its exact derivatives -------------------------------------------------
     def evaluate(self, q: np.ndarray, P: float, order: int = 2):

@@ -17,9 +17,10 @@ import time
 from dataclasses import dataclass, field
 
 from clce_fem.model.params import Case
+from clce_fem.reduced.continuation import Branch, equilibrium_paths
 from clce_fem.reduced.core import ReducedModel
 from clce_fem.reduced.membrane import MembraneModel
-from clce_fem.reduced.paths import Branch, Sweep, equilibrium_paths, pressure_sweep
+from clce_fem.reduced.paths import Sweep, pressure_sweep
 from clce_fem.reduced.thickwall import N_QUAD, ThickWallModel
 
 KINEMATICS: tuple[str, ...] = ("membrane", "thickwall")
