@@ -3,7 +3,7 @@
 Each line: the best of ``--repeat`` runs (absolute, s), the number of constitutive evaluations,
 and the ratio to a baseline measured in the same process on the same model: the neo-Hookean
 tube (r = 1, alpha = 0) over the same pressures, so the ratio does not depend on the machine.
-Targets (issue 3): membrane < 0.5 s, thick wall < 3 s for a sweep.
+Targets: membrane < 0.5 s, thick wall < 3 s for a sweep.
 
     PYTHONPATH=. python -m benchmarks.bench_reduced [--repeat 3] [--model2]
 """

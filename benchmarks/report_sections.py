@@ -11,7 +11,7 @@ from benchmarks.report_format import loads, logged
 VERBATIM = (
     ("bench_reduced.py", "## 6. Reduced models: membrane and thick-wall sweeps 0-200 kPa",
      "Best of 3 sweeps (10 kPa steps); ratio to the neo-Hookean tube's sweep in the same "
-     "process. Targets (issue 3): membrane < 0.5 s, thick wall < 3 s."),
+     "process. Targets: membrane < 0.5 s, thick wall < 3 s."),
     ("bench_kernel.py", "### The material kernel",
      "Best of the repeats, the NumPy reference kernel and the compiled one "
      "(`clce_fem/model/kernel.c`) on the same points in one process; ratios to the neo-Hookean "

@@ -1,4 +1,4 @@
-"""The summary at the top of RESULTS.md: the issue's goals against this run's numbers (one
+"""The summary at the top of RESULTS.md: the performance goals against this run's numbers (one
 table row per goal), the applied fixes before / after, the facts worth quoting and the
 recommendations for the package."""
 
@@ -244,7 +244,7 @@ def _facts(results: dict) -> list[str]:
 
 
 def summary(results: dict, meta: dict) -> list[str]:
-    """The goals of the issue and the recommendations, with the numbers of this run."""
+    """The performance goals and the recommendations, with the numbers of this run."""
     it_rows, rec = _iterations(results, meta)
     rows = (_ratio_goals(results.get("ratio", {}).get("ratio", {})) + it_rows
             + _scaling_goal(results) + [_runtime_goal(meta)])

@@ -1,5 +1,5 @@
-"""Issue 10: the Gent-type finite-extensibility variant against model 1, model 2 and the
-experiments, for the paper's four samples, pressure-controlled to 200 kPa.
+"""The Gent-type finite-extensibility variant against model 1, model 2 and the experiments,
+for the paper's four samples, pressure-controlled to 200 kPa.
 
 For every sample and both reduced models (thick wall, membrane) it runs the pressure programme
 0 -> 200 kPa in 10 kPa steps for model 1, model 2 and the Gent variant (per helix sample) of

@@ -1,4 +1,4 @@
-"""Write ``validation/REPORT.md`` from the cached tables of the validation scripts (issue 5).
+"""Write ``validation/REPORT.md`` from the cached tables of the validation scripts.
 
 Nothing is computed here except the reduced-model references (seconds) and the figures: every
 section comes from the ``report()`` of its script, which reads ``figures/v_*.csv``. Missing
@@ -30,7 +30,8 @@ from validation import (
     vlib,
 )
 
-#: Report sections in issue 5's order (item 4, conservation, is part of the Rivlin section).
+#: Report sections in the order of the targets' items (item 4, conservation, is part of the
+#: Rivlin section).
 SECTIONS = (v_rivlin, v_thickwall, v_penalty, v_membrane_limit, v_discretisation, v_parallel,
             v_samples, v_axisymmetric)
 
@@ -183,7 +184,7 @@ def not_done(quick: bool = False) -> str:
         return ""
     body = [[f"`v_{n}{q}`", f"`{cmd}`"] for n, cmd in missing]
     return "\n".join(["## Not done (tables missing)", "",
-                      "Planned runs that were not computed within this issue's compute budget "
+                      "Planned runs that were not computed within the validation's compute budget "
                       "(2 shared cores); the sections above say what they would add.", "",
                       vlib.md_table(["table", "command"], body), ""])
 
@@ -191,7 +192,7 @@ def not_done(quick: bool = False) -> str:
 def build(quick: bool = False) -> str:
     now = datetime.now(UTC).strftime("%Y-%m-%d %H:%M UTC")
     parts = [
-        "# Validation report (issue 5)" + (" - quick mode" if quick else ""), "",
+        "# Validation report" + (" - quick mode" if quick else ""), "",
         f"Generated {now} by `python -m validation.report{' --quick' if quick else ''}` "
         "(called by `python -m validation.run_all`, which also runs the computations; "
         "`--reuse` regenerates this page from the cached tables in `validation/figures/v_*.csv`"
@@ -203,7 +204,7 @@ def build(quick: bool = False) -> str:
         "(`benchmarks/RESULTS.md`, line searches), so a recomputation can differ by that "
         "and, near a pressure maximum, in where the arc length's points fall.", "",
         "Every section states the command that produced it, the measured errors and whether "
-        "the issue's target is met; a missed target is marked **MISSED** with the reason.", "",
+        "its target is met; a missed target is marked **MISSED** with the reason.", "",
         "Related page: [programming.md](programming.md), the simulated programming of the "
         "fibres against the paper's assumed profiles (`python -m validation.v_programming`).",
         ""]

@@ -19,7 +19,7 @@ from validation.rivlin_tube import (
 
 
 def targets(quick: bool = False) -> list[dict]:
-    """The issue's targets of items 1 and 4 with the measured values."""
+    """The targets of items 1 (the exact tube) and 4 (conservation) with the measured values."""
     tables = load(quick)
     if not tables:
         return []

@@ -28,7 +28,7 @@ FINER = MeshSizes(n_wall=6, n_circ=48, axial_size=0.35, end_axial_size=0.175)
 #: The fractions of the limit pressure at which the convergence rate is fitted.
 RATE_FRACTIONS = (0.5,)
 QUANTITIES = (("b", "outer radius b"), ("lam", "axial stretch"), ("t", "wall thickness"))
-TARGET_REL_ERR = 5e-3  # default mesh (issue 5)
+TARGET_REL_ERR = 5e-3  # default mesh's target (item 1)
 TARGET_J = vlib.TARGET_J
 
 

@@ -1,6 +1,6 @@
 """Regenerate the validation material: the reduced-model comparison page and its figures, the
 programming page (``v_programming.py``), the slow 3D validations of the test suite
-(``pytest -m slow``), the issue-5 validation scripts
+(``pytest -m slow``), the validation scripts
 (``v_*.py``, 3D against exact and reduced models, each caching its tables in
 ``validation/figures/v_*.csv``) and the page ``validation/REPORT.md`` built from those tables.
 
@@ -15,7 +15,7 @@ import sys
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
-#: The issue-5 validation scripts, in the report's order.
+#: The validation scripts of ``REPORT.md``, in the report's order.
 VALIDATIONS = ("v_rivlin.py", "v_thickwall.py", "v_penalty.py", "v_membrane_limit.py",
                "v_discretisation.py", "v_parallel.py", "v_samples.py")
 
@@ -28,7 +28,7 @@ def main() -> int:
     args = ap.parse_args()
     flags = [f for f, on in (("--quick", args.quick), ("--reuse", args.reuse)) if on]
     steps = [[sys.executable, str(HERE / "reduced_models.py")],
-             [sys.executable, str(HERE / "gent.py")],  # validation/gent.md (issue 10)
+             [sys.executable, str(HERE / "gent.py")],  # validation/gent.md (the Gent energy)
              # validation/programming.md (the simulated programming; its 3D table is reused)
              [sys.executable, str(HERE / "v_programming.py")],
              [sys.executable, "-m", "pytest", "-q", "-m", "slow", str(HERE.parent / "tests")]]

@@ -144,7 +144,7 @@ def report(quick: bool = False) -> str:
                      "2026-12-16 when the machine was needed for other work): "
                      + ", ".join(cut) + "; its rows are the levels it completed.")
     if missing:
-        lines.append(f"Not run on the default mesh (compute budget of this issue; coarse "
+        lines.append(f"Not run on the default mesh (compute budget of the validation runs; coarse "
                      f"only): {', '.join(missing)}. Coarse-mesh errors above are upper "
                      "bounds of the default ones if the mesh convergence of section 1 holds.")
         if "twisted_right" in missing and ("longitudinal", "default") in tables:

@@ -1,4 +1,5 @@
-"""Issue 5, item 5: discretisation studies, and the justification of the default mesh level.
+"""Discretisation studies (item 5 of the validation report), and the justification of the
+default mesh level.
 
 The circumferential fibre at 30 kPa and the twisted fibre (18 deg/mm, right-handed) at 20 kPa,
 paper geometry, material and tip load, 10 kPa levels. How much the measured observables
@@ -12,7 +13,7 @@ change with
 * the quadrature degree of the volume integrals (``SolverOptions.quad_degree`` 2 vs 3; coarse);
 * the number of helix samples per point, ``Ns`` = 4, 8, 16 (coarse).
 
-Issue 5 requires the default level's strains within 2% of the fine level's.
+The target: the default level's strains within 2% of the fine level's.
 
     python -m validation.v_discretisation [--quick] [--reuse] [--cases circumferential,twisted]
                                           [--variants mesh_coarse,...]

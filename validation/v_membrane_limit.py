@@ -1,4 +1,4 @@
-"""Issue 5, item 3: the thin-membrane limit.
+"""The thin-membrane limit (item 3 of the validation report).
 
 The circumferential fibre (paper material, model 1) with inner radius ``Rin = 1`` mm and wall
 ``t = w Rin`` for ``w = t/Rin`` from 0.5 down to 0.02, a long tube (``L0 = 20 Rout``), no tip load,

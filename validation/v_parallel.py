@@ -1,4 +1,4 @@
-"""Issue 5, item 6: 1 and 2 MPI ranks give the same results.
+"""1 and 2 MPI ranks give the same results (item 6 of the validation report).
 
 The circumferential fibre (paper geometry, material and tip load) on the coarse mesh at 10 and
 20 kPa, run once serially and once under ``mpiexec -n 2``; every observable column (Probe and

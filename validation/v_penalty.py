@@ -1,4 +1,4 @@
-"""Issue 5, item 4 for the LCE: incompressibility with the volumetric penalty.
+"""Incompressibility of the LCE with the volumetric penalty (item 4 of the validation report).
 
 The default mixed form enforces ``J = 1`` only weakly (``J - 1`` orthogonal to the P1
 multiplier space), so ``J`` varies inside each element by about 1e-2 on the coarse mesh. The

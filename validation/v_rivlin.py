@@ -1,4 +1,5 @@
-"""Issue 5, items 1 and 4: the 3D solver against Rivlin's exact solution, and conservation.
+"""The 3D solver against Rivlin's exact solution, and conservation (items 1 and 4 of the
+validation report).
 
 A long closed neo-Hookean tube (``r = 1``, ``alpha = 0``; the longitudinal sample's cross-section
 ``Rin = 0.5``, ``Rout = 0.85`` mm and length 18 mm, ``L0/Rout = 21``; ``mu = 350`` kPa; no tip

@@ -1,5 +1,6 @@
-"""Issue 5, item 7 (and the end-effect figure of item 2): the paper's four samples in 3D beside
-the membrane and thick-wall models and the experimental observations.
+"""The paper's four samples in 3D beside the membrane and thick-wall models and the
+experimental observations (item 7 of the validation report, and the end-effect figure of
+item 2).
 
 Paper geometry (Table 1 lengths, clamp 1 mm, plug 0.5 mm), paper material (model 1), the 0.6 g
 tip clamp, coarse mesh, 10 kPa levels. The polydomain and circumferential fibres are inflated

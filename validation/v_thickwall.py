@@ -1,4 +1,5 @@
-"""Issue 5, item 2: the 3D solver against the thick-wall semi-inverse model for the LCE.
+"""The 3D solver against the thick-wall semi-inverse model for the LCE (item 2 of the
+validation report).
 
 Each alignment (and both hands of the twisted fibre) as a **long tube** (``L0/Rout >= 20``: the
 paper's length or ``20 Rout`` rounded up, :func:`vlib.long_length`), paper material (model 1,

@@ -1,4 +1,4 @@
-"""Shared helpers of the validation scripts (issue 5): paths and command line, result caching
+"""Shared helpers of the validation scripts: paths and command line, result caching
 in ``validation/figures/v_*.csv`` and a run log, and small helpers for errors, convergence
 rates, figures and Markdown tables. The 3D runs and reduced-model sweeps are in :mod:`vrun`,
 the far-field observables of a 3D state in :mod:`far_field` (:class:`FarField`, re-exported).
@@ -35,7 +35,7 @@ ROOT = HERE.parent
 _QUICK_DIR = Path(tempfile.gettempdir()) / "clce-validation-quick" / "figures"
 FIG = Path(os.environ.get("CLCE_VALIDATION_FIGURES",
                           _QUICK_DIR if "--quick" in sys.argv else HERE / "figures"))
-#: Shortest length over outer radius of a "long" tube (issue 5: far-field checks).
+#: Shortest length over outer radius of a "long" tube (for the far-field checks).
 LONG_RATIO: float = 20.0
 
 if str(ROOT) not in sys.path:  # run from a checkout without an install: clce_fem importable
@@ -64,7 +64,7 @@ def long_length(alignment: str, ratio: float = LONG_RATIO) -> float:
 # --- tables --------------------------------------------------------------------------------
 
 
-#: Issue 5's incompressibility target, max |J - 1| (item 4).
+#: The incompressibility target, max |J - 1| (item 4, conservation).
 TARGET_J = 1e-3
 
 
