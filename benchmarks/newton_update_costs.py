@@ -34,7 +34,8 @@ def run_update_costs(case, fibre, pressure: float, repeat: int) -> dict:
     and the penalty tangent ``kappa cof (x) cof`` alone, as the difference of the volumetric
     terms with and without it (the package skips it when ``kappa = 0``: this is the time that
     saves)."""
-    from clce_fem.model.material import _directors, isochoric_response
+    from clce_fem.model.energy import _directors
+    from clce_fem.model.material import isochoric_response
 
     pb = FibreProblem(case, fibre)
     pb.solve(pressure)

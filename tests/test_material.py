@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from clce_fem.model.director import helix_angles, programmed_directors
-from clce_fem.model.material import isochoric_response, response, sample_terms
+from clce_fem.model.energy import sample_terms
+from clce_fem.model.material import isochoric_response, response
 from clce_fem.model.params import Material, Programme
 from clce_fem.model.presets import ALIGNMENTS
 
@@ -186,7 +187,7 @@ def test_ufl_energy_matches_numpy():
     import dolfinx
     import ufl
 
-    from clce_fem.model.material import ufl_sample_energy
+    from clce_fem.model.energy import ufl_sample_energy
 
     rng = np.random.default_rng(8)
     F = random_F(rng, 1)[0]

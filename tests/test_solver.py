@@ -15,7 +15,7 @@ pytestmark = pytest.mark.dolfinx
 
 from clce_fem.fem import mesh as geo  # noqa: E402
 from clce_fem.fem.fibre import FibreProblem  # noqa: E402
-from clce_fem.model.material import sample_terms  # noqa: E402
+from clce_fem.model.energy import sample_terms  # noqa: E402
 from clce_fem.model.params import make_case  # noqa: E402
 from clce_fem.output import tables as table_io  # noqa: E402
 from clce_fem.reduced.thickwall import equilibrium  # noqa: E402
