@@ -1,6 +1,6 @@
 """The compiled material kernel: ``kernel.c`` built once per machine and loaded with ctypes.
 
-The NumPy kernels of :mod:`clce_fem.model.material` are the reference; ``kernel.c`` translates them
+The NumPy kernels (:mod:`clce_fem.model.material`, ``energy``, ``tangent``) are the reference; ``kernel.c`` translates them
 line by line into C (stress, consistent tangent with the director relaxation, the isochoric
 pull-back, and model 1's closed-form director), because in NumPy the material update is a large
 share of the 3D solver's Newton iteration (benchmarks/RESULTS.md, the material kernel). It needs

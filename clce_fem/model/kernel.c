@@ -1,9 +1,9 @@
 /* The compiled material kernel of clce-fem: the helix-averaged non-ideal neo-classical energy,
  * its stress and consistent tangent, and model 1's local director minimisation.
  *
- * A line-by-line translation of the NumPy reference in clce_fem/material.py (`_block`,
- * `_relaxation_rows`, `_pullback`) and clce_fem/director.py (`smallest_eigenvector`); the maths
- * and the notation are documented there. One call handles N points, each with ns helix samples:
+ * A line-by-line translation of the NumPy reference in clce_fem/model/tangent.py (`_block`,
+ * `_relaxation_rows`), clce_fem/model/material.py (`_pullback`) and clce_fem/model/eigen.py
+ * (`smallest_eigenvector`); the maths and the notation are documented there. One call handles N points, each with ns helix samples:
  *
  *   F  (N, 3, 3)   deformation gradients, row-major F[i][J]
  *   n0 (N, ns, 3)  programmed directors
@@ -71,7 +71,7 @@ static void relaxation_rows(double a, double b, double d, const double *B0, cons
     }
 }
 
-/* One point of material._block: W, P (9) and, with `tangent`, C (81) at F. */
+/* One point of tangent._block: W, P (9) and, with `tangent`, C (81) at F. */
 static void block_point(int ns, const double *F, const double *n0, const double *n, double mu,
                         double r, double alpha, double mu2, int model2, int tangent, int relax,
                         double *W, double *P, double *C) {
