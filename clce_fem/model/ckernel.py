@@ -1,10 +1,11 @@
 """The compiled material kernel: ``kernel.c`` built once per machine and loaded with ctypes.
 
-The NumPy kernels (:mod:`clce_fem.model.material`, ``energy``, ``tangent``) are the reference; ``kernel.c`` translates them
-line by line into C (stress, consistent tangent with the director relaxation, the isochoric
-pull-back, and model 1's closed-form director), because in NumPy the material update is a large
-share of the 3D solver's Newton iteration (benchmarks/RESULTS.md, the material kernel). It needs
-only a C compiler, which the stack has anyway: FFCx compiles every form with one.
+The NumPy kernels (:mod:`clce_fem.model.material`, ``energy``, ``tangent``) are the reference;
+``kernel.c`` translates them line by line into C (stress, consistent tangent with the director
+relaxation, the isochoric pull-back, and model 1's closed-form director), because in NumPy the
+material update is a large share of the 3D solver's Newton iteration (benchmarks/RESULTS.md, the
+material kernel). It needs only a C compiler, which the stack has anyway: FFCx compiles every
+form with one.
 
 The shared library is cached in ``$CLCE_FEM_CACHE_DIR`` (default ``$XDG_CACHE_HOME/clce_fem``,
 i.e. ``~/.cache/clce_fem``), named by a hash of the source and the compile command, built under
@@ -259,7 +260,7 @@ def response(F: np.ndarray, n0: np.ndarray, n: np.ndarray, mu: float, r: float, 
     >>> from clce_fem.model import ckernel
     >>> F = np.array([[[1.1, 0.0, 0.0], [0.3, 1.0, 0.0], [0.0, 0.0, 1 / 1.1]]])
     >>> n0 = np.array([[[1.0, 0.0, 0.0]]])
-    >>> n = np.array([[[0.95421651, 0.29911677, 0.0]]])  # the minimiser (material.py)
+    >>> n = np.array([[[0.95421651, 0.29911677, 0.0]]])  # the minimiser (energy.py)
     >>> W, P, C = ckernel.response(F, n0, n, 350.0, 5.5, 0.05, 0.0, False, True, True, False)
     >>> round(float(W[0]), 3), C.shape
     (536.54, (1, 9, 9))
@@ -335,7 +336,7 @@ def directors_model1(F: np.ndarray, n0: np.ndarray, ref: np.ndarray, g1: float, 
     n0, ref : ndarray, shape (N, Ns, 3)
         Programmed directors; sign references.
     g1, gd : float
-        ``M = g1 F F^T + gd (F n0)(F n0)^T`` (dimensionless; see ``material._coefficients``).
+        ``M = g1 F F^T + gd (F n0)(F n0)^T`` (dimensionless; see ``energy._coefficients``).
     iso : bool
         Use the isochoric part of ``F``.
     rtol : float, default 1e-3
