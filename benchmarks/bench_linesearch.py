@@ -29,7 +29,7 @@ import sys
 import time
 
 from benchmarks.bench_common import machine_info, say, write_results
-from clce_fem.fem import mesh as geo
+from clce_fem.fem import gmshmesh as geo
 from clce_fem.fem.fibre import FibreProblem, SolverOptions
 from clce_fem.model.params import make_case
 from clce_fem.model.presets import DEFAULT_PREDICTOR, LINE_SEARCHES

@@ -69,7 +69,7 @@ from benchmarks.newton_baseline import NeoHookeanBaseline, check_baseline
 from benchmarks.newton_iterations import run_iterations
 from benchmarks.newton_ratio import run_linesearch, run_ratio
 from benchmarks.newton_update_costs import run_update_costs
-from clce_fem.fem import mesh as geo
+from clce_fem.fem import gmshmesh as geo
 from clce_fem.model.params import make_case
 
 #: ``NeoHookeanBaseline`` stays importable from here: the JIT child of ``bench_scaling.py``

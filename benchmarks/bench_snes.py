@@ -84,7 +84,7 @@ def run(mesh: str, max_it: int) -> dict:
     """Every variant on the twisted fibre's plain steps :data:`LEVELS` on ``mesh``."""
     from mpi4py import MPI  # noqa: F401  (before dolfinx and petsc4py)
 
-    from clce_fem.fem import mesh as geo
+    from clce_fem.fem import gmshmesh as geo
     from clce_fem.fem.fibre import FibreProblem, SolverOptions
     from clce_fem.model.params import make_case
 

@@ -14,7 +14,7 @@ from petsc4py import PETSc
 
 import clce_fem.fem.fibre as solver_mod
 from benchmarks.bench_common import relative_difference, say
-from clce_fem.fem import mesh as geo
+from clce_fem.fem import fibremesh as geo
 from clce_fem.fem.fibre import FibreProblem
 from clce_fem.fem.snes import assemble_clamped
 from clce_fem.model.params import make_case

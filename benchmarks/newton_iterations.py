@@ -9,7 +9,7 @@ import time
 
 import clce_fem.fem.fibre as solver_mod
 from benchmarks.bench_common import say
-from clce_fem.fem import mesh as geo
+from clce_fem.fem import gmshmesh as geo
 from clce_fem.fem.fibre import FibreProblem, SolverOptions
 from clce_fem.model.params import make_case
 from clce_fem.solvers.inflation import Inflation, StepControl

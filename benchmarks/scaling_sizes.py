@@ -19,6 +19,7 @@ from benchmarks.scaling_solvers import ALL_KINDS, fieldsplit_setup, timed_ksp
 from benchmarks.scaling_steps import newton_step_compare
 from clce_fem.fem import mesh as geo
 from clce_fem.fem.fibre import FibreProblem, SolverOptions
+from clce_fem.fem.gmshmesh import build_mesh
 from clce_fem.model.params import make_case
 
 #: The mesh sizes of the scaling study (about 1e4 to 2.4e5 dofs on the paper's fibre).
@@ -28,7 +29,7 @@ SIZES = {"xcoarse": geo.MeshSizes(1, 16, 1.0, 0.5), "coarse": "coarse",
 
 def mesh_sizes(name: str) -> geo.MeshSizes | str:
     """The mesh of ``name``: a size of :data:`SIZES`, ``n_wall:n_circ:axial:end``, else a level
-    name of :func:`clce_fem.fem.mesh.build_mesh`."""
+    name of :func:`clce_fem.fem.gmshmesh.build_mesh`."""
     if name in SIZES:
         return SIZES[name]
     if ":" in name:
@@ -53,7 +54,7 @@ def run_size(name: str, repeat: int, lag: int, newton_iterative: int,
     (:func:`scaling_steps.newton_step_compare`) up to ``newton_iterative`` dofs."""
     case = make_case("circumferential", pmax=200.0)
     t0 = time.perf_counter()
-    fibre = geo.build_mesh(case.geometry, mesh_sizes(name))
+    fibre = build_mesh(case.geometry, mesh_sizes(name))
     t_mesh = time.perf_counter() - t0
     pb = FibreProblem(case, fibre, SolverOptions(lag_factorisation=1))  # LU whatever the size
     t_setup = time.perf_counter() - t0 - t_mesh

@@ -15,7 +15,7 @@ import ufl
 from dolfinx import fem
 from petsc4py import PETSc
 
-from clce_fem.fem import mesh as geo
+from clce_fem.fem import fibremesh as geo
 from clce_fem.fem.fibre import FibreProblem
 
 

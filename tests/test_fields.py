@@ -1,4 +1,4 @@
-"""The field files of a run open in the ecosystem as they are (clce_fem.fem.measure.FieldWriter).
+"""The field files of a run open in the ecosystem as they are (clce_fem.fem.fields.FieldWriter).
 
 ``fields.vtkhdf`` opens in ``pyvista`` (VTK's HDF reader) with every step: the displacement
 (3 components, also for the ``(R, Z)`` meridian of an axisymmetric run), the cell fields and
@@ -189,7 +189,7 @@ def test_vtkhdf_resumed_file_replaces_repeated_steps(tmp_path):
 
     from dolfinx import mesh
 
-    from clce_fem.fem.measure import VTKHDFSeries
+    from clce_fem.fem.fields import VTKHDFSeries
 
     msh = mesh.create_unit_cube(MPI.COMM_SELF, 2, 2, 2)
     n = msh.geometry.index_map().size_local

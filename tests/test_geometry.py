@@ -25,6 +25,8 @@ import dolfinx.mesh  # noqa: E402
 import gmsh  # noqa: E402
 import ufl  # noqa: E402
 
+from clce_fem.fem import fibremesh as T  # noqa: E402
+from clce_fem.fem import gmshmesh as B  # noqa: E402
 from clce_fem.fem import mesh as G  # noqa: E402
 from clce_fem.model.params import Geometry, ParameterError  # noqa: E402
 from clce_fem.model.presets import GEOMETRY  # noqa: E402
@@ -42,7 +44,7 @@ def polygon_perimeter(r: float, n: int) -> float:
     return 2 * n * r * math.sin(math.pi / n)
 
 
-def integrate(fm: G.FibreMesh, measure: str, tag: int | None = None) -> float:
+def integrate(fm: T.FibreMesh, measure: str, tag: int | None = None) -> float:
     """Volume (mm^3, ``dx``) or area (mm^2, ``ds``) of a tagged group (all when ``tag`` None)."""
     data = fm.cell_tags if measure == "dx" else fm.facet_tags
     m = ufl.Measure(measure, domain=fm.mesh, subdomain_data=data)
@@ -52,35 +54,35 @@ def integrate(fm: G.FibreMesh, measure: str, tag: int | None = None) -> float:
 
 
 @pytest.fixture(scope="module")
-def coarse() -> G.FibreMesh:
-    return G.build_mesh(TWISTED, "coarse", comm=MPI.COMM_WORLD)
+def coarse() -> T.FibreMesh:
+    return B.build_mesh(TWISTED, "coarse", comm=MPI.COMM_WORLD)
 
 
-def test_volumes_are_the_polygon_values(coarse: G.FibreMesh) -> None:
+def test_volumes_are_the_polygon_values(coarse: T.FibreMesh) -> None:
     g, n = TWISTED, G.LEVELS["coarse"].n_circ
     fibre = (polygon_area(g.rout, n) - polygon_area(g.rin, n)) * g.length
     cap = polygon_area(g.rin, n) * g.cap_length
-    assert integrate(coarse, "dx", G.FIBRE) == pytest.approx(fibre, rel=1e-10)
-    assert integrate(coarse, "dx", G.CAP) == pytest.approx(cap, rel=1e-10)
+    assert integrate(coarse, "dx", T.FIBRE) == pytest.approx(fibre, rel=1e-10)
+    assert integrate(coarse, "dx", T.CAP) == pytest.approx(cap, rel=1e-10)
     # and the polygon is within its faceting error of the true circle: 1 - sin(x)/x, x = 2pi/n
     assert fibre == pytest.approx(math.pi * (g.rout**2 - g.rin**2) * g.length, rel=0.03)
 
 
-def test_pressure_loaded_area(coarse: G.FibreMesh) -> None:
+def test_pressure_loaded_area(coarse: T.FibreMesh) -> None:
     g, n = TWISTED, G.LEVELS["coarse"].n_circ
     bore = polygon_perimeter(g.rin, n) * (g.length - g.clamp_length - g.cap_length)
-    assert integrate(coarse, "ds", G.INNER) == pytest.approx(bore, rel=1e-10)
-    assert integrate(coarse, "ds", G.CAP_INNER) == pytest.approx(polygon_area(g.rin, n), rel=1e-10)
+    assert integrate(coarse, "ds", T.INNER) == pytest.approx(bore, rel=1e-10)
+    assert integrate(coarse, "ds", T.CAP_INNER) == pytest.approx(polygon_area(g.rin, n), rel=1e-10)
     clamp = polygon_perimeter(g.rin, n) * g.clamp_length
-    assert integrate(coarse, "ds", G.CLAMP) == pytest.approx(clamp, rel=1e-10)
+    assert integrate(coarse, "ds", T.CLAMP) == pytest.approx(clamp, rel=1e-10)
     outer = polygon_perimeter(g.rout, n) * g.length
-    assert integrate(coarse, "ds", G.OUTER) == pytest.approx(outer, rel=1e-10)
+    assert integrate(coarse, "ds", T.OUTER) == pytest.approx(outer, rel=1e-10)
     end = polygon_area(g.rout, n) - polygon_area(g.rin, n)
-    assert integrate(coarse, "ds", G.CLAMP_END) == pytest.approx(end, rel=1e-10)
-    assert integrate(coarse, "ds", G.TIP) == pytest.approx(polygon_area(g.rout, n), rel=1e-10)
+    assert integrate(coarse, "ds", T.CLAMP_END) == pytest.approx(end, rel=1e-10)
+    assert integrate(coarse, "ds", T.TIP) == pytest.approx(polygon_area(g.rout, n), rel=1e-10)
 
 
-def test_every_boundary_facet_tagged_exactly_once(coarse: G.FibreMesh) -> None:
+def test_every_boundary_facet_tagged_exactly_once(coarse: T.FibreMesh) -> None:
     mesh, tags, comm = coarse.mesh, coarse.facet_tags, coarse.mesh.comm
     tdim = mesh.topology.dim
     mesh.topology.create_connectivity(tdim - 1, tdim)
@@ -90,18 +92,18 @@ def test_every_boundary_facet_tagged_exactly_once(coarse: G.FibreMesh) -> None:
     assert np.unique(tags.indices).size == tags.indices.size
     assert np.array_equal(np.sort(tagged), np.sort(boundary[boundary < owned]))
     values = set().union(*comm.allgather(set(np.unique(tags.values).tolist())))
-    assert values == {G.INNER, G.CAP_INNER, G.OUTER, G.CLAMP, G.CLAMP_END, G.TIP}
+    assert values == {T.INNER, T.CAP_INNER, T.OUTER, T.CLAMP, T.CLAMP_END, T.TIP}
     groups = sum(integrate(coarse, "ds", t) for t in sorted(values))
     assert groups == pytest.approx(integrate(coarse, "ds"), rel=1e-12)
     cells = set().union(*comm.allgather(set(np.unique(coarse.cell_tags.values).tolist())))
-    assert cells == {G.FIBRE, G.CAP}
+    assert cells == {T.FIBRE, T.CAP}
     assert coarse.cell_tags.indices.size == mesh.topology.index_map(tdim).size_local
 
 
 def test_no_facet_in_two_gmsh_groups() -> None:
     # gmsh level: no triangle of one physical group repeats one of another (dolfinx would hide it)
-    with G._gmsh_session("check") as gm:
-        G._build_model(gm, TWISTED, G.LEVELS["coarse"])
+    with B._gmsh_session("check") as gm:
+        B._build_model(gm, TWISTED, G.LEVELS["coarse"])
         seen: set[tuple[int, ...]] = set()
         total = 0
         for dim, tag in gm.model.getPhysicalGroups(2):
@@ -115,7 +117,7 @@ def test_no_facet_in_two_gmsh_groups() -> None:
         assert list(gm.model.mesh.getElementTypes(3)) == [4]  # 4-node tetrahedra only
 
 
-def test_mid_length_circle_is_made_of_nodes(coarse: G.FibreMesh) -> None:
+def test_mid_length_circle_is_made_of_nodes(coarse: T.FibreMesh) -> None:
     g, n = TWISTED, G.LEVELS["coarse"].n_circ
     x = np.concatenate(coarse.mesh.comm.allgather(coarse.mesh.geometry.x))
     on = np.isclose(x[:, 2], 0.5 * g.length, atol=1e-12) & np.isclose(
@@ -128,7 +130,7 @@ def test_mid_length_circle_is_made_of_nodes(coarse: G.FibreMesh) -> None:
 
 @pytest.mark.parametrize("level", list(G.LEVELS))
 def test_each_level_builds(level: str) -> None:
-    fm = G.build_mesh(TWISTED, level)
+    fm = B.build_mesh(TWISTED, level)
     assert fm.mesh.topology.cell_name() == "tetrahedron"
     assert fm.num_cells == pytest.approx(G.estimate_cells(TWISTED, level), rel=0.05)
     assert fm.sizes == G.LEVELS[level] and fm.geometry == TWISTED
@@ -137,12 +139,12 @@ def test_each_level_builds(level: str) -> None:
 
 def test_odd_circumference_and_no_clamp() -> None:
     g, n = Geometry(1.15, 1.5, 13.0, clamp_length=0.0, cap_length=0.5), 10
-    fm = G.build_mesh(g, G.MeshSizes(n_wall=1, n_circ=n, axial_size=1.5))
+    fm = B.build_mesh(g, G.MeshSizes(n_wall=1, n_circ=n, axial_size=1.5))
     fibre = (polygon_area(g.rout, n) - polygon_area(g.rin, n)) * g.length
-    assert integrate(fm, "dx", G.FIBRE) == pytest.approx(fibre, rel=1e-10)
-    assert G.CLAMP not in fm.facet_tags.values
+    assert integrate(fm, "dx", T.FIBRE) == pytest.approx(fibre, rel=1e-10)
+    assert T.CLAMP not in fm.facet_tags.values
     bore = polygon_perimeter(g.rin, n) * (g.length - g.cap_length)
-    assert integrate(fm, "ds", G.INNER) == pytest.approx(bore, rel=1e-10)
+    assert integrate(fm, "ds", T.INNER) == pytest.approx(bore, rel=1e-10)
 
 
 def test_axial_grading() -> None:
@@ -156,13 +158,13 @@ def test_axial_grading() -> None:
         assert dz.max() <= s.axial_size * 1.01 and dz.min() >= s.end_size * 0.8
 
 
-def test_write_read_round_trip(tmp_path, coarse: G.FibreMesh) -> None:
-    path = G.write_msh(TWISTED, "coarse", tmp_path / "sub" / "twisted_coarse.msh")
+def test_write_read_round_trip(tmp_path, coarse: T.FibreMesh) -> None:
+    path = B.write_msh(TWISTED, "coarse", tmp_path / "sub" / "twisted_coarse.msh")
     assert path.is_file() and not gmsh.isInitialized()
-    back = G.read_mesh(path, MPI.COMM_WORLD)
+    back = B.read_mesh(path, MPI.COMM_WORLD)
     assert back.num_cells == coarse.num_cells and back.num_vertices == coarse.num_vertices
     assert back.geometry == TWISTED  # recovered from the node coordinates
-    for tag in (G.INNER, G.OUTER, G.TIP):
+    for tag in (T.INNER, T.OUTER, T.TIP):
         assert integrate(back, "ds", tag) == pytest.approx(integrate(coarse, "ds", tag))
 
 
@@ -170,7 +172,7 @@ def test_user_gmsh_session_survives() -> None:
     gmsh.initialize()
     try:
         gmsh.model.add("mine")
-        G.build_mesh(TWISTED, "coarse")
+        B.build_mesh(TWISTED, "coarse")
         assert gmsh.isInitialized() and gmsh.model.getCurrent() == "mine"
     finally:
         gmsh.finalize()
@@ -192,12 +194,12 @@ def test_bad_sizes_raise(kwargs: dict, name: str) -> None:
 
 def test_bad_level_and_too_big_mesh_raise(tmp_path) -> None:
     with pytest.raises(ParameterError, match="sizes"):
-        G.build_mesh(TWISTED, "medium")
+        B.build_mesh(TWISTED, "medium")
     huge = G.MeshSizes(n_wall=20, n_circ=400, axial_size=0.01)
     with pytest.raises(ParameterError, match="cells"):
-        G.build_mesh(TWISTED, huge)
+        B.build_mesh(TWISTED, huge)
     with pytest.raises(ParameterError, match="cells"):
-        G.write_msh(TWISTED, huge, tmp_path / "huge.msh")
+        B.write_msh(TWISTED, huge, tmp_path / "huge.msh")
     assert not (tmp_path / "huge.msh").exists() and not gmsh.isInitialized()
 
 
@@ -208,17 +210,17 @@ def test_curved_level_puts_the_surfaces_on_the_cylinders() -> None:
     g, n = Geometry(1.15, 1.5, 13.0, clamp_length=0.0, cap_length=0.5), 10
     sizes = G.resolve_sizes("coarse-p2")
     assert sizes == G.MeshSizes(**{**G.LEVELS["coarse"].__dict__, "order": 2})
-    fm = G.build_mesh(g, G.MeshSizes(n_wall=1, n_circ=n, axial_size=1.5, order=2))
+    fm = B.build_mesh(g, G.MeshSizes(n_wall=1, n_circ=n, axial_size=1.5, order=2))
     assert fm.mesh.geometry.cmaps[0].degree == 2
     x = fm.mesh.geometry.x
-    for tag, radius in ((G.OUTER, g.rout), (G.INNER, g.rin)):
+    for tag, radius in ((T.OUTER, g.rout), (T.INNER, g.rin)):
         facets = fm.facet_tags.find(tag)
         nodes = dolfinx.mesh.entities_to_geometry(fm.mesh, 2, facets).reshape(-1)
         assert nodes.size == 6 * facets.size  # six nodes per quadratic triangle
         assert np.allclose(np.hypot(x[nodes, 0], x[nodes, 1]), radius, rtol=1e-9)
     exact = math.pi * (g.rout**2 - g.rin**2) * g.length
     straight = (polygon_area(g.rout, n) - polygon_area(g.rin, n)) * g.length
-    curved = integrate(fm, "dx", G.FIBRE)
+    curved = integrate(fm, "dx", T.FIBRE)
     assert abs(curved / exact - 1) < 0.02 * abs(straight / exact - 1)
     with pytest.raises(ParameterError, match="order"):
         G.MeshSizes(n_wall=1, n_circ=10, axial_size=1.0, order=3)

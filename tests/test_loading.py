@@ -7,7 +7,7 @@ import pytest
 pytest.importorskip("dolfinx")
 pytestmark = pytest.mark.dolfinx
 
-from clce_fem.fem import mesh as geo  # noqa: E402
+from clce_fem.fem import gmshmesh as geo  # noqa: E402
 from clce_fem.fem.fibre import FibreProblem  # noqa: E402
 from clce_fem.model.params import make_case  # noqa: E402
 from clce_fem.output import tables as table_io  # noqa: E402

@@ -27,6 +27,8 @@ from dolfinx.io import XDMFFile  # noqa: E402
 from clce_fem.cli import inflate as inflate_command  # noqa: E402
 from clce_fem.cli import main as cli  # noqa: E402
 from clce_fem.cli.parsers import COMMANDS  # noqa: E402
+from clce_fem.fem import fibremesh as T  # noqa: E402
+from clce_fem.fem import gmshmesh as B  # noqa: E402
 from clce_fem.fem import meridian, meshfile  # noqa: E402
 from clce_fem.fem import mesh as G  # noqa: E402
 from clce_fem.model.params import Geometry  # noqa: E402
@@ -35,7 +37,7 @@ from clce_fem.output.tables import read_csv  # noqa: E402
 from clce_fem.solvers import runner  # noqa: E402
 
 TWISTED = Geometry(**GEOMETRY["twisted"])  # Table 1: rin 0.5, rout 0.85, length 15 mm
-BUILD = {"3d": G.build_mesh, "axisymmetric": meridian.build_mesh}
+BUILD = {"3d": B.build_mesh, "axisymmetric": meridian.build_mesh}
 #: A short axisymmetric programme (two pressure steps to 4 kPa).
 SHORT = ["--pmax", "4", "--dp", "2", "--no-stability", "--kinematics", "axisymmetric",
          "--quiet"]
@@ -90,7 +92,7 @@ def test_mesh_writes_the_folder(folders, kind) -> None:
     assert (meta["kinematics"], meta["level"], meta["units"]) == (kind, "coarse", "mm")
     assert meta["geometry"] == asdict(TWISTED) and meta["cells"] == ref.num_cells
     assert meta["sizes"] == asdict(G.LEVELS["coarse"])
-    names = set(G.PHYSICAL_NAMES) | ({"axis"} if kind == "axisymmetric" else set())
+    names = set(T.PHYSICAL_NAMES) | ({"axis"} if kind == "axisymmetric" else set())
     assert meta["tags"] == {n: meridian.PHYSICAL_NAMES[n] for n in names}
     geo_text = (out / "mesh.geo_unrolled").read_text()
     assert all(f'("{n}")' in geo_text for n in names)  # the physical groups, by name
@@ -122,7 +124,7 @@ def test_a_users_gmsh_mesh_is_read_by_names(folders, tmp_path) -> None:
     try:
         gmsh.option.setNumber("General.Terminal", 0)
         gmsh.open(str(folders["axisymmetric"][0] / "mesh.geo_unrolled"))
-        assert gmsh.model.getPhysicalGroups(1)[0][1] != G.INNER  # gmsh renumbered them
+        assert gmsh.model.getPhysicalGroups(1)[0][1] != T.INNER  # gmsh renumbered them
         gmsh.model.mesh.generate(2)
         gmsh.write(str(mine))
     finally:
@@ -131,7 +133,7 @@ def test_a_users_gmsh_mesh_is_read_by_names(folders, tmp_path) -> None:
     assert back.kinematics == "axisymmetric" and back.level is None and back.sizes is None
     assert back.geometry == TWISTED
     assert set(_counts(back.facet_tags)) == set(meridian.PHYSICAL_NAMES.values()) - {1, 2}
-    assert set(_counts(back.cell_tags)) == {G.FIBRE, G.CAP}
+    assert set(_counts(back.cell_tags)) == {T.FIBRE, T.CAP}
 
 
 def test_run_from_the_file_is_the_run_from_the_level(folders, tmp_path) -> None:

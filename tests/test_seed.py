@@ -18,8 +18,8 @@ pytestmark = pytest.mark.dolfinx
 from mpi4py import MPI  # noqa: E402
 
 from clce_fem import make_case  # noqa: E402
+from clce_fem.fem import gmshmesh as geometry  # noqa: E402
 from clce_fem.fem import meridian as aximesh  # noqa: E402
-from clce_fem.fem import mesh as geometry  # noqa: E402
 from clce_fem.fem.axisymmetric import AxisymmetricProblem  # noqa: E402
 from clce_fem.fem.fibre import FibreProblem  # noqa: E402
 from clce_fem.fem.measure import Probe  # noqa: E402

@@ -13,8 +13,9 @@ import pytest
 pytest.importorskip("dolfinx")
 pytestmark = pytest.mark.dolfinx
 
-from clce_fem.fem import mesh as geo  # noqa: E402
+from clce_fem.fem import gmshmesh as geo  # noqa: E402
 from clce_fem.fem.fibre import FibreProblem  # noqa: E402
+from clce_fem.fem.mesh import MeshSizes  # noqa: E402
 from clce_fem.model.energy import sample_terms  # noqa: E402
 from clce_fem.model.params import make_case  # noqa: E402
 from clce_fem.output import tables as table_io  # noqa: E402
@@ -224,7 +225,7 @@ def test_p3_tube_agrees_with_p2():
 
     case = make_case("longitudinal", r=1.0, alpha=0.0, mu=350.0, ns=2, tip_load=False,
                      length=4.0, pmax=10.0, dp=10.0)
-    fibre = geo.build_mesh(case.geometry, geo.MeshSizes(n_wall=2, n_circ=16, axial_size=0.4))
+    fibre = geo.build_mesh(case.geometry, MeshSizes(n_wall=2, n_circ=16, axial_size=0.4))
     strain = {}
     for k in (2, 3):
         prob = FibreProblem(case, fibre, SolverOptions(degree=k))

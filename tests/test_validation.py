@@ -244,7 +244,7 @@ def test_import_run_adds_the_far_field_of_the_checkpointed_state(figures, tmp_pa
     """A real run folder (coarse circumferential fibre to 4 kPa): the import adds the far-field
     columns of its last state from the checkpoint and writes that state's axial profile."""
     pytest.importorskip("dolfinx")
-    from clce_fem.fem import mesh as geo
+    from clce_fem.fem import gmshmesh as geo
     from clce_fem.fem.fibre import FibreProblem
     from clce_fem.solvers.inflation import Inflation, StepControl
 

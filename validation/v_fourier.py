@@ -27,8 +27,8 @@ import time
 import numpy as np
 
 from clce_fem import make_case
+from clce_fem.fem import gmshmesh as geometry
 from clce_fem.fem import meridian as aximesh
-from clce_fem.fem import mesh as geometry
 from clce_fem.fem.axisymmetric import AxisymmetricProblem
 from clce_fem.fem.fibre import FibreProblem
 from clce_fem.fem.fourier import FourierStability

@@ -41,7 +41,7 @@ def _far_field_at_checkpoint(run_dir: Path, case, level: str, options, last: dic
     profile rows (``pressure_kPa`` first); ``[]`` (nothing added) for another state."""
     from mpi4py import MPI
 
-    from clce_fem.fem import mesh as geo
+    from clce_fem.fem import gmshmesh as geo
     from clce_fem.fem.fibre import FibreProblem
     from clce_fem.output import checkpoint
 

@@ -59,11 +59,12 @@ def run_3d(name: str, case, sizes, options=None, reuse: bool = False,
 
     from clce_fem.fem import mesh as geo
     from clce_fem.fem.fibre import FibreProblem
+    from clce_fem.fem.gmshmesh import build_mesh
     from clce_fem.solvers.inflation import Inflation
 
     comm = MPI.COMM_WORLD
     t0 = time.perf_counter()
-    fibre = geo.build_mesh(case.geometry, sizes, comm=comm)
+    fibre = build_mesh(case.geometry, sizes, comm=comm)
     problem = FibreProblem(case, fibre, options)
     t_setup = time.perf_counter() - t0
     far = FarField(problem)

@@ -13,6 +13,12 @@ The same columns, units and signs as the 3D :class:`clce_fem.fem.measure.Probe`:
   surface within 0.1 ``L0`` of mid-length), ``wavelength_nm``, ``volume_mm3``, ``max_J_error``.
 
 MPI-safe: owned dofs only, then ``allreduce``. Units: mm, deg, nm.
+
+Examples
+--------
+>>> probe = problem.probe()  # an AxisymmetricProblem's AxiProbe     # doctest: +SKIP
+>>> problem.solve(10.0)[0], round(probe.observables()["twist_deg"], 1)  # doctest: +SKIP
+(True, -16.0)
 """
 
 from __future__ import annotations
@@ -23,12 +29,34 @@ import numpy as np
 import ufl
 from dolfinx import fem
 
-from clce_fem.fem import mesh as geo
-from clce_fem.fem.measure import FieldWriter, MidLength, table_row
+from clce_fem.fem import fibremesh as geo
+from clce_fem.fem.fields import FieldWriter
+from clce_fem.fem.measure import MidLength, table_row
 
 
 class AxiProbe(MidLength):
-    """Observables of a :class:`clce_fem.fem.axisymmetric.AxisymmetricProblem`."""
+    """Observables of a :class:`clce_fem.fem.axisymmetric.AxisymmetricProblem` (the module
+    docstring lists them): built once, evaluated per converged state.
+
+    Parameters
+    ----------
+    problem : AxisymmetricProblem
+        The problem on the meridian mesh.
+
+    Attributes
+    ----------
+    layer_stretch : ufl.core.expr.Expr
+        ``1/|F^-T E_R|``, the local stretch of the helix axis.
+    tip_rotation : float
+        The tip's rotation ``phi`` about +Z of the last measurement (rad).
+
+    Examples
+    --------
+    >>> from clce_fem.fem.axiprobe import AxiProbe
+    >>> probe = AxiProbe(problem)                                     # doctest: +SKIP
+    >>> probe.observables()["twist_deg"]  # at rest                   # doctest: +SKIP
+    0.0
+    """
 
     def __init__(self, problem) -> None:
         super().__init__(problem, lambda X: X[:, 0], lambda X: X[:, 1])
@@ -52,7 +80,19 @@ class AxiProbe(MidLength):
         return self._mean(self.X[idx, 0] + self.u.x.array.reshape(-1, 3)[idx, 0])
 
     def observables(self) -> dict[str, float]:
-        """The table columns of the current state (see the module docstring)."""
+        """The table columns of the current state (collective).
+
+        Returns
+        -------
+        dict of str to float
+            :func:`clce_fem.fem.measure.table_row` (the module docstring).
+
+        Examples
+        --------
+        >>> row = probe.observables()                                     # doctest: +SKIP
+        >>> row["twist_deg"] == -math.degrees(probe.tip_rotation)         # doctest: +SKIP
+        True
+        """
         p = self.problem
         self.u.interpolate(p.w.sub(0))
         uz, area, phi_w, w = self._sum(self._tip)
@@ -63,12 +103,34 @@ class AxiProbe(MidLength):
 
 
 class AxiFieldWriter(FieldWriter):
-    """The ``(R, Z)`` fields in ``fields.xdmf`` and ``fields.vtkhdf``, one step per converged
-    state (time = its row in results.csv): ``displacement`` ``(u_R, u_Z, 0)`` (mm; a
-    3-vector, so that pyvista warps the meridian section by it), ``rotation`` ``phi`` (rad,
-    about +Z) at the nodes and the other fields of :class:`clce_fem.fem.measure.FieldWriter`
-    (multiplier, mean director along ``e_r, e_theta, e_z`` and its order, thickness stretch,
-    wavelength, pressure). The mesh's ``x`` is ``R``, its ``y`` is ``Z``."""
+    """The ``(R, Z)`` fields of an axisymmetric run in ``fields.xdmf`` and ``fields.vtkhdf``.
+
+    One step per converged state (time = its row in results.csv): ``displacement``
+    ``(u_R, u_Z, 0)`` (mm; a 3-vector, so that pyvista warps the meridian section by it),
+    ``rotation`` ``phi`` (rad, about +Z) at the nodes and the other fields of
+    :class:`clce_fem.fem.fields.FieldWriter` (multiplier, mean director along
+    ``e_r, e_theta, e_z`` and its order, thickness stretch, wavelength, pressure). The mesh's
+    ``x`` is ``R``, its ``y`` is ``Z``; :class:`clce_fem.pictures.revolve.RevolvedSeries`
+    turns the steps into 3D grids.
+
+    Parameters
+    ----------
+    problem : AxisymmetricProblem
+        The problem whose states are written.
+    probe : AxiProbe
+        Its probe (the layer stretch).
+    path : path
+        The XDMF file; the VTKHDF file has the suffix ``.vtkhdf``.
+    append : bool
+        Add steps to the files of a resumed run.
+
+    Examples
+    --------
+    >>> from clce_fem.fem.axiprobe import AxiFieldWriter
+    >>> writer = AxiFieldWriter(problem, problem.probe(), "run/fields.xdmf")  # doctest: +SKIP
+    >>> writer.write(0)                                               # doctest: +SKIP
+    >>> writer.close()                                                # doctest: +SKIP
+    """
 
     def _kinematic_fields(self, degree: int) -> list[tuple[fem.Function, object]]:
         msh = self.problem.fibre.mesh

@@ -20,6 +20,17 @@ are exact. The plug reaches the axis, where ``u_R = 0`` keeps ``r/R`` finite; ``
 the plug's rigid turn. The clamp holds ``u_R = phi = u_Z = 0``.
 
 Units: mm, kPa, mN, rad.
+
+Examples
+--------
+>>> from clce_fem import make_case
+>>> from clce_fem.fem import meridian
+>>> from clce_fem.fem.axisymmetric import AxisymmetricProblem
+>>> case = make_case("twisted", pmax=40)
+>>> fibre = meridian.build_mesh(case.geometry, "coarse")            # doctest: +SKIP
+>>> problem = AxisymmetricProblem(case, fibre)                      # doctest: +SKIP
+>>> problem.solve(10.0)[0]                                          # doctest: +SKIP
+True
 """
 
 from __future__ import annotations
@@ -28,9 +39,9 @@ import numpy as np
 import ufl
 from dolfinx import fem
 
-from clce_fem.fem import mesh as geo
+from clce_fem.fem import fibremesh as geo
+from clce_fem.fem.fibremesh import FibreMesh
 from clce_fem.fem.meridian import AXIS
-from clce_fem.fem.mesh import FibreMesh
 from clce_fem.fem.numerics import AXI_FACET_DEGREE as FACET_QUAD_DEGREE
 from clce_fem.fem.numerics import AXI_QUAD_DEGREE as QUAD_DEGREE
 from clce_fem.fem.numerics import SolverOptions
@@ -40,8 +51,30 @@ from clce_fem.model.params import Case
 
 
 def axisymmetric_options(options: SolverOptions | None = None) -> SolverOptions:
-    """``options`` (default ones if None) with the quadrature degree the 2D forms need
-    (:data:`QUAD_DEGREE`) unless one was chosen."""
+    """Solver options for the axisymmetric forms.
+
+    Parameters
+    ----------
+    options : SolverOptions, optional
+        The options (default ones if None).
+
+    Returns
+    -------
+    SolverOptions
+        ``options`` with the quadrature degree the 2D forms need (:data:`QUAD_DEGREE`, one
+        more per displacement degree above 2) unless one was chosen.
+
+    Examples
+    --------
+    >>> from clce_fem.fem.axisymmetric import axisymmetric_options
+    >>> from clce_fem.fem.numerics import SolverOptions
+    >>> axisymmetric_options().quad_degree
+    4
+    >>> axisymmetric_options(SolverOptions(degree=3)).quad_degree
+    5
+    >>> axisymmetric_options(SolverOptions(quad_degree=6)).quad_degree  # chosen: kept
+    6
+    """
     from dataclasses import replace
 
     opts = options or SolverOptions()
@@ -51,7 +84,30 @@ def axisymmetric_options(options: SolverOptions | None = None) -> SolverOptions:
 
 
 def deformation_gradient(u, R):
-    """``F`` (UFL, cylindrical frames) of the unknowns ``u = (u_R, phi, u_Z)`` at radius ``R``."""
+    """The deformation gradient of the axisymmetric motion with twist (module docstring).
+
+    Parameters
+    ----------
+    u : UFL vector
+        The unknowns ``(u_R, phi, u_Z)`` (mm, rad, mm) on the meridian mesh.
+    R : UFL scalar
+        The reference radius (mm), the mesh's ``x``.
+
+    Returns
+    -------
+    UFL matrix
+        ``F`` in the cylindrical frames, rows ``(e_r, e_theta, e_z)``, columns
+        ``(E_R, E_Theta, E_Z)``.
+
+    Examples
+    --------
+    >>> import ufl
+    >>> from clce_fem.fem.axisymmetric import deformation_gradient
+    >>> R = ufl.SpatialCoordinate(msh)[0]  # msh: a meridian mesh       # doctest: +SKIP
+    >>> F = deformation_gradient(ufl.split(w)[0], R)                    # doctest: +SKIP
+    >>> F.ufl_shape                                                     # doctest: +SKIP
+    (3, 3)
+    """
     r = R + u[0]
     g = ufl.grad(u)  # rows: u_R, phi, u_Z; columns: d/dR, d/dZ
     return ufl.as_matrix([[1 + g[0, 0], 0, g[0, 1]],
@@ -60,8 +116,29 @@ def deformation_gradient(u, R):
 
 
 def variation(u, v, R):
-    """``dF[v]`` (UFL): the derivative of :func:`deformation_gradient` along ``v`` at ``u``
-    (``None``: at the reference state)."""
+    """The first variation ``dF[v]`` of :func:`deformation_gradient`.
+
+    Parameters
+    ----------
+    u : UFL vector or None
+        The state ``(u_R, phi, u_Z)``; ``None``: the reference state.
+    v : UFL vector
+        The direction (a test or trial function).
+    R : UFL scalar
+        The reference radius (mm).
+
+    Returns
+    -------
+    UFL matrix
+        ``dF[v]`` in the cylindrical frames.
+
+    Examples
+    --------
+    >>> from clce_fem.fem.axisymmetric import variation
+    >>> dF = variation(u, ufl.TestFunction(V), R)                       # doctest: +SKIP
+    >>> dF.ufl_shape                                                    # doctest: +SKIP
+    (3, 3)
+    """
     gv = ufl.grad(v)
     if u is None:
         twist = (R * gv[1, 0], R * gv[1, 1])
@@ -74,7 +151,26 @@ def variation(u, v, R):
 
 
 def second_variation(v, du):
-    """``d2F[v, du]`` (UFL): only the twist row depends on the unknowns nonlinearly."""
+    """The second variation ``d2F[v, du]`` of :func:`deformation_gradient` (UFL).
+
+    Only the twist row depends on the unknowns nonlinearly (``r grad(phi)``), so only it is
+    nonzero; the Jacobian's geometric term is ``S : d2F[v, du]``.
+
+    Parameters
+    ----------
+    v, du : UFL vector
+        The test and trial directions.
+
+    Returns
+    -------
+    UFL matrix
+
+    Examples
+    --------
+    >>> from clce_fem.fem.axisymmetric import second_variation
+    >>> second_variation(ufl.TestFunction(V), ufl.TrialFunction(V)).ufl_shape  # doctest: +SKIP
+    (3, 3)
+    """
     gv, gd = ufl.grad(v), ufl.grad(du)
     return ufl.as_matrix([[0, 0, 0],
                           [du[0] * gv[1, 0] + v[0] * gd[1, 0], 0,
@@ -83,16 +179,27 @@ def second_variation(v, du):
 
 
 class AxisymmetricProblem(MixedProblem):
-    """The fibre of ``case`` on the meridian mesh ``fibre``
-    (:func:`clce_fem.fem.meridian.build_mesh`): the same interface as the 3D
-    :class:`clce_fem.fem.fibre.FibreProblem`, so the load stepping, arc length, damped flow,
-    stability and checkpoints drive either.
+    """The axisymmetric fibre with twist on its meridian mesh.
+
+    The same interface as the 3D :class:`clce_fem.fem.fibre.FibreProblem`, so the load
+    stepping, arc length, damped flow, stability and checkpoints drive either.
+
+    Parameters
+    ----------
+    case : Case
+        The fibre, material, programme and loading.
+    fibre : FibreMesh
+        The meridian mesh (:func:`clce_fem.fem.meridian.build_mesh`).
+    options : SolverOptions, optional
+        Numerical options (:func:`axisymmetric_options` raises their quadrature degree).
 
     Examples
     --------
-    >>> from clce_fem import make_case, aximesh                       # doctest: +SKIP
-    >>> case = make_case("twisted", pmax=40)                          # doctest: +SKIP
-    >>> problem = AxisymmetricProblem(case, aximesh.build_mesh(case.geometry, "coarse"))
+    >>> from clce_fem import make_case
+    >>> from clce_fem.fem import meridian
+    >>> from clce_fem.fem.axisymmetric import AxisymmetricProblem
+    >>> case = make_case("twisted", pmax=40)
+    >>> problem = AxisymmetricProblem(case, meridian.build_mesh(case.geometry, "coarse"))
     ...                                                               # doctest: +SKIP
     >>> problem.solve(10.0)[0]                                        # doctest: +SKIP
     True
@@ -143,19 +250,55 @@ class AxisymmetricProblem(MixedProblem):
         return bcs
 
     def metric(self, u, v) -> ufl.Form:
-        """The damped flow's metric ``int dF0[u] : dF0[v] dV``, ``dF0`` the variation of ``F``
-        at the reference state: the physical displacement gradient (``phi`` enters as
-        ``R grad(phi)``, a length)."""
+        """The damped flow's metric ``int dF0[u] : dF0[v] dV`` (UFL form).
+
+        ``dF0`` is the variation of ``F`` at the reference state: the physical displacement
+        gradient (``phi`` enters as ``R grad(phi)``, a length).
+
+        Parameters
+        ----------
+        u, v : UFL vector
+            The trial and test displacements.
+
+        Returns
+        -------
+        ufl.Form
+
+        Examples
+        --------
+        >>> u = ufl.split(ufl.TrialFunction(problem.W))[0]                # doctest: +SKIP
+        >>> v = ufl.split(ufl.TestFunction(problem.W))[0]                 # doctest: +SKIP
+        >>> D = fem.form(problem.metric(u, v))                            # doctest: +SKIP
+        """
         return self.dx(ufl.inner(variation(None, u, self.radius),
                                  variation(None, v, self.radius)))
 
     def stability(self, wavenumbers=None) -> dict[str, int | bool]:
-        """The stability columns of a converged state: ``negative_modes_m0`` (the
-        axisymmetric tangent's inertia) and ``negative_modes_m1...`` for the circumferential
-        ``wavenumbers`` (default :data:`clce_fem.fem.fourier.DEFAULT_WAVENUMBERS`;
-        :class:`clce_fem.fem.fourier.FourierStability`), ``negative_modes`` the count the 3D
-        inertia would give for these ``m`` (``n_0 + 2 sum n_m``: each non-axisymmetric mode
-        comes with its turned copy) and ``stable`` (none)."""
+        """The stability columns of a converged state, against every wavenumber checked.
+
+        Parameters
+        ----------
+        wavenumbers : iterable of int, optional
+            The circumferential wavenumbers ``m >= 1`` (default
+            :data:`clce_fem.fem.fourier.DEFAULT_WAVENUMBERS`;
+            :class:`clce_fem.fem.fourier.FourierStability`).
+
+        Returns
+        -------
+        dict
+            ``negative_modes_m0`` (the axisymmetric tangent's inertia),
+            ``negative_modes_m<m>`` per wavenumber, ``negative_modes`` the count the 3D
+            inertia would give for these ``m`` (``n_0 + 2 sum n_m``: each non-axisymmetric
+            mode comes with its turned copy) and ``stable`` (none).
+
+        Examples
+        --------
+        >>> problem.solve(10.0)[0]                                        # doctest: +SKIP
+        True
+        >>> problem.stability((1, 2))                                     # doctest: +SKIP
+        {'stable': True, 'negative_modes': 0, 'negative_modes_m0': 0, 'negative_modes_m1': 0,
+         'negative_modes_m2': 0}
+        """
         from clce_fem.fem.fourier import DEFAULT_WAVENUMBERS, FourierStability
 
         if self._fourier is None:
@@ -168,14 +311,35 @@ class AxisymmetricProblem(MixedProblem):
                 **{f"negative_modes_m{m}": n for m, n in counts.items()}}
 
     def probe(self):
-        """The observables of an axisymmetric state (:class:`clce_fem.fem.axiprobe.AxiProbe`)."""
+        """The observer of an axisymmetric state (:class:`clce_fem.fem.axiprobe.AxiProbe`).
+
+        Examples
+        --------
+        >>> probe = problem.probe()                                       # doctest: +SKIP
+        >>> probe.observables()["length_strain"]  # at rest               # doctest: +SKIP
+        0.0
+        """
         from clce_fem.fem.axiprobe import AxiProbe
 
         return AxiProbe(self)
 
     def field_writer(self, probe, path, append: bool = False):
-        """The XDMF writer of the ``(R, Z)`` fields
-        (:class:`clce_fem.fem.axiprobe.AxiFieldWriter`)."""
+        """The writer of the ``(R, Z)`` fields (:class:`clce_fem.fem.axiprobe.AxiFieldWriter`).
+
+        Parameters
+        ----------
+        probe : AxiProbe
+            The problem's probe.
+        path : path
+            ``fields.xdmf`` of the run folder (and ``fields.vtkhdf`` beside it).
+        append : bool
+            Add steps to the files of a resumed run.
+
+        Examples
+        --------
+        >>> writer = problem.field_writer(problem.probe(), "run/fields.xdmf")  # doctest: +SKIP
+        >>> writer.write(0)                                               # doctest: +SKIP
+        """
         from clce_fem.fem.axiprobe import AxiFieldWriter
 
         return AxiFieldWriter(self, probe, path, append=append)

@@ -23,6 +23,16 @@ in a quadrature function), so the residual is the derivative at frozen directors
 Jacobian contains the director-relaxation term: Newton converges quadratically.
 
 Units: mm, kPa, mN.
+
+Examples
+--------
+>>> from clce_fem import make_case
+>>> from clce_fem.fem.fibre import FibreProblem
+>>> from clce_fem.fem.gmshmesh import build_mesh
+>>> case = make_case("twisted", pmax=40)
+>>> problem = FibreProblem(case, build_mesh(case.geometry, "coarse"))  # doctest: +SKIP
+>>> problem.solve(10.0)                                             # doctest: +SKIP
+(True, 9, 'CONVERGED_FNORM_ABS')
 """
 
 from __future__ import annotations
@@ -33,7 +43,7 @@ import numpy as np
 import ufl
 from dolfinx import fem
 
-from clce_fem.fem import mesh as geo
+from clce_fem.fem import fibremesh as geo
 from clce_fem.fem.numerics import (
     SolverOptions,
     facet_degree,
@@ -52,7 +62,45 @@ from clce_fem.model.params import Case, ParameterError
 
 class FibreProblem(MixedProblem):
     """The 3D fibre: displacement ``u`` (Cartesian components, mm) on a tetrahedral mesh of the
-    wall, the clamp and the plug; :meth:`solve` finds equilibrium at a pressure (kPa)."""
+    wall, the clamp and the plug; :meth:`solve` finds equilibrium at a pressure (kPa).
+
+    Parameters
+    ----------
+    case : Case
+        The fibre, material, programme and loading.
+    fibre : FibreMesh
+        The tetrahedral mesh (:func:`clce_fem.fem.gmshmesh.build_mesh`).
+    options : SolverOptions, optional
+        Numerical options.
+    director_field : callable, optional
+        User-supplied programmed directors: a function of the reference points ``X (N, 3)``
+        (mm) returning ``n0 (N, Ns, 3)`` (one per helix sample; ``(N, 3)`` for a nematic
+        field, repeated over the samples), normalised here. Default: the case's programme,
+        ``cos(theta(s)) e_z + sin(theta(s)) e_theta``.
+    networks : callable, optional
+        A re-referenced (programmed) fibre instead: a function of ``X (N, 3)`` returning the
+        :class:`~clce_fem.model.network.Network` list at those points (Cartesian components;
+        :meth:`clce_fem.programming.programmed.Programmed.networks_3d`); its first network's
+        directors are the ones written out.
+
+    Raises
+    ------
+    ParameterError
+        Given both ``director_field`` and ``networks``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from clce_fem import make_case
+    >>> from clce_fem.fem.fibre import FibreProblem
+    >>> from clce_fem.fem.gmshmesh import build_mesh
+    >>> case = make_case("longitudinal")
+    >>> fibre = build_mesh(case.geometry, "coarse")                    # doctest: +SKIP
+    >>> axial = lambda X: np.tile([0.0, 0.0, 1.0], (len(X), 1))  # a nematic field along z
+    >>> problem = FibreProblem(case, fibre, director_field=axial)      # doctest: +SKIP
+    >>> problem.solve(10.0)[0]                                         # doctest: +SKIP
+    True
+    """
 
     kinematics = "3d"
     CAP_TAG = geo.CAP
@@ -60,14 +108,6 @@ class FibreProblem(MixedProblem):
     def __init__(self, case: Case, fibre: geo.FibreMesh, options: SolverOptions | None = None,
                  director_field: Callable[[np.ndarray], np.ndarray] | None = None,
                  networks: Callable[[np.ndarray], list[Network]] | None = None):
-        """``director_field``: optional user-supplied programmed directors, a function of the
-        reference points ``X (N, 3)`` (mm) returning ``n0 (N, Ns, 3)`` (one per helix sample;
-        ``(N, 3)`` for a nematic field, repeated over the samples); normalised here. Default:
-        the case's programme, ``cos(theta(s)) e_z + sin(theta(s)) e_theta``. ``networks``: a
-        re-referenced (programmed) fibre instead, a function of ``X (N, 3)`` returning the
-        :class:`~clce_fem.model.network.Network` list at those points (Cartesian components;
-        :func:`clce_fem.programming.simulate.Programmed.networks_3d`); its first network's directors
-        are the ones written out."""
         if director_field is not None and networks is not None:
             raise ParameterError("give either director_field or networks, not both")
         self._director_field = director_field
@@ -89,9 +129,8 @@ class FibreProblem(MixedProblem):
     def _kinematics(self, u, v, du) -> dict:
         msh, tags = self.fibre.mesh, self.fibre.facet_tags
         F = ufl.Identity(3) + ufl.grad(u)
-        # the facet integrands (x . J F^-T N and its derivatives) are polynomials of degree
-        # <= 4 on a P2 mesh displacement: degree 4 is exact (UFL's estimate was 22; with the
-        # residual's lifting dropped, assembly 3.8x faster: benchmarks/RESULTS.md)
+        # the facet integrands are polynomials: their exact degree, not UFL's far higher
+        # estimate (the assembly time: benchmarks/RESULTS.md)
         ds = ufl.Measure("ds", domain=msh, subdomain_data=tags,
                          metadata={"quadrature_degree": facet_degree(self.opts.degree)})
         X, N = ufl.SpatialCoordinate(msh), ufl.FacetNormal(msh)
@@ -107,13 +146,35 @@ class FibreProblem(MixedProblem):
                 "bcs": [fem.dirichletbc(zero, dofs, self.W.sub(0))]}
 
     def probe(self):
-        """The observables of a 3D state (:class:`clce_fem.fem.measure.Probe`)."""
+        """The observer of a 3D state (:class:`clce_fem.fem.measure.Probe`).
+
+        Examples
+        --------
+        >>> probe = problem.probe()                                       # doctest: +SKIP
+        >>> probe.observables()["wavelength_nm"]  # at rest: the case's   # doctest: +SKIP
+        650.0
+        """
         from clce_fem.fem.measure import Probe
 
         return Probe(self)
 
     def field_writer(self, probe, path, append: bool = False):
-        """The XDMF writer of the 3D fields (:class:`clce_fem.fem.measure.FieldWriter`)."""
-        from clce_fem.fem.measure import FieldWriter
+        """The writer of the 3D fields (:class:`clce_fem.fem.fields.FieldWriter`).
+
+        Parameters
+        ----------
+        probe : Probe
+            The problem's probe.
+        path : path
+            ``fields.xdmf`` of the run folder (and ``fields.vtkhdf`` beside it).
+        append : bool
+            Add steps to the files of a resumed run.
+
+        Examples
+        --------
+        >>> writer = problem.field_writer(problem.probe(), "run/fields.xdmf")  # doctest: +SKIP
+        >>> writer.write(0)                                               # doctest: +SKIP
+        """
+        from clce_fem.fem.fields import FieldWriter
 
         return FieldWriter(self, probe, path, append=append)

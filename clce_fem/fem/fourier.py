@@ -31,6 +31,14 @@ Regularity on the axis (the plug's ``R = 0``): ``m = 0``: ``a = b = 0``; ``m = 1
 
 ``m = 0`` repeats the axisymmetric tangent's count in other coordinates (a test checks it); the
 3D inertia of the same state is ``n_0 + 2 sum_{m >= 1} n_m`` over every ``m``.
+
+Examples
+--------
+>>> from clce_fem.fem.fourier import FourierStability
+>>> problem.solve(10.0)[0]  # an AxisymmetricProblem                  # doctest: +SKIP
+True
+>>> FourierStability(problem).counts((1, 2))                        # doctest: +SKIP
+{1: 0, 2: 0}
 """
 
 from __future__ import annotations
@@ -41,7 +49,7 @@ import ufl
 from dolfinx import fem
 from dolfinx.fem import petsc as fem_petsc
 
-from clce_fem.fem import mesh as geo
+from clce_fem.fem import fibremesh as geo
 from clce_fem.fem.linsolve import inertia_negative
 from clce_fem.fem.meridian import AXIS
 from clce_fem.fem.numerics import AXI_FACET_DEGREE
@@ -61,9 +69,34 @@ def _cof2(G, H):
 
 
 def perturbation_gradient(dx, phi, R, m: int, derivative: bool):
-    """The real part of ``dF`` (``derivative=False``) or its ``i m`` factor's coefficient
-    (``derivative=True``: the ``d/dTheta`` terms over ``i m``) for one real field ``dx`` of
-    components ``(a, b, c)``: ``dF^ = L0(x^) + i m L1(x^)``."""
+    """One part of the perturbation's gradient ``dF^ = L0(x^) + i m L1(x^)`` (UFL).
+
+    Parameters
+    ----------
+    dx : UFL vector
+        One real field of components ``(a, b, c)`` (mm) in the state's turned frame.
+    phi : UFL scalar
+        The state's rotation about the axis (rad).
+    R : UFL scalar
+        The reference radius (mm).
+    m : int
+        The circumferential wavenumber (unused: the caller multiplies ``L1`` by ``m``).
+    derivative : bool
+        ``False``: ``L0`` (the terms without ``d/dTheta``); ``True``: ``L1``, the
+        ``d/dTheta`` terms over ``i m``.
+
+    Returns
+    -------
+    UFL matrix
+        Rows ``(e_r, e_theta, e_z)``, columns ``(E_R, E_Theta, E_Z)``.
+
+    Examples
+    --------
+    >>> from clce_fem.fem.fourier import perturbation_gradient
+    >>> L1 = perturbation_gradient(dx, phi, R, 2, derivative=True)      # doctest: +SKIP
+    >>> L1.ufl_shape                                                    # doctest: +SKIP
+    (3, 3)
+    """
     a, b, c = dx[0], dx[1], dx[2]
     if derivative:
         return ufl.as_matrix([[0, a / R, 0], [0, b / R, 0], [0, c / R, 0]])
@@ -74,8 +107,23 @@ def perturbation_gradient(dx, phi, R, m: int, derivative: bool):
 
 
 class FourierStability:
-    """The negative modes of wavenumber ``m`` of the current state of ``problem`` (an
-    :class:`~clce_fem.fem.axisymmetric.AxisymmetricProblem`), :meth:`count`."""
+    """The unstable modes of an axisymmetric state that break the symmetry (module docstring).
+
+    The bilinear form of each wavenumber is built once, on first use; every count assembles
+    it at the problem's current state.
+
+    Parameters
+    ----------
+    problem : AxisymmetricProblem
+        The problem whose converged states are checked.
+
+    Examples
+    --------
+    >>> from clce_fem.fem.fourier import FourierStability
+    >>> stability = FourierStability(problem)                          # doctest: +SKIP
+    >>> stability.count(1)  # at a converged state                     # doctest: +SKIP
+    0
+    """
 
     def __init__(self, problem) -> None:
         self.problem = problem
@@ -165,8 +213,26 @@ class FourierStability:
         return bcs, n_p
 
     def count(self, m: int) -> int:
-        """Number of unstable complex modes of wavenumber ``m`` of the current (converged)
-        state, its material coefficients up to date (after ``update_material``)."""
+        """The number of unstable complex modes of wavenumber ``m`` of the current state.
+
+        The state must be converged and its material coefficients up to date (after the
+        problem's ``update_material``).
+
+        Parameters
+        ----------
+        m : int
+            The circumferential wavenumber, >= 1 (0 repeats the axisymmetric count).
+
+        Returns
+        -------
+        int
+
+        Examples
+        --------
+        >>> problem.update_material(tangent=True)                         # doctest: +SKIP
+        >>> FourierStability(problem).count(2)                            # doctest: +SKIP
+        0
+        """
         form, bcs, n_fixed_p = self._form(m)
         A = fem_petsc.assemble_matrix(form, bcs)
         A.assemble()
@@ -176,5 +242,11 @@ class FourierStability:
         return (neg - (2 * n_p - n_fixed_p)) // 2
 
     def counts(self, wavenumbers=DEFAULT_WAVENUMBERS) -> dict[int, int]:
-        """:meth:`count` for each ``m`` of ``wavenumbers``."""
+        """:meth:`count` for each ``m`` of ``wavenumbers``.
+
+        Examples
+        --------
+        >>> FourierStability(problem).counts((1, 2, 3))                   # doctest: +SKIP
+        {1: 0, 2: 0, 3: 0}
+        """
         return {m: self.count(m) for m in wavenumbers}

@@ -1,7 +1,17 @@
 """The linear solver of each Newton step of a fibre problem: a direct
 MUMPS LU solve, or, on larger meshes, GMRES preconditioned by an LU refactorised only every few
 Newton iterations (the Jacobian itself is assembled every iteration, so Newton's convergence
-is unchanged). Measured in ``benchmarks/RESULTS.md``."""
+is unchanged). Measured in ``benchmarks/RESULTS.md``.
+
+Examples
+--------
+>>> from mpi4py import MPI
+>>> from petsc4py import PETSc
+>>> from clce_fem.fem.linsolve import configure_linear_solver
+>>> snes = PETSc.SNES().create(MPI.COMM_SELF)
+>>> configure_linear_solver(snes, "mumps", None, n_dofs=50_000), snes.getKSP().getType()
+(3, 'gmres')
+"""
 
 from __future__ import annotations
 
@@ -11,13 +21,8 @@ from clce_fem.model.params import ParameterError
 
 #: Global dof count from which :class:`SolverOptions` ``lag_factorisation=None`` (automatic)
 #: picks GMRES preconditioned by a lagged LU (:data:`LAGGED_LU_LAG`) instead of a direct LU
-#: solve every Newton iteration. Measured (`python -m benchmarks.run_all --only large`, whole
-#: load steps 0 -> 10 -> 20 kPa of the circumferential fibre, one process per mesh, load
-#: average 1.2-2.2 on 2 cores): time lagged / LU 0.96 at 13547 dofs, 0.96 at 21755, 0.85 at
-#: 46593, 0.75 at 86937, 0.60 at 209385 (30 -> 18 s per Newton iteration), with the same Newton
-#: iterations ([6, 6]) and final states equal to 5e-15; the switch sits below 46593 dofs, where
-#: the gain (15 %) exceeds the load noise, and above the coarse mesh (21755 dofs, 4 %), whose
-#: runs keep the plain LU.
+#: solve every Newton iteration: where its gain exceeds the timing noise, above the coarse
+#: mesh (whole load steps per mesh: benchmarks/RESULTS.md, *Whole load steps*).
 LAGGED_LU_MIN_DOFS: int = 40_000
 
 #: Newton iterations between LU factorisations of the automatic lagged-LU solver.
@@ -26,10 +31,40 @@ LAGGED_LU_LAG: int = 3
 
 def configure_linear_solver(snes: PETSc.SNES, package: str, lag: int | None,
                             n_dofs: int) -> int:
-    """Set ``snes``'s KSP: LU from ``package`` (e.g. "mumps"), applied directly (``lag`` 1)
-    or as GMRES's preconditioner refactorised every ``lag``-th Jacobian across load steps;
-    ``lag`` None picks :data:`LAGGED_LU_LAG` from :data:`LAGGED_LU_MIN_DOFS` global dofs
-    (``n_dofs``) on, else 1. Returns the lag in use."""
+    """Set the linear solver of a Newton solver.
+
+    Parameters
+    ----------
+    snes : PETSc.SNES
+        Its KSP is set: LU from ``package``, applied directly (``lag`` 1) or as GMRES's
+        preconditioner refactorised every ``lag``-th Jacobian across load steps.
+    package : str
+        The LU factorisation package (``"mumps"``).
+    lag : int or None
+        ``None`` picks :data:`LAGGED_LU_LAG` from :data:`LAGGED_LU_MIN_DOFS` global dofs on,
+        else 1.
+    n_dofs : int
+        The problem's global dof count.
+
+    Returns
+    -------
+    int
+        The lag in use.
+
+    Raises
+    ------
+    ParameterError
+        For ``lag < 1``.
+
+    Examples
+    --------
+    >>> from mpi4py import MPI
+    >>> from petsc4py import PETSc
+    >>> from clce_fem.fem.linsolve import configure_linear_solver
+    >>> snes = PETSc.SNES().create(MPI.COMM_SELF)
+    >>> configure_linear_solver(snes, "mumps", None, n_dofs=1000), snes.getKSP().getType()
+    (1, 'preonly')
+    """
     ksp = snes.getKSP()
     pc = ksp.getPC()
     pc.setType("lu")
@@ -63,7 +98,31 @@ def configure_linear_solver(snes: PETSc.SNES, package: str, lag: int | None,
 
 
 def inertia_negative(A: PETSc.Mat, comm) -> int:
-    """The number of negative eigenvalues of the symmetric matrix ``A`` (MUMPS LDL^T)."""
+    """The number of negative eigenvalues of a symmetric matrix (MUMPS LDL^T inertia).
+
+    Parameters
+    ----------
+    A : PETSc.Mat
+        The assembled symmetric matrix (marked symmetric here).
+    comm : MPI.Comm
+        Its communicator.
+
+    Returns
+    -------
+    int
+
+    Examples
+    --------
+    >>> from mpi4py import MPI
+    >>> from petsc4py import PETSc
+    >>> from clce_fem.fem.linsolve import inertia_negative
+    >>> A = PETSc.Mat().createAIJ((3, 3), nnz=1, comm=MPI.COMM_SELF)
+    >>> for i, a in enumerate((-1.0, 2.0, -3.0)):
+    ...     A.setValue(i, i, a)
+    >>> A.assemble()
+    >>> inertia_negative(A, MPI.COMM_SELF)
+    2
+    """
     A.setOption(PETSc.Mat.Option.SYMMETRIC, True)
     ksp = PETSc.KSP().create(comm)
     ksp.setOperators(A)

@@ -2,7 +2,7 @@
 
 The wall ``rin < R < rout``, ``0 < Z < length`` and the adhesive plug ``0 < R < rin``,
 ``length - cap_length < Z < length`` (mm), one conforming mesh: the meridian section of the 3D
-fibre of :mod:`clce_fem.fem.mesh`, with the same facet tags (``CLAMP`` the bore over the needle,
+fibre of :mod:`clce_fem.fem.gmshmesh`, with the same facet tags (``CLAMP`` the bore over the needle,
 ``CLAMP_END`` the end ``Z = 0``, ``INNER`` and ``CAP_INNER`` the loaded bore and plug face,
 ``OUTER``, ``TIP``) plus :data:`AXIS`, the plug's segment of the axis ``R = 0``.
 
@@ -12,6 +12,16 @@ transfinite line of ``n_wall`` elements, extruded along ``Z`` in the same graded
 the plug's segment ``[0, rin]`` (elements of the wall's radial size) is extruded with the last
 one, so the two share their nodes. Wall and axial resolution therefore match the 3D level of the
 same name exactly, and ``Z = length/2`` is a node line. Units: mm.
+
+Examples
+--------
+>>> from clce_fem import make_case
+>>> from clce_fem.fem import meridian
+>>> meridian.estimate_triangles(make_case("twisted").geometry, "fine")
+540
+>>> fibre = meridian.build_mesh(make_case("twisted").geometry, "fine")  # doctest: +SKIP
+>>> fibre.num_cells                                                  # doctest: +SKIP
+540
 """
 
 from __future__ import annotations
@@ -21,8 +31,11 @@ from dataclasses import replace
 
 from mpi4py import MPI
 
-from clce_fem.fem import mesh as geo
-from clce_fem.fem.mesh import FibreMesh, MeshSizes
+from clce_fem.fem import fibremesh as geo
+from clce_fem.fem.fibremesh import FibreMesh
+from clce_fem.fem.gmshmesh import _gmsh_session, mesh_or_fail
+from clce_fem.fem.mesh import LEVELS as LEVELS_3D
+from clce_fem.fem.mesh import MeshSizes, axial_segments
 from clce_fem.model.params import Geometry, ParameterError
 
 #: Facet tag of the plug's segment of the axis (``u_R = 0`` there).
@@ -32,7 +45,7 @@ PHYSICAL_NAMES: dict[str, int] = {**geo.PHYSICAL_NAMES, "axis": AXIS}
 #: The 3D levels (same wall and axial resolution) and finer ones, which only the 2D mesh can
 #: afford; ``n_circ`` is unused here.
 LEVELS: dict[str, MeshSizes] = {
-    **geo.LEVELS,
+    **LEVELS_3D,
     "finer": MeshSizes(n_wall=6, n_circ=48, axial_size=0.25, end_axial_size=0.125),
     "finest": MeshSizes(n_wall=8, n_circ=64, axial_size=0.175, end_axial_size=0.0875),
     "ultra": MeshSizes(n_wall=12, n_circ=96, axial_size=0.125, end_axial_size=0.0625),
@@ -45,13 +58,46 @@ MAX_TRIANGLES: int = 2_000_000
 
 
 def level_names() -> tuple[str, ...]:
-    """The names of the axisymmetric mesh levels."""
+    """The names of the axisymmetric mesh levels.
+
+    Examples
+    --------
+    >>> from clce_fem.fem.meridian import level_names
+    >>> level_names()
+    ('coarse', 'default', 'fine', 'finer', 'finest', 'ultra')
+    """
     return tuple(LEVELS)
 
 
 def resolve_sizes(sizes: MeshSizes | str) -> MeshSizes:
-    """``sizes`` itself or the :data:`LEVELS` entry of that name (straight-sided: the meridian
-    section has no curved boundary)."""
+    """The :class:`~clce_fem.fem.mesh.MeshSizes` of an axisymmetric level (or ``sizes``).
+
+    Straight-sided always: the meridian section has no curved boundary.
+
+    Parameters
+    ----------
+    sizes : MeshSizes or str
+        Sizes (their ``order`` is set to 1) or a :data:`LEVELS` name.
+
+    Returns
+    -------
+    MeshSizes
+
+    Raises
+    ------
+    ParameterError
+        For a name that is not an axisymmetric level.
+
+    Examples
+    --------
+    >>> from clce_fem.fem.meridian import resolve_sizes
+    >>> resolve_sizes("finer").n_wall
+    6
+    >>> resolve_sizes("coarse-p2")
+    Traceback (most recent call last):
+    ...
+    clce_fem.model.params.ParameterError: mesh = 'coarse-p2' is out of range: allowed one of ...
+    """
     if isinstance(sizes, MeshSizes):
         return replace(sizes, order=1)
     if isinstance(sizes, str) and sizes in LEVELS:
@@ -66,15 +112,58 @@ def _plug_divisions(geometry: Geometry, sizes: MeshSizes) -> int:
 
 
 def estimate_triangles(geometry: Geometry, sizes: MeshSizes | str) -> int:
-    """Number of triangles of the mesh (exact), from the sizes alone."""
+    """The number of triangles of the meridian mesh (exact), from the sizes alone.
+
+    Parameters
+    ----------
+    geometry : Geometry
+        The fibre (mm).
+    sizes : MeshSizes or str
+        The resolution or a level name.
+
+    Returns
+    -------
+    int
+
+    Examples
+    --------
+    >>> from clce_fem import make_case
+    >>> from clce_fem.fem.meridian import estimate_triangles
+    >>> estimate_triangles(make_case("twisted").geometry, "coarse")
+    98
+    """
     s = resolve_sizes(sizes)
-    layers = [len(h) for _, _, h in geo.axial_segments(geometry, s)]
+    layers = [len(h) for _, _, h in axial_segments(geometry, s)]
     return 2 * (s.n_wall * sum(layers) + _plug_divisions(geometry, s) * layers[-1])
 
 
 def check_mesh_size(geometry: Geometry, sizes: MeshSizes | str) -> int:
-    """The triangle count of ``geometry`` at ``sizes``; raises :class:`ParameterError` (one
-    line) above :data:`MAX_TRIANGLES`. Runs before gmsh."""
+    """The triangle count of a meridian mesh below :data:`MAX_TRIANGLES` (checked before gmsh).
+
+    Parameters
+    ----------
+    geometry : Geometry
+        The fibre (mm).
+    sizes : MeshSizes or str
+        The resolution or a level name.
+
+    Returns
+    -------
+    int
+        :func:`estimate_triangles`.
+
+    Raises
+    ------
+    ParameterError
+        One line, above :data:`MAX_TRIANGLES`.
+
+    Examples
+    --------
+    >>> from clce_fem import make_case
+    >>> from clce_fem.fem.meridian import check_mesh_size
+    >>> check_mesh_size(make_case("twisted").geometry, "ultra")
+    4488
+    """
     n = estimate_triangles(geometry, sizes)
     if n > MAX_TRIANGLES:
         raise ParameterError(f"mesh size = {n} triangles is out of range: allowed <= "
@@ -85,7 +174,7 @@ def check_mesh_size(geometry: Geometry, sizes: MeshSizes | str) -> int:
 def _build_model(gmsh, geometry: Geometry, sizes: MeshSizes) -> None:
     """Geometry, physical groups and the 2D mesh in the current gmsh model."""
     g, model = geometry, gmsh.model.geo
-    segs = geo.axial_segments(g, sizes)
+    segs = axial_segments(g, sizes)
     p_in, p_out = model.addPoint(g.rin, segs[0][0], 0), model.addPoint(g.rout, segs[0][0], 0)
     wall = model.addLine(p_in, p_out)
     model.mesh.setTransfiniteCurve(wall, sizes.n_wall + 1)
@@ -135,19 +224,48 @@ def _point_at(gmsh, curve: int, which: int) -> int:
 
 def build_mesh(geometry: Geometry, sizes: MeshSizes | str = DEFAULT_LEVEL,
                comm: MPI.Comm = MPI.COMM_WORLD, msh_path=None) -> FibreMesh:
-    """The 2D mesh of ``geometry`` (mm) at ``sizes`` on ``comm`` (gmsh on rank 0; ``x`` is
-    ``R``, ``y`` is ``Z``); writes ``msh_path`` too if given."""
+    """The distributed meridian mesh of a fibre (gmsh on rank 0; ``x`` is ``R``, ``y`` is ``Z``).
+
+    Parameters
+    ----------
+    geometry : Geometry
+        The fibre (mm).
+    sizes : MeshSizes or str
+        The resolution or a level name (default :data:`DEFAULT_LEVEL`).
+    comm : MPI.Comm
+        The communicator the mesh is distributed on.
+    msh_path : path, optional
+        Rank 0 also writes the gmsh model there.
+
+    Returns
+    -------
+    FibreMesh
+        With the 3D tags and :data:`AXIS`.
+
+    Raises
+    ------
+    ParameterError
+        A mesh above :data:`MAX_TRIANGLES`, or one gmsh cannot make.
+
+    Examples
+    --------
+    >>> from clce_fem import make_case
+    >>> from clce_fem.fem.meridian import build_mesh
+    >>> fibre = build_mesh(make_case("twisted").geometry, "coarse")    # doctest: +SKIP
+    >>> fibre.num_cells, fibre.mesh.topology.dim                       # doctest: +SKIP
+    (98, 2)
+    """
     from dolfinx.io import gmsh as dgmsh
 
     s = resolve_sizes(sizes)
     check_mesh_size(geometry, s)
     if comm.rank == 0:
-        with geo._gmsh_session("clce-fibre-rz") as gmsh:
-            geo.mesh_or_fail(comm, lambda: _build_model(gmsh, geometry, s), geometry)
+        with _gmsh_session("clce-fibre-rz") as gmsh:
+            mesh_or_fail(comm, lambda: _build_model(gmsh, geometry, s), geometry)
             if msh_path is not None:
                 gmsh.write(str(msh_path))
             data = dgmsh.model_to_mesh(gmsh.model, comm, 0, gdim=2)
     else:
-        geo.mesh_or_fail(comm, None, geometry)
+        mesh_or_fail(comm, None, geometry)
         data = dgmsh.model_to_mesh(None, comm, 0, gdim=2)
     return FibreMesh(data.mesh, data.cell_tags, data.facet_tags, geometry, s)

@@ -1,86 +1,76 @@
-"""Tetrahedral mesh of the hollow fibre, its adhesive end cap and the clamp (gmsh -> DOLFINx).
+"""The resolution of the fibre's 3D mesh: its levels and sizes, the axial layering, and the
+cell count known before gmsh runs, refused when the mesh would not fit in memory. The tags and
+the mesh object are :mod:`clce_fem.fem.fibremesh`, the gmsh construction
+:mod:`clce_fem.fem.gmshmesh`; NumPy only.
 
-The fibre is a tube ``rin < rho < rout``, ``0 < z < length`` (mm) along the z axis. The bore is
-sealed at ``z = length`` by an adhesive plug ``rho < rin``, ``length - cap_length < z < length``
-bonded to the wall (one conforming mesh), and a needle is glued into the bore over
-``0 < z < clamp_length``: the solver holds the bore surface there (``CLAMP``) and the end
-annulus ``z = 0`` (``CLAMP_END``) fixed. The bore between clamp and cap (``INNER``) and the
-plug's inner face (``CAP_INNER``) carry the pressure.
-
-How the mesh is made (built-in gmsh kernel): the annular cross-section at ``z = 0`` is cut into
-four annular sectors, each a transfinite ``n_wall x n_k`` grid (``sum n_k = n_circ``, the sector
-angles chosen so the ``n_circ`` boundary nodes are equally spaced), split into triangles with
-alternating diagonals. It is extruded along z in segments ``[0, clamp_length]``,
-``[clamp_length, length/2]``, ``[length/2, length - cap_length]`` and
-``[length - cap_length, length]``; gmsh extrusion *without* ``recombine`` subdivides every prism
-into three tetrahedra (conformingly), so the wall has exactly ``n_wall`` tets through the
-thickness, ``n_circ`` around and controlled axial layers, all linear tets, no prisms. The
-plug's disk at ``z = length - cap_length`` is an unstructured triangulation (size = the bore's
-circumferential spacing) extruded with the last wall segment, so it shares the wall's nodes.
-The segment ends make ``z = clamp_length``, ``length/2`` and ``length - cap_length`` node
-planes: the mid-length circle ``rho = rout, z = length/2`` consists of ``n_circ`` mesh nodes.
-
-Axial layers are ``axial_size`` (mm) long in the middle of the fibre and graded geometrically to
+The fibre is a tube ``rin < rho < rout``, ``0 < z < length`` (mm), clamped over
+``0 < z < clamp_length`` and capped over ``length - cap_length < z < length``. Axial layers are
+``axial_size`` (mm) long in the middle of the fibre and graded geometrically to
 ``end_axial_size`` towards the clamp edge and the cap, where the clamp and plug concentrate
-strain; the clamp and cap segments are uniform at ``end_axial_size``.
+strain; the clamp and cap segments are uniform at ``end_axial_size`` (:func:`axial_segments`).
 
-gmsh runs on rank 0 only; :func:`dolfinx.io.gmsh.model_to_mesh` distributes the mesh. Physical
-groups are the module constants below (names in :data:`PHYSICAL_NAMES`). The mesh files
-(``clce-fem mesh``, runs from ``--mesh-file``) are :mod:`clce_fem.fem.meshfile`.
+Examples
+--------
+>>> from clce_fem import make_case
+>>> from clce_fem.fem.mesh import LEVELS, estimate_cells
+>>> LEVELS["coarse"]
+MeshSizes(n_wall=2, n_circ=16, axial_size=1.0, end_axial_size=0.5, order=1)
+>>> estimate_cells(make_case("twisted").geometry, "coarse")
+4557
 """
 
 from __future__ import annotations
 
 import math
 import os
-from collections.abc import Iterator
-from contextlib import contextmanager
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
-
-from mpi4py import MPI
 
 import numpy as np
 
 from clce_fem.model.params import Geometry, ParameterError
 
-if TYPE_CHECKING:
-    import dolfinx.mesh
-
-#: Volume tags: the LCE tube wall and the adhesive plug.
-FIBRE: int = 1
-CAP: int = 2
-#: Facet tags. INNER: bore surface clamp_length < z < length - cap_length (pressure);
-#: CAP_INNER: the plug's inner face disk z = length - cap_length (pressure); OUTER: rho = rout;
-#: CLAMP: bore surface 0 < z < clamp_length (fixed); CLAMP_END: annulus z = 0 (fixed);
-#: TIP: end face z = length (tube annulus + plug disk; the tip load acts here).
-INNER: int = 11
-CAP_INNER: int = 12
-OUTER: int = 13
-CLAMP: int = 14
-CLAMP_END: int = 15
-TIP: int = 16
-#: Physical-group names (as written to .msh files) -> tag.
-PHYSICAL_NAMES: dict[str, int] = {"fibre": FIBRE, "cap": CAP, "inner": INNER,
-                                  "cap_inner": CAP_INNER, "outer": OUTER, "clamp": CLAMP,
-                                  "clamp_end": CLAMP_END, "tip": TIP}
 #: Refuse meshes estimated above this many tetrahedra on any machine (see :func:`max_cells`).
 MAX_CELLS: int = 5_000_000
-#: Memory (bytes) per tetrahedron of the 3D solve: a coarse twisted run (5376 cells, 28811
-#: unknowns, MUMPS LU) peaks at 560 MB, ~85 kB per cell above the libraries' ~100 MB; rounded
-#: up, since the LU factors per cell grow with the cross-section (~75 kB alone at ``fine``).
+#: Memory (bytes) per tetrahedron of the 3D solve (MUMPS LU included), rounded up: the LU
+#: factors per cell grow with the cross-section.
 BYTES_PER_CELL: int = 100_000
 
 
 @dataclass(frozen=True)
 class MeshSizes:
-    """Mesh resolution: ``n_wall`` tets through the wall, ``n_circ`` around the circumference,
-    axial layer length ``axial_size`` (mm) mid-fibre, graded to ``end_axial_size`` (mm; ``None``:
-    uniform ``axial_size``) at the clamp and cap ends. ``order``: the geometry's polynomial
-    degree, 1 (straight-sided tetrahedra: the bore and the outer surface are inscribed
-    polygons) or 2 (quadratic tetrahedra whose edge midpoints lie on the cylinders, so the
-    surfaces are curved; the P2 displacement is then isoparametric).
+    """The resolution of a fibre mesh.
+
+    Parameters
+    ----------
+    n_wall : int
+        Tetrahedra (2D: triangles) through the wall, >= 1.
+    n_circ : int
+        Elements around the circumference, >= 8 (unused by the meridian mesh).
+    axial_size : float
+        Axial layer length mid-fibre (mm).
+    end_axial_size : float, optional
+        Axial layer length at the clamp and cap ends (mm), graded to from ``axial_size``;
+        ``None``: uniform ``axial_size``.
+    order : {1, 2}
+        The geometry's polynomial degree: 1, straight-sided tetrahedra (the bore and the outer
+        surface are inscribed polygons), or 2, quadratic tetrahedra whose edge midpoints lie
+        on the cylinders (curved surfaces; the P2 displacement is then isoparametric).
+
+    Raises
+    ------
+    ParameterError
+        For a value out of range (one line naming it).
+
+    Examples
+    --------
+    >>> from clce_fem.fem.mesh import MeshSizes
+    >>> MeshSizes(n_wall=2, n_circ=16, axial_size=1.0, end_axial_size=0.5)
+    MeshSizes(n_wall=2, n_circ=16, axial_size=1.0, end_axial_size=0.5, order=1)
+    >>> MeshSizes(n_wall=0, n_circ=16, axial_size=1.0)
+    Traceback (most recent call last):
+    ...
+    clce_fem.model.params.ParameterError: n_wall = 0 is out of range: allowed integer n_wall >= 1
     """
 
     n_wall: int
@@ -111,7 +101,14 @@ class MeshSizes:
 
     @property
     def end_size(self) -> float:
-        """Axial layer length (mm) at the clamp and cap ends."""
+        """Axial layer length (mm) at the clamp and cap ends.
+
+        Examples
+        --------
+        >>> from clce_fem.fem.mesh import MeshSizes
+        >>> MeshSizes(n_wall=2, n_circ=16, axial_size=1.0).end_size
+        1.0
+        """
         return self.axial_size if self.end_axial_size is None else float(self.end_axial_size)
 
 
@@ -128,21 +125,68 @@ CURVED_SUFFIX: str = "-p2"
 
 
 def polygon_area_defect(n_circ: int) -> float:
-    """Relative area a straight-sided mesh loses on a circle: a regular ``n_circ``-gon inscribed
-    in it has ``1 - sin(2 pi/n) / (2 pi/n)`` less area (dimensionless; 0 on curved meshes). The
-    straight-sided meshes' diameter strains are low by about this much (validation/REPORT.md)."""
+    """Relative area a straight-sided mesh loses on a circle.
+
+    A regular ``n_circ``-gon inscribed in a circle has ``1 - sin(2 pi/n) / (2 pi/n)`` less
+    area (0 on curved meshes). The straight-sided meshes' diameter strains are low by about
+    this much (validation/REPORT.md).
+
+    Parameters
+    ----------
+    n_circ : int
+        Elements around the circumference.
+
+    Returns
+    -------
+    float
+        The area defect (dimensionless).
+
+    Examples
+    --------
+    >>> from clce_fem.fem.mesh import polygon_area_defect
+    >>> round(polygon_area_defect(16), 4)
+    0.0255
+    """
     a = 2 * math.pi / n_circ
     return 1 - math.sin(a) / a
 
 
 def level_names() -> tuple[str, ...]:
-    """Every mesh level name: the :data:`LEVELS` and their curved variants (``coarse-p2``...)."""
+    """Every 3D mesh level name: the :data:`LEVELS` and their curved variants.
+
+    Examples
+    --------
+    >>> from clce_fem.fem.mesh import level_names
+    >>> level_names()
+    ('coarse', 'default', 'fine', 'coarse-p2', 'default-p2', 'fine-p2')
+    """
     return tuple(LEVELS) + tuple(name + CURVED_SUFFIX for name in LEVELS)
 
 
 def resolve_sizes(sizes: MeshSizes | str) -> MeshSizes:
-    """``sizes`` itself, or the :data:`LEVELS` entry of that name; ``<level>-p2`` is the same
-    level with quadratic geometry (``order = 2``)."""
+    """The :class:`MeshSizes` of a level name (or ``sizes`` itself).
+
+    Parameters
+    ----------
+    sizes : MeshSizes or str
+        Sizes, a :data:`LEVELS` name, or ``<level>-p2``: the same level with quadratic
+        geometry (``order = 2``).
+
+    Returns
+    -------
+    MeshSizes
+
+    Raises
+    ------
+    ParameterError
+        For an unknown name.
+
+    Examples
+    --------
+    >>> from clce_fem.fem.mesh import resolve_sizes
+    >>> resolve_sizes("coarse-p2")
+    MeshSizes(n_wall=2, n_circ=16, axial_size=1.0, end_axial_size=0.5, order=2)
+    """
     if isinstance(sizes, MeshSizes):
         return sizes
     if isinstance(sizes, str) and sizes in LEVELS:
@@ -151,29 +195,6 @@ def resolve_sizes(sizes: MeshSizes | str) -> MeshSizes:
         return replace(LEVELS[sizes.removesuffix(CURVED_SUFFIX)], order=2)
     raise ParameterError(f"sizes = {sizes!r} is out of range: allowed a MeshSizes or one of "
                          + " | ".join(level_names()))
-
-
-@dataclass
-class FibreMesh:
-    """The distributed mesh with its cell tags (:data:`FIBRE`, :data:`CAP`), facet tags
-    (:data:`INNER` ... :data:`TIP`) and the geometry (mm) it discretises.
-    """
-
-    mesh: dolfinx.mesh.Mesh
-    cell_tags: dolfinx.mesh.MeshTags
-    facet_tags: dolfinx.mesh.MeshTags
-    geometry: Geometry
-    sizes: MeshSizes | None = None
-
-    @property
-    def num_cells(self) -> int:
-        """Global number of tetrahedra."""
-        return self.mesh.topology.index_map(self.mesh.topology.dim).size_global
-
-    @property
-    def num_vertices(self) -> int:
-        """Global number of mesh vertices."""
-        return self.mesh.topology.index_map(0).size_global
 
 
 # --- axial layering --------------------------------------------------------------------------
@@ -199,9 +220,29 @@ def _graded(span: float, h0: float, h1: float) -> list[float]:
 
 
 def axial_segments(geometry: Geometry, sizes: MeshSizes) -> list[tuple[float, float, list[float]]]:
-    """The extrusion segments ``(z0, z1, cumulative heights)`` (mm, fractions of ``z1 - z0``).
+    """The axial extrusion segments of the mesh.
 
-    The clamp segment is left out when ``clamp_length == 0``.
+    Parameters
+    ----------
+    geometry : Geometry
+        The fibre (mm).
+    sizes : MeshSizes
+        The resolution.
+
+    Returns
+    -------
+    list of (float, float, list of float)
+        ``(z0, z1, cumulative heights)`` per segment: clamp (left out when
+        ``clamp_length == 0``), the two halves of the free bore, the cap (mm; the heights are
+        fractions of ``z1 - z0``, the last 1.0).
+
+    Examples
+    --------
+    >>> from clce_fem import make_case
+    >>> from clce_fem.fem.mesh import LEVELS, axial_segments
+    >>> segs = axial_segments(make_case("twisted").geometry, LEVELS["coarse"])
+    >>> [(z0, z1, len(heights)) for z0, z1, heights in segs]
+    [(0.0, 1.0, 2), (1.0, 7.5, 10), (7.5, 14.5, 10), (14.5, 15.0, 1)]
     """
     g, h, he = geometry, sizes.axial_size, sizes.end_size
     zc, zm, zp = g.clamp_length, 0.5 * g.length, g.length - g.cap_length
@@ -212,14 +253,30 @@ def axial_segments(geometry: Geometry, sizes: MeshSizes) -> list[tuple[float, fl
     return segs
 
 
-def _sector_counts(n_circ: int) -> list[int]:
-    """Elements on each of the four quarter arcs (sum ``n_circ``, each below half the circle)."""
-    return [n_circ // 4 + (1 if k < n_circ % 4 else 0) for k in range(4)]
-
-
 def estimate_cells(geometry: Geometry, sizes: MeshSizes | str) -> int:
-    """Number of tetrahedra the mesh will have (exact for the wall, ~5 % for the plug),
-    counted from the sizes alone (no list of layers: cheap for any size)."""
+    """The number of tetrahedra the mesh will have, from the sizes alone.
+
+    Exact for the wall, ~5 % for the plug; no list of layers is made, so it is cheap for any
+    size.
+
+    Parameters
+    ----------
+    geometry : Geometry
+        The fibre (mm).
+    sizes : MeshSizes or str
+        The resolution or a level name.
+
+    Returns
+    -------
+    int
+
+    Examples
+    --------
+    >>> from clce_fem import make_case
+    >>> from clce_fem.fem.mesh import estimate_cells
+    >>> estimate_cells(make_case("twisted").geometry, "default")
+    20075
+    """
     s = resolve_sizes(sizes)
     g, h, he = geometry, s.axial_size, s.end_size
     zc, zm, zp = g.clamp_length, 0.5 * g.length, g.length - g.cap_length
@@ -231,7 +288,14 @@ def estimate_cells(geometry: Geometry, sizes: MeshSizes | str) -> int:
 
 
 def machine_memory() -> int:
-    """Physical memory of this machine (bytes), or its cgroup limit when lower; 0 if unknown."""
+    """Physical memory of this machine (bytes), or its cgroup limit when lower; 0 if unknown.
+
+    Examples
+    --------
+    >>> from clce_fem.fem.mesh import machine_memory
+    >>> machine_memory() > 0
+    True
+    """
     try:
         total = os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
     except (AttributeError, OSError, ValueError):
@@ -242,16 +306,52 @@ def machine_memory() -> int:
 
 
 def max_cells() -> int:
-    """Largest mesh (tetrahedra) accepted: what fits in :func:`machine_memory` at
-    :data:`BYTES_PER_CELL` (the whole machine, whatever the number of MPI ranks on it), never
-    above :data:`MAX_CELLS`."""
+    """Largest mesh (tetrahedra) accepted on this machine.
+
+    What fits in :func:`machine_memory` at :data:`BYTES_PER_CELL` (the whole machine, whatever
+    the number of MPI ranks on it), never above :data:`MAX_CELLS`.
+
+    Examples
+    --------
+    >>> from clce_fem.fem.mesh import BYTES_PER_CELL, MAX_CELLS, machine_memory, max_cells
+    >>> max_cells() == min(MAX_CELLS, machine_memory() // BYTES_PER_CELL)
+    True
+    """
     memory = machine_memory()
     return MAX_CELLS if memory <= 0 else min(MAX_CELLS, memory // BYTES_PER_CELL)
 
 
 def check_mesh_size(geometry: Geometry, sizes: MeshSizes | str) -> int:
-    """The estimated cell count of ``geometry`` (mm) at ``sizes``; raises
-    :class:`ParameterError` (one line) when that mesh would not fit in memory. Runs before gmsh."""
+    """The estimated cell count of a mesh that fits in memory (checked before gmsh runs).
+
+    Parameters
+    ----------
+    geometry : Geometry
+        The fibre (mm).
+    sizes : MeshSizes or str
+        The resolution or a level name.
+
+    Returns
+    -------
+    int
+        :func:`estimate_cells`.
+
+    Raises
+    ------
+    ParameterError
+        One line, when the mesh would be larger than :func:`max_cells`.
+
+    Examples
+    --------
+    >>> from clce_fem import make_case
+    >>> from clce_fem.fem.mesh import check_mesh_size
+    >>> check_mesh_size(make_case("twisted").geometry, "coarse")
+    4557
+    >>> check_mesh_size(make_case("twisted", length=1e6).geometry, "coarse")
+    Traceback (most recent call last):
+    ...
+    clce_fem.model.params.ParameterError: mesh size = ~... cells is out of range: allowed ...
+    """
     n, limit = estimate_cells(geometry, sizes), max_cells()
     if n > limit:
         memory = machine_memory()
@@ -262,181 +362,3 @@ def check_mesh_size(geometry: Geometry, sizes: MeshSizes | str) -> int:
             f"({where}; a coarser --mesh level, a shorter fibre, or fewer n_wall/n_circ and "
             "longer axial_size/end_axial_size)")
     return n
-
-
-# --- gmsh model ------------------------------------------------------------------------------
-
-
-@contextmanager
-def _gmsh_session(name: str) -> Iterator[Any]:
-    """A fresh, quiet gmsh model; finalises gmsh afterwards if this call initialised it."""
-    import gmsh
-
-    owner = not gmsh.isInitialized()
-    if owner:
-        gmsh.initialize(interruptible=False)
-    terminal = gmsh.option.getNumber("General.Terminal")
-    gmsh.option.setNumber("General.Terminal", 0)
-    gmsh.model.add(name)
-    try:
-        yield gmsh
-    finally:
-        gmsh.model.remove()
-        gmsh.option.setNumber("General.Terminal", terminal)
-        if owner:
-            gmsh.finalize()
-
-
-def _radius_z(gmsh: Any, point: int) -> tuple[float, float]:
-    x, y, z = gmsh.model.getValue(0, point, [])
-    return math.hypot(x, y), z
-
-
-def _build_model(gmsh: Any, geometry: Geometry, sizes: MeshSizes) -> None:
-    """Define geometry, physical groups and generate the 3D mesh in the current gmsh model."""
-    geo = gmsh.model.geo
-    rin, rout, n_wall, n_circ = geometry.rin, geometry.rout, sizes.n_wall, sizes.n_circ
-    counts = _sector_counts(n_circ)
-    angles = np.concatenate([[0.0], np.cumsum(counts)]) * 2 * math.pi / n_circ
-    h_disk = 2 * math.pi * rin / n_circ
-    segs = axial_segments(geometry, sizes)
-    z0 = segs[0][0]
-
-    centre = geo.addPoint(0, 0, z0, h_disk)
-    p_in = [geo.addPoint(rin * math.cos(a), rin * math.sin(a), z0, h_disk) for a in angles[:4]]
-    p_out = [geo.addPoint(rout * math.cos(a), rout * math.sin(a), z0, h_disk) for a in angles[:4]]
-    arc_in = [geo.addCircleArc(p_in[k], centre, p_in[(k + 1) % 4]) for k in range(4)]
-    arc_out = [geo.addCircleArc(p_out[k], centre, p_out[(k + 1) % 4]) for k in range(4)]
-    radial = [geo.addLine(p_in[k], p_out[k]) for k in range(4)]
-    section = []
-    for k in range(4):
-        loop = geo.addCurveLoop([arc_in[k], radial[(k + 1) % 4], -arc_out[k], -radial[k]])
-        section.append(geo.addPlaneSurface([loop]))
-        geo.mesh.setTransfiniteCurve(arc_in[k], counts[k] + 1)
-        geo.mesh.setTransfiniteCurve(arc_out[k], counts[k] + 1)
-        geo.mesh.setTransfiniteCurve(radial[k], n_wall + 1)
-        geo.mesh.setTransfiniteSurface(section[-1], "Alternate")
-
-    groups: dict[int, list[int]] = {tag: [] for tag in PHYSICAL_NAMES.values()}
-    groups[CLAMP_END] = list(section)
-    tops = [(2, s) for s in section]
-    disk = None
-    for i, (za, zb, heights) in enumerate(segs):
-        last = i == len(segs) - 1
-        if last:  # the plug's inner face, bounded by the bore arcs of the current top
-            geo.synchronize()
-            arcs = [c for _, c in gmsh.model.getBoundary(tops, combined=False, oriented=False)
-                    if all(math.isclose(_radius_z(gmsh, p)[0], rin, rel_tol=1e-9) for p in
-                           (q for _, q in gmsh.model.getBoundary([(1, c)], oriented=False)))]
-            disk = geo.addPlaneSurface([geo.addCurveLoop(arcs, reorient=True)])
-            groups[CAP_INNER].append(disk)
-        base = tops + ([(2, disk)] if last else [])
-        out = geo.extrude(base, 0, 0, zb - za, [1] * len(heights), heights, recombine=False)
-        stride = 6  # per sector: top, volume, laterals (inner arc, radial, outer arc, radial)
-        tops = [out[stride * k] for k in range(4)]
-        groups[FIBRE] += [out[stride * k + 1][1] for k in range(4)]
-        groups[OUTER] += [out[stride * k + 4][1] for k in range(4)]
-        bore = [out[stride * k + 2][1] for k in range(4)]
-        if last:
-            groups[CAP].append(out[4 * stride + 1][1])
-            groups[TIP] += [t for _, t in tops] + [out[4 * stride][1]]
-        elif za < geometry.clamp_length:
-            groups[CLAMP] += bore
-        else:
-            groups[INNER] += bore
-    geo.synchronize()
-    for name, tag in PHYSICAL_NAMES.items():
-        if groups[tag]:
-            dim = 3 if tag in (FIBRE, CAP) else 2
-            gmsh.model.addPhysicalGroup(dim, groups[tag], tag=tag, name=name)
-
-    gmsh.option.setNumber("Mesh.MeshSizeMax", h_disk)
-    gmsh.option.setNumber("Mesh.ElementOrder", sizes.order)
-    gmsh.option.setNumber("Mesh.SecondOrderLinear", 0)  # midpoints on the curved CAD
-    gmsh.option.setNumber("Mesh.SaveAll", 0)
-    gmsh.model.mesh.generate(3)
-
-
-def mesh_or_fail(comm: MPI.Comm, build, geometry: Geometry) -> None:
-    """Run ``build()`` on rank 0 (``None`` elsewhere) and raise the same one-line
-    :class:`ParameterError` on every rank if gmsh cannot mesh ``geometry``."""
-    message = None
-    if comm.rank == 0:
-        try:
-            build()
-        except Exception as err:  # gmsh raises plain Exceptions; a bad geometry, not a bug
-            why = str(err).strip() or type(err).__name__
-            message = (f"geometry rin = {geometry.rin:g}, rout = {geometry.rout:g}, length = "
-                       f"{geometry.length:g} mm cannot be meshed ({why}): allowed a tube gmsh "
-                       "can mesh at this level")
-    message = comm.bcast(message, root=0)
-    if message:
-        raise ParameterError(message)
-
-
-# --- public API ------------------------------------------------------------------------------
-
-
-def build_mesh(geometry: Geometry, sizes: MeshSizes | str = "default",
-               comm: MPI.Comm = MPI.COMM_WORLD, msh_path: str | Path | None = None,
-               partitioner: Any = None) -> FibreMesh:
-    """Mesh ``geometry`` (mm) at resolution ``sizes`` (a :class:`MeshSizes` or a :data:`LEVELS`
-    name) on ``comm``; gmsh runs on rank 0, which also writes ``msh_path`` if given.
-    ``partitioner`` is passed to :func:`dolfinx.io.gmsh.model_to_mesh`.
-    """
-    from dolfinx.io import gmsh as dgmsh
-
-    s = resolve_sizes(sizes)
-    check_mesh_size(geometry, s)
-    if comm.rank == 0:
-        with _gmsh_session("clce-fibre") as gmsh:
-            mesh_or_fail(comm, lambda: _build_model(gmsh, geometry, s), geometry)
-            if msh_path is not None:
-                Path(msh_path).parent.mkdir(parents=True, exist_ok=True)
-                gmsh.write(str(msh_path))
-            data = dgmsh.model_to_mesh(gmsh.model, comm, 0, gdim=3, partitioner=partitioner)
-    else:
-        mesh_or_fail(comm, None, geometry)
-        data = dgmsh.model_to_mesh(None, comm, 0, gdim=3, partitioner=partitioner)
-    return FibreMesh(data.mesh, data.cell_tags, data.facet_tags, geometry, s)
-
-
-def write_msh(geometry: Geometry, sizes: MeshSizes | str, path: str | Path) -> Path:
-    """Write the mesh of ``geometry`` at ``sizes`` to the gmsh file ``path`` (serial, no DOLFINx);
-    returns the path.
-    """
-    s = resolve_sizes(sizes)
-    check_mesh_size(geometry, s)
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    with _gmsh_session("clce-fibre") as gmsh:
-        _build_model(gmsh, geometry, s)
-        gmsh.option.setNumber("Mesh.MshFileVersion", 4.1)
-        gmsh.write(str(path))
-    return path
-
-
-def read_mesh(path: str | Path, comm: MPI.Comm = MPI.COMM_WORLD,
-              geometry: Geometry | None = None, partitioner: Any = None) -> FibreMesh:
-    """Read a ``.msh`` written by :func:`write_msh` (rank 0 reads, the mesh is distributed).
-
-    ``geometry`` (mm) defaults to the one recovered from the mesh: the nodes of the bore and the
-    outer surface lie on the circles, so ``rin``, ``rout``, ``length``, ``cap_length`` and
-    ``clamp_length`` are read off the node coordinates.
-    """
-    from dolfinx.io import gmsh as dgmsh
-
-    path = Path(path)
-    if not path.is_file():
-        raise FileNotFoundError(f"no mesh file {path}")
-    if comm.rank == 0:
-        with _gmsh_session("clce-fibre-read") as gmsh:
-            gmsh.merge(str(path))
-            data = dgmsh.model_to_mesh(gmsh.model, comm, 0, gdim=3, partitioner=partitioner)
-    else:
-        data = dgmsh.model_to_mesh(None, comm, 0, gdim=3, partitioner=partitioner)
-    if geometry is None:
-        from clce_fem.fem.meshfile import recover_geometry
-
-        geometry = recover_geometry(data.mesh, data.cell_tags, data.facet_tags)
-    return FibreMesh(data.mesh, data.cell_tags, data.facet_tags, geometry, None)

@@ -1,29 +1,26 @@
-"""Mesh files of the fibre: the folder ``clce-fem mesh`` writes, and runs from a ``.msh`` file.
+"""Runs from a mesh file: a ``.msh`` (written by ``clce-fem mesh``, :mod:`clce_fem.fem.meshfolder`,
+or made in gmsh) read back into the mesh the problems take.
 
-:func:`write_mesh_folder` meshes a geometry (mm) at a level of either kinematics (the 3D
-tetrahedral mesh of :mod:`clce_fem.fem.mesh` or the 2D meridian mesh of
-:mod:`clce_fem.fem.meridian`) and writes, into one folder,
+:func:`read_fibre_mesh` reads a ``.msh`` with the physical groups of
+:data:`clce_fem.fem.meridian.PHYSICAL_NAMES` (whatever their ids) into a :class:`MeshFile`
+(a :class:`~clce_fem.fem.fibremesh.FibreMesh`): tags renumbered to the standard ids by name,
+the geometry from the ``mesh.json`` beside it or, without one, from the node coordinates.
+:func:`check_kinematics` and :func:`case_on_mesh` fit a run's kinematics and case to it.
+Units: mm.
 
-* ``mesh.msh``: the gmsh mesh (format 4.1) with its physical groups: the cells (``fibre``,
-  ``cap``) and the facets the solvers use (``inner``, ``cap_inner``, ``outer``, ``clamp``,
-  ``clamp_end``, ``tip``; 2D also ``axis``), ids :data:`clce_fem.fem.meridian.PHYSICAL_NAMES`;
-* ``mesh.xdmf`` + ``mesh.h5``: the same mesh with its cell and facet tags, for ParaView;
-* ``mesh.geo_unrolled``: gmsh's geometry of the model (points, circles, surfaces, volumes,
-  physical groups). gmsh does not keep the extrusion layers in it, so meshing it again in gmsh
-  gives gmsh's own unstructured mesh of the same fibre, not the level's mesh;
-* ``mesh.json``: the geometry (mm), the level and its sizes, the cell count, the tag ids.
-
-:func:`read_fibre_mesh` reads such a ``.msh`` (or one a user made in gmsh with the same
-physical-group names, whatever their ids) back into the :class:`~clce_fem.fem.mesh.FibreMesh`
-the problems take: tags renumbered to the standard ids by name, the geometry from the
-``mesh.json`` beside it or, without one, from the node coordinates. Units: mm.
+Examples
+--------
+>>> from clce_fem.fem.meshfile import read_fibre_mesh
+>>> fibre = read_fibre_mesh("meshes/tw/mesh.msh")                  # doctest: +SKIP
+>>> fibre.kinematics, fibre.level, fibre.geometry.rout              # doctest: +SKIP
+('3d', 'coarse', 0.85)
 """
 
 from __future__ import annotations
 
 import json
 import math
-from dataclasses import asdict, dataclass, replace
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -32,16 +29,15 @@ from mpi4py import MPI
 import numpy as np
 
 from clce_fem.fem import meridian
-from clce_fem.fem import mesh as geo
-from clce_fem.fem.mesh import FibreMesh, MeshSizes
+from clce_fem.fem.fibremesh import FibreMesh, recover_geometry
+from clce_fem.fem.gmshmesh import _gmsh_session
+from clce_fem.fem.mesh import MeshSizes
+from clce_fem.fem.meshfolder import FILES
 from clce_fem.model.params import Case, Geometry, ParameterError
 
 if TYPE_CHECKING:
     import dolfinx.mesh
 
-#: The names of the files of a mesh folder.
-FILES: dict[str, str] = {"msh": "mesh.msh", "xdmf": "mesh.xdmf", "h5": "mesh.h5",
-                         "geo_unrolled": "mesh.geo_unrolled", "json": "mesh.json"}
 #: Cell groups a mesh file must have, and facet groups, per topological dimension; ``clamp``
 #: may be absent (a fibre without a needle, ``clamp_length = 0``).
 CELL_GROUPS: tuple[str, ...] = ("fibre", "cap")
@@ -56,109 +52,52 @@ ALLOWED = ("a .msh written by clce-fem mesh, or by gmsh with its physical groups
 
 
 def kinematics_of_dim(tdim: int) -> str:
-    """The kinematics a mesh of topological dimension ``tdim`` is for."""
+    """The kinematics a mesh of topological dimension ``tdim`` is for.
+
+    Examples
+    --------
+    >>> from clce_fem.fem.meshfile import kinematics_of_dim
+    >>> kinematics_of_dim(3), kinematics_of_dim(2)
+    ('3d', 'axisymmetric')
+    """
     return "3d" if tdim == 3 else "axisymmetric"
-
-
-def _module(kinematics: str):
-    return meridian if kinematics == "axisymmetric" else geo
 
 
 @dataclass
 class MeshFile(FibreMesh):
-    """A :class:`FibreMesh` read from a ``.msh`` file: ``path``, and the ``level`` it was made
-    at (from its ``mesh.json``; ``None`` for a mesh made elsewhere)."""
+    """A :class:`~clce_fem.fem.fibremesh.FibreMesh` read from a ``.msh`` file.
+
+    Parameters
+    ----------
+    mesh, cell_tags, facet_tags, geometry, sizes
+        As :class:`~clce_fem.fem.fibremesh.FibreMesh` (``sizes`` from the ``mesh.json``).
+    path : Path, optional
+        The file.
+    level : str, optional
+        The level it was made at (from its ``mesh.json``; ``None`` for a mesh made
+        elsewhere).
+
+    Examples
+    --------
+    >>> from clce_fem.fem.meshfile import read_fibre_mesh
+    >>> fibre = read_fibre_mesh("meshes/tw/mesh.msh")                  # doctest: +SKIP
+    >>> fibre.kinematics, fibre.level                                  # doctest: +SKIP
+    ('3d', 'coarse')
+    """
 
     path: Path | None = None
     level: str | None = None
 
     @property
     def kinematics(self) -> str:
-        """``"3d"`` for a tetrahedral mesh, ``"axisymmetric"`` for a meridian one."""
+        """``"3d"`` for a tetrahedral mesh, ``"axisymmetric"`` for a meridian one.
+
+        Examples
+        --------
+        >>> fibre.kinematics  # a MeshFile of a tetrahedral mesh           # doctest: +SKIP
+        '3d'
+        """
         return kinematics_of_dim(self.mesh.topology.dim)
-
-
-# --- writing ---------------------------------------------------------------------------------
-
-
-def write_mesh_folder(geometry: Geometry, kinematics: str, level: str, output: str | Path,
-                      comm: MPI.Comm = MPI.COMM_WORLD, extra: dict | None = None) -> dict:
-    """Mesh ``geometry`` (mm) at ``level`` for ``kinematics`` and write the folder ``output``
-    (:data:`FILES`); ``extra`` goes into ``mesh.json``. Returns that record (its ``files``:
-    the paths written). gmsh runs on rank 0; raises :class:`ParameterError` (one line) for a
-    level of the other kinematics, a mesh too large or a geometry gmsh cannot mesh.
-    """
-    import gmsh as gmsh_module
-    from dolfinx.io import XDMFFile
-    from dolfinx.io import gmsh as dgmsh
-
-    module = _module(kinematics)
-    sizes = module.resolve_sizes(level)
-    module.check_mesh_size(geometry, sizes)
-    out = Path(output)
-    paths = {key: out / name for key, name in FILES.items()}
-    tdim = 3 if kinematics == "3d" else 2
-    if comm.rank == 0:
-        out.mkdir(parents=True, exist_ok=True)
-        with geo._gmsh_session(f"clce-fibre-{kinematics}") as gmsh:
-            geo.mesh_or_fail(comm, lambda: module._build_model(gmsh, geometry, sizes), geometry)
-            _write_geo(gmsh, paths["geo_unrolled"], geometry, kinematics, level, sizes)
-            gmsh.option.setNumber("Mesh.MshFileVersion", 4.1)
-            gmsh.write(str(paths["msh"]))
-            data = dgmsh.model_to_mesh(gmsh.model, comm, 0, gdim=tdim)
-    else:
-        geo.mesh_or_fail(comm, None, geometry)
-        data = dgmsh.model_to_mesh(None, comm, 0, gdim=tdim)
-    fibre = FibreMesh(data.mesh, data.cell_tags, data.facet_tags, geometry, sizes)
-    _write_xdmf(XDMFFile, fibre, paths["xdmf"])
-    present = set(np.unique(np.concatenate(comm.allgather(
-        np.concatenate([fibre.cell_tags.values, fibre.facet_tags.values])))).tolist())
-    record = {
-        "written_by": "clce-fem mesh", "kinematics": kinematics, "level": level, "units": "mm",
-        **(extra or {}),
-        "geometry": asdict(geometry), "sizes": asdict(sizes),
-        "axial_segments": [{"z0": z0, "z1": z1, "layers": len(h)}
-                           for z0, z1, h in geo.axial_segments(geometry, sizes)],
-        "cells": fibre.num_cells, "vertices": fibre.num_vertices,
-        "cell_type": fibre.mesh.topology.cell_name(),
-        "geometry_degree": fibre.mesh.geometry.cmaps[0].degree,
-        "tags": {name: tag for name, tag in meridian.PHYSICAL_NAMES.items() if tag in present},
-        "files": {key: name for key, name in FILES.items() if key != "json"},
-        "gmsh": gmsh_module.__version__,
-    }
-    if comm.rank == 0:
-        paths["json"].write_text(json.dumps(record, indent=2) + "\n")
-    return {**record, "files": paths}
-
-
-def _write_geo(gmsh: Any, path: Path, geometry: Geometry, kinematics: str, level: str,
-               sizes: MeshSizes) -> None:
-    """gmsh's ``.geo_unrolled`` of the current model, with a header saying what it is and the
-    mesh options that make gmsh's own mesh of it usable (order, format)."""
-    gmsh.write(str(path))
-    g = geometry
-    head = (f"// clce-fem mesh: {kinematics} fibre, level {level}; rin {g.rin:g}, rout "
-            f"{g.rout:g}, length {g.length:g}, clamp {g.clamp_length:g}, cap "
-            f"{g.cap_length:g} mm\n// The level's mesh is mesh.msh: gmsh keeps no extrusion "
-            "layers here, so meshing\n// this file gives gmsh's own mesh (same physical-group "
-            "names, new ids).\n")
-    # the element size of the level's cross-section (3D: the bore's circumferential spacing,
-    # as the plug disk is meshed; 2D: the radial one), else gmsh's mesh of it would be coarse
-    h = 2 * math.pi * g.rin / sizes.n_circ if kinematics == "3d" else g.wall / sizes.n_wall
-    tail = (f"Mesh.MeshSizeMax = {h!r};\nMesh.ElementOrder = {sizes.order};\n"
-            "Mesh.SecondOrderLinear = 0;\nMesh.MshFileVersion = 4.1;\n")
-    path.write_text(head + path.read_text() + tail)
-
-
-def _write_xdmf(xdmf_file: Any, fibre: FibreMesh, path: Path) -> None:
-    """The mesh with its cell tags and facet tags (named ``cell_tags``, ``facet_tags``)."""
-    msh, tdim = fibre.mesh, fibre.mesh.topology.dim
-    msh.topology.create_connectivity(tdim - 1, tdim)
-    fibre.cell_tags.name, fibre.facet_tags.name = "cell_tags", "facet_tags"
-    with xdmf_file(msh.comm, str(path), "w") as f:
-        f.write_mesh(msh)
-        f.write_meshtags(fibre.cell_tags, msh.geometry)
-        f.write_meshtags(fibre.facet_tags, msh.geometry)
 
 
 # --- reading ---------------------------------------------------------------------------------
@@ -166,18 +105,44 @@ def _write_xdmf(xdmf_file: Any, fibre: FibreMesh, path: Path) -> None:
 
 def read_fibre_mesh(path: str | Path, comm: MPI.Comm = MPI.COMM_WORLD,
                     partitioner: Any = None) -> MeshFile:
-    """The mesh of the ``.msh`` file ``path`` (rank 0 reads, the mesh is distributed), with
-    its tags renumbered to the standard ids by physical-group name; raises
-    :class:`ParameterError` (one line, every rank) for a file that is missing or not a fibre.
+    """The fibre mesh of a ``.msh`` file, its tags renumbered to the standard ids by name.
 
-    This is :func:`dolfinx.io.gmsh.read_from_msh` in a quiet gmsh session: that function
-    prints gmsh's log and finalises gmsh, which would end a caller's own gmsh session.
+    Rank 0 reads, the mesh is distributed. This is :func:`dolfinx.io.gmsh.read_from_msh` in a
+    quiet gmsh session: that function prints gmsh's log and finalises gmsh, which would end a
+    caller's own gmsh session.
+
+    Parameters
+    ----------
+    path : path
+        A ``.msh`` written by ``clce-fem mesh`` or made in gmsh with the physical-group names
+        of :data:`clce_fem.fem.meridian.PHYSICAL_NAMES` (any ids).
+    comm : MPI.Comm
+        The communicator the mesh is distributed on.
+    partitioner : optional
+        Passed to :func:`dolfinx.io.gmsh.model_to_mesh`.
+
+    Returns
+    -------
+    MeshFile
+        The geometry (mm) and level from the ``mesh.json`` beside the file, else the geometry
+        from the node coordinates.
+
+    Raises
+    ------
+    ParameterError
+        One line, on every rank: a missing file, or not a fibre mesh.
+
+    Examples
+    --------
+    >>> from clce_fem.fem.meshfile import read_fibre_mesh
+    >>> read_fibre_mesh("meshes/tw/mesh.msh").geometry.rout           # doctest: +SKIP
+    0.85
     """
     from dolfinx.io import gmsh as dgmsh
 
     path = Path(path)
     if comm.rank == 0:
-        with geo._gmsh_session("clce-fibre-file") as gmsh:
+        with _gmsh_session("clce-fibre-file") as gmsh:
             message, tdim, groups = None, 0, {}
             try:
                 tdim, groups = _inspect(gmsh, path)
@@ -279,47 +244,33 @@ def _sidecar(path: Path) -> dict | None:
     return meta if files.get("msh") == path.name and "geometry" in meta else None
 
 
-def recover_geometry(mesh: dolfinx.mesh.Mesh, cell_tags: dolfinx.mesh.MeshTags,
-                     facet_tags: dolfinx.mesh.MeshTags) -> Geometry:
-    """The :class:`Geometry` (mm) a tagged fibre mesh spans (3D: ``rho = hypot(x, y)``, axis
-    ``z``; 2D: ``R = x``, ``Z = y``): the bore and outer nodes lie on their circles, so
-    ``rin``, ``rout``, ``length`` and the clamp and cap lengths are read off the nodes."""
-    from dolfinx.mesh import entities_to_geometry
-
-    x, comm, tdim = mesh.geometry.x, mesh.comm, mesh.topology.dim
-    mesh.topology.create_connectivity(tdim - 1, 0)
-    rho = np.hypot(x[:, 0], x[:, 1]) if tdim == 3 else x[:, 0]
-    z = x[:, tdim - 1]
-
-    def nodes(dim: int, tags: dolfinx.mesh.MeshTags, value: int) -> np.ndarray:
-        entities = tags.find(value)
-        if not entities.size:
-            return np.empty(0, dtype=np.int64)
-        return entities_to_geometry(mesh, dim, entities).reshape(-1)
-
-    def reduce(values: np.ndarray, op: MPI.Op, empty: float) -> float:
-        local = float(values.max() if op == MPI.MAX else values.min()) if values.size else empty
-        return comm.allreduce(local, op=op)
-
-    fib, cap = nodes(tdim, cell_tags, geo.FIBRE), nodes(tdim, cell_tags, geo.CAP)
-    clamp = nodes(tdim - 1, facet_tags, geo.CLAMP)
-    length = reduce(z, MPI.MAX, -math.inf)
-    start = reduce(z, MPI.MIN, math.inf)
-    if abs(start) > 1e-9 * length:
-        raise ParameterError(f"mesh z_min = {start:g} mm is out of range: allowed a fibre "
-                             "from z = 0 (the clamped end) to z = length (the cap)")
-    return Geometry(rin=round(reduce(rho[fib], MPI.MIN, math.inf), 12),
-                    rout=round(reduce(rho, MPI.MAX, -math.inf), 12), length=round(length, 12),
-                    clamp_length=round(reduce(z[clamp], MPI.MAX, 0.0), 12),
-                    cap_length=round(length - reduce(z[cap], MPI.MIN, math.inf), 12))
-
-
 # --- runs from a file ------------------------------------------------------------------------
 
 
 def check_kinematics(fibre: MeshFile, kinematics: str) -> None:
-    """Raise :class:`ParameterError` (one line) unless ``fibre`` is a mesh for
-    ``kinematics``."""
+    """Check that a mesh file is for ``kinematics``.
+
+    Parameters
+    ----------
+    fibre : MeshFile
+        The mesh read.
+    kinematics : {"3d", "axisymmetric"}
+        The run's kinematics.
+
+    Raises
+    ------
+    ParameterError
+        One line, when the mesh is for the other kinematics.
+
+    Examples
+    --------
+    >>> from clce_fem.fem.meshfile import check_kinematics
+    >>> check_kinematics(read_fibre_mesh("meshes/tw/mesh.msh"), "axisymmetric")
+    ...                                                               # doctest: +SKIP
+    Traceback (most recent call last):
+    ...
+    clce_fem.model.params.ParameterError: mesh_file = 'meshes/tw/mesh.msh' is a 3D mesh, ...
+    """
     if fibre.kinematics != kinematics:
         what = "a 2D meridian" if fibre.kinematics == "axisymmetric" else "a 3D"
         raise ParameterError(f"mesh_file = '{fibre.path}' is {what} mesh, for kinematics "
@@ -329,9 +280,40 @@ def check_kinematics(fibre: MeshFile, kinematics: str) -> None:
 
 
 def case_on_mesh(case: Case, fibre: MeshFile) -> Case:
-    """``case`` with the clamp and cap lengths of the mesh ``fibre`` (they are features of the
-    mesh, not options); raises :class:`ParameterError` (one line) when the case's ``rin``,
-    ``rout`` or ``length`` (mm) is not the mesh's. Sets ``fibre.geometry`` to the result's."""
+    """The case on a mesh file: with the mesh's clamp and cap lengths (features of the mesh,
+    not options).
+
+    Parameters
+    ----------
+    case : Case
+        The run's case.
+    fibre : MeshFile
+        The mesh; its ``geometry`` is set to the result's.
+
+    Returns
+    -------
+    Case
+
+    Raises
+    ------
+    ParameterError
+        One line, when the case's ``rin``, ``rout`` or ``length`` (mm) is not the mesh's.
+
+    Examples
+    --------
+    >>> from dataclasses import replace
+    >>> from clce_fem import make_case
+    >>> from clce_fem.fem.meshfile import MeshFile, case_on_mesh
+    >>> case = make_case("twisted")
+    >>> on_file = MeshFile(None, None, None, replace(case.geometry, clamp_length=2.0),
+    ...                    path="mesh.msh")  # the geometry of a mesh file, without its mesh
+    >>> case_on_mesh(case, on_file).geometry.clamp_length
+    2.0
+    >>> case_on_mesh(make_case("twisted", rout=0.9), on_file)
+    Traceback (most recent call last):
+    ...
+    clce_fem.model.params.ParameterError: rout = 0.9 mm is out of range for mesh_file = ...
+    """
     g, f = case.geometry, fibre.geometry
     for name in ("rin", "rout", "length"):
         mine, theirs = getattr(g, name), getattr(f, name)

@@ -1,6 +1,13 @@
 """Numerical options of the 3D solver (:class:`SolverOptions`) and the constants behind their
 defaults: the plug's stiffness, the volumetric penalty, the element degrees and the facet
 quadrature. Re-exported by :mod:`clce_fem.fem.fibre`. Units: kPa, mN.
+
+Examples
+--------
+>>> from clce_fem.fem.numerics import SolverOptions
+>>> opts = SolverOptions(degree=3)
+>>> opts.quad_degree, opts.line_search
+(4, 'basic')
 """
 
 from __future__ import annotations
@@ -13,22 +20,15 @@ from clce_fem.model.presets import DEFAULT_LINE_SEARCH, LINE_SEARCHES
 
 #: Shear modulus of the UV-adhesive plug over the fibre's ``mu``: a stiff isotropic solid. The
 #: real adhesive is ~1000x stiffer than the LCE, but the plug turns rigidly with the tip, and the
-#: linearised rotation of a very stiff body costs Newton many iterations (measured: the tip-load
-#: step of the twisted fibre took 109 iterations at 1000x, 11 at 10x); at 10x the plug's own
+#: linearised rotation of a very stiff body costs Newton many iterations; at 10x the plug's own
 #: strain is already negligible next to the fibre's.
 CAP_STIFFNESS_RATIO: float = 10.0
 
 #: Volumetric penalty over shear modulus, ``kappa / mu``, on top of the P1 multiplier (0: the
 #: plain Taylor-Hood constraint, which enforces ``J = 1`` only weakly: ``J - 1`` is orthogonal to
-#: P1 and varies inside each element). Measured with kappa/mu = 100 (validation/REPORT.md, items
-#: 1 and 4b; tests/test_solver.py): on the coarse circumferential fibre at 20 kPa max |J - 1| in
-#: the middle third 4.9e-3 -> 2.6e-4 with the diameter strain unchanged (0.0447 -> 0.0448); on
-#: the long tubes up to 60-100 kPa 1.6-1.8e-2 -> 2.2-2.4e-3, the errors against the thick-wall
-#: model b 5.7e-3 -> 6.4-6.9e-3 and t 2-3.5x (default mesh: 6.6e-4 -> 2.4e-3, a mild locking),
-#: Newton iterations +50-80%; Rivlin's tube: worst error +20-25% on every mesh; and the long
-#: twisted tube's pressure steps stall at 1.25 kPa (inverted elements in Newton's steps), so
-#: that only the arc length takes it on (to 52.8 kPa in 808 Newton iterations instead of 157 on
-#: the coarse mesh). Hence off by default: an option (``--bulk-ratio``) for a pointwise J.
+#: P1 and varies inside each element). Off by default: the penalty makes ``J`` pointwise closer
+#: to 1 at the price of a mild locking, more Newton iterations and the twisted tube's stalling
+#: pressure steps (validation/REPORT.md, sections 1 and 4b); an option (``--bulk-ratio``).
 BULK_RATIO: float = 0.0
 #: The penalty the validation runs beside the default (``--bulk-ratio``; validation/REPORT.md).
 PENALTY_BULK_RATIO: float = 100.0
@@ -52,37 +52,91 @@ DEGREES: tuple[int, ...] = (2, 3)
 
 
 def facet_degree(degree: int) -> int:
-    """Exact quadrature degree of the facet integrands ``x . J F^-T N`` on a straight-sided
-    mesh with a P``degree`` displacement: ``degree`` for ``x`` plus ``2 (degree - 1)`` for the
-    cofactor (quadratic in the gradient); 4 for P2 (:data:`FACET_DEGREE`)."""
+    """Exact quadrature degree of the facet integrands ``x . J F^-T N``.
+
+    On a straight-sided mesh with a P``degree`` displacement: ``degree`` for ``x`` plus
+    ``2 (degree - 1)`` for the cofactor (quadratic in the gradient).
+
+    Parameters
+    ----------
+    degree : int
+        The displacement's polynomial degree.
+
+    Returns
+    -------
+    int
+
+    Examples
+    --------
+    >>> from clce_fem.fem.numerics import FACET_DEGREE, facet_degree
+    >>> facet_degree(2) == FACET_DEGREE, facet_degree(3)
+    (True, 7)
+    """
     return 3 * degree - 2
 
 
 @dataclass
 class SolverOptions:
-    """Numerical options. ``degree``: the displacement's polynomial degree (one of
-    :data:`DEGREES`; the multiplier's is one lower); ``quad_degree``: quadrature degree of every
-    volume integral (``None``: ``2 (degree - 1)``, i.e. 2 for the default P2-P1, exact for the
-    squared displacement gradient);
-    ``imperfection`` (rad): added to every programmed angle ``theta(s)`` to break the symmetric
-    saddle of the untwisted alignments (docs/model.md section 4); ``bulk_ratio``: the volumetric
-    penalty ``kappa/2 (J - 1)^2`` added to the multiplier, ``kappa`` over the local shear
-    modulus; ``cap_ratio``: the plug's shear modulus over the fibre's; ``rtol/atol``: SNES
-    tolerances on the residual norm (atol in mN); ``linear_solver``: the LU factorisation
-    package; ``lag_factorisation``: 1 solves each Newton step by that LU, ``k > 1`` by GMRES
-    (to ``rtol 1e-10``) preconditioned by an LU refactorised every ``k``-th Jacobian, counted
-    across load steps (``-snes_lag_preconditioner k -snes_lag_preconditioner_persists``; the
-    Jacobian itself is assembled every iteration, so Newton's convergence is unchanged); ``None``
-    picks :data:`clce_fem.fem.linsolve.LAGGED_LU_LAG` from
-    :data:`clce_fem.fem.linsolve.LAGGED_LU_MIN_DOFS` global dofs on, else 1; ``line_search``: the
-    SNES line search, one of :data:`clce_fem.model.presets.LINE_SEARCHES` (``basic``, the default:
-    the full Newton step, one residual per iteration; ``cp`` minimises the energy along the step:
-    two; ``bt`` backtracks on the residual norm); ``guard_steps``: before the line search,
-    halve a Newton update until ``J > 0`` at every quadrature point (at most
-    :data:`MAX_STEP_HALVINGS` times) instead of letting the inverted element fail the solve and
-    cut the load step. Off by default: on the coarse twisted fibre to 40 kPa the same four
-    steps still fail, only later, 100 Newton iterations against 81 (``python
-    benchmarks/bench_linesearch.py --alignments twisted --kinds basic,basic+guard``)."""
+    """Numerical options of the finite-element problems.
+
+    Parameters
+    ----------
+    degree : int
+        The displacement's polynomial degree, one of :data:`DEGREES` (the multiplier's is one
+        lower).
+    quad_degree : int, optional
+        Quadrature degree of every volume integral, 1 to 12 (``None``: ``2 (degree - 1)``,
+        i.e. 2 for the default P2-P1, exact for the squared displacement gradient).
+    imperfection : float
+        Added to every programmed angle ``theta(s)`` (rad) to break the symmetric saddle of
+        the untwisted alignments (docs/model.md section 4).
+    bulk_ratio : float
+        The volumetric penalty ``kappa/2 (J - 1)^2`` added to the multiplier, ``kappa`` over
+        the local shear modulus (:data:`BULK_RATIO`).
+    cap_ratio : float
+        The plug's shear modulus over the fibre's (:data:`CAP_STIFFNESS_RATIO`).
+    rtol, atol : float
+        SNES tolerances on the residual norm (``atol`` in mN).
+    max_it : int
+        Newton iterations per solve.
+    linear_solver : str
+        The LU factorisation package.
+    lag_factorisation : int, optional
+        1 solves each Newton step by that LU, ``k > 1`` by GMRES (to ``rtol 1e-10``)
+        preconditioned by an LU refactorised every ``k``-th Jacobian, counted across load
+        steps (``-snes_lag_preconditioner k -snes_lag_preconditioner_persists``; the Jacobian
+        itself is assembled every iteration, so Newton's convergence is unchanged); ``None``
+        picks :data:`clce_fem.fem.linsolve.LAGGED_LU_LAG` from
+        :data:`clce_fem.fem.linsolve.LAGGED_LU_MIN_DOFS` global dofs on, else 1.
+    line_search : str
+        The SNES line search, one of :data:`clce_fem.model.presets.LINE_SEARCHES`: ``basic``
+        (the default: the full Newton step, one residual per iteration), ``cp`` (minimises the
+        energy along the step: two), ``bt`` (backtracks on the residual norm).
+    guard_steps : bool
+        Before the line search, halve a Newton update until ``J > 0`` at every quadrature
+        point (at most :data:`MAX_STEP_HALVINGS` times) instead of letting the inverted element
+        fail the solve and cut the load step (:class:`clce_fem.fem.stepguard.InversionGuard`).
+        Off by default: it does not pay on the twisted fibre (``python -m
+        benchmarks.bench_linesearch --alignments twisted --kinds basic,basic+guard``).
+
+    Raises
+    ------
+    ParameterError
+        For a value out of range (one line naming it).
+
+    Examples
+    --------
+    >>> from clce_fem.fem.numerics import SolverOptions
+    >>> SolverOptions()
+    SolverOptions(degree=2, quad_degree=2, imperfection=0.001, bulk_ratio=0.0, cap_ratio=10.0,
+                  rtol=1e-09, atol=1e-09, max_it=15, linear_solver='mumps',
+                  lag_factorisation=None, line_search='basic', guard_steps=False)
+    >>> SolverOptions(degree=4)
+    Traceback (most recent call last):
+    ...
+    clce_fem.model.params.ParameterError: degree = 4 is not allowed: one of 2, 3 (the
+    displacement's)
+    """
 
     degree: int = 2
     quad_degree: int | None = None

@@ -17,6 +17,12 @@ Normal exits are not touched: a return value, ``SystemExit`` (argparse's exit co
 before. In serial, or when the program has not initialised MPI (this module does not import
 :mod:`mpi4py` itself; without it there are no collectives to hang in), an exception propagates
 unchanged and Python prints its usual traceback (exit code 1).
+
+Examples
+--------
+>>> from clce_fem.fem.parallel import run_collectively
+>>> run_collectively(lambda argv: 2, ["--alpha", "-1"])  # a command's exit code
+2
 """
 
 from __future__ import annotations
@@ -28,8 +34,7 @@ from collections.abc import Callable
 from types import ModuleType
 
 #: Seconds between writing the message and ``MPI_Abort``: without the pause the launcher
-#: (MPICH's hydra) sometimes killed the rank before it had forwarded the rank's stderr (seen
-#: once in CI: the abort worked, the message was lost).
+#: (MPICH's hydra) may kill the rank before it has forwarded the rank's stderr.
 ABORT_GRACE_S: float = 0.5
 
 #: Exit code passed to ``MPI_Abort`` (that of an uncaught exception in serial Python; distinct
@@ -55,8 +60,36 @@ def _mpi() -> ModuleType | None:
 
 def abort_message(exc: BaseException, rank: int, size: int,
                   exit_code: int = ABORT_EXIT_CODE) -> str:
-    """The text printed by the failing rank: a header naming the rank and the exception, the
-    last :data:`TRACEBACK_FRAMES` frames of its traceback, and a closing line."""
+    """The text printed by the failing rank before the abort.
+
+    Parameters
+    ----------
+    exc : BaseException
+        The exception that escaped.
+    rank, size : int
+        The failing rank and the number of ranks.
+    exit_code : int
+        The code passed to ``MPI_Abort``.
+
+    Returns
+    -------
+    str
+        A header naming the rank and the exception, the last :data:`TRACEBACK_FRAMES` frames
+        of its traceback, and a closing line.
+
+    Examples
+    --------
+    >>> from clce_fem.fem.parallel import abort_message
+    >>> try:
+    ...     raise OSError("disk full")
+    ... except OSError as err:
+    ...     print(abort_message(err, rank=1, size=4))
+    error: rank 1 of 4 failed: OSError: disk full
+    Traceback (most recent call last):
+    ...
+    OSError: disk full
+    error: rank 1 of 4 failed; aborting all 4 MPI ranks (MPI_Abort, exit code 1)
+    """
     what = "".join(traceback.format_exception_only(exc)).strip()
     frames = "".join(traceback.format_exception(exc, limit=-TRACEBACK_FRAMES)).rstrip()
     return (f"error: rank {rank} of {size} failed: {what}\n{frames}\n"
@@ -65,8 +98,26 @@ def abort_message(exc: BaseException, rank: int, size: int,
 
 
 def abort_all(exc: BaseException, exit_code: int = ABORT_EXIT_CODE) -> bool:
-    """If MPI runs on more than one rank, report ``exc`` on stderr and abort every rank (does
-    not return). Returns ``False`` (nothing done) in serial or without MPI."""
+    """Report ``exc`` on stderr and abort every rank, if MPI runs on more than one.
+
+    Parameters
+    ----------
+    exc : BaseException
+        The exception that escaped on this rank.
+    exit_code : int
+        The code passed to ``MPI_Abort``.
+
+    Returns
+    -------
+    bool
+        ``False`` (nothing done) in serial or without MPI; in parallel it does not return.
+
+    Examples
+    --------
+    >>> from clce_fem.fem.parallel import abort_all
+    >>> abort_all(RuntimeError("a bug"))  # serial: nothing to abort
+    False
+    """
     mpi = _mpi()
     if mpi is None:
         return False
@@ -90,12 +141,30 @@ def abort_all(exc: BaseException, exit_code: int = ABORT_EXIT_CODE) -> bool:
 
 def run_collectively(main: Callable[[list[str] | None], int | None],
                      argv: list[str] | None = None) -> int:
-    """Run ``main(argv)`` and return its exit code (``None`` counts as 0).
+    """Run a command's ``main`` so that one rank's failure stops every rank.
 
     An exception (an :class:`Exception`) escaping ``main`` on any rank of a parallel MPI run
     stops all ranks via ``MPI.COMM_WORLD.Abort(ABORT_EXIT_CODE)`` after one message on stderr
     naming the rank. In serial, without MPI, and for ``SystemExit`` / ``KeyboardInterrupt``,
     the exception propagates unchanged.
+
+    Parameters
+    ----------
+    main : callable
+        ``main(argv)``, returning the exit code or ``None``.
+    argv : list of str, optional
+        Its arguments.
+
+    Returns
+    -------
+    int
+        The exit code (``None`` counts as 0).
+
+    Examples
+    --------
+    >>> from clce_fem.fem.parallel import run_collectively
+    >>> run_collectively(lambda argv: None), run_collectively(lambda argv: 3, [])
+    (0, 3)
     """
     try:
         code = main(argv)

@@ -10,21 +10,19 @@ pressure-path tangent, the inertia (stability) and the state bookkeeping. A kine
 the clamp (:meth:`MixedProblem._kinematics`), and its observers (:meth:`MixedProblem.probe`,
 :meth:`MixedProblem.field_writer`).
 
-The total potential energy is
-
-    Pi(u, p) = int Wbar(Fb) dV + int p (J - 1) dV - P V(u) - f_tip . u_tip,
-
-``Fb = J^(-1/3) F``, ``V`` the enclosed volume. Its first variation at frozen directors is the
-residual ``int S : dF[v] + q (J - 1) dV + ...`` and the Jacobian is
-``int dF[v] : C : dF[du] + S : d2F[v, du] + dp cof : dF[v] + q cof : dF[du] dV + ...``
-(``d2F`` vanishes for the 3D displacement gradient, not for the axisymmetric ``F`` with twist).
-
+The forms are :mod:`clce_fem.fem.forms`, the material at the quadrature points
+:mod:`clce_fem.fem.materialpoints`, the Newton solver's set-up and runs :mod:`clce_fem.fem.snes`.
 Units: mm, kPa, mN.
+
+Examples
+--------
+>>> problem = FibreProblem(case, build_mesh(case.geometry, "coarse"))  # doctest: +SKIP
+>>> problem.solve(10.0), problem.stability()                        # doctest: +SKIP
+((True, 9, 'CONVERGED_FNORM_ABS'), {'stable': True, 'negative_modes': 0})
 """
 
 from __future__ import annotations
 
-import traceback
 from collections.abc import Callable
 
 import basix.ufl
@@ -34,36 +32,67 @@ from dolfinx import fem
 from dolfinx.fem import petsc as fem_petsc
 from petsc4py import PETSc
 
-from clce_fem.fem.linsolve import configure_linear_solver, inertia_negative
+from clce_fem.fem import forms, materialpoints
+from clce_fem.fem.linsolve import inertia_negative
 from clce_fem.fem.numerics import SolverOptions
 from clce_fem.fem.quadrature import QuadratureRule, assign, read
-from clce_fem.fem.snes import RESIDUAL_CONVERGED, assemble_clamped, land, reason_text
+from clce_fem.fem.snes import RESIDUAL_CONVERGED, assemble_clamped, land
+from clce_fem.fem.snes import run as snes_run
+from clce_fem.fem.snes import setup as snes_setup
 from clce_fem.fem.stepguard import InversionGuard
-from clce_fem.fem.volumetric import volumetric
-from clce_fem.model.material import isochoric_response
-from clce_fem.model.network import networks_response
-from clce_fem.model.params import Case, Material
+from clce_fem.model.params import Case
 
 
 class MixedProblem:
-    """Nonlinear problem for one fibre; :meth:`solve` finds equilibrium at a pressure (kPa).
+    """The nonlinear problem of one fibre; :meth:`solve` finds equilibrium at a pressure (kPa).
 
-    Subclasses set :attr:`kinematics` and implement :meth:`_programmed_directors` (the
-    programmed directors at the quadrature points, in the frame of ``F``), :meth:`_kinematics`
-    and the observers."""
+    Subclasses set :attr:`kinematics` and ``CAP_TAG`` and implement
+    :meth:`_programmed_directors` (the programmed directors at the quadrature points, in the
+    frame of ``F``), :meth:`_kinematics` and the observers (:meth:`probe`,
+    :meth:`field_writer`).
+
+    Parameters
+    ----------
+    case : Case
+        The fibre, material, programme and loading.
+    fibre : FibreMesh
+        The mesh of the kinematics.
+    options : SolverOptions, optional
+        Numerical options.
+
+    Attributes
+    ----------
+    w : dolfinx.fem.Function
+        The state ``(u, p)``: displacement (mm; axisymmetric ``(u_R, phi, u_Z)``) and
+        multiplier (kPa).
+    pressure, tip_traction : dolfinx.fem.Constant
+        The applied gauge pressure (kPa) and tip traction (kPa: the tip load over the tip
+        face's area).
+    iterations : list of list of float
+        The residual norms (mN) of each solve.
+    failure : str
+        What went wrong in the last failed solve.
+    before_evaluation, residual_terms, jacobian_terms : list of callable
+        Hooks of the solvers that drive this problem (arc length, damped flow): before every
+        evaluation, after the residual's and after the Jacobian's assembly.
+
+    Examples
+    --------
+    >>> from clce_fem.fem.fibre import FibreProblem  # the 3D MixedProblem
+    >>> problem = FibreProblem(case, fibre)                           # doctest: +SKIP
+    >>> problem.solve(10.0)[0], problem.iterations[-1][-1] < problem.opts.atol  # doctest: +SKIP
+    (True, True)
+    """
 
     kinematics: str = ""
 
     def __init__(self, case: Case, fibre, options: SolverOptions | None = None) -> None:
         self.case, self.fibre = case, fibre
-        # hooks of the solvers that drive this problem (clce_fem.solvers.arclength.ArcLength,
-        # clce_fem.solvers.relaxation.DampedFlow): before every evaluation, after the residual's and
-        # after the Jacobian's assembly
+        # the hooks of the solvers that drive this problem (class docstring)
         self.before_evaluation: list[Callable] = []
         self.residual_terms: list[Callable] = []
         self.jacobian_terms: list[Callable] = []
-        #: Set by a run's signal handler: a PETSc error raised while it is set is an
-        #: interruption (Ctrl-C, SIGTERM), not a failed step.
+        # set by a run's signal handler: a PETSc error then is an interruption, not a failure
         self.interrupted: int | None = None
         self.opts = options or SolverOptions()
         msh = fibre.mesh
@@ -96,154 +125,81 @@ class MixedProblem:
         raise NotImplementedError
 
     def probe(self):
-        """The observer of the experiment's observables (``observables() -> dict``)."""
+        """The observer of the experiment's observables (``observables() -> dict``).
+
+        Examples
+        --------
+        >>> sorted(problem.probe().observables())[:2]                     # doctest: +SKIP
+        ['diameter_strain', 'inner_diameter_strain']
+        """
         raise NotImplementedError
 
     def field_writer(self, probe, path, append: bool = False):
-        """The writer of the fields (``write(step)``, ``close()``)."""
+        """The writer of the fields (``write(step)``, ``close()``) into ``path``.
+
+        Examples
+        --------
+        >>> writer = problem.field_writer(problem.probe(), "run/fields.xdmf")  # doctest: +SKIP
+        >>> writer.write(0)                                               # doctest: +SKIP
+        """
         raise NotImplementedError
 
     def metric(self, u, v) -> ufl.Form:
-        """The damped flow's metric ``int grad(u) : grad(v) dX`` (exact quadrature); a
-        kinematics whose unknowns are not Cartesian displacements gives its own."""
+        """The damped flow's metric ``int grad(u) : grad(v) dX`` (UFL form, exact quadrature).
+
+        A kinematics whose unknowns are not Cartesian displacements gives its own.
+
+        Parameters
+        ----------
+        u, v : UFL vector
+            The trial and test displacements.
+
+        Returns
+        -------
+        ufl.Form
+
+        Examples
+        --------
+        >>> u = ufl.split(ufl.TrialFunction(problem.W))[0]                # doctest: +SKIP
+        >>> v = ufl.split(ufl.TestFunction(problem.W))[0]                 # doctest: +SKIP
+        >>> D = fem.form(problem.metric(u, v))                            # doctest: +SKIP
+        """
         deg = 2 * (self.W.sub(0).ufl_element().embedded_superdegree - 1)
         dx = ufl.Measure("dx", domain=self.W.mesh, metadata={"quadrature_degree": deg})
         return ufl.inner(ufl.grad(u), ufl.grad(v)) * dx
 
     # --- internal variables at the quadrature points ------------------------------------
     def _setup_internal_variables(self) -> None:
-        case = self.case
-        ns = case.programme.ns
-        self.n0, self.networks = self._programmed_directors()
-        cells = self.rule.cell_of_point()
-        cap_cells = self.fibre.cell_tags.find(self.CAP_TAG)
-        self.in_cap = np.isin(cells, cap_cells)
-        self.in_fibre = ~self.in_cap
-        self.cap_material = Material(mu=self.opts.cap_ratio * case.material.mu, r=1.0, alpha=0.0)
-        self.kappa = self.opts.bulk_ratio * np.where(self.in_cap, self.cap_material.mu,
-                                                     case.material.mu)  # kPa
-        self._penalty = bool(np.any(self.kappa))
-        self.S = fem.Function(self.rule.space((3, 3)), name="stress")
-        self.C = fem.Function(self.rule.space((3, 3, 3, 3)), name="tangent")
-        self.cofactor = fem.Function(self.rule.space((3, 3)), name="cofactor")
-        self.volume_change = fem.Function(self.rule.space(()), name="J_minus_1")
-        self.directors = fem.Function(self.rule.space((ns, 3)), name="directors")
-        assign(self.directors, self.n0)
-        self.directors_converged = self.n0.copy()
-        # F and directors of the last residual evaluation, reused by the Jacobian at that state
-        self._last_F: np.ndarray | None = None
-        self._last_directors: np.ndarray | None = None
-        self._last_start: np.ndarray | None = None
+        materialpoints.setup(self)
 
     def update_material(self, tangent: bool = True) -> None:
-        """Evaluate ``F`` and ``p`` at the quadrature points, re-minimise the directors (started
-        from the last converged ones) and fill the quadrature coefficients: the stress
-        ``S = dWbar/dF + p J F^-T``, the cofactor ``J F^-T``, ``J - 1`` and, with ``tangent``,
-        ``C = d2Wbar/dF2 + p d2J/dF2`` (kPa)."""
-        F = self.rule.evaluate(self.F)
-        J = np.linalg.det(F)
-        if not np.all(J > 0):  # inverted element or NaN: poison the residual so that
-            assign(self.S, np.full((len(F), 3, 3), np.nan))  # SNES fails on every rank
-            return
-        # volumetric part: the multiplier p plus the penalty kappa/2 (J-1)^2 (an augmented
-        # constraint: p enforces J = 1 weakly, kappa pointwise), p_eff = p + kappa (J - 1)
-        p_eff = self.rule.evaluate(self.p) + self.kappa * (J - 1)
-        J, cof, S, C = volumetric(F, p_eff, self.kappa if self._penalty else None, tangent)
-        n = self.n0.copy()
-        n_prev = self.directors_converged
-        for mask, mat in ((self.in_fibre, self.case.material), (self.in_cap, self.cap_material)):
-            if not np.any(mask):
-                continue
-            lce = mat is self.case.material
-            if lce and self.networks is not None:
-                res = networks_response(F[mask], [net.restrict(mask) for net in self.networks],
-                                        mat, n_prev[mask], tangent, isochoric=True)
-            else:
-                # the Jacobian at the state of the last residual: its directors are known
-                # (the same F and the same starting directors: the same minimisers)
-                known = (self._last_directors if lce and tangent and self._last_F is not None
-                         and self._last_start is n_prev and np.array_equal(self._last_F, F)
-                         else None)
-                res = isochoric_response(F[mask], self.n0[mask] if lce else self.n0[mask][:, :1],
-                                         mat, n_prev=n_prev[mask] if lce else None,
-                                         tangent=tangent, directors=known,
-                                         into=(S, C, np.flatnonzero(mask)))
-                if lce and not tangent:
-                    self._last_F, self._last_directors = F.copy(), res.n
-                    self._last_start = n_prev
-            if res.P is not None:  # (the networks' response; the kernel added its own above)
-                S[mask] += res.P
-                if tangent:
-                    C[mask] += res.C
-            if lce:
-                n[mask] = res.n
-        assign(self.S, S)
-        assign(self.cofactor, cof)
-        assign(self.volume_change, J - 1)
-        if tangent:
-            assign(self.C, C)
-        assign(self.directors, n)
+        """Bring the quadrature coefficients to the current state: the directors re-minimised,
+        the stress ``S``, the cofactor, ``J - 1`` and the tangent ``C`` (kPa) filled
+        (:func:`clce_fem.fem.materialpoints.update`; NaN stresses at an inverted element).
+
+        Parameters
+        ----------
+        tangent : bool
+            Also the consistent tangent ``C`` (the Jacobian's; the residual needs none).
+
+        Examples
+        --------
+        >>> problem.update_material(tangent=False)                        # doctest: +SKIP
+        >>> bool(np.isfinite(read(problem.S, (3, 3))).all())              # doctest: +SKIP
+        True
+        """
+        materialpoints.update(self, tangent)
 
     # --- forms ----------------------------------------------------------------------
     def _setup_forms(self) -> None:
-        msh = self.fibre.mesh
-        u, p = ufl.split(self.w)
-        wt, dw = ufl.TestFunction(self.W), ufl.TrialFunction(self.W)
-        v, q = ufl.split(wt)
-        du, dp = ufl.split(dw)
-        kin = self._kinematics(u, v, du)
-        self.F, self.p = kin["F"], p
-        measure = ufl.Measure("dx", domain=msh, metadata=self.rule.measure_metadata)
-        weight = kin["weight"]
-
-        def dx(integrand):  # the volume integral, with the kinematics' volume element
-            return (integrand if weight is None else integrand * weight) * measure
-
-        self.dx = dx
-        self.pressure = fem.Constant(msh, 0.0)
-        area_tip = self.comm.allreduce(fem.assemble_scalar(fem.form(kin["tip_area"])))
-        self.tip_traction = fem.Constant(msh, self.case.loading.tip_load / area_tip)
-        volume = kin["volume"]
-        self.volume_form = fem.form(volume)
-        self.dvolume_form = fem.form(ufl.derivative(volume, self.w, wt))  # dV/dw: the load
-        # external potential: -P V(u) - f_tip . u_tip (follower pressure + dead tip load)
-        pi_ext = -self.pressure * volume - self.tip_traction * kin["tip_work"]
-        i, j, k, m = ufl.indices(4)
-        Cdu = ufl.as_tensor(self.C[i, j, k, m] * kin["dF_trial"][k, m], (i, j))
-        dF = kin["dF"]
-        residual = (dx(ufl.inner(self.S, dF)) + dx(q * self.volume_change)
-                    + ufl.derivative(pi_ext, self.w, wt))
-        jacobian = (dx(ufl.inner(Cdu, dF)) + dx(dp * ufl.inner(self.cofactor, dF))
-                    + dx(q * ufl.inner(self.cofactor, kin["dF_trial"]))
-                    + ufl.derivative(ufl.derivative(pi_ext, self.w, wt), self.w, dw))
-        if kin["d2F"] is not None:  # F is nonlinear in the unknowns: the geometric term
-            jacobian += dx(ufl.inner(self.S, kin["d2F"]))
-        self.residual, self.jacobian = fem.form(residual), fem.form(jacobian)
-        self.bcs = kin["bcs"]
+        forms.setup_forms(self)
 
     # --- SNES -----------------------------------------------------------------------
     def _setup_snes(self) -> None:
-        self.A = fem_petsc.create_matrix(self.jacobian)
-        self.b = fem_petsc.create_vector(self.W)
-        self.x = fem_petsc.create_vector(self.W)
-        snes = PETSc.SNES().create(self.comm)
-        snes.setFunction(self._residual, self.b)
-        snes.setJacobian(self._jacobian, self.A, self.A)
-        snes.setType("newtonls")
-        snes.getLineSearch().setType(self.opts.line_search)
-        snes.setTolerances(rtol=self.opts.rtol, atol=self.opts.atol, stol=0.0,
-                           max_it=self.opts.max_it)
-        snes.setConvergenceHistory()
-        n = self.W.dofmap.index_map.size_global * self.W.dofmap.index_map_bs
-        self.lag = configure_linear_solver(snes, self.opts.linear_solver,
-                                           self.opts.lag_factorisation, n)
-        snes.setMonitor(self._monitor)
+        snes_setup(self)
         self.guard = InversionGuard(self) if self.opts.guard_steps else None
         if self.guard is not None:
-            snes.setLineSearchPreCheck(self.guard)
-        self.snes = snes
-        self._jacobian_current = False  # is A the Jacobian at (next to) the current state?
-        self._dvdw = None  # work vectors of pressure_tangent, made on first use
+            self.snes.setLineSearchPreCheck(self.guard)
 
     def _monitor(self, snes, it: int, norm: float) -> None:
         self.iterations[-1].append(norm)
@@ -278,9 +234,24 @@ class MixedProblem:
             term(A)
 
     def solve(self, pressure: float) -> tuple[bool, int, str]:
-        """Equilibrium at ``pressure`` (kPa) from the current state. Returns
-        ``(converged, newton iterations, PETSc reason)``; the state and the pressure are
-        restored on failure."""
+        """Equilibrium at a pressure, by Newton from the current state.
+
+        Parameters
+        ----------
+        pressure : float
+            The gauge pressure (kPa).
+
+        Returns
+        -------
+        tuple of (bool, int, str)
+            ``(converged, Newton iterations, PETSc reason)``; the state and the pressure are
+            restored on failure (on every rank alike).
+
+        Examples
+        --------
+        >>> problem.solve(10.0)  # the coarse twisted fibre from rest      # doctest: +SKIP
+        (True, 9, 'CONVERGED_FNORM_ABS')
+        """
         before = float(self.pressure.value)
         self.pressure.value = pressure
         out = self._run(self.snes, lambda reason: reason in RESIDUAL_CONVERGED)
@@ -292,14 +263,28 @@ class MixedProblem:
         return out
 
     def pressure_tangent(self) -> np.ndarray | None:
-        """``dw/dP`` along the pressure-controlled path at the current (converged) state: the
-        solution of ``K dw/dP = dV/dw`` (the derivative of the residual ``R = f_int - P dV/dw``
-        at fixed tip load; ``K`` the consistent Jacobian with the follower pressure's
-        stiffness), zero on the clamp; displacements mm/kPa, multiplier kPa/kPa, as the local
-        array of :attr:`w` (owned and ghosts). After a converged :meth:`solve` this costs one
-        linear solve with Newton's last Jacobian and its factorisation (one Newton iterate off
-        the state, well inside the predictor's own error); otherwise the Jacobian is assembled
-        here first. ``None`` if the linear solve fails."""
+        """The tangent ``dw/dP`` of the pressure-controlled path at the current state.
+
+        The solution of ``K dw/dP = dV/dw`` (the derivative of the residual
+        ``R = f_int - P dV/dw`` at fixed tip load; ``K`` the consistent Jacobian with the
+        follower pressure's stiffness), zero on the clamp. After a converged :meth:`solve` this
+        costs one linear solve with Newton's last Jacobian and its factorisation (one Newton
+        iterate off the state, well inside the predictor's own error); otherwise the Jacobian
+        is assembled here first.
+
+        Returns
+        -------
+        ndarray or None
+            The local array of :attr:`w` (owned and ghosts): displacements mm/kPa, multiplier
+            kPa/kPa; ``None`` if the linear solve fails.
+
+        Examples
+        --------
+        >>> problem.solve(10.0)[0]                                        # doctest: +SKIP
+        True
+        >>> problem.pressure_tangent().shape == problem.w.x.array.shape   # doctest: +SKIP
+        True
+        """
         fem_petsc.assign(self.w, self.x)
         if not self._jacobian_current:
             self._update_guarded(tangent=True)
@@ -324,52 +309,50 @@ class MixedProblem:
         return self._tangent_fn.x.array
 
     def _run(self, snes: PETSc.SNES, converged: Callable[[int], bool]) -> tuple[bool, int, str]:
-        """Solve with ``snes`` from the current state; ``converged(reason)`` says whether it
-        did. On every rank alike: a PETSc error, a NaN or a non-converged reason restores the
-        state; returns ``(converged, iterations, reason)``."""
-        self.iterations.append([])
-        self.failure = ""
-        self._jacobian_current = False  # A changes now (solve() sets it again on success)
-        backup = self.w.x.array.copy()
-        fem_petsc.assign(self.w, self.x)
-        try:
-            snes.solve(None, self.x)
-            reason = snes.getConvergedReason()
-            ok = converged(reason)
-        except PETSc.Error as err:
-            if self.interrupted is not None:  # Ctrl-C/SIGTERM inside a callback
-                raise KeyboardInterrupt(f"signal {self.interrupted}") from err
-            reason, ok = f"PETSc error {err.ierr}", False
-            self.failure = traceback.format_exc(limit=3)
-        ok = self.comm.allreduce(bool(ok), op=land())
-        if ok:
-            fem_petsc.assign(self.x, self.w)
-            self.w.x.scatter_forward()
-            if not np.all(np.isfinite(self.w.x.array)):
-                ok, reason = False, "NaN in solution"
-        if not ok:
-            self.w.x.array[:] = backup
-            self.w.x.scatter_forward()
-            self.update_material(tangent=True)
-        return ok, snes.getIterationNumber(), reason_text(reason)
+        """Solve with ``snes`` from the current state (:func:`clce_fem.fem.snes.run`)."""
+        return snes_run(self, snes, converged)
 
     def commit(self) -> None:
         """Accept the current state as converged: its directors start the next local
-        minimisations."""
+        minimisations.
+
+        Examples
+        --------
+        >>> if problem.solve(10.0)[0]:                                    # doctest: +SKIP
+        ...     problem.commit()
+        """
         self.directors_converged = read(self.directors, (self.case.programme.ns, 3)).copy()
         self._last_F = None  # the next minimisations start from the new directors
 
     def restore_directors(self, n: np.ndarray) -> None:
-        """Set the converged directors ``(N, Ns, 3)`` (a checkpoint's), which start the next
-        local minimisations."""
+        """Set the converged directors (a checkpoint's), which start the next local
+        minimisations.
+
+        Parameters
+        ----------
+        n : array_like, shape (N, Ns, 3)
+            One director per quadrature point and helix sample, in the frame of ``F``.
+
+        Examples
+        --------
+        >>> saved = problem.directors_converged.copy()                    # doctest: +SKIP
+        >>> problem.restore_directors(saved)                              # doctest: +SKIP
+        """
         self.directors_converged = np.asarray(n, dtype=float)
         self._last_F = None
 
     # --- diagnostics ------------------------------------------------------------------
     def num_negative_modes(self) -> int:
-        """Number of unstable modes of the converged state: negative eigenvalues of the
-        symmetric mixed tangent (from a MUMPS LDL^T factorisation's inertia) minus the
-        ``dim(p)`` negative eigenvalues every saddle-point system has."""
+        """The number of unstable modes of the converged state.
+
+        The negative eigenvalues of the symmetric mixed tangent (a MUMPS LDL^T factorisation's
+        inertia) minus the ``dim(p)`` negative eigenvalues every saddle-point system has.
+
+        Examples
+        --------
+        >>> problem.solve(10.0)[0], problem.num_negative_modes()          # doctest: +SKIP
+        (True, 0)
+        """
         self.update_material(tangent=True)
         A = fem_petsc.assemble_matrix(self.jacobian, self.bcs)
         A.assemble()
@@ -380,16 +363,36 @@ class MixedProblem:
 
     def stability(self) -> dict[str, int | bool]:
         """The stability columns of a converged state: ``negative_modes``
-        (:meth:`num_negative_modes`) and ``stable``."""
+        (:meth:`num_negative_modes`) and ``stable``.
+
+        Examples
+        --------
+        >>> problem.stability()                                           # doctest: +SKIP
+        {'stable': True, 'negative_modes': 0}
+        """
         neg = self.num_negative_modes()
         return {"stable": neg == 0, "negative_modes": neg}
 
     def volume(self) -> float:
-        """Enclosed (deformable part of the) bore volume (mm^3)."""
+        """The enclosed volume of the (deformable part of the) bore (mm^3), collective.
+
+        Examples
+        --------
+        >>> round(problem.volume(), 2)  # at rest, the coarse twisted fibre  # doctest: +SKIP
+        10.59
+        """
         return self.comm.allreduce(fem.assemble_scalar(self.volume_form))
 
     def max_volume_error(self) -> float:
-        """``max |J - 1|`` over the quadrature points of the fibre."""
+        """``max |J - 1|`` over the quadrature points of the fibre (not the plug), collective.
+
+        From the last material update.
+
+        Examples
+        --------
+        >>> problem.solve(10.0)[0], round(problem.max_volume_error(), 3)  # doctest: +SKIP
+        (True, 0.031)
+        """
         dJ = read(self.volume_change, ())  # J - 1, filled by the last material update
         local = float(np.abs(dJ[self.in_fibre]).max()) if np.any(self.in_fibre) else 0.0
         from mpi4py import MPI

@@ -9,6 +9,15 @@ seconds, whatever ``Ns`` or the material model.
 
 Layout: every array handled here is ``(num_points, *value_shape)`` with points ordered cell by
 cell (all local cells including ghosts), quadrature points in basix order inside a cell.
+
+Examples
+--------
+>>> from mpi4py import MPI
+>>> import dolfinx
+>>> from clce_fem.fem.quadrature import QuadratureRule
+>>> rule = QuadratureRule(dolfinx.mesh.create_unit_cube(MPI.COMM_SELF, 1, 1, 1), 2)
+>>> rule.num_cells, len(rule.weights), rule.num_points
+(6, 4, 24)
 """
 
 from __future__ import annotations
@@ -24,7 +33,31 @@ from dolfinx import fem, mesh
 
 @dataclass
 class QuadratureRule:
-    """Quadrature points on the reference cell for ``degree`` and the cells they cover."""
+    """Quadrature points on the reference cell for ``degree`` and the cells they cover.
+
+    Parameters
+    ----------
+    mesh : dolfinx.mesh.Mesh
+        The mesh (every local cell, ghosts included, is covered).
+    degree : int
+        The quadrature degree.
+
+    Attributes
+    ----------
+    points, weights : ndarray
+        The basix rule on the reference cell.
+    num_cells, num_points : int
+        Local cells (with ghosts) and the points on them.
+
+    Examples
+    --------
+    >>> from mpi4py import MPI
+    >>> import dolfinx
+    >>> from clce_fem.fem.quadrature import QuadratureRule
+    >>> rule = QuadratureRule(dolfinx.mesh.create_unit_cube(MPI.COMM_SELF, 1, 1, 1), 2)
+    >>> rule.points.shape, rule.num_points
+    ((4, 3), 24)
+    """
 
     mesh: mesh.Mesh
     degree: int
@@ -40,11 +73,32 @@ class QuadratureRule:
 
     @property
     def measure_metadata(self) -> dict:
-        """Metadata that makes a ``ufl.dx`` use exactly these points."""
+        """Metadata that makes a ``ufl.dx`` use exactly these points.
+
+        Examples
+        --------
+        >>> from mpi4py import MPI
+        >>> import dolfinx
+        >>> from clce_fem.fem.quadrature import QuadratureRule
+        >>> rule = QuadratureRule(dolfinx.mesh.create_unit_cube(MPI.COMM_SELF, 1, 1, 1), 2)
+        >>> rule.measure_metadata
+        {'quadrature_degree': 2, 'quadrature_scheme': 'default'}
+        """
         return {"quadrature_degree": self.degree, "quadrature_scheme": "default"}
 
     def space(self, shape: tuple[int, ...] = ()) -> fem.FunctionSpace:
-        """A quadrature function space of value shape ``shape`` on these points."""
+        """A quadrature function space of value shape ``shape`` on these points.
+
+        Examples
+        --------
+        >>> from mpi4py import MPI
+        >>> import dolfinx
+        >>> from clce_fem.fem.quadrature import QuadratureRule
+        >>> rule = QuadratureRule(dolfinx.mesh.create_unit_cube(MPI.COMM_SELF, 1, 1, 1), 2)
+        >>> V = rule.space((3, 3))  # the stress's
+        >>> V.dofmap.index_map_bs, V.dofmap.list.shape
+        (9, (6, 4))
+        """
         el = basix.ufl.quadrature_element(self.mesh.basix_cell(), value_shape=shape,
                                           degree=self.degree)
         return fem.functionspace(self.mesh, el)
@@ -53,7 +107,18 @@ class QuadratureRule:
         """Values of a UFL expression at all points, shape ``(num_points, *expr.ufl_shape)``.
 
         The compiled :class:`dolfinx.fem.Expression` is kept per expression, so the call in the
-        Newton loop does not rebuild it."""
+        Newton loop does not rebuild it.
+
+        Examples
+        --------
+        >>> import ufl
+        >>> from mpi4py import MPI
+        >>> import dolfinx
+        >>> from clce_fem.fem.quadrature import QuadratureRule
+        >>> rule = QuadratureRule(dolfinx.mesh.create_unit_cube(MPI.COMM_SELF, 1, 1, 1), 2)
+        >>> rule.evaluate(ufl.SpatialCoordinate(rule.mesh)).shape
+        (24, 3)
+        """
         key = id(expr)
         if key not in self._compiled:
             self._compiled[key] = (expr, fem.Expression(expr, self.points))
@@ -61,12 +126,35 @@ class QuadratureRule:
         return vals.reshape((self.num_points,) + tuple(expr.ufl_shape))
 
     def cell_of_point(self) -> np.ndarray:
-        """The local cell index of every point (num_points,)."""
+        """The local cell index of every point, shape ``(num_points,)``.
+
+        Examples
+        --------
+        >>> from mpi4py import MPI
+        >>> import dolfinx
+        >>> from clce_fem.fem.quadrature import QuadratureRule
+        >>> rule = QuadratureRule(dolfinx.mesh.create_unit_cube(MPI.COMM_SELF, 1, 1, 1), 2)
+        >>> rule.cell_of_point()[:6]  # four points per cell
+        array([0, 0, 0, 0, 1, 1], dtype=int32)
+        """
         return np.repeat(self.cells, len(self.weights))
 
 
 def assign(f: fem.Function, values: np.ndarray) -> None:
-    """Write point values ``(num_points, *shape)`` into a quadrature function ``f``."""
+    """Write point values ``(num_points, *shape)`` into a quadrature function ``f``.
+
+    Examples
+    --------
+    >>> from mpi4py import MPI
+    >>> import numpy as np
+    >>> import dolfinx
+    >>> from clce_fem.fem.quadrature import QuadratureRule, assign, read
+    >>> rule = QuadratureRule(dolfinx.mesh.create_unit_cube(MPI.COMM_SELF, 1, 1, 1), 2)
+    >>> f = dolfinx.fem.Function(rule.space((3,)))
+    >>> assign(f, np.tile([1.0, 2.0, 3.0], (rule.num_points, 1)))
+    >>> read(f, (3,))[0]
+    array([1., 2., 3.])
+    """
     V = f.function_space
     bs = V.dofmap.index_map_bs
     dofs = V.dofmap.list  # (num_cells, points per cell) in the cell order of the points
@@ -77,7 +165,20 @@ def assign(f: fem.Function, values: np.ndarray) -> None:
 
 
 def read(f: fem.Function, shape: tuple[int, ...]) -> np.ndarray:
-    """Point values of a quadrature function ``f`` as ``(num_points, *shape)``."""
+    """Point values of a quadrature function ``f`` as ``(num_points, *shape)``.
+
+    Examples
+    --------
+    >>> from mpi4py import MPI
+    >>> import numpy as np
+    >>> import dolfinx
+    >>> from clce_fem.fem.quadrature import QuadratureRule, assign, read
+    >>> rule = QuadratureRule(dolfinx.mesh.create_unit_cube(MPI.COMM_SELF, 1, 1, 1), 2)
+    >>> f = dolfinx.fem.Function(rule.space(()))
+    >>> assign(f, np.arange(rule.num_points, dtype=float))
+    >>> read(f, ()).shape, float(read(f, ())[5])
+    ((24,), 5.0)
+    """
     V = f.function_space
     bs = V.dofmap.index_map_bs
     dofs = V.dofmap.list.reshape(-1)

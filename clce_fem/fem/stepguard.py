@@ -5,9 +5,15 @@ some quadrature point poisons the residual
 (:meth:`clce_fem.fem.fibre.FibreProblem.update_material`), the SNES solve fails and the load step
 is cut. :class:`InversionGuard`, a PETSc line-search pre-check
 (``SolverOptions(guard_steps=True)``), halves such an update instead until the trial state is
-admissible. Measured on the coarse twisted fibre to 40 kPa it does not pay: the same steps still
-fail, only later (``python -m benchmarks.bench_linesearch --alignments twisted --kinds
-basic,basic+guard``), so it is off by default.
+admissible. It does not pay on the twisted fibre, so it is off by default (``python -m
+benchmarks.bench_linesearch --alignments twisted --kinds basic,basic+guard``).
+
+Examples
+--------
+>>> from clce_fem.fem.numerics import SolverOptions
+>>> problem = FibreProblem(case, fibre, SolverOptions(guard_steps=True))  # doctest: +SKIP
+>>> problem.solve(10.0)[0], len(problem.guard.halvings) > 0         # doctest: +SKIP
+(True, True)
 """
 
 from __future__ import annotations
@@ -21,10 +27,28 @@ from clce_fem.fem.snes import land
 
 
 class InversionGuard:
-    """``guard(x, y)``: halve the Newton update ``y`` in place (the step is ``x - y``) until
-    ``J > 0`` at every quadrature point of ``problem`` (a ``FibreProblem``), at most
-    :data:`~clce_fem.fem.numerics.MAX_STEP_HALVINGS` times, on every rank alike. ``halvings``:
-    the count per guarded update."""
+    """The line-search pre-check ``guard(x, y)`` that keeps Newton's trial states admissible.
+
+    It halves the Newton update ``y`` in place (the step is ``x - y``) until ``J > 0`` at
+    every quadrature point of the problem, at most
+    :data:`~clce_fem.fem.numerics.MAX_STEP_HALVINGS` times, on every rank alike.
+
+    Parameters
+    ----------
+    problem : MixedProblem
+        The problem whose SNES it guards (``snes.setLineSearchPreCheck(guard)``).
+
+    Attributes
+    ----------
+    halvings : list of int
+        The number of halvings of each guarded update.
+
+    Examples
+    --------
+    >>> from clce_fem.fem.stepguard import InversionGuard
+    >>> guard = InversionGuard(problem)                                # doctest: +SKIP
+    >>> problem.snes.setLineSearchPreCheck(guard)                      # doctest: +SKIP
+    """
 
     def __init__(self, problem) -> None:
         self.problem = problem
@@ -32,7 +56,24 @@ class InversionGuard:
         self._trial: PETSc.Vec | None = None
 
     def admissible(self, x: PETSc.Vec, y: PETSc.Vec) -> bool:
-        """Is ``x - y`` free of inverted elements (on every rank)?"""
+        """Whether the trial state ``x - y`` is free of inverted elements (on every rank).
+
+        The problem's state is ``x`` again afterwards.
+
+        Parameters
+        ----------
+        x, y : PETSc.Vec
+            The current state and the Newton update.
+
+        Returns
+        -------
+        bool
+
+        Examples
+        --------
+        >>> guard.admissible(problem.x, update)                           # doctest: +SKIP
+        True
+        """
         pb = self.problem
         if self._trial is None:
             self._trial = x.duplicate()

@@ -6,6 +6,12 @@ and writes the run record. A 3D run seeded by the axisymmetric solver (``seed="a
 first runs the whole programme axisymmetrically (into ``OUTPUT/axisymmetric``; seconds), then
 starts every 3D pressure step from that run's state at the same pressure, revolved onto the 3D
 mesh (:mod:`clce_fem.solvers.seed`). Units: mm, kPa.
+
+Examples
+--------
+>>> from clce_fem.solvers.runner import check_options
+>>> check_options("3d", None, None)  # the default mesh, seeded
+('default', 'axisymmetric')
 """
 
 from __future__ import annotations
@@ -20,6 +26,7 @@ from mpi4py import MPI
 
 from clce_fem.fem import meridian as aximesh
 from clce_fem.fem import mesh as geometry
+from clce_fem.fem.gmshmesh import build_mesh
 from clce_fem.fem.numerics import SolverOptions
 from clce_fem.model.params import Case, ParameterError
 from clce_fem.solvers.inflation import Inflation, RunResult, StepControl
@@ -30,20 +37,64 @@ SEEDS: tuple[str, ...] = ("axisymmetric", "none")
 
 
 def mesh_levels(kinematics: str) -> tuple[str, ...]:
-    """The mesh level names of ``kinematics``."""
+    """The mesh level names of ``kinematics`` (``"axisymmetric"`` or ``"3d"``).
+
+    Examples
+    --------
+    >>> from clce_fem.solvers.runner import mesh_levels
+    >>> mesh_levels("axisymmetric")
+    ('coarse', 'default', 'fine', 'finer', 'finest', 'ultra')
+    """
     return aximesh.level_names() if kinematics == "axisymmetric" else geometry.level_names()
 
 
 def default_mesh(kinematics: str) -> str:
-    """The mesh level a run of ``kinematics`` uses unless told."""
+    """The mesh level a run of ``kinematics`` uses unless told.
+
+    Examples
+    --------
+    >>> from clce_fem.solvers.runner import default_mesh
+    >>> default_mesh("3d"), default_mesh("axisymmetric")
+    ('default', 'fine')
+    """
     return aximesh.DEFAULT_LEVEL if kinematics == "axisymmetric" else "default"
 
 
 def check_options(kinematics: str, mesh: str | None, seed: str | None,
                   mesh_file: str | Path | None = None) -> tuple[str | None, str]:
-    """``(mesh, seed)`` resolved for ``kinematics``; raises :class:`ParameterError` (one line)
-    for a combination that does not exist. With ``mesh_file`` (a ``.msh``, in place of a
-    level) ``mesh`` must be None and comes back None."""
+    """The mesh level and seed of a run, resolved and checked before anything is built.
+
+    Parameters
+    ----------
+    kinematics : {"axisymmetric", "3d"}
+        The finite-element kinematics.
+    mesh : str or None
+        A mesh level of ``kinematics`` (None: :func:`default_mesh`).
+    seed : {"axisymmetric", "none"} or None
+        None: "axisymmetric" for 3D runs, "none" for axisymmetric ones.
+    mesh_file : path, optional
+        A ``.msh`` in place of a level: ``mesh`` must then be None, and comes back None.
+
+    Returns
+    -------
+    tuple of (str or None, str)
+        ``(mesh, seed)``.
+
+    Raises
+    ------
+    ParameterError
+        One line, for a combination that does not exist.
+
+    Examples
+    --------
+    >>> from clce_fem.solvers.runner import check_options
+    >>> check_options("axisymmetric", None, None), check_options("3d", "coarse", "none")
+    (('fine', 'none'), ('coarse', 'none'))
+    >>> check_options("axisymmetric", None, "axisymmetric")
+    Traceback (most recent call last):
+    ...
+    clce_fem.model.params.ParameterError: seed = 'axisymmetric' needs kinematics 3d ...
+    """
     if kinematics not in KINEMATICS:
         raise ParameterError(f"kinematics = {kinematics!r} is out of range: allowed "
                              + " | ".join(KINEMATICS) + " (or membrane | thickwall)")
@@ -73,10 +124,39 @@ def check_options(kinematics: str, mesh: str | None, seed: str | None,
 def build_problem(case: Case, kinematics: str, mesh: str | None,
                   comm: MPI.Comm = MPI.COMM_WORLD, options: SolverOptions | None = None,
                   mesh_file: str | Path | None = None):
-    """The mesh and problem of ``case`` for ``kinematics`` at level ``mesh``, or on the mesh
-    of the ``.msh`` file ``mesh_file`` (:func:`clce_fem.fem.meshfile.read_fibre_mesh`; its
-    dimension must be that of ``kinematics``, its ``rin``, ``rout``, ``length`` (mm) the
-    case's, and the problem's case takes its clamp and cap lengths)."""
+    """The mesh and problem of a case, at a level or on a mesh file.
+
+    Parameters
+    ----------
+    case : Case
+        The fibre to inflate.
+    kinematics : {"axisymmetric", "3d"}
+        The problem's kinematics.
+    mesh : str or None
+        The mesh level (None with ``mesh_file``).
+    comm : MPI.Comm
+        The communicator of the mesh.
+    options : SolverOptions, optional
+        Numerical options.
+    mesh_file : path, optional
+        A ``.msh`` (:func:`clce_fem.fem.meshfile.read_fibre_mesh`): its dimension must be
+        that of ``kinematics``, its ``rin``, ``rout``, ``length`` (mm) the case's; the
+        problem's case takes its clamp and cap lengths.
+
+    Returns
+    -------
+    MixedProblem
+        An :class:`~clce_fem.fem.axisymmetric.AxisymmetricProblem` or a
+        :class:`~clce_fem.fem.fibre.FibreProblem`.
+
+    Examples
+    --------
+    >>> from clce_fem import make_case
+    >>> from clce_fem.solvers.runner import build_problem
+    >>> problem = build_problem(make_case("twisted"), "axisymmetric", "coarse")  # doctest: +SKIP
+    >>> problem.kinematics, problem.fibre.num_cells                   # doctest: +SKIP
+    ('axisymmetric', 98)
+    """
     if mesh_file is not None:
         from clce_fem.fem import meshfile
 
@@ -86,7 +166,7 @@ def build_problem(case: Case, kinematics: str, mesh: str | None,
     elif kinematics == "axisymmetric":
         fibre = aximesh.build_mesh(case.geometry, mesh, comm=comm)
     else:
-        fibre = geometry.build_mesh(case.geometry, mesh, comm=comm)
+        fibre = build_mesh(case.geometry, mesh, comm=comm)
     if kinematics == "axisymmetric":
         from clce_fem.fem.axisymmetric import AxisymmetricProblem
 
@@ -98,8 +178,38 @@ def build_problem(case: Case, kinematics: str, mesh: str | None,
 
 def axisymmetric_seed(case: Case, problem3d, output: Path | None, mesh: str,
                       control: StepControl, progress: Callable[[str], None]):
-    """Run ``case`` axisymmetrically on every rank (its own communicator; rank 0 writes
-    ``output``) and return the :class:`~clce_fem.solvers.seed.Seeder` of ``problem3d``."""
+    """Run a case axisymmetrically and make the seed of a 3D run from it.
+
+    Every rank runs the whole axisymmetric programme on its own communicator (seconds); rank 0
+    writes ``output``.
+
+    Parameters
+    ----------
+    case : Case
+        The fibre (that of ``problem3d``).
+    problem3d : FibreProblem
+        The 3D problem to seed.
+    output : Path or None
+        The axisymmetric run's folder (``OUTPUT/axisymmetric``).
+    mesh : str
+        The axisymmetric mesh level.
+    control : StepControl
+        The stepping (every step must be stable).
+    progress : callable
+        Receives the progress lines.
+
+    Returns
+    -------
+    Seeder
+
+    Examples
+    --------
+    >>> from clce_fem.solvers.runner import axisymmetric_seed
+    >>> seeder = axisymmetric_seed(case, problem3d, None, "fine", StepControl(), print)
+    ...                                                               # doctest: +SKIP
+    >>> seeder.predict(0.0, 10.0)[2]  # no snap below 10 kPa             # doctest: +SKIP
+    False
+    """
     from clce_fem.solvers.seed import AxisymmetricPath, Revolver, Seeder
 
     comm = problem3d.comm
@@ -125,15 +235,50 @@ def inflate(case: Case, kinematics: str = "3d", mesh: str | None = None,
             progress: Callable[[str], None] | None = print,
             comm: MPI.Comm = MPI.COMM_WORLD, extra: dict | None = None,
             mesh_file: str | Path | None = None) -> RunResult:
-    """Inflate ``case`` with the finite-element ``kinematics`` on mesh level ``mesh``, writing
-    ``output`` (results.csv, fields.xdmf, run.json, checkpoint/) if given.
+    """Inflate a case with the finite elements, writing the run folder as it goes.
 
-    ``seed``: "axisymmetric" (the default for 3D runs) or "none"; ``seed_mesh``: the
-    axisymmetric level of the seed (default :data:`clce_fem.fem.meridian.DEFAULT_LEVEL`).
-    ``mesh_file``: a ``.msh`` (``clce-fem mesh``) to run on instead of a level; ``mesh`` is
-    then None or the kinematics' default (what :func:`clce_fem.run.inflate` resolves None
-    to), run.json records the file, and a seeded 3D run still seeds at ``seed_mesh``. A resumed
-    run finds its mesh file in its run.json.
+    Parameters
+    ----------
+    case : Case
+        The fibre, material, programme and loading.
+    kinematics : {"3d", "axisymmetric"}
+        The finite-element kinematics.
+    mesh : str, optional
+        The mesh level (default :func:`default_mesh`).
+    output : path, optional
+        The run folder (results.csv, fields.xdmf, fields.vtkhdf, run.json, checkpoint/).
+    seed : {"axisymmetric", "none"}, optional
+        "axisymmetric" (the default for 3D runs): every 3D pressure step starts from the
+        axisymmetric run's state.
+    seed_mesh : str, optional
+        The axisymmetric level of the seed (default
+        :data:`clce_fem.fem.meridian.DEFAULT_LEVEL`).
+    control : StepControl, optional
+        The stepping and the way past a branch's end.
+    options : SolverOptions, optional
+        Numerical options.
+    resume : bool
+        Continue from the checkpoint in ``output``; the run finds its mesh file in its
+        run.json.
+    progress : callable or None
+        Receives the progress lines (rank 0).
+    comm : MPI.Comm
+        The communicator of the mesh.
+    extra : dict, optional
+        Further entries of run.json.
+    mesh_file : path, optional
+        A ``.msh`` (``clce-fem mesh``) to run on instead of a level; ``mesh`` is then None or
+        the kinematics' default (what :func:`clce_fem.run.inflate` resolves None to),
+        run.json records the file, and a seeded 3D run still seeds at ``seed_mesh``.
+
+    Returns
+    -------
+    RunResult
+
+    Raises
+    ------
+    ParameterError
+        One line, for options that do not exist together or a mesh too large.
 
     Examples
     --------
