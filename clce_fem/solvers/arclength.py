@@ -11,6 +11,13 @@ on each increment (``x`` all unknowns, displacement in mm and multiplier in kPa;
 tangent load is ``-df/dlambda = d dV/dw``, the derivative of the enclosed volume (which depends
 on the configuration: a follower load). One increment per solve, so that the caller adapts the
 arc length, records every point and checks where the path goes.
+
+Examples
+--------
+>>> from clce_fem.solvers.arclength import ArcLength
+>>> arc = ArcLength(problem)  # a converged state near a limit point  # doctest: +SKIP
+>>> arc.step(0.05, direction=+1, p_max=60.0)[0]                     # doctest: +SKIP
+True
 """
 
 from __future__ import annotations
@@ -22,10 +29,24 @@ from clce_fem.fem.snes import RESIDUAL_CONVERGED, assemble_clamped
 
 
 class ArcLength:
-    """Arc-length continuation of a problem (:class:`~clce_fem.fem.problem.MixedProblem`):
-    :meth:`step`. It solves the problem's own residual and Jacobian with SNESNEWTONAL; while an
-    increment is solved, the problem's pressure follows SNES's load parameter (a hook the
-    problem calls before every evaluation)."""
+    """Arc-length continuation of a problem: :meth:`step`.
+
+    It solves the problem's own residual and Jacobian with SNESNEWTONAL (made on first use);
+    while an increment is solved, the problem's pressure follows SNES's load parameter (a hook
+    the problem calls before every evaluation).
+
+    Parameters
+    ----------
+    problem : MixedProblem
+        The 3D or axisymmetric problem.
+
+    Examples
+    --------
+    >>> from clce_fem.solvers.arclength import ArcLength
+    >>> arc = ArcLength(problem)                                      # doctest: +SKIP
+    >>> ok, its, reason = arc.step(0.05, direction=-1, p_max=60.0)  # toward lower pressure
+    ...                                                               # doctest: +SKIP
+    """
 
     def __init__(self, problem) -> None:
         self.problem = problem
@@ -73,11 +94,29 @@ class ArcLength:
         assemble_clamped(Q, pb.dvolume_form, pb.bcs, alpha=0.0, scale=self._state["dp"])
 
     def step(self, length: float, direction: int, p_max: float) -> tuple[bool, int, str]:
-        """One arc-length increment of size ``length`` (in the Euclidean norm of the unknowns,
-        mm and kPa) from the current state, the pressure free: ``direction`` +1 starts the
-        predictor toward higher pressure, -1 toward lower; the increment stops at ``p_max``
-        (kPa). Returns ``(converged, newton iterations, reason)``; on success the problem's
-        state and pressure are the new point of the path, on failure the old ones."""
+        """One arc-length increment from the current state, the pressure free.
+
+        Parameters
+        ----------
+        length : float
+            The increment's size in the Euclidean norm of the unknowns (mm and kPa).
+        direction : {1, -1}
+            +1 starts the predictor toward higher pressure, -1 toward lower.
+        p_max : float
+            The increment stops there (kPa); it never goes below 0.
+
+        Returns
+        -------
+        tuple of (bool, int, str)
+            ``(converged, Newton iterations, reason)``; on success the problem's state and
+            pressure are the new point of the path, on failure the old ones.
+
+        Examples
+        --------
+        >>> ok, its, reason = arc.step(0.05, +1, p_max=60.0)              # doctest: +SKIP
+        >>> ok, float(problem.pressure.value) <= 60.0                      # doctest: +SKIP
+        (True, True)
+        """
         pb = self.problem
         if self.snes is None:
             self._setup()

@@ -1,6 +1,13 @@
 """The controls and the result of a run of :class:`clce_fem.solvers.inflation.Inflation`: the
 stepping's parameters (:class:`StepControl`), what a run returns (:class:`RunResult`) and the
-exception that ends it early with its states kept (:class:`RunStopped`). Units: kPa, mm."""
+exception that ends it early with its states kept (:class:`RunStopped`). Units: kPa, mm.
+
+Examples
+--------
+>>> from clce_fem.solvers.control import StepControl
+>>> StepControl(snap="arc-length", stability=False).snap
+'arc-length'
+"""
 
 from __future__ import annotations
 
@@ -13,24 +20,73 @@ from clce_fem.solvers.relaxation import RelaxControl
 
 
 class RunStopped(RuntimeError):
-    """The run could not go on (no convergence, or ballooning); results are kept."""
+    """The run could not go on (no convergence, or ballooning); results are kept.
+
+    Examples
+    --------
+    >>> from clce_fem.solvers.control import RunStopped
+    >>> try:
+    ...     raise RunStopped("the tip load alone did not converge")
+    ... except RuntimeError as err:
+    ...     print(err)
+    the tip load alone did not converge
+    """
 
 
 @dataclass
 class StepControl:
-    """Adaptive stepping: ``min_step``, a fraction of the level spacing ``dp`` (below it the
-    arc length takes over: on the coarse longitudinal fibre near its twist instability each
-    failed pressure step cost the full 15 iterations, an arc-length step 6-9), the iteration
-    count below which a step may grow (``easy_its``) and the growth factor; for the arc length
-    the maximum number of steps, the iteration count below which the arc grows
-    (``arc_easy_its``), the minimum arc length (Euclidean norm of the unknowns), and the
-    diameter strain past which a path that keeps losing pressure (or a flow) is declared
-    ballooning. ``snap``: "relax" (the damped flow, with ``relax`` its control) or
-    "arc-length", how the end of a pressure-controlled branch is passed. ``stable_steps``:
-    a pressure step must land on a stable state (the inertia of every step, not only of the
-    recorded ones), as in the experiment: Newton can otherwise step across a bifurcation onto
-    the unstable symmetric branch (the untwisted longitudinal fibre); cheap for the
-    axisymmetric problem, which the runner turns it on for."""
+    """The adaptive stepping of a run and the way past a branch's end.
+
+    Parameters
+    ----------
+    min_step : float
+        The smallest pressure step, a fraction of the level spacing ``dp``: below it the
+        branch is taken to have ended and the arc length takes over (it passes sharp turns
+        in fewer Newton iterations than ever smaller pressure steps).
+    easy_its : int
+        Newton iterations at or below which the next step grows.
+    growth : float
+        The growth factor of a step (and of an arc).
+    stability : bool
+        The inertia of every recorded state (``stable``, ``negative_modes``).
+    arc_max_steps : int
+        Arc-length steps at most per continuation.
+    arc_easy_its : int
+        Newton iterations at or below which the arc grows.
+    arc_min_length : float
+        The shortest arc (Euclidean norm of the unknowns, mm and kPa).
+    balloon_diameter_strain : float
+        The diameter strain past which a path that keeps losing pressure (or a flow) is
+        declared ballooning.
+    snap : {"relax", "arc-length"}
+        How the end of a pressure-controlled branch is passed: the damped flow (``relax`` its
+        control) or the arc length through the unstable part.
+    relax : RelaxControl
+        The damped flow's control.
+    predictor : str
+        The predictor of a pressure step, one of :data:`clce_fem.model.presets.PREDICTORS`.
+    stable_steps : bool
+        A pressure step must land on a stable state (the inertia of every step, not only of
+        the recorded ones), as in the experiment: Newton can otherwise step across a
+        bifurcation onto the unstable symmetric branch (the untwisted longitudinal fibre);
+        cheap for the axisymmetric problem, which the runner turns it on for.
+
+    Raises
+    ------
+    ParameterError
+        For an unknown ``snap`` or ``predictor``.
+
+    Examples
+    --------
+    >>> from clce_fem.solvers.control import StepControl
+    >>> control = StepControl()
+    >>> control.snap, control.predictor, control.relax.damping
+    ('relax', 'secant', 0.1)
+    >>> StepControl(snap="jump")
+    Traceback (most recent call last):
+    ...
+    clce_fem.model.params.ParameterError: snap must be one of relax, arc-length, got 'jump'
+    """
 
     min_step: float = 1 / 8
     easy_its: int = 6
@@ -56,10 +112,29 @@ class StepControl:
 
 @dataclass
 class RunResult:
-    """Rows written (one per converged pressure), jumps, status ("completed", "ballooned",
-    "stopped: ..." or "interrupted ..."), timings (s), the reason a run ended before its last
-    pressure and, if it ballooned, the pressure maximum past which it has no equilibrium
-    (``limit_kPa``)."""
+    """What a run returns.
+
+    Parameters
+    ----------
+    rows : list of dict
+        One row per recorded state (the columns of results.csv).
+    jumps : list of dict
+        The passages past a branch's end (snaps and sharp turns).
+    status : str
+        "running", then "completed", "ballooned", "stopped: ..." or "interrupted ...".
+    timings : dict
+        Seconds (``total_s``, ...).
+    stop_reason : str
+        Why a run ended before its last pressure.
+    limit_kPa : float, optional
+        If it ballooned: the pressure maximum past which it has no equilibrium (kPa).
+
+    Examples
+    --------
+    >>> from clce_fem.solvers.control import RunResult
+    >>> RunResult()
+    RunResult(rows=[], jumps=[], status='running', timings={}, stop_reason='', limit_kPa=None)
+    """
 
     rows: list[dict] = field(default_factory=list)
     jumps: list[dict] = field(default_factory=list)

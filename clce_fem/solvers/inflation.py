@@ -16,6 +16,14 @@ converged state is appended to the CSV and the XDMF file at once, so an interrup
 run keeps everything computed so far.
 
 The 0.6 g tip load is applied first, at zero pressure, with the same adaptive stepping.
+
+Examples
+--------
+>>> from clce_fem.solvers.inflation import Inflation, StepControl
+>>> run = Inflation(problem, "runs/twisted", StepControl(stability=False))  # doctest: +SKIP
+>>> result = run.run()                                              # doctest: +SKIP
+>>> result.status, result.rows[-1]["pressure_kPa"]                  # doctest: +SKIP
+('completed', 40.0)
 """
 
 from __future__ import annotations
@@ -51,6 +59,22 @@ class Inflation:
         (:class:`clce_fem.solvers.seed.Seeder`).
     observers : tuple of callables
         Called with every recorded row, before it is written.
+
+    Attributes
+    ----------
+    state : PathState
+        Where the run is on the path (what a checkpoint holds).
+    recorder : Recorder
+        The writer of the run folder.
+    result : RunResult
+        The rows and jumps so far.
+
+    Examples
+    --------
+    >>> from clce_fem.solvers.inflation import Inflation
+    >>> run = Inflation(problem, None, progress=None)  # rows in memory only  # doctest: +SKIP
+    >>> run.run().status                                              # doctest: +SKIP
+    'completed'
     """
 
     def __init__(self, problem: MixedProblem, output: str | Path | None = None,
@@ -73,7 +97,17 @@ class Inflation:
         self.recorder.open_fields(append=resume)
 
     def write_record(self, extra: dict | None = None) -> None:
-        """Write ``run.json`` (see :meth:`Recorder.write_record`)."""
+        """Write ``run.json`` (:meth:`clce_fem.solvers.recorder.Recorder.write_record`).
+
+        Parameters
+        ----------
+        extra : dict, optional
+            Further entries of the record.
+
+        Examples
+        --------
+        >>> run.write_record({"mesh_level": "coarse"})  # status "running"  # doctest: +SKIP
+        """
         self.recorder.write_record(extra)
 
     # --- one load parameter, adaptive steps ---------------------------------------------
@@ -81,10 +115,9 @@ class Inflation:
               pressure_of: Callable[[float], float], name: str) -> tuple[float, int]:
         """Advance the load parameter ``name`` from ``start`` to ``stop``; returns (reached,
         Newton iterations). Each step starts from the secant predictor through the last two
-        converged states of the same parameter (measured on the coarse twisted fibre: 24
-        iterations for a 2.5 kPa step without it, 4-5 with it), or its tangent
-        (``control.predictor``); a step whose predicted state fails at once is retried from
-        the last converged state before it is cut."""
+        converged states of the same parameter (a few Newton iterations instead of many), or
+        its tangent (``control.predictor``); a step whose predicted state fails at once is
+        retried from the last converged state before it is cut."""
         s = self.state
         if s.history is not None and s.history[0] != name:
             s.history = None
@@ -134,9 +167,8 @@ class Inflation:
             if not ok and seed is not None:  # near the branch's end: own steps to the snap
                 self.seeder.branch_failed = True
             if not ok and predicted and (its == 0 or seed is not None):
-                # the predicted state itself failed (an inverted element; on the default-mesh
-                # twisted tube the cut steps then failed at once until the branch was taken to
-                # have ended, at 38.8 instead of 52.8 kPa): the same step from the last state
+                # the predicted state itself failed (an inverted element; cut steps would fail
+                # at once too, ending the branch early): the same step from the last state
                 self.progress(f"    {'seeded' if seed is not None else 'predicted'} state "
                               f"failed ({reason}): the step again from the last converged state")
                 self.probe.tip_rotation = phi_before
@@ -173,8 +205,22 @@ class Inflation:
 
     # --- the programme --------------------------------------------------------------
     def run(self) -> RunResult:
-        """Tip load at P = 0, then the pressure levels (from the checkpoint's state when
-        resumed); returns the :class:`RunResult`."""
+        """Run the programme: the tip load at P = 0, then the pressure levels.
+
+        A resumed run starts from the checkpoint's state. Ctrl-C and SIGTERM (on every rank)
+        end it cleanly, with everything computed so far written.
+
+        Returns
+        -------
+        RunResult
+            Its ``status``: "completed", "ballooned", "stopped: ..." or "interrupted ...".
+
+        Examples
+        --------
+        >>> result = Inflation(problem, "runs/twisted").run()            # doctest: +SKIP
+        >>> result.status, len(result.jumps)                             # doctest: +SKIP
+        ('completed', 0)
+        """
         levels = self.problem.case.loading.pressures()
         s, ends, rec = self.state, self.ends, self.recorder
         self.problem.interrupted = None

@@ -6,6 +6,14 @@ The load stepping (:class:`clce_fem.solvers.inflation.Inflation`) and the solver
 end (:class:`clce_fem.solvers.snap.BranchEnds`) share these two objects, and nothing else: the
 state is what a checkpoint holds, the recorder is the only writer of a run folder. Units: kPa, mm,
 mN.
+
+Examples
+--------
+>>> from clce_fem.solvers.recorder import PathState, Recorder
+>>> rec = Recorder(problem, PathState(step=10.0), "runs/twisted")   # doctest: +SKIP
+>>> rec.open_fields(append=False)                                   # doctest: +SKIP
+>>> row = rec.record(0.0, its=0)  # results.csv, fields, checkpoint  # doctest: +SKIP
+>>> rec.close()                                                     # doctest: +SKIP
 """
 
 from __future__ import annotations
@@ -81,6 +89,20 @@ class Recorder:
         Called with every recorded row before it is written (they may add columns).
     stability : bool
         Whether every recorded state gets the tangent's inertia.
+
+    Attributes
+    ----------
+    result : RunResult
+        The rows and jumps recorded so far.
+    probe
+        The problem's observer (:meth:`~clce_fem.fem.problem.MixedProblem.probe`).
+
+    Examples
+    --------
+    >>> from clce_fem.solvers.recorder import PathState, Recorder
+    >>> rec = Recorder(problem, PathState(step=10.0), "runs/twisted")   # doctest: +SKIP
+    >>> rec.record(0.0, its=0)["pressure_kPa"]                         # doctest: +SKIP
+    0.0
     """
 
     def __init__(self, problem: MixedProblem, state: PathState, output: str | Path | None,
@@ -102,25 +124,76 @@ class Recorder:
             problem.comm.barrier()
 
     def open_fields(self, append: bool) -> None:
-        """Open the run's field file (appending when resumed)."""
+        """Open the run's field files (appending when resumed); nothing without a folder.
+
+        Examples
+        --------
+        >>> rec.open_fields(append=False)  # fields.xdmf, fields.vtkhdf   # doctest: +SKIP
+        """
         if self.output is not None:
             self.fields = self.problem.field_writer(self.probe, self.output / "fields.xdmf",
                                                     append=append)
 
     def close(self) -> None:
-        """Close the field file; the run's total time goes into the timings."""
+        """Close the field file; the run's total time goes into the timings.
+
+        Examples
+        --------
+        >>> import types
+        >>> from clce_fem.solvers.recorder import PathState, Recorder
+        >>> comm = types.SimpleNamespace(rank=0, barrier=lambda: None)  # one rank, no MPI
+        >>> problem = types.SimpleNamespace(probe=lambda: None, comm=comm)  # no fields
+        >>> rec = Recorder(problem, PathState(step=10.0), None, progress=print)
+        >>> rec.close()
+        >>> "total_s" in rec.result.timings
+        True
+        """
         if self.fields is not None:
             self.fields.close()
         self.result.timings["total_s"] = self.elapsed()
 
     def elapsed(self) -> float:
-        """Seconds since the run started (including the time before a resume)."""
+        """Seconds since the run started (including the time before a resume).
+
+        Examples
+        --------
+        >>> import types
+        >>> from clce_fem.solvers.recorder import PathState, Recorder
+        >>> comm = types.SimpleNamespace(rank=0, barrier=lambda: None)  # one rank, no MPI
+        >>> problem = types.SimpleNamespace(probe=lambda: None, comm=comm)  # no fields
+        >>> rec = Recorder(problem, PathState(step=10.0), None, progress=print)
+        >>> rec.elapsed() >= 0.0
+        True
+        """
         return time.perf_counter() - self.t0
 
     def record(self, pressure: float, its: int, path: str = "pressure",
                extra: dict | None = None) -> dict:
-        """Append the current state at ``pressure`` (kPa), reached in ``its`` Newton
-        iterations along ``path`` ("pressure", "arc-length", "relaxation"); returns its row."""
+        """Record the current state: its row, results.csv, the fields and the checkpoint.
+
+        Parameters
+        ----------
+        pressure : float
+            The state's pressure (kPa).
+        its : int
+            The Newton iterations that reached it.
+        path : str
+            How: "pressure", "arc-length" or "relaxation".
+        extra : dict, optional
+            Further columns (e.g. a flow's ``residual_mN``).
+
+        Returns
+        -------
+        dict
+            The row: ``pressure_kPa``, the observables, ``path``, the stability columns,
+            ``newton_its``, ``wall_time_s``.
+
+        Examples
+        --------
+        >>> row = rec.record(10.0, its=4)                                 # doctest: +SKIP
+        >>> row["path"], row["newton_its"]                                # doctest: +SKIP
+        ('pressure', 4)
+        """
         row = {"pressure_kPa": pressure, **self.probe.observables(), "path": path,
                **(extra or {})}
         if self.stability:
@@ -144,9 +217,32 @@ class Recorder:
         return row
 
     def report(self, row: dict, where: str) -> None:
-        """One progress line: pressure, position in the programme (``where``), Newton
-        iterations, the observables, stability and the time so far (no time left: past a
-        limit point the rest of a run cannot be foreseen)."""
+        """One progress line of a recorded row.
+
+        Pressure, position in the programme (``where``), Newton iterations, the observables,
+        stability and the time so far (no time left: past a limit point the rest of a run
+        cannot be foreseen).
+
+        Parameters
+        ----------
+        row : dict
+            A recorded row.
+        where : str
+            Its place, e.g. ``"3/8"`` or ``"arc"``.
+
+        Examples
+        --------
+        >>> import types
+        >>> from clce_fem.solvers.recorder import PathState, Recorder
+        >>> comm = types.SimpleNamespace(rank=0, barrier=lambda: None)  # one rank, no MPI
+        >>> problem = types.SimpleNamespace(probe=lambda: None, comm=comm)  # no fields
+        >>> rec = Recorder(problem, PathState(step=10.0), None, progress=print)
+        >>> rec.report({"pressure_kPa": 10.0, "newton_its": 4, "length_strain": -0.0002,
+        ...             "diameter_strain": 0.0097, "twist_deg": -16.02, "wavelength_nm": 644.8,
+        ...             "stable": True}, "1/4")
+        P =  10.00 kPa [1/4] Newton   4 | length -0.000 diameter +0.010 twist   -16.0 deg
+        645 nm stable | ... s
+        """
         stable = {True: "stable", False: "UNSTABLE"}.get(row["stable"], "")
         self.progress(
             f"P = {row['pressure_kPa']:6.2f} kPa [{where}] Newton {row['newton_its']:3d} | "
@@ -155,8 +251,34 @@ class Recorder:
             f" | {self.elapsed():6.1f} s")
 
     def note_jump(self, limit: dict, to: dict, via: str, snap: bool) -> None:
-        """Record the passage from the ``limit`` row (the end of a branch) to the row ``to``
-        (a snap if ``snap``, else a sharp turn of the branch) and say it."""
+        """Record the passage from the end of a branch to another state, and say it.
+
+        Parameters
+        ----------
+        limit : dict
+            The row of the branch's end.
+        to : dict
+            The row it passed to.
+        via : str
+            How (``"relaxation-1"``, ``"arc-length"``, ``"seed"``).
+        snap : bool
+            A snap, else a sharp turn of the branch.
+
+        Examples
+        --------
+        >>> import types
+        >>> from clce_fem.solvers.recorder import PathState, Recorder
+        >>> comm = types.SimpleNamespace(rank=0, barrier=lambda: None)  # one rank, no MPI
+        >>> problem = types.SimpleNamespace(probe=lambda: None, comm=comm)  # no fields
+        >>> rec = Recorder(problem, PathState(step=10.0), None, progress=print)
+        >>> end = {"pressure_kPa": 40.0, "length_strain": -0.05, "diameter_strain": 0.1,
+        ...        "twist_deg": -30.0}
+        >>> rec.note_jump(end, {**end, "diameter_strain": 0.4, "twist_deg": -90.0}, "seed", True)
+          JUMP at 40 kPa (seed): length -0.050 -> -0.050, diameter +0.100 -> +0.400,
+          twist -30.0 -> -90.0 deg
+        >>> rec.result.jumps[0]["snap"]
+        True
+        """
         self.result.jumps.append({"pressure_kPa": limit["pressure_kPa"],
                                   "to_pressure_kPa": to["pressure_kPa"], "snap": snap,
                                   "via": via, "from": limit, "to": to})
@@ -168,8 +290,17 @@ class Recorder:
 
     # --- checkpoint and resume ---------------------------------------------------------
     def checkpoint(self, relax: dict | None = None) -> None:
-        """Save the current state and the path state; ``relax``: the damped flow's, in the
-        middle of one."""
+        """Save the current state and the path state (:func:`clce_fem.output.checkpoint.save`).
+
+        Parameters
+        ----------
+        relax : dict, optional
+            The damped flow's state, in the middle of one.
+
+        Examples
+        --------
+        >>> rec.checkpoint()  # OUTPUT/checkpoint                         # doctest: +SKIP
+        """
         p, s = self.problem, self.state
         self._serial += 1
         arrays = {"w": p.w.x.array, "directors": p.directors_converged}
@@ -189,7 +320,19 @@ class Recorder:
         checkpoint.save(self.output / "checkpoint", p.comm, arrays, meta)
 
     def restore(self) -> None:
-        """Load the problem's state, the path state and the rows from the checkpoint."""
+        """Load the problem's state, the path state and the rows from the checkpoint.
+
+        Raises
+        ------
+        ValueError
+            Without a run folder.
+
+        Examples
+        --------
+        >>> rec = Recorder(problem, PathState(step=10.0), "runs/twisted")   # doctest: +SKIP
+        >>> rec.restore()                                                  # doctest: +SKIP
+        resumed from the checkpoint at 40 kPa (6 states recorded)
+        """
         if self.output is None:
             raise ValueError("resume needs the run folder (output)")
         arrays, meta = checkpoint.restore(self.problem, self.output / "checkpoint")
@@ -207,8 +350,17 @@ class Recorder:
                       f"({len(self.result.rows)} states recorded)")
 
     def write_record(self, extra: dict | None = None) -> None:
-        """The run's JSON record (``run.json``): parameters, versions, timings, jumps,
-        status."""
+        """Write the run's JSON record ``run.json`` (rank 0, with a folder).
+
+        Parameters
+        ----------
+        extra : dict, optional
+            Further entries (the mesh level, the seed, ...).
+
+        Examples
+        --------
+        >>> rec.write_record({"mesh_level": "coarse"})                    # doctest: +SKIP
+        """
         if not self.rank0 or self.output is None:
             return
         import dolfinx

@@ -20,13 +20,21 @@ state, and every accepted step lowers ``Pi``.
 
 Why the gradient (H1) metric and not the mass (L2) one: the soft, slightly non-ideal
 neo-classical energy loses convexity locally, so the unstable state past a snap has several
-short-wavelength negative modes besides the global one. Measured (MUMPS inertia) on the coarse
-longitudinal fibre past its maximum: 10 negative modes; ``K + k M`` needs ``k >= 3000
-kPa/mm^2`` to be positive, and the flow then barely moves (out-of-balance force 0.3 mN); with
-``K + k D`` already ``k = 10 kPa`` (``0.03 mu``) suffices, and the fibre snaps in ~80 steps.
+short-wavelength negative modes besides the global one. ``K + k M`` needs a damping so large
+to be positive that the flow barely moves, while ``K + k D`` is positive at a small fraction
+of ``mu``, and the fibre snaps in tens of steps (the numbers: docs/model.md, section 9.3).
 
 The directors stay internal variables: committed after every step, so each helix sample's
 director follows the motion continuously. Units: mm, kPa, mN.
+
+Examples
+--------
+>>> from clce_fem.solvers.relaxation import DampedFlow, relax
+>>> flow = DampedFlow(problem)  # a problem just past its pressure maximum  # doctest: +SKIP
+>>> res = relax(flow, problem.probe().observables, lambda: problem.num_negative_modes() == 0)
+...                                                               # doctest: +SKIP
+>>> res.arrived, len(res.steps) > 0                                 # doctest: +SKIP
+(True, True)
 """
 
 from __future__ import annotations
@@ -46,10 +54,23 @@ from clce_fem.model.params import ParameterError
 
 
 class DampedFlow:
-    """The damped flow of a problem (:class:`~clce_fem.fem.problem.MixedProblem`): :meth:`step`.
+    """The damped flow of a problem: :meth:`step`.
+
     During a step it adds ``k D (u - u_n)`` to the problem's residual and ``k D`` to its
     Jacobian (hooks the problem calls after assembling them); ``D`` is the problem's
-    :meth:`~clce_fem.fem.problem.MixedProblem.metric`."""
+    :meth:`~clce_fem.fem.problem.MixedProblem.metric`, assembled on first use.
+
+    Parameters
+    ----------
+    problem : MixedProblem
+        The 3D or axisymmetric problem.
+
+    Examples
+    --------
+    >>> from clce_fem.solvers.relaxation import DampedFlow
+    >>> flow = DampedFlow(problem)                                    # doctest: +SKIP
+    >>> ok, its, reason, force = flow.step(damping=10.0)  # k in kPa     # doctest: +SKIP
+    """
 
     def __init__(self, problem) -> None:
         self.problem = problem
@@ -89,7 +110,13 @@ class DampedFlow:
 
     def load_norm(self) -> float:
         """``|P dV/du|`` (mN): the size of the pressure load in the current state, the scale
-        of the flow's rest criterion."""
+        of the flow's rest criterion.
+
+        Examples
+        --------
+        >>> flow.load_norm() > 0  # at a pressure above zero              # doctest: +SKIP
+        True
+        """
         pb = self.problem
         if self._metric is None:
             self._setup()
@@ -98,10 +125,31 @@ class DampedFlow:
         return self._load.norm()
 
     def step(self, damping: float) -> tuple[bool, int, str, float]:
-        """One implicit-Euler step of the damped flow at the current pressure from the current
-        state, ``damping`` ``k = eta/dt`` (kPa, > 0). Returns ``(converged, newton iterations,
-        reason, force)``, ``force`` the out-of-balance force ``|k D (u - u_n)|`` left in the
-        plain equilibrium equations (mN); on failure the state is restored."""
+        """One implicit-Euler step of the damped flow at the current pressure and state.
+
+        Parameters
+        ----------
+        damping : float
+            ``k = eta/dt`` (kPa, > 0).
+
+        Returns
+        -------
+        tuple of (bool, int, str, float)
+            ``(converged, Newton iterations, reason, force)``, ``force`` the out-of-balance
+            force ``|k D (u - u_n)|`` left in the plain equilibrium equations (mN); on
+            failure the state is restored.
+
+        Raises
+        ------
+        ParameterError
+            For ``damping <= 0``.
+
+        Examples
+        --------
+        >>> ok, its, reason, force = flow.step(10.0)                      # doctest: +SKIP
+        >>> ok, force >= 0.0                                              # doctest: +SKIP
+        (True, True)
+        """
         if not damping > 0.0:
             raise ParameterError(f"damping = {damping} kPa is out of range: allowed > 0")
         pb = self.problem
@@ -121,18 +169,43 @@ class DampedFlow:
 
 @dataclass
 class RelaxControl:
-    """The flow's step control. ``damping`` (over the fibre's ``mu``) of the first step;
+    """The damped flow's step control.
+
     Newton iterations at or below ``easy_its`` halve ``k`` (a longer pseudo-time step), at or
-    above ``hard_its`` double it, a failed step multiplies it by 4; ``k`` stays within
-    ``[min_damping, max_damping]`` (over ``mu``). When the force has fallen below ``settle``
-    times its peak (and, after a failed try, by ``retry`` since), plain equilibrium is tried
-    from the current state (``settle_its`` Newton iterations at most) and, if it converges to
-    a stable state, the flow has arrived. Where Newton cannot close the residual (measured on
-    the longitudinal fibre after its snap: the plain tangent of the flow states keeps 1-3 small
-    negative eigenvalues, Newton makes no progress in 40 iterations with any line search or a
-    trust region, and the tip's twist creeps), the flow is **at rest** once its out-of-balance
-    force is below ``rest`` times the pressure load ``|P dV/du|``: that state is recorded with
-    its residual. ``max_steps`` bounds the flow's steps (failed ones included)."""
+    above ``hard_its`` double it, a failed step multiplies it by 4. When the force has fallen
+    below ``settle`` times its peak (and, after a failed try, by ``retry`` since), plain
+    equilibrium is tried from the current state and, if it converges to a stable state, the
+    flow has arrived. Where Newton cannot close the residual (after the longitudinal fibre's
+    snap the plain tangent of the flow states keeps small negative eigenvalues and the tip's
+    twist creeps), the flow is **at rest** once its out-of-balance force is below ``rest``
+    times the pressure load ``|P dV/du|``: that state is recorded with its residual.
+
+    Parameters
+    ----------
+    damping : float
+        ``k`` of the first step, over the fibre's ``mu``.
+    min_damping, max_damping : float
+        The range of ``k``, over ``mu``.
+    easy_its, hard_its : int
+        Newton iterations at or below / at or above which ``k`` is halved / doubled.
+    settle : float
+        The fraction of the peak force below which plain equilibrium is tried.
+    retry : float
+        After a failed try, the fraction of that try's force below which it is tried again.
+    settle_its : int
+        Newton iterations at most of a try.
+    rest : float
+        The out-of-balance force, over ``|P dV/du|``, below which the flow is at rest.
+    max_steps : int
+        The flow's steps at most (failed ones included).
+
+    Examples
+    --------
+    >>> from clce_fem.solvers.relaxation import RelaxControl
+    >>> RelaxControl(max_steps=100)
+    RelaxControl(damping=0.1, min_damping=0.001, max_damping=1000.0, easy_its=5, hard_its=9,
+                 settle=0.25, retry=0.5, settle_its=12, rest=0.001, max_steps=100)
+    """
 
     damping: float = 0.1
     min_damping: float = 1e-3
@@ -148,10 +221,28 @@ class RelaxControl:
 
 @dataclass
 class RelaxResult:
-    """How a relaxation ended: ``arrived`` (at a stable equilibrium, or ``at_rest`` with the
-    out-of-balance force ``residual``, mN), the message, and one dict per flow step
-    (``step, pressure_kPa, pseudo_time, damping_kPa, newton_its, force_mN, load_mN`` and the
-    observables)."""
+    """How a relaxation ended.
+
+    Parameters
+    ----------
+    arrived : bool
+        At a stable equilibrium, or at rest.
+    at_rest : bool
+        At rest: the out-of-balance force ``residual`` is left.
+    residual : float
+        The residual (mN) of the state arrived at.
+    message : str
+        What happened, in one line.
+    steps : list of dict
+        One per flow step: ``step, pressure_kPa, pseudo_time, damping_kPa, newton_its,
+        force_mN, load_mN`` and the observables.
+
+    Examples
+    --------
+    >>> from clce_fem.solvers.relaxation import RelaxResult
+    >>> RelaxResult(message="the relaxation did not settle in 400 steps").arrived
+    False
+    """
 
     arrived: bool = False
     at_rest: bool = False
@@ -166,14 +257,43 @@ def relax(flow: DampedFlow, observe: Callable[[], dict], stable: Callable[[], bo
           give_up: Callable[[dict], str] = lambda row: "",
           record: Callable[[dict], None] = lambda row: None,
           damping: float | None = None) -> RelaxResult:
-    """Follow the damped flow ``flow`` of its problem at the current pressure until it settles
-    in a stable equilibrium. ``observe()`` gives the observables of the current state, ``stable()``
-    says whether a converged equilibrium is stable, ``give_up(row)`` a non-empty reason to stop
-    the flow (e.g. ballooning); ``record(row)`` is called with every flow step's row;
-    ``damping`` (kPa): the first step's ``k`` (default ``control.damping`` times ``mu``). On
-    arrival the problem holds the equilibrium (committed); else the last flow state.
-    ``pseudo_time`` is ``sum 1/k`` (1/kPa): the physical time over the viscosity ``eta``
-    (kPa s), which the model does not know."""
+    """Follow the damped flow of a problem at the current pressure until it settles.
+
+    On arrival the problem holds the equilibrium (committed), else the last flow state. A
+    step's ``pseudo_time`` is ``sum 1/k`` (1/kPa): the physical time over the viscosity
+    ``eta`` (kPa s), which the model does not know.
+
+    Parameters
+    ----------
+    flow : DampedFlow
+        The flow of the problem.
+    observe : callable
+        ``observe()``: the observables of the current state (a dict).
+    stable : callable
+        ``stable()``: whether a converged equilibrium is stable.
+    control : RelaxControl, optional
+        The step control.
+    progress : callable
+        Receives one line per step.
+    give_up : callable
+        ``give_up(row)``: a non-empty reason to stop the flow (e.g. ballooning).
+    record : callable
+        Called with every flow step's row.
+    damping : float, optional
+        The first step's ``k`` (kPa; default ``control.damping`` times ``mu``).
+
+    Returns
+    -------
+    RelaxResult
+
+    Examples
+    --------
+    >>> from clce_fem.solvers.relaxation import DampedFlow, relax
+    >>> res = relax(DampedFlow(problem), problem.probe().observables, lambda: True)
+    ...                                                               # doctest: +SKIP
+    >>> res.message                                                   # doctest: +SKIP
+    'settled after ... flow steps'
+    """
     c = control or RelaxControl()
     problem = flow.problem
     mu = problem.case.material.mu

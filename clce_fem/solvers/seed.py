@@ -12,6 +12,15 @@ states of the same branch), revolved,
 and the multiplier ``p(R, Z)``. 3D nodes that lie just outside the meridian section (the
 midpoints of a straight-sided mesh's bore chords, inside the bore) take the fields of the
 nearest point of the section. Units: mm, kPa, rad.
+
+Examples
+--------
+>>> from clce_fem.solvers.seed import AxisymmetricPath, Revolver, Seeder
+>>> path = AxisymmetricPath(axi)  # an AxisymmetricProblem            # doctest: +SKIP
+>>> Inflation(axi, None, observers=(path,)).run()                   # doctest: +SKIP
+>>> seeder = Seeder(path, Revolver(axi, problem3d))                 # doctest: +SKIP
+>>> Inflation(problem3d, "runs/twisted", seeder=seeder).run().status  # doctest: +SKIP
+'completed'
 """
 
 from __future__ import annotations
@@ -24,8 +33,34 @@ from dolfinx import fem, geometry
 
 @dataclass
 class AxisymmetricPath:
-    """The recorded states of an axisymmetric run: per state its pressure (kPa), whether it
-    is stable, the local unknowns, and the run's end (``limit_kPa`` when it ballooned)."""
+    """The recorded states of an axisymmetric run; an observer of its
+    :class:`~clce_fem.solvers.inflation.Inflation` (``path(row)`` records the current state).
+
+    Parameters
+    ----------
+    problem : AxisymmetricProblem
+        The problem whose states are recorded.
+    pressures : list of float
+        Per state its pressure (kPa).
+    stable : list of bool
+        Whether it is stable in the axisymmetric sense (no ``m = 0`` mode, not on an
+        arc-length path): a state the 3D run would land in.
+    states : list of ndarray
+        Its local unknowns.
+    jumps_after : list of bool
+        A snap follows the state.
+    rotations : list of float
+        The tip's rotation about +z (rad).
+    limit_kPa : float, optional
+        The run's pressure maximum when it ballooned.
+
+    Examples
+    --------
+    >>> from clce_fem.solvers.seed import AxisymmetricPath
+    >>> path = AxisymmetricPath(axi)                                  # doctest: +SKIP
+    >>> Inflation(axi, None, observers=(path,)).run().status            # doctest: +SKIP
+    'completed'
+    """
 
     problem: object
     pressures: list[float] = field(default_factory=list)
@@ -46,8 +81,26 @@ class AxisymmetricPath:
         self.rotations.append(-np.radians(float(row["twist_deg"])))
 
     def finish(self, result) -> None:
-        """Take the run's snaps and its end from its :class:`~clce_fem.solvers.inflation.RunResult`:
-        no interpolation across a snap; ``limit_kPa`` if it ballooned."""
+        """Take the run's snaps and its end from its result: no interpolation across a snap;
+        ``limit_kPa`` if it ballooned.
+
+        Parameters
+        ----------
+        result : RunResult
+            The axisymmetric run's.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from clce_fem.solvers.seed import AxisymmetricPath
+        >>> path = AxisymmetricPath(None, pressures=[0.0, 10.0, 20.0], stable=[True] * 3,
+        ...                         states=[np.zeros(2), np.ones(2), np.full(2, 3.0)],
+        ...                         jumps_after=[False] * 3, rotations=[0.0, -0.1, -0.3])
+        >>> from clce_fem.solvers.control import RunResult
+        >>> path.finish(RunResult(jumps=[{"snap": True, "to_pressure_kPa": 20.0}]))
+        >>> path.jumps_after
+        [False, True, False]
+        """
         for jump in result.jumps:
             if not jump["snap"]:
                 continue
@@ -57,9 +110,31 @@ class AxisymmetricPath:
         self.limit_kPa = result.limit_kPa
 
     def state_at(self, pressure: float) -> np.ndarray | None:
-        """The unknowns of the stable branch at ``pressure`` (kPa): the last recorded stable
-        state at or above it and the stable state before it, linearly, unless a snap lies
-        between them; ``None`` above the last stable state."""
+        """The unknowns of the stable branch at a pressure.
+
+        Linear between the recorded stable states on either side, unless a snap lies between
+        them (then the state landed in).
+
+        Parameters
+        ----------
+        pressure : float
+            The pressure (kPa).
+
+        Returns
+        -------
+        ndarray or None
+            ``None`` above the last stable state.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from clce_fem.solvers.seed import AxisymmetricPath
+        >>> path = AxisymmetricPath(None, pressures=[0.0, 10.0, 20.0], stable=[True] * 3,
+        ...                         states=[np.zeros(2), np.ones(2), np.full(2, 3.0)],
+        ...                         jumps_after=[False] * 3, rotations=[0.0, -0.1, -0.3])
+        >>> path.state_at(5.0), path.state_at(25.0)
+        (array([0.5, 0.5]), None)
+        """
         idx = [k for k, s in enumerate(self.stable) if s]
         for a, b in zip(idx[:-1], idx[1:], strict=False):
             pa, pb = self.pressures[a], self.pressures[b]
@@ -74,8 +149,22 @@ class AxisymmetricPath:
 
 
 class Revolver:
-    """Maps axisymmetric states of ``axi`` (an :class:`AxisymmetricProblem` on any
-    communicator holding its whole mesh) onto the unknowns of the 3D ``problem``."""
+    """The map of axisymmetric states onto the unknowns of a 3D problem (module docstring).
+
+    Parameters
+    ----------
+    axi : AxisymmetricProblem
+        On any communicator holding its whole mesh.
+    problem : FibreProblem
+        The 3D problem (the same fibre).
+
+    Examples
+    --------
+    >>> from clce_fem.solvers.seed import Revolver
+    >>> revolver = Revolver(axi, problem3d)                           # doctest: +SKIP
+    >>> revolver.unknowns(axi.w.x.array).shape == problem3d.w.x.array.shape  # doctest: +SKIP
+    True
+    """
 
     def __init__(self, axi, problem) -> None:
         self.axi, self.problem = axi, problem
@@ -113,7 +202,22 @@ class Revolver:
         return cells
 
     def unknowns(self, state: np.ndarray) -> np.ndarray:
-        """The local 3D unknowns (owned and ghosts) of the axisymmetric ``state``."""
+        """The local 3D unknowns (owned and ghosts) of an axisymmetric state.
+
+        Parameters
+        ----------
+        state : ndarray
+            The axisymmetric problem's local unknowns (``AxisymmetricPath.states``).
+
+        Returns
+        -------
+        ndarray
+            Revolved displacement (mm) and multiplier (kPa), laid out as the 3D ``w``.
+
+        Examples
+        --------
+        >>> problem3d.w.x.array[:] = revolver.unknowns(path.states[-1])   # doctest: +SKIP
+        """
         axi, pb = self.axi, self.problem
         w_axi = fem.Function(axi.W)
         w_axi.x.array[:] = state
@@ -134,9 +238,34 @@ class Revolver:
 
 
 class Seeder:
-    """The 3D run's predictor from an axisymmetric run: :meth:`predict` the 3D unknowns at a
-    pressure, the tip rotation there and whether a snap lies since the last step. Switched off
-    (:attr:`active`) where the 3D run finds a seeded state unstable."""
+    """The 3D run's predictor from an axisymmetric run.
+
+    :meth:`predict` gives the 3D unknowns at a pressure, the tip rotation there and whether a
+    snap lies since the last step. Switched off (:attr:`active`) where the 3D run finds a
+    seeded state unstable; after a seeded step failed on a branch (:attr:`branch_failed`) it
+    seeds only past a snap.
+
+    Parameters
+    ----------
+    path : AxisymmetricPath
+        The axisymmetric run's states.
+    revolver : Revolver
+        Their map onto the 3D unknowns.
+
+    Examples
+    --------
+    >>> import types
+    >>> import numpy as np
+    >>> from clce_fem.solvers.seed import AxisymmetricPath, Seeder
+    >>> path = AxisymmetricPath(None, pressures=[0.0, 10.0, 20.0], stable=[True] * 3,
+    ...                         states=[np.zeros(2), np.ones(2), np.full(2, 3.0)],
+    ...                         jumps_after=[False, True, False], rotations=[0.0, -0.1, -0.3])
+    >>> revolver = types.SimpleNamespace(unknowns=lambda state: state)  # a stand-in
+    >>> seeder = Seeder(path, revolver)
+    >>> state, rotation, snap = seeder.predict(10.0, 20.0)
+    >>> state, rotation, snap
+    (array([3., 3.]), -0.3, True)
+    """
 
     def __init__(self, path: AxisymmetricPath, revolver: Revolver) -> None:
         self.path, self.revolver = path, revolver
@@ -145,12 +274,50 @@ class Seeder:
 
     @property
     def limit_kPa(self) -> float | None:
-        """The pressure maximum past which the axisymmetric run ballooned (kPa), or None."""
+        """The pressure maximum past which the axisymmetric run ballooned (kPa), or None.
+
+        Examples
+        --------
+        >>> import types
+        >>> import numpy as np
+        >>> from clce_fem.solvers.seed import AxisymmetricPath, Seeder
+        >>> path = AxisymmetricPath(None, pressures=[0.0, 10.0, 20.0], stable=[True] * 3,
+        ...                         states=[np.zeros(2), np.ones(2), np.full(2, 3.0)],
+        ...                         jumps_after=[False, True, False], rotations=[0.0, -0.1, -0.3])
+        >>> revolver = types.SimpleNamespace(unknowns=lambda state: state)  # a stand-in
+        >>> seeder = Seeder(path, revolver)
+        >>> seeder.limit_kPa is None
+        True
+        """
         return self.path.limit_kPa
 
     def balloons_above(self, pressure: float, margin: float = 0.1) -> bool:
-        """Whether the axisymmetric run ballooned with no stable state above ``pressure``
-        minus ``margin`` times its limit (kPa): a 3D pressure maximum there is the last one."""
+        """Whether a 3D pressure maximum at ``pressure`` (kPa) is the last one.
+
+        True when the axisymmetric run ballooned with no stable state above ``pressure``
+        minus ``margin`` times its limit.
+
+        Parameters
+        ----------
+        pressure : float
+            The 3D pressure maximum (kPa).
+        margin : float
+            The fraction of the axisymmetric limit allowed below its last stable state.
+
+        Examples
+        --------
+        >>> import types
+        >>> import numpy as np
+        >>> from clce_fem.solvers.seed import AxisymmetricPath, Seeder
+        >>> path = AxisymmetricPath(None, pressures=[0.0, 10.0, 20.0], stable=[True] * 3,
+        ...                         states=[np.zeros(2), np.ones(2), np.full(2, 3.0)],
+        ...                         jumps_after=[False, True, False], rotations=[0.0, -0.1, -0.3])
+        >>> revolver = types.SimpleNamespace(unknowns=lambda state: state)  # a stand-in
+        >>> seeder = Seeder(path, revolver)
+        >>> path.limit_kPa = 22.0  # the axisymmetric run ballooned past 22 kPa
+        >>> seeder.balloons_above(19.0), seeder.balloons_above(17.0)
+        (True, False)
+        """
         if self.limit_kPa is None:
             return False
         top = max((p for p, s in zip(self.path.pressures, self.path.stable, strict=True) if s),
@@ -158,8 +325,32 @@ class Seeder:
         return pressure >= top - margin * self.limit_kPa
 
     def predict(self, p0: float, p1: float) -> tuple[np.ndarray, float, bool] | None:
-        """``(3D unknowns, tip rotation about +z in rad, snap in (p0, p1])`` at ``p1`` (kPa)
-        for a step from ``p0``; ``None`` when there is no seeded state there."""
+        """The seeded state of a pressure step.
+
+        Parameters
+        ----------
+        p0, p1 : float
+            The step's start and end pressures (kPa).
+
+        Returns
+        -------
+        tuple of (ndarray, float, bool) or None
+            ``(3D unknowns, tip rotation about +z in rad, snap in (p0, p1])`` at ``p1``;
+            ``None`` when there is no seeded state there (or the seeder is off).
+
+        Examples
+        --------
+        >>> import types
+        >>> import numpy as np
+        >>> from clce_fem.solvers.seed import AxisymmetricPath, Seeder
+        >>> path = AxisymmetricPath(None, pressures=[0.0, 10.0, 20.0], stable=[True] * 3,
+        ...                         states=[np.zeros(2), np.ones(2), np.full(2, 3.0)],
+        ...                         jumps_after=[False, True, False], rotations=[0.0, -0.1, -0.3])
+        >>> revolver = types.SimpleNamespace(unknowns=lambda state: state)  # a stand-in
+        >>> seeder = Seeder(path, revolver)
+        >>> seeder.predict(0.0, 5.0)
+        (array([0.5, 0.5]), 0.0, False)
+        """
         if not self.active:
             return None
         state = self.path.state_at(p1)

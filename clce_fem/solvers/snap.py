@@ -17,6 +17,14 @@ turns of a stable branch (the longitudinal fibre's twist onset).
   path (the longitudinal fibre's post-snap state lies on another branch).
 
 Units: kPa, mm, deg.
+
+Examples
+--------
+>>> from clce_fem.solvers.snap import BranchEnds
+>>> ends = BranchEnds(problem, control, state, recorder)  # those of an Inflation  # doctest: +SKIP
+>>> ends.start_arc(target=40.0)                                     # doctest: +SKIP
+>>> ends.follow()  # to 40 kPa, or to where the fibre snaps to        # doctest: +SKIP
+True
 """
 
 from __future__ import annotations
@@ -60,6 +68,13 @@ class BranchEnds:
         Where every state of the path and of a flow is recorded.
     seeder : Seeder or None
         The axisymmetric run seeding a 3D one (it knows where the fibre balloons).
+
+    Examples
+    --------
+    >>> from clce_fem.solvers.snap import BranchEnds
+    >>> run = Inflation(problem, "runs/longitudinal")  # it makes its BranchEnds  # doctest: +SKIP
+    >>> run.ends.rows is run.result.rows                               # doctest: +SKIP
+    True
     """
 
     def __init__(self, problem, control, state, recorder, seeder=None) -> None:
@@ -71,7 +86,13 @@ class BranchEnds:
 
     @property
     def rows(self) -> list[dict]:
-        """The rows recorded so far (a resume replaces the list)."""
+        """The rows recorded so far (a resume replaces the list).
+
+        Examples
+        --------
+        >>> ends.rows[-1]["path"]                                         # doctest: +SKIP
+        'pressure'
+        """
         return self.recorder.result.rows
 
     def _owned(self, a):
@@ -89,8 +110,21 @@ class BranchEnds:
         return False
 
     def start_arc(self, target: float) -> None:
-        """Begin the arc length at the end of the pressure-controlled branch, towards
-        ``target`` (kPa): the last step as the path's tangent, its length as the first arc."""
+        """Begin the arc length at the end of the pressure-controlled branch.
+
+        The last pressure step is the path's tangent, its length the first arc.
+
+        Parameters
+        ----------
+        target : float
+            The pressure level to reach (kPa).
+
+        Examples
+        --------
+        >>> ends.start_arc(40.0)                                          # doctest: +SKIP
+        >>> state.arc["target"], state.arc["direction"]                   # doctest: +SKIP
+        (40.0, 1)
+        """
         w = self.problem.w.x.array
         tangent = None
         history = self.state.history
@@ -102,12 +136,26 @@ class BranchEnds:
                           "tangent": tangent, "length": length, "direction": 1, "limit": None}
 
     def follow(self) -> bool:
-        """Arc-length continuation (PETSc SNESNEWTONAL, the pressure free) of ``state.arc`` until
-        the path comes back up to its ``target`` (kPa) on a new branch. Every point of the path
-        is recorded (``path`` = "arc-length"; unstable states flagged by the inertia check); a
-        snap is recorded as a jump from the limit point to where the new branch crosses the
-        limit pressure. Returns False, with the reason in ``state.stop_reason``, when the fibre
-        balloons or the path cannot be followed."""
+        """Follow the path by arc length until it is back up at its target pressure.
+
+        Arc-length continuation (PETSc SNESNEWTONAL, the pressure free) of ``state.arc``.
+        Every point of the path is recorded (``path`` = "arc-length"; unstable states flagged
+        by the inertia check). With ``snap="relax"`` the damped flow takes over past the
+        pressure maximum (:meth:`relax`); with ``"arc-length"`` a snap is recorded as a jump
+        from the limit point to where the new branch crosses the limit pressure.
+
+        Returns
+        -------
+        bool
+            False, with the reason in ``state.stop_reason``, when the fibre balloons or the
+            path cannot be followed.
+
+        Examples
+        --------
+        >>> ends.start_arc(40.0)                                          # doctest: +SKIP
+        >>> ends.follow(), state.arc is None                              # doctest: +SKIP
+        (True, True)
+        """
         p, c, arc, s = self.problem, self.control, self.state.arc, self.state
         w = p.w.x
         flips = 0
@@ -194,8 +242,24 @@ class BranchEnds:
         return self.relax()
 
     def ballooning(self, row: dict) -> str:
-        """The stop message (also set as ``state.stop_reason``) when ``row``'s diameter strain
-        is past the balloon limit, else an empty string."""
+        """Whether a state is past the balloon limit, with the message why.
+
+        Parameters
+        ----------
+        row : dict
+            A recorded row (its ``diameter_strain``).
+
+        Returns
+        -------
+        str
+            The stop message (also set as ``state.stop_reason``, the run marked "ballooned")
+            when the diameter strain is past ``control.balloon_diameter_strain``, else "".
+
+        Examples
+        --------
+        >>> ends.ballooning({"diameter_strain": 0.2, "pressure_kPa": 40.0})  # doctest: +SKIP
+        ''
+        """
         if row["diameter_strain"] <= self.control.balloon_diameter_strain:
             return ""
         peak = max(r["pressure_kPa"] for r in self.rows)
@@ -207,19 +271,47 @@ class BranchEnds:
 
     def at_rest(self) -> bool:
         """Whether the last state is a flow's state at rest (not an equilibrium to solver
-        tolerance): from there Newton cannot close the residual, so the next pressure is also
-        reached by the flow (:meth:`relax` with ``kind="step"``)."""
+        tolerance).
+
+        From there Newton cannot close the residual, so the next pressure is also reached by
+        the flow (:meth:`relax` with ``kind="step"``).
+
+        Examples
+        --------
+        >>> ends.at_rest()  # the last row is a pressure step's             # doctest: +SKIP
+        False
+        """
         last = self.rows[-1] if self.rows else {}
         return (last.get("path") == "relaxation"
                 and (last.get("residual_mN") or 0.0) > 1e3 * self.problem.opts.atol)
 
     def relax(self, limit_row: int | None = None, kind: str = "stall") -> bool:
-        """The damped flow at ``state.stalled_at`` until the fibre settles; records the state it
-        settles in and the passage to it. ``kind``: "snap" (past a pressure maximum: a jump),
-        "stall" (the path could not be followed: a jump if the state changed by more than
-        :data:`SNAP_STRAIN` / :data:`SNAP_TWIST_DEG`), "step" (the next pressure from a state
-        at rest: no jump). Returns False, with the reason in ``state.stop_reason``, if it does
-        not settle. ``limit_row``: the row the flow starts from (default: the last one)."""
+        """The damped flow at ``state.stalled_at`` until the fibre settles.
+
+        Records the state it settles in and the passage to it; every flow step goes to
+        ``relaxation-<n>.csv`` (and its picture) and the checkpoint, so a flow resumes.
+
+        Parameters
+        ----------
+        limit_row : int, optional
+            The row the flow starts from (default: the last one).
+        kind : {"stall", "snap", "step", "seed"}
+            "snap": past a pressure maximum (a jump); "stall": the path could not be followed
+            (a jump if the state changed by more than :data:`SNAP_STRAIN` /
+            :data:`SNAP_TWIST_DEG`); "step": the next pressure from a state at rest (no jump);
+            "seed": from the revolved axisymmetric landing state (a jump).
+
+        Returns
+        -------
+        bool
+            False, with the reason in ``state.stop_reason``, if it does not settle.
+
+        Examples
+        --------
+        >>> state.stalled_at = 1.01 * 42.0  # just above the pressure maximum  # doctest: +SKIP
+        >>> ends.relax(kind="snap"), ends.rows[-1]["path"]                 # doctest: +SKIP
+        (True, 'relaxation')
+        """
         p, s, rec = self.problem, self.state, self.recorder
         n = sum(r.get("path") == "relaxation" for r in self.rows) + 1
         table = rec.output / f"relaxation-{n}.csv" if rec.output is not None else None
