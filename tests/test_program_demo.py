@@ -15,7 +15,8 @@ from clce_fem.cli import parsers, program
 from clce_fem.model import presets
 from clce_fem.output.tables import read_csv
 from clce_fem.programming.compare import paper_values
-from clce_fem.programming.simulate import Protocol, director_statistics
+from clce_fem.programming.protocol import Protocol
+from clce_fem.programming.statistics import director_statistics
 
 
 def _main(argv: list[str]) -> int:

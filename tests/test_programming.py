@@ -9,7 +9,8 @@ import pytest
 from clce_fem.model.material import isochoric_response
 from clce_fem.model.network import Network, networks_response
 from clce_fem.model.params import Material, ParameterError, make_case
-from clce_fem.programming.simulate import Protocol, program
+from clce_fem.programming.protocol import Protocol
+from clce_fem.programming.simulate import program
 from clce_fem.reduced.paths import pressure_sweep
 from clce_fem.reduced.thickwall import ThickWallModel
 
@@ -161,7 +162,7 @@ def test_programmed_fibre_in_3d():
     (stretched, 80% relaxed) fibre at 5 kPa matches its thick-wall model at mid-length with
     the coarse-mesh tolerances of tests/test_solver.py."""
     pytest.importorskip("dolfinx")
-    from clce_fem.fem import mesh as geo
+    from clce_fem.fem import gmshmesh as geo
     from clce_fem.fem.fibre import FibreProblem, SolverOptions
     from clce_fem.reduced.core import IMPERFECTION_RAD
     from clce_fem.solvers.inflation import Inflation, StepControl

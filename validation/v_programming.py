@@ -30,7 +30,9 @@ from pathlib import Path
 from clce_fem.model import presets  # (vlib put the checkout on sys.path)
 from clce_fem.output.tables import atomic_write, read_csv, write_csv
 from clce_fem.programming import compare as ps
-from clce_fem.programming.simulate import Protocol, prescribed_case, program, source_case
+from clce_fem.programming import inflations as pi
+from clce_fem.programming.protocol import Protocol, prescribed_case, source_case
+from clce_fem.programming.simulate import program
 from clce_fem.reduced.paths import pressure_sweep
 from clce_fem.reduced.thickwall import ThickWallModel
 from validation import vlib
@@ -65,10 +67,10 @@ def run_variant(key: str, kw: dict, ns: int = 8, figure: bool = True) -> dict:
     t0 = time.perf_counter()
     protocol = Protocol(**kw)
     prog = program(protocol, source_case(protocol, ns=ns))
-    inf = ps.inflate_both(prog)
+    inf = pi.inflate_both(prog)
     rows = ps.comparison(prog, inf.case, inf.prescribed)
     if figure:
-        ps.plot_inflations(vlib.FIG / f"programming_{key}.png", inf, protocol)
+        pi.plot_inflations(vlib.FIG / f"programming_{key}.png", inf, protocol)
     s, rs, paper = prog.statistics(), ps.released_statistics(prog), ps.paper_values(protocol)
     g = inf.case.geometry
     out = {"variant": key, "ns": ns, "protocol": protocol.name, "target": protocol.target,
@@ -101,7 +103,7 @@ def parts(key: str, kw: dict) -> list[dict]:
     programmed ``delta_equivalent``, and the programmed fibre (thick wall, model 1)."""
     protocol = Protocol(**kw)
     prog = program(protocol)
-    inf = ps.inflate_both(prog)
+    inf = pi.inflate_both(prog)
     g, delta = inf.case.geometry, prog.statistics()["delta_equivalent_rad"]
     extra = {}
     if protocol.target == "twisted":  # keep the paper's bias angle on the other geometry
@@ -120,7 +122,7 @@ def parts(key: str, kw: dict) -> list[dict]:
             sm = inf.summaries["programmed"]
         else:
             sw = pressure_sweep(ThickWallModel(case), [0.0, *case.loading.pressures()])
-            sm = ps.study_of(case, sw).summary
+            sm = pi.study_of(case, sw).summary
         p_jump, after = first_jump(sm)
         out.append({"variant": key, "fibre": label, "p_jump_kPa": p_jump,
                     "length_after_jump": after, "ballooning_kPa": sm["ballooning_kPa"],

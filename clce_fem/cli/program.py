@@ -1,5 +1,12 @@
 """The ``clce-fem program`` command (and ``python demos/program.py``): simulate the
 programming, compare its directors with the paper's profile, inflate the programmed fibre.
+
+Examples
+--------
+>>> from clce_fem.cli.program import main
+>>> main(["--protocol", "stretch", "--pmax", "20", "--quiet", "--output", "runs/p"])
+...                                                               # doctest: +SKIP
+0
 """
 
 from __future__ import annotations
@@ -16,8 +23,10 @@ from clce_fem.cli.parsers import program_parser
 from clce_fem.cli.progress import progress_for
 from clce_fem.model.params import ParameterError
 from clce_fem.output.tables import atomic_write, read_csv, write_csv
-from clce_fem.programming import compare as study
-from clce_fem.programming.simulate import Protocol, program
+from clce_fem.programming import compare
+from clce_fem.programming import inflations as study
+from clce_fem.programming.protocol import Protocol
+from clce_fem.programming.simulate import program
 
 # ## Command line
 #
@@ -27,6 +36,15 @@ from clce_fem.programming.simulate import Protocol, program
 
 
 def main(argv: list[str] | None = None) -> int:
+    """``clce-fem program [options]``; returns the exit code (0 done, 2 bad input, 3 a 3D run
+    that could not go on).
+
+    Examples
+    --------
+    >>> from clce_fem.cli.program import main
+    >>> main(["--relaxed", "0"])  # stderr: relaxed = 0.0: allowed 0 < relaxed <= 1
+    2
+    """
     parser = program_parser()  # the options of `clce-fem program`, which runs this file
     args = parser.parse_args(argv)
     if args.kinematics == "axisymmetric":
@@ -56,10 +74,10 @@ def main(argv: list[str] | None = None) -> int:
     # ## 2. Inflation of the programmed and of the prescribed fibre (thick-wall model)
     #
     # Both are cut to the same length and inflated from 0 to `pmax` in steps `dp` by
-    # `pathfollow.pressure_sweep` (pressure control: a snap is taken as in the experiment and
-    # recorded; a pressure maximum ends the sweep as ballooning). The programmed fibre's energy
-    # is the re-referenced one above, on its released geometry; the prescribed fibre is the
-    # paper's (Table 1 geometry, profile and shear modulus).
+    # `clce_fem.reduced.paths.pressure_sweep` (pressure control: a snap is taken as in the
+    # experiment and recorded; a pressure maximum ends the sweep as ballooning). The programmed
+    # fibre's energy is the re-referenced one above, on its released geometry; the prescribed
+    # fibre is the paper's (Table 1 geometry, profile and shear modulus).
     try:
         inf = study.inflate_both(prog, args.pmax, args.dp, args.length)
         if three_d:  # the mesh-size guard (estimated cells vs memory), before any file
@@ -76,7 +94,7 @@ def main(argv: list[str] | None = None) -> int:
     #
     # The director statistics of the programmed fibre, of the paper's prescribed profile
     # (evaluated the same way) and the value the paper assumes or measures.
-    rows = study.comparison(prog, inf.case, inf.prescribed)
+    rows = compare.comparison(prog, inf.case, inf.prescribed)
     gs, gp, gr = prog.source.geometry, prog.programmed_geometry(), prog.released_geometry()
     how = (f"inflated to {prog.programming_pressure:g} kPa" if protocol.name == "inflate"
            else f"stretch {protocol.stretch:g}")
@@ -91,7 +109,7 @@ def main(argv: list[str] | None = None) -> int:
         say(f"  note: the cut length {inf.case.geometry.length:g} mm is longer than the "
             f"programmed tube ({gr.length:.2f} mm); the thick-wall strains do not depend on "
             "it (the tip rotation scales with it); set --length to change it")
-    say(study.comparison_table(rows))
+    say(compare.comparison_table(rows))
     say(study.summary_lines(inf))
 
     # ## Files
@@ -106,7 +124,7 @@ def main(argv: list[str] | None = None) -> int:
         out.mkdir(parents=True, exist_ok=True)
         write_csv(out / "programmed.csv", prog_rows)
         write_csv(out / "prescribed.csv", inf.sweep_prescribed.rows)
-        rec = study.record(prog, inf, rows)
+        rec = compare.record(prog, inf, rows)
         rec["timings"] = {"programming_s": t_prog, "inflation_s": t_inf}
         rec["command"] = " ".join(["demos/program.py", *(argv if argv is not None
                                                           else sys.argv[1:])])
@@ -123,12 +141,12 @@ def main(argv: list[str] | None = None) -> int:
     # checkpoints); the results go to `DIR/3d` and onto the curves.
     status = 0
     if three_d:
-        from clce_fem.fem import mesh as geometry
         from clce_fem.fem.fibre import FibreProblem
+        from clce_fem.fem.gmshmesh import build_mesh
         from clce_fem.solvers.inflation import Inflation, StepControl
 
         t1 = time.perf_counter()
-        fibre = geometry.build_mesh(inf.case.geometry, args.mesh, comm=comm)
+        fibre = build_mesh(inf.case.geometry, args.mesh, comm=comm)
         problem = FibreProblem(inf.case, fibre, networks=prog.networks_3d)
         say(f"3D: mesh '{args.mesh}' with {fibre.num_cells} cells on {comm.size} rank(s), "
             f"set-up {time.perf_counter() - t1:.1f} s")

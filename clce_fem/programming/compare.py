@@ -1,30 +1,44 @@
 """The programmed fibre against the paper: its director statistics beside the profile the paper
-assumes and the quantities it measured, and the thick-wall inflation of the programmed fibre
-beside that of the prescribed-profile fibre. Used by ``demos/program.py`` and
-``validation/v_programming.py``; the programming itself is :mod:`clce_fem.programming.simulate`.
+assumes and the quantities it measured, and the JSON record of a programming run. Used by
+``demos/program.py`` and ``validation/v_programming.py``; the programming itself is
+:mod:`clce_fem.programming.simulate`, the inflations beside the prescribed-profile fibre
+:mod:`clce_fem.programming.inflations`.
 
-Three columns for every quantity: **programmed** (simulated by :func:`clce_fem.programming.simulate.
-program`), **prescribed** (the paper's profile ``theta0 + delta sin 2 pi s`` evaluated with the
-same statistics, :func:`director_statistics`), and **paper** (the value the paper assumes or
-measures, from :mod:`clce_fem.model.presets`, with its kind). Units: mm, kPa, deg, rad, nm.
+Three columns for every quantity: **programmed** (simulated by
+:func:`clce_fem.programming.simulate.program`), **prescribed** (the paper's profile
+``theta0 + delta sin 2 pi s`` evaluated with the same statistics,
+:func:`~clce_fem.programming.statistics.director_statistics`), and **paper** (the value the
+paper assumes or measures, from :mod:`clce_fem.model.presets`, with its kind). Units: mm, kPa,
+deg, rad, nm.
+
+Examples
+--------
+>>> from clce_fem.programming.compare import comparison, comparison_table
+>>> from clce_fem.programming.protocol import Protocol, prescribed_case
+>>> from clce_fem.programming.simulate import program
+>>> prog = program(Protocol("stretch-twist", twist_density=18.0))
+>>> rows = comparison(prog, prog.case(), prescribed_case(prog.protocol))
+>>> print(comparison_table(rows[:2]))
+  quantity                    unit  programmed  prescribed  paper  paper's value
+  mean director angle theta0  deg   9.71        14.76       14.75  measured
+  director angle, inner wall  deg   6.065       14.76       -      -
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass
+from typing import TYPE_CHECKING
 
 from clce_fem.model import presets
 from clce_fem.model.params import Case, Geometry
-from clce_fem.programming.simulate import (
-    Programmed,
-    Protocol,
-    director_statistics,
-    prescribed_case,
-)
-from clce_fem.reduced.paths import Sweep, pressure_sweep
-from clce_fem.reduced.study import Study, summarise, summary_text
+from clce_fem.programming.programmed import Programmed
+from clce_fem.programming.protocol import Protocol
+from clce_fem.programming.statistics import director_statistics
 from clce_fem.reduced.thickwall import ThickWallModel
+
+if TYPE_CHECKING:
+    from clce_fem.programming.inflations import Inflations
 
 
 def _key_of(density: float, table: dict[float, float]) -> float | None:
@@ -32,11 +46,30 @@ def _key_of(density: float, table: dict[float, float]) -> float | None:
 
 
 def paper_values(protocol: Protocol) -> dict[str, float | None]:
-    """What the paper assumes or measures for the fibre ``protocol`` makes (``None``: not
-    given): mean director angle ``theta0`` (deg, signed by the hand for twisted fibres; the
-    measured bias angle where the paper has one), ``atan(Rout tau0)`` (deg) with the Table 1
-    outer radius, wobble ``delta`` (rad, theory section), measured order parameter, measured
-    initial wavelength (nm) and the Table 1 geometry (mm)."""
+    """What the paper assumes or measures for the fibre a protocol makes.
+
+    Parameters
+    ----------
+    protocol : Protocol
+        The protocol (its target alignment, hand and twist density).
+
+    Returns
+    -------
+    dict of str to float or None
+        ``theta0_deg``: the mean director angle (deg, signed by the hand for twisted fibres;
+        the measured bias angle where the paper has one); ``bias_atan_deg``:
+        ``atan(Rout tau0)`` (deg) with the Table 1 outer radius; ``delta_rad``: the wobble
+        (theory section); ``order_parameter`` (measured); ``wavelength0_nm`` (measured);
+        ``rin``, ``rout``, ``length``: the Table 1 geometry (mm). ``None``: not given.
+
+    Examples
+    --------
+    >>> from clce_fem.programming.compare import paper_values
+    >>> from clce_fem.programming.protocol import Protocol
+    >>> paper = paper_values(Protocol("stretch-twist", twist_density=18.0))
+    >>> round(paper["theta0_deg"], 2), paper["order_parameter"], paper["wavelength0_nm"]
+    (14.75, 0.58, 650.0)
+    """
     t, g = protocol.target, presets.GEOMETRY[protocol.target]
     out: dict[str, float | None] = {"delta_rad": presets.DELTA[t],
                                     "wavelength0_nm": presets.WAVELENGTH0_NM[t],
@@ -57,14 +90,44 @@ def paper_values(protocol: Protocol) -> dict[str, float | None]:
 
 
 def prescribed_statistics(case: Case) -> dict[str, float]:
-    """:func:`director_statistics` of the prescribed profile of ``case`` (one point)."""
+    """:func:`~clce_fem.programming.statistics.director_statistics` of the prescribed profile
+    of ``case`` (one point).
+
+    Examples
+    --------
+    >>> from clce_fem import make_case
+    >>> from clce_fem.programming.compare import prescribed_statistics
+    >>> stats = prescribed_statistics(make_case("twisted"))
+    >>> round(stats["bias_deg"], 2), round(stats["delta_equivalent_rad"], 3)
+    (14.96, 0.2)
+    """
     return director_statistics(ThickWallModel(case).n0)
 
 
 def released_statistics(prog: Programmed) -> dict[str, float]:
-    """:func:`director_statistics` of the directors of the re-formed network in the released
-    state (they differ from the programmed ``n0`` when ``relaxed < 1``: the tube springs
-    back), at the thick-wall model's wall points."""
+    """The director statistics of the re-formed network in the released state.
+
+    They differ from the programmed ``n0`` when ``relaxed < 1``: the tube springs back.
+    Evaluated at the thick-wall model's wall points.
+
+    Parameters
+    ----------
+    prog : Programmed
+        The programmed fibre.
+
+    Returns
+    -------
+    dict of str to float
+        :func:`~clce_fem.programming.statistics.director_statistics`.
+
+    Examples
+    --------
+    >>> from clce_fem.programming.compare import released_statistics
+    >>> from clce_fem.programming.protocol import Protocol
+    >>> from clce_fem.programming.simulate import program
+    >>> round(released_statistics(program(Protocol(relaxed=0.8)))["order_parameter"], 3)
+    0.833
+    """
     model = prog.model()
     model.evaluate(model.q_ref, 0.0, 0)
     return director_statistics(model.directors, model.weights)
@@ -72,8 +135,29 @@ def released_statistics(prog: Programmed) -> dict[str, float]:
 
 @dataclass
 class Comparison:
-    """One quantity: programmed, prescribed-profile and paper values, unit and the kind of the
-    paper's value (``assumed``, ``measured``, ``Table 1``, ``formula``)."""
+    """One quantity of the comparison.
+
+    Parameters
+    ----------
+    quantity : str
+        What is compared.
+    unit : str
+        Its unit.
+    programmed : float or None
+        The programmed fibre's value.
+    prescribed : float, optional
+        The prescribed-profile fibre's.
+    paper : float, optional
+        The paper's.
+    kind : str
+        The kind of the paper's value (``assumed``, ``measured``, ``Table 1``, ``formula``).
+
+    Examples
+    --------
+    >>> from clce_fem.programming.compare import Comparison
+    >>> Comparison("order parameter S", "-", 0.915, 0.97, 0.58, "measured").paper
+    0.58
+    """
 
     quantity: str
     unit: str
@@ -84,7 +168,31 @@ class Comparison:
 
 
 def comparison(prog: Programmed, inflation_case: Case, prescribed: Case) -> list[Comparison]:
-    """The programmed fibre's director field and geometry against the paper (module doc)."""
+    """The programmed fibre's director field and geometry against the paper (module doc).
+
+    Parameters
+    ----------
+    prog : Programmed
+        The programmed fibre.
+    inflation_case : Case
+        The case of its inflation (the cut, released fibre).
+    prescribed : Case
+        The prescribed-profile fibre.
+
+    Returns
+    -------
+    list of Comparison
+
+    Examples
+    --------
+    >>> from clce_fem.programming.compare import comparison
+    >>> from clce_fem.programming.protocol import Protocol, prescribed_case
+    >>> from clce_fem.programming.simulate import program
+    >>> prog = program(Protocol("stretch-twist", twist_density=18.0))
+    >>> rows = comparison(prog, prog.case(), prescribed_case(prog.protocol))
+    >>> rows[0].quantity, round(rows[0].programmed, 2), rows[0].kind
+    ('mean director angle theta0', 9.71, 'measured')
+    """
     s, pr = prog.statistics(), prescribed_statistics(prescribed)
     paper, p = paper_values(prog.protocol), prog.protocol
     g = inflation_case.geometry
@@ -143,7 +251,28 @@ def _cell(x: float | None, unit: str) -> str:
 
 
 def comparison_table(rows: list[Comparison], markdown: bool = False) -> str:
-    """The rows as a plain-text (terminal) or Markdown table."""
+    """The comparison as a plain-text (terminal) or Markdown table.
+
+    Parameters
+    ----------
+    rows : list of Comparison
+        The rows.
+    markdown : bool
+        A Markdown table instead of aligned columns.
+
+    Returns
+    -------
+    str
+
+    Examples
+    --------
+    >>> from clce_fem.programming.compare import Comparison, comparison_table
+    >>> print(comparison_table([Comparison("order parameter S", "-", 0.915, 0.97, 0.58,
+    ...                                    "measured")], markdown=True))
+    | quantity | unit | programmed | prescribed | paper | paper's value |
+    |---|---|---|---|---|---|
+    | order parameter S | - | 0.915 | 0.97 | 0.58 | measured |
+    """
     head = ["quantity", "unit", "programmed", "prescribed", "paper", "paper's value"]
     body = [[r.quantity, r.unit, _cell(r.programmed, r.unit), _cell(r.prescribed, r.unit),
              _cell(r.paper, r.unit), r.kind or "-"] for r in rows]
@@ -155,97 +284,49 @@ def comparison_table(rows: list[Comparison], markdown: bool = False) -> str:
                      .rstrip() for x in [head, *body])
 
 
-@dataclass
-class Inflations:
-    """Thick-wall inflation of the programmed fibre (``case``, ``sweep``) and of the
-    prescribed-profile fibre (``prescribed``, ``sweep_prescribed``), same pressure levels."""
-
-    case: Case
-    sweep: Sweep
-    prescribed: Case
-    sweep_prescribed: Sweep
-    wavelength0_predicted: float
-    summaries: dict = field(default_factory=dict)
-
-
-def inflate_both(prog: Programmed, pmax: float | None = None, dp: float | None = None,
-                 length: float | None = None) -> Inflations:
-    """Pressure-controlled thick-wall sweeps ``0 -> pmax`` in steps ``dp`` (kPa; defaults:
-    the target alignment's programme) of the programmed fibre cut to ``length`` (mm, default
-    the paper's sample length of the target) and of the prescribed-profile fibre of the same
-    length. Raises :class:`~clce_fem.model.params.ParameterError` for bad values."""
-    kw = {k: v for k, v in (("pmax", pmax), ("dp", dp)) if v is not None}
-    prescribed = prescribed_case(prog.protocol, length=length, **kw)
-    case = prog.case(length=length, **kw)
-    levels = [0.0, *case.loading.pressures()]
-    out = Inflations(case, pressure_sweep(prog.model(case), levels), prescribed,
-                     pressure_sweep(ThickWallModel(prescribed), levels),
-                     prog.statistics()["wavelength_nm"])
-    for name, c, sw in (("programmed", case, out.sweep),
-                        ("prescribed", prescribed, out.sweep_prescribed)):
-        out.summaries[name] = study_of(c, sw).summary
-    return out
-
-
-def study_of(case: Case, sweep: Sweep) -> Study:
-    """A :class:`~clce_fem.reduced.study.Study` of one inflation sweep (no deflation, no paths) with
-    its :func:`~clce_fem.reduced.study.summarise` summary."""
-    st = Study(case, "thickwall", sweep, Sweep(rows=sweep.rows[-1:], states=sweep.states[-1:]))
-    st.summary = summarise(st)
-    return st
-
-
-def summary_lines(inf: Inflations) -> str:
-    """:func:`clce_fem.reduced.study.summary_text` of both sweeps."""
-    return "\n".join(f"{name}: " + summary_text(study_of(c, sw)) for name, c, sw in (
-        ("programmed", inf.case, inf.sweep), ("prescribed", inf.prescribed,
-                                              inf.sweep_prescribed)))
-
-
-def programmed_rows(inf: Inflations) -> list[dict]:
-    """Rows of the programmed fibre's sweep, with ``wavelength_predicted_nm``: the wavelength
-    from the initial one the programming predicts (``wavelength_nm`` starts from the target's
-    measured one, like the prescribed fibre, for comparison with the experiments)."""
-    f = inf.wavelength0_predicted / inf.case.wavelength0
-    return [{**r, "wavelength_predicted_nm": f * r["wavelength_nm"]} for r in inf.sweep.rows]
-
-
-def plot_inflations(path, inf: Inflations, protocol: Protocol, fem: list[dict] | None = None,
-                    fem_label: str = "programmed, 3D", title: str | None = None) -> None:
-    """``curves.png`` of a programming run: the programmed fibre (thick wall, with its
-    wavelength from the predicted initial one dashed), the prescribed-profile fibre, the 3D
-    rows ``fem`` if given, and the paper's observations of the target alignment."""
-    from clce_fem.pictures.curve_set import Curve, plot_curve_set
-    from clce_fem.pictures.curves import observation_points
-
-    rows = programmed_rows(inf)
-    curves = [Curve.of_sweep("programmed (thick wall)", inf.sweep),
-              Curve("programmed, predicted initial wavelength",
-                    [{"pressure_kPa": r["pressure_kPa"],
-                      "wavelength_nm": r["wavelength_predicted_nm"]} for r in rows],
-                    {"color": "C0", "ls": "--", "marker": ""}),
-              Curve.of_sweep("prescribed profile (thick wall)", inf.sweep_prescribed,
-                             color="C1", marker="s")]
-    if fem:
-        curves.append(Curve(fem_label, fem, {"color": "k", "marker": "d", "ms": 4}))
-    if title is None:
-        twist = (f", {protocol.twist_density:g} deg/mm {protocol.hand}"
-                 if protocol.name == "stretch-twist" else "")
-        title = (f"{protocol.name} ({protocol.source} -> {protocol.target}{twist}), relaxed "
-                 f"{protocol.relaxed:g}: programmed vs prescribed profile")
-    plot_curve_set(path, curves, observation_points(protocol.target, protocol.hand,
-                                                    protocol.twist_density),
-                   title, inf.case.loading.pmax)
-
-
 def geometry_record(g: Geometry) -> dict[str, float]:
-    """Radii and length (mm) of a geometry."""
+    """Radii and length (mm) of a geometry, as a programming run's record has them.
+
+    Examples
+    --------
+    >>> from clce_fem import make_case
+    >>> from clce_fem.programming.compare import geometry_record
+    >>> geometry_record(make_case("twisted").geometry)
+    {'rin_mm': 0.5, 'rout_mm': 0.85, 'length_mm': 15.0}
+    """
     return {"rin_mm": g.rin, "rout_mm": g.rout, "length_mm": g.length}
 
 
 def record(prog: Programmed, inf: Inflations, rows: list[Comparison]) -> dict:
-    """The JSON record of a programming run: protocol, statistics, comparison, geometries,
-    programmed and released states, history, inflation summaries."""
+    """The JSON record of a programming run (``programming.json``).
+
+    Parameters
+    ----------
+    prog : Programmed
+        The programmed fibre.
+    inf : Inflations
+        Its inflations (:func:`clce_fem.programming.inflations.inflate_both`).
+    rows : list of Comparison
+        The comparison.
+
+    Returns
+    -------
+    dict
+        Protocol, statistics, comparison, paper values, geometries, programmed and released
+        states, history, inflation summaries, the initial wavelengths and the cases.
+
+    Examples
+    --------
+    >>> from clce_fem.programming.compare import comparison, record
+    >>> from clce_fem.programming.inflations import inflate_both
+    >>> from clce_fem.programming.protocol import Protocol
+    >>> from clce_fem.programming.simulate import program
+    >>> prog = program(Protocol("stretch"))
+    >>> inf = inflate_both(prog, pmax=20, dp=10)
+    >>> rec = record(prog, inf, comparison(prog, inf.case, inf.prescribed))
+    >>> rec["source"], rec["target"], sorted(rec["inflation"])
+    ('polydomain', 'longitudinal', ['prescribed', 'programmed'])
+    """
     return {"protocol": asdict(prog.protocol), "source": prog.protocol.source,
             "target": prog.protocol.target, "statistics": prog.statistics(),
             "prescribed_statistics": prescribed_statistics(inf.prescribed),
@@ -266,7 +347,5 @@ def record(prog: Programmed, inf: Inflations, rows: list[Comparison]) -> dict:
             "case": inf.case.to_dict(), "prescribed_case": inf.prescribed.to_dict()}
 
 
-__all__ = ["Comparison", "Inflations", "comparison", "comparison_table",
-           "geometry_record", "inflate_both", "paper_values", "plot_inflations",
-           "prescribed_statistics", "programmed_rows", "record", "released_statistics",
-           "study_of", "summary_lines"]
+__all__ = ["Comparison", "comparison", "comparison_table", "geometry_record", "paper_values",
+           "prescribed_statistics", "record", "released_statistics"]
