@@ -83,7 +83,15 @@ class Run:
 
     @property
     def columns(self) -> list[str]:
-        """The column names, in the order of the first row that has each."""
+        """The column names, in the order of the first row that has each.
+
+        Examples
+        --------
+        >>> import clce_fem
+        >>> run = clce_fem.inflate(clce_fem.make_case("longitudinal", pmax=10), "membrane")
+        >>> run.columns[:4]
+        ['pressure_kPa', 'length_strain', 'diameter_strain', 'twist_deg']
+        """
         return list(dict.fromkeys(k for r in self.rows for k in r))
 
     def __repr__(self) -> str:
@@ -93,11 +101,19 @@ class Run:
 
     # --- files -------------------------------------------------------------------------
     def write(self, folder: str | Path) -> list[Path]:
-        """Write the run's tables and record into ``folder``; returns the files.
-
-        Reduced runs: ``inflation.csv``, ``deflation.csv``, ``path_<k>.csv``,
-        ``summary.json``, ``run.json``. Finite-element runs: ``results.csv`` and ``run.json``
+        """Write the run's tables and record into ``folder`` (made if missing); returns the
+        files: reduced runs ``inflation.csv``, ``deflation.csv``, ``path_<k>.csv``,
+        ``summary.json``, ``run.json``; finite-element runs ``results.csv`` and ``run.json``
         (the fields stay in the folder the run wrote).
+
+        Examples
+        --------
+        >>> import tempfile
+        >>> import clce_fem
+        >>> run = clce_fem.inflate(clce_fem.make_case("longitudinal", pmax=10), "membrane")
+        >>> with tempfile.TemporaryDirectory() as tmp:
+        ...     [f.name for f in run.write(tmp)]
+        ['inflation.csv', 'deflation.csv', 'path_0.csv', 'summary.json', 'run.json']
         """
         out = Path(folder)
         out.mkdir(parents=True, exist_ok=True)
@@ -121,6 +137,11 @@ class Run:
     @classmethod
     def open(cls, folder: str | Path) -> Run:
         """Read a run folder back (any kind).
+
+        Raises
+        ------
+        ParameterError
+            Without a readable ``run.json`` in ``folder``.
 
         Examples
         --------
@@ -151,7 +172,18 @@ class Run:
     def plot(self, path: str | Path | None = None) -> Path:
         """The curves (length, diameter, twist, wavelength against pressure) beside the
         reduced models and the paper's observations, as a PNG (default
-        ``<folder>/curves.png``); returns its path."""
+        ``<folder>/curves.png``); returns its path.
+
+        Examples
+        --------
+        >>> import tempfile
+        >>> from pathlib import Path
+        >>> import clce_fem
+        >>> run = clce_fem.inflate(clce_fem.make_case("longitudinal", pmax=10), "membrane")
+        >>> with tempfile.TemporaryDirectory() as tmp:
+        ...     run.plot(Path(tmp) / "curves.png").name
+        'curves.png'
+        """
         if self.study is not None or self.kinematics in REDUCED:
             from clce_fem.pictures.curves import plot_study
             from clce_fem.reduced.study import run as study_run
@@ -164,9 +196,25 @@ class Run:
         return curve_figure(self._folder(), path)
 
     def render(self, pressures: list[float] | None = None, **options) -> list[Path]:
-        """Pictures of the fibre in its predicted colour (finite-element runs): a PNG per
-        pressure, a montage and an animation; see :func:`clce_fem.pictures.render.render_run`
-        for ``options``. Needs pyvista."""
+        """Pictures of the fibre in its predicted colour (finite-element runs; pyvista): a PNG
+        per pressure, a montage and an animation. A reduced run has no fields.
+
+        Parameters
+        ----------
+        pressures : list of float, optional
+            Stored pressures to draw (kPa); ``options``: those of
+            :func:`~clce_fem.pictures.render.render_run`.
+
+        Examples
+        --------
+        >>> import clce_fem
+        >>> run = clce_fem.inflate(clce_fem.make_case("longitudinal", pmax=10), "membrane")
+        >>> run.render()
+        Traceback (most recent call last):
+        ...
+        clce_fem.model.params.ParameterError: render: a membrane run has no fields; allowed
+        kinematics axisymmetric | 3d
+        """
         if self.kinematics in REDUCED:
             raise ParameterError(f"render: a {self.kinematics} run has no fields; allowed "
                                  "kinematics axisymmetric | 3d")
@@ -177,9 +225,25 @@ class Run:
     # --- more pressure -----------------------------------------------------------------
     def resume(self, pmax: float | None = None,
                progress: Callable[[str], None] | None = print) -> Run:
-        """Continue a finite-element run from its checkpoint, to its own last pressure or to
-        ``pmax`` (kPa), which extends the programme in the same steps; returns the new
-        :class:`Run`."""
+        """Continue a finite-element run from its checkpoint; returns the new :class:`Run`. A
+        reduced run has no checkpoint.
+
+        Parameters
+        ----------
+        pmax : float, optional
+            The last pressure (kPa; default the run's own), >= the pressure reached: the
+            programme is extended in the same steps.
+
+        Examples
+        --------
+        >>> import clce_fem
+        >>> run = clce_fem.inflate(clce_fem.make_case("longitudinal", pmax=10), "membrane")
+        >>> run.resume()
+        Traceback (most recent call last):
+        ...
+        clce_fem.model.params.ParameterError: resume: a membrane run has no checkpoint (it takes
+        seconds: run it again); allowed kinematics axisymmetric | 3d
+        """
         if self.kinematics in REDUCED:
             raise ParameterError(f"resume: a {self.kinematics} run has no checkpoint (it "
                                  "takes seconds: run it again); allowed kinematics "
@@ -309,7 +373,18 @@ def _json(o):
 
 def write_study(study, outdir: str | Path, plot: bool = True) -> list[Path]:
     """The files of a reduced-model study (:func:`clce_fem.reduced.study.run`) in ``outdir``:
-    the tables, ``summary.json`` and (``plot``) ``curves.png``; returns the paths."""
+    the tables, ``summary.json`` and (``plot``) ``curves.png``; returns the paths.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> import clce_fem
+    >>> from clce_fem.run import write_study
+    >>> run = clce_fem.inflate(clce_fem.make_case("longitudinal", pmax=10), "membrane")
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     [f.name for f in write_study(run.study, tmp, plot=False)]
+    ['inflation.csv', 'deflation.csv', 'path_0.csv', 'summary.json']
+    """
     out = Path(outdir)
     out.mkdir(parents=True, exist_ok=True)
     files = _write_study(study, out)

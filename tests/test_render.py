@@ -14,7 +14,8 @@ import numpy as np
 import pytest
 
 from clce_fem.pictures import colour
-from clce_fem.pictures.render import BACKGROUND, States, _nice_bar
+from clce_fem.pictures.frames import BACKGROUND, _nice_bar
+from clce_fem.pictures.render import States
 
 # --- colour ----------------------------------------------------------------------------------
 

@@ -14,6 +14,17 @@ deg/mm, nm)::
 Options given on the command line override the file. An unknown key, a value of the wrong type
 or outside the option's choices gives one line naming the key (and the closest known key) and
 exit code 2, like every other bad input.
+
+Examples
+--------
+>>> import tempfile
+>>> from pathlib import Path
+>>> from clce_fem.cli.parsers import membrane_parser
+>>> with tempfile.TemporaryDirectory() as tmp:
+...     _ = (Path(tmp) / "run.toml").write_text('alignment = "twisted"\\npmax = 60.0\\n')
+...     args = membrane_parser().parse_args(["--config", f"{tmp}/run.toml", "--pmax", "40"])
+>>> args.alignment, args.pmax  # the command line overrides the file
+('twisted', 40.0)
 """
 
 from __future__ import annotations
@@ -36,7 +47,18 @@ def _fail(message: str) -> None:
 
 
 def add_config_argument(parser: argparse.ArgumentParser) -> None:
-    """Add ``--config FILE`` to ``parser`` (once)."""
+    """Add ``--config FILE`` to ``parser`` (once).
+
+    Examples
+    --------
+    >>> import argparse
+    >>> from clce_fem.cli.config import add_config_argument
+    >>> parser = argparse.ArgumentParser()
+    >>> add_config_argument(parser)
+    >>> add_config_argument(parser)  # already there: nothing added
+    >>> [a.dest for a in parser._actions]
+    ['help', 'config']
+    """
     if any("--config" in a.option_strings for a in parser._actions):
         return
     parser.add_argument("--config", metavar="FILE",
@@ -79,8 +101,36 @@ def _convert(key: str, value, action: argparse.Action, source: str):
 
 
 def load_config(path: str | os.PathLike, parser: argparse.ArgumentParser) -> dict:
-    """The options of the TOML file ``path`` for ``parser``, as ``{dest: value}``; a bad file,
-    an unknown key or a bad value prints one line and exits with code 2."""
+    """The options of a TOML file for a parser.
+
+    Parameters
+    ----------
+    path : path
+        The flat TOML file (keys: the option names, dashes or underscores).
+    parser : argparse.ArgumentParser
+        The command's parser: the keys, types and choices.
+
+    Returns
+    -------
+    dict
+        ``{dest: value}``, converted as the command line would.
+
+    Raises
+    ------
+    SystemExit
+        Code 2 after one line on stderr: a bad file, an unknown key, a bad value.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from pathlib import Path
+    >>> from clce_fem.cli.config import load_config
+    >>> from clce_fem.cli.parsers import membrane_parser
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     _ = (Path(tmp) / "run.toml").write_text("twist-density = 9\\nno-paths = true\\n")
+    ...     load_config(Path(tmp) / "run.toml", membrane_parser())
+    {'twist_density': 9.0, 'no_paths': True}
+    """
     source = os.fspath(path)
     try:
         with open(path, "rb") as fh:
@@ -108,9 +158,33 @@ def load_config(path: str | os.PathLike, parser: argparse.ArgumentParser) -> dic
 
 def parse_args_with_config(parser: argparse.ArgumentParser, argv: list[str] | None = None,
                            namespace: argparse.Namespace | None = None) -> argparse.Namespace:
-    """``parser.parse_args(argv)`` where ``--config FILE`` (if given) supplies the defaults;
-    the options on the command line override the file. The namespace's ``config`` is the
-    file's path (or None)."""
+    """``parser.parse_args(argv)`` where ``--config FILE`` (if given) supplies the defaults.
+
+    The options on the command line override the file; the parser's own defaults are restored
+    afterwards.
+
+    Parameters
+    ----------
+    parser : argparse.ArgumentParser
+        The command's parser (``--config`` is added if missing).
+    argv : list of str, optional
+        The arguments (default ``sys.argv[1:]``).
+    namespace : argparse.Namespace, optional
+        Passed to ``parse_args``.
+
+    Returns
+    -------
+    argparse.Namespace
+        Its ``config``: the file's path (or None).
+
+    Examples
+    --------
+    >>> from clce_fem.cli.config import parse_args_with_config
+    >>> from clce_fem.cli.parsers import membrane_parser
+    >>> args = parse_args_with_config(membrane_parser(), ["--pmax", "40"])
+    >>> args.pmax, args.config
+    (40.0, None)
+    """
     add_config_argument(parser)
     argv = sys.argv[1:] if argv is None else list(argv)
     pre = argparse.ArgumentParser(add_help=False)
@@ -146,8 +220,32 @@ def _toml_value(value) -> str:
 
 def config_text(args: argparse.Namespace, parser: argparse.ArgumentParser | None = None,
                 header: str = "") -> str:
-    """TOML of the effective options ``args`` (dashed keys; options left unset, None, are
-    written as comments). With ``parser``, only its options, in its order, with their help."""
+    """The TOML of the effective options.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed options.
+    parser : argparse.ArgumentParser, optional
+        Only its options, in its order, each with its help as a comment.
+    header : str
+        Comment lines on top.
+
+    Returns
+    -------
+    str
+        Dashed keys; options left unset (None) are written as comments.
+
+    Examples
+    --------
+    >>> import argparse
+    >>> from clce_fem.cli.config import config_text
+    >>> print(config_text(argparse.Namespace(alignment="twisted", pmax=60.0, theta0=None)))
+    alignment = "twisted"
+    pmax = 60.0
+    # theta0 = (unset: default)
+    <BLANKLINE>
+    """
     values = vars(args)
     if parser is not None:
         actions = _options(parser)
@@ -169,8 +267,34 @@ def config_text(args: argparse.Namespace, parser: argparse.ArgumentParser | None
 def write_config(args: argparse.Namespace, outdir: str | os.PathLike,
                  parser: argparse.ArgumentParser | None = None,
                  name: str = "run.toml") -> Path:
-    """Write the effective options ``args`` as ``outdir/run.toml`` (atomically) and return its
-    path: ``--config outdir/run.toml`` repeats the run exactly."""
+    """Write the effective options as ``outdir/run.toml`` (atomically).
+
+    ``--config outdir/run.toml`` repeats the run exactly.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed options.
+    outdir : path
+        The run folder, made if missing.
+    parser : argparse.ArgumentParser, optional
+        See :func:`config_text`.
+    name : str
+        The file name.
+
+    Returns
+    -------
+    Path
+
+    Examples
+    --------
+    >>> import argparse, tempfile
+    >>> from clce_fem.cli.config import write_config
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     path = write_config(argparse.Namespace(pmax=60.0), tmp)
+    ...     path.name, path.read_text().splitlines()[-1]
+    ('run.toml', 'pmax = 60.0')
+    """
     from clce_fem.output.tables import atomic_write
 
     out = Path(outdir)

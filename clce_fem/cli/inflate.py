@@ -2,6 +2,17 @@
 options, the case, and the run of :func:`clce_fem.solvers.runner.inflate` (3D or axisymmetric)
 or of the reduced study (membrane, thickwall). Exit codes: 0 done (or ballooned), 2 bad input,
 3 a run that could not go on (everything computed so far is written).
+
+Examples
+--------
+>>> from clce_fem.cli.inflate import main
+>>> main(["--alpha", "-1"])  # one line on stderr names the parameter
+Traceback (most recent call last):
+...
+SystemExit: 2
+>>> main(["--alignment", "twisted", "--kinematics", "axisymmetric", "--mesh", "coarse",
+...       "--pmax", "20", "--output", "runs/tw-axi"])                # doctest: +SKIP
+0
 """
 
 from __future__ import annotations
@@ -29,7 +40,40 @@ RESUME_OPTIONS: frozenset[str] = frozenset({"resume", "pmax", "quiet", "render",
 
 
 def reduced(args, case, parser) -> int:
-    """`--kinematics membrane|thickwall`: the reduced model's study (seconds)."""
+    """``--kinematics membrane|thickwall``: the reduced model's study (seconds).
+
+    Writes the study's files, run.json and run.toml into ``args.output`` (default
+    ``runs/<alignment>-<kinematics>``) and prints the summary.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed options of :func:`~clce_fem.cli.parsers.inflate_parser`.
+    case : Case
+        Their case.
+    parser : argparse.ArgumentParser
+        Their parser (run.toml's keys).
+
+    Returns
+    -------
+    int
+        The exit code, 0.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from clce_fem.cli.inflate import reduced
+    >>> from clce_fem.cli.options import case_from_args
+    >>> from clce_fem.cli.parsers import inflate_parser
+    >>> parser = inflate_parser()
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     args = parser.parse_args(["--kinematics", "membrane", "--pmax", "20", "--output", tmp])
+    ...     reduced(args, case_from_args(args), parser)
+    twisted (right), membrane, model 1
+      no snap under pressure control
+      maximum contraction 0.5%, maximum diameter strain 2.2%
+    0
+    """
     from clce_fem.reduced.study import summary_text
     from clce_fem.run import inflate, write_study
 
@@ -43,8 +87,32 @@ def reduced(args, case, parser) -> int:
 
 
 def reject_resume_options(args, parser) -> None:
-    """Raise ParameterError for an option given with ``--resume`` that the resumed run cannot
-    honour (its case, kinematics, mesh and solver are the run's own)."""
+    """Refuse the options a resumed run cannot honour (its case, kinematics, mesh and solver
+    are the run's own; :data:`RESUME_OPTIONS` are allowed).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed options.
+    parser : argparse.ArgumentParser
+        Their parser (the defaults).
+
+    Raises
+    ------
+    ParameterError
+        One line naming the first such option.
+
+    Examples
+    --------
+    >>> from clce_fem.cli.inflate import reject_resume_options
+    >>> from clce_fem.cli.parsers import inflate_parser
+    >>> parser = inflate_parser()
+    >>> reject_resume_options(parser.parse_args(["--resume", "run", "--pmax", "80"]), parser)
+    >>> reject_resume_options(parser.parse_args(["--resume", "run", "--alpha", "0.1"]), parser)
+    Traceback (most recent call last):
+    ...
+    clce_fem.model.params.ParameterError: --alpha cannot change a resumed run ...
+    """
     given = sorted(a.dest for a in parser._actions
                    if a.dest not in RESUME_OPTIONS and a.dest != "help"
                    and getattr(args, a.dest, None) != parser.get_default(a.dest))
@@ -55,8 +123,34 @@ def reject_resume_options(args, parser) -> None:
 
 
 def resumed_case(args):
-    """The case, kinematics and mesh of the run in ``args.resume`` (from its run.json), its
-    programme extended to ``args.pmax`` (kPa) if given; sets those in ``args``."""
+    """The case of the run to resume, from its run.json.
+
+    Sets the run's kinematics, mesh and penalty in ``args`` (and ``seed`` "none").
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        ``args.resume``: the run folder; ``args.pmax`` (kPa), if given, extends the programme.
+
+    Returns
+    -------
+    tuple of (Case, Path)
+        The case and the run folder.
+
+    Raises
+    ------
+    ParameterError
+        Not a run folder, or ``pmax`` below the pressure reached.
+
+    Examples
+    --------
+    >>> from clce_fem.cli.inflate import resumed_case
+    >>> from clce_fem.cli.parsers import inflate_parser
+    >>> args = inflate_parser().parse_args(["--resume", "runs/twisted", "--pmax", "80"])
+    >>> case, out = resumed_case(args)  # a run folder with its run.json  # doctest: +SKIP
+    >>> case.loading.pmax, args.seed                                  # doctest: +SKIP
+    (80.0, 'none')
+    """
     out = Path(args.resume)
     try:
         record = json.loads((out / "run.json").read_text())
@@ -81,7 +175,19 @@ def resumed_case(args):
 
 
 def main(argv: list[str] | None = None) -> int:
-    """``clce-fem inflate [options]``; returns the exit code."""
+    """``clce-fem inflate [options]``; returns the exit code (0 done or ballooned, 2 bad
+    input, 3 a run that could not go on).
+
+    Examples
+    --------
+    >>> from clce_fem.cli.inflate import main
+    >>> main(["--resume", "run", "--alpha", "0.1"])  # one line on stderr
+    2
+    >>> main(["--pmax", "-5"])  # a bad case value: one line on stderr too
+    Traceback (most recent call last):
+    ...
+    SystemExit: 2
+    """
     parser = inflate_parser()
     args = parser.parse_args(argv)
     try:
@@ -95,9 +201,32 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def execute(case, args) -> int:
-    """Run ``case`` with the other options of ``args`` (the parsed options of
-    :func:`~clce_fem.cli.parsers.inflate_parser`; with ``args.resume`` the case is the resumed
-    run's own); returns the exit code. The sweep calls this for each of its cases."""
+    """Run a case with the other options of ``args``; returns the exit code.
+
+    The sweep calls this for each of its cases.
+
+    Parameters
+    ----------
+    case : Case or None
+        The case (None with ``args.resume``: the resumed run's own).
+    args : argparse.Namespace
+        The parsed options of :func:`~clce_fem.cli.parsers.inflate_parser`.
+
+    Returns
+    -------
+    int
+        0 done or ballooned, 2 bad input, 3 a run that could not go on.
+
+    Examples
+    --------
+    >>> from clce_fem.cli.inflate import execute
+    >>> from clce_fem.cli.options import case_from_args
+    >>> from clce_fem.cli.parsers import inflate_parser
+    >>> args = inflate_parser().parse_args(["--kinematics", "axisymmetric", "--mesh", "coarse",
+    ...                                     "--pmax", "20", "--quiet", "--output", "runs/a"])
+    >>> execute(case_from_args(args), args)                           # doctest: +SKIP
+    0
+    """
     parser = inflate_parser()
     try:
         if args.resume:
@@ -167,7 +296,17 @@ def execute(case, args) -> int:
 
 def header(case) -> str:
     """The run's first line: the geometry and every material and programme value it uses,
-    the derived ones included (also in run.json's ``derived``), so that none is silent."""
+    the derived ones included (also in run.json's ``derived``), so that none is silent.
+
+    Examples
+    --------
+    >>> from clce_fem import make_case
+    >>> from clce_fem.cli.inflate import header
+    >>> print(header(make_case("twisted")))
+    twisted fibre (right, 18 deg/mm, theta0 14.95 deg, delta 0.2 rad, 8 helix samples): Rin 0.5
+    mm, Rout 0.85 mm, L0 15.0 mm; mu 370 kPa, r 5.5, alpha 0.05, model 1; tip load 5.886 mN, to
+    140 kPa in 10 kPa levels
+    """
     g, m, pr, d = case.geometry, case.material, case.programme, case.derived()
     return (f"{pr.alignment} fibre ({pr.hand}, {pr.twist_density:g} deg/mm, theta0 "
             f"{d['theta0_deg']:.2f} deg, delta {d['delta_rad']:g} rad, {pr.ns} helix samples): "

@@ -1,6 +1,14 @@
 """The ``clce-fem membrane`` command (and ``python demos/membrane.py``): the reduced-model
 study of a case; with ``--kinematics axisymmetric|3d`` the finite-element run of
 ``clce-fem inflate``.
+
+Examples
+--------
+>>> from clce_fem.cli.membrane import main
+>>> main(["--alignment", "twisted", "--pmax", "40", "--output", "runs/m"])  # doctest: +SKIP
+twisted (right), membrane, model 1
+...
+0
 """
 
 from __future__ import annotations
@@ -22,8 +30,29 @@ from clce_fem.run import inflate, write_study
 
 
 def inflate_options(args: argparse.Namespace) -> argparse.Namespace:
-    """The `clce-fem inflate` options for the case options of `args` (this command's
-    defaults hold) and its `--kinematics` and `--output`; inflate's defaults for the rest."""
+    """The ``clce-fem inflate`` options of a ``clce-fem membrane`` command line.
+
+    The case options of ``args`` (this command's defaults hold) and its ``--kinematics`` and
+    ``--output``; inflate's defaults for the rest.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed options of :func:`~clce_fem.cli.parsers.membrane_parser`.
+
+    Returns
+    -------
+    argparse.Namespace
+
+    Examples
+    --------
+    >>> from clce_fem.cli.membrane import inflate_options
+    >>> from clce_fem.cli.parsers import membrane_parser
+    >>> args = membrane_parser().parse_args(["--kinematics", "3d", "--pmax", "40"])
+    >>> options = inflate_options(args)
+    >>> options.kinematics, options.alignment, options.pmax, options.seed
+    ('3d', 'longitudinal', 40.0, None)
+    """
     ns = inflate_parser().parse_args([])
     case_options = argparse.ArgumentParser(add_help=False)
     add_case_arguments(case_options)
@@ -35,6 +64,17 @@ def inflate_options(args: argparse.Namespace) -> argparse.Namespace:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """``clce-fem membrane [options]``: the reduced study, or with ``--kinematics
+    axisymmetric|3d`` the finite-element run of ``clce-fem inflate``; returns the exit code.
+
+    Examples
+    --------
+    >>> from clce_fem.cli.membrane import main
+    >>> main(["--kinematics", "3d", "--n-quad", "4"])  # a reduced model's option
+    Traceback (most recent call last):
+    ...
+    SystemExit: 2
+    """
     parser = membrane_parser()  # the options of `clce-fem membrane`, which runs this file
     args = parser.parse_args(argv)
     if args.kinematics in ("axisymmetric", "3d"):  # the finite-element run: clce-fem inflate
@@ -51,9 +91,31 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def execute(case, args: argparse.Namespace) -> int:
-    """The reduced study of ``case`` with the other options of ``args`` (the parsed options of
-    :func:`~clce_fem.cli.parsers.membrane_parser`); returns the exit code. The sweep calls this
-    for each of its cases."""
+    """The reduced study of a case with the other options of ``args``; returns the exit code.
+
+    Writes the study's files, run.json and run.toml into ``args.output`` (default
+    ``runs/membrane``) and prints the summary. The sweep calls this for each of its cases.
+
+    Parameters
+    ----------
+    case : Case
+        The case.
+    args : argparse.Namespace
+        The parsed options of :func:`~clce_fem.cli.parsers.membrane_parser`.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from clce_fem.cli.membrane import execute
+    >>> from clce_fem.cli.options import case_from_args
+    >>> from clce_fem.cli.parsers import membrane_parser
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     args = membrane_parser().parse_args(["--pmax", "20", "--no-paths", "--output", tmp])
+    ...     execute(case_from_args(args), args)
+    longitudinal (right), membrane, model 1
+    ...
+    0
+    """
     parser = membrane_parser()
     args.output = args.output or "runs/membrane"
 

@@ -1,6 +1,14 @@
 """Command-line options shared by every command (``demos/*.py``): the same names everywhere.
 
 Bad input gives one line naming the parameter and its allowed range, and exit code 2.
+
+Examples
+--------
+>>> from clce_fem.cli.options import Parser, add_case_arguments, case_from_args
+>>> parser = Parser(prog="demo")
+>>> add_case_arguments(parser, alignment="circumferential")
+>>> case_from_args(parser.parse_args(["--pmax", "30"])).loading.pmax
+30.0
 """
 
 from __future__ import annotations
@@ -16,9 +24,31 @@ from clce_fem.model.params import Case, ParameterError, make_case
 class Parser(argparse.ArgumentParser):
     """An ``ArgumentParser`` whose errors are one line and exit code 2 (no traceback), with
     ``--config FILE``: a TOML file of the same options, overridden by the command line
-    (:mod:`clce_fem.cli.config`)."""
+    (:mod:`clce_fem.cli.config`).
+
+    Examples
+    --------
+    >>> from clce_fem.cli.options import Parser
+    >>> parser = Parser(prog="demo")
+    >>> _ = parser.add_argument("--pmax", type=float)
+    >>> parser.parse_args(["--pmax", "30"]).pmax
+    30.0
+    """
 
     def error(self, message: str):
+        """Print ``error: message`` in one line (a mistyped option: with the nearest one) and
+        exit with code 2.
+
+        Examples
+        --------
+        >>> from clce_fem.cli.options import Parser
+        >>> parser = Parser(prog="demo")
+        >>> _ = parser.add_argument("--pmax", type=float)
+        >>> parser.parse_args(["--pmx", "30"])  # stderr: ...; did you mean --pmax?
+        Traceback (most recent call last):
+        ...
+        SystemExit: 2
+        """
         if message.startswith("unrecognized arguments:"):  # a mistyped option: the nearest
             typed = next((w for w in message.split()[2:] if w.startswith("--")), None)
             close = difflib.get_close_matches(typed.split("=")[0], self._option_string_actions,
@@ -28,6 +58,15 @@ class Parser(argparse.ArgumentParser):
         raise SystemExit(2)
 
     def parse_args(self, args=None, namespace=None):
+        """:func:`clce_fem.cli.config.parse_args_with_config`: ``--config FILE`` supplies the
+        defaults.
+
+        Examples
+        --------
+        >>> from clce_fem.cli.options import Parser
+        >>> Parser(prog="demo").parse_args([]).config is None
+        True
+        """
         from clce_fem.cli.config import parse_args_with_config
 
         return parse_args_with_config(self, args, namespace)
@@ -35,7 +74,17 @@ class Parser(argparse.ArgumentParser):
 
 def add_render_argument(p: argparse.ArgumentParser) -> None:
     """Add ``--render``: pictures of the run when it ends
-    (:func:`clce_fem.pictures.render.render_run`)."""
+    (:func:`clce_fem.pictures.render.render_run`).
+
+    Examples
+    --------
+    >>> import argparse
+    >>> from clce_fem.cli.options import add_render_argument
+    >>> parser = argparse.ArgumentParser()
+    >>> add_render_argument(parser)
+    >>> parser.parse_args(["--render"]).render
+    True
+    """
     p.add_argument("--render", action="store_true",
                    help="when the run ends, render a PNG per pressure, a montage and a GIF "
                         "into OUTPUT/render (needs pyvista)")
@@ -43,7 +92,25 @@ def add_render_argument(p: argparse.ArgumentParser) -> None:
 
 def add_case_arguments(p: argparse.ArgumentParser, alignment: str = "twisted") -> None:
     """Add the case options: alignment, hand, twist density, model, geometry and material
-    overrides, loading (units in the help texts; defaults are the paper's)."""
+    overrides, loading (units in the help texts; defaults are the paper's).
+
+    Parameters
+    ----------
+    p : argparse.ArgumentParser
+        The command's parser.
+    alignment : str
+        The default ``--alignment``.
+
+    Examples
+    --------
+    >>> import argparse
+    >>> from clce_fem.cli.options import add_case_arguments
+    >>> parser = argparse.ArgumentParser()
+    >>> add_case_arguments(parser, alignment="longitudinal")
+    >>> args = parser.parse_args(["--rout", "0.9"])
+    >>> args.alignment, args.rout, args.dp, args.ns
+    ('longitudinal', 0.9, 10.0, 8)
+    """
     p.add_argument("--alignment", default=alignment, choices=tuple(presets.SAMPLES),
                    help=f"director programme (default {alignment}), or one of the paper's "
                         "samples: twisted18, twisted9 also set the sample's twist density, "
@@ -78,7 +145,21 @@ def add_case_arguments(p: argparse.ArgumentParser, alignment: str = "twisted") -
 
 
 def case_from_args(args: argparse.Namespace) -> Case:
-    """The :class:`Case` of parsed options; a bad value prints one line and exits with 2."""
+    """The :class:`~clce_fem.model.params.Case` of parsed options; a bad value prints one line
+    and exits with code 2.
+
+    Examples
+    --------
+    >>> from clce_fem.cli.options import case_from_args
+    >>> from clce_fem.cli.parsers import inflate_parser
+    >>> case = case_from_args(inflate_parser().parse_args(["--alignment", "twisted9"]))
+    >>> case.programme.twist_density
+    9.0
+    >>> case_from_args(inflate_parser().parse_args(["--alpha", "-1"]))  # stderr: one line
+    Traceback (most recent call last):
+    ...
+    SystemExit: 2
+    """
     try:
         return make_case(args.alignment, hand=args.hand, twist_density=args.twist_density,
                          model=args.model, rin=args.rin, rout=args.rout, length=args.length,

@@ -1,5 +1,13 @@
 """The options of every ``clce-fem`` command, one parser per command: the same names, units
-and defaults whichever entry point (``clce-fem``, ``demos/*.py``, a sweep) runs it."""
+and defaults whichever entry point (``clce-fem``, ``demos/*.py``, a sweep) runs it.
+
+Examples
+--------
+>>> from clce_fem.cli.parsers import inflate_parser
+>>> args = inflate_parser().parse_args(["--kinematics", "axisymmetric", "--pmax", "40"])
+>>> args.kinematics, args.pmax, args.mesh, args.snap
+('axisymmetric', 40.0, None, 'relax')
+"""
 
 from __future__ import annotations
 
@@ -43,7 +51,17 @@ PROGRAM_KINEMATICS: tuple[str, ...] = ("thickwall", "axisymmetric", "3d")
 
 
 def add_kinematics_argument(p: Parser, default: str) -> None:
-    """``--kinematics membrane|thickwall|axisymmetric|3d`` (one meaning in every command)."""
+    """Add ``--kinematics membrane|thickwall|axisymmetric|3d`` (one meaning in every command).
+
+    Examples
+    --------
+    >>> from clce_fem.cli.options import Parser
+    >>> from clce_fem.cli.parsers import add_kinematics_argument
+    >>> parser = Parser(prog="demo")
+    >>> add_kinematics_argument(parser, "thickwall")
+    >>> parser.parse_args([]).kinematics
+    'thickwall'
+    """
     p.add_argument("--kinematics", default=default, choices=ALL_KINEMATICS,
                    help="model kind: membrane balloon, thick-wall tube (seconds), axisymmetric "
                         "finite elements with twist (seconds to minutes), 3d finite elements "
@@ -51,10 +69,28 @@ def add_kinematics_argument(p: Parser, default: str) -> None:
 
 
 class InflateParser(Parser):
-    """The parser of ``clce-fem inflate``: :class:`Parser` that also refuses ``--mesh`` with
-    ``--mesh-file`` (from the command line or a ``--config`` file alike)."""
+    """The parser of ``clce-fem inflate``: :class:`~clce_fem.cli.options.Parser` that also
+    refuses ``--mesh`` with ``--mesh-file`` (from the command line or a ``--config`` file
+    alike).
+
+    Examples
+    --------
+    >>> from clce_fem.cli.parsers import inflate_parser
+    >>> type(inflate_parser()).__name__
+    'InflateParser'
+    """
 
     def parse_args(self, args=None, namespace=None):
+        """Parse, then refuse ``--mesh`` given with ``--mesh-file`` (exit code 2).
+
+        Examples
+        --------
+        >>> from clce_fem.cli.parsers import inflate_parser
+        >>> inflate_parser().parse_args(["--mesh", "coarse", "--mesh-file", "mesh.msh"])
+        Traceback (most recent call last):
+        ...
+        SystemExit: 2
+        """
         parsed = super().parse_args(args, namespace)
         if getattr(parsed, "mesh", None) is not None and getattr(parsed, "mesh_file", None):
             self.error(f"mesh = {parsed.mesh!r} and mesh_file = '{parsed.mesh_file}' are both "
@@ -63,7 +99,15 @@ class InflateParser(Parser):
 
 
 def inflate_parser() -> Parser:
-    """Options of ``clce-fem inflate`` and ``demos/inflate.py``."""
+    """Options of ``clce-fem inflate`` and ``demos/inflate.py``.
+
+    Examples
+    --------
+    >>> from clce_fem.cli.parsers import inflate_parser
+    >>> args = inflate_parser().parse_args([])
+    >>> args.alignment, args.kinematics, args.seed, args.line_search
+    ('twisted', '3d', None, 'basic')
+    """
     p = InflateParser(prog="clce-fem inflate", epilog=UNITS,
                       description="Inflate a programmed CLCE hollow fibre (3D finite elements)")
     add_case_arguments(p, alignment="twisted")
@@ -111,7 +155,14 @@ def inflate_parser() -> Parser:
 
 
 def mesh_parser() -> Parser:
-    """Options of ``clce-fem mesh``."""
+    """Options of ``clce-fem mesh``.
+
+    Examples
+    --------
+    >>> from clce_fem.cli.parsers import mesh_parser
+    >>> mesh_parser().parse_args(["--kinematics", "axisymmetric"]).kinematics
+    'axisymmetric'
+    """
     p = Parser(prog="clce-fem mesh", epilog=UNITS,
                description="Write the mesh of a fibre at a mesh level: gmsh mesh.msh (with "
                            "the physical groups the solvers use), mesh.xdmf + mesh.h5 with "
@@ -134,7 +185,15 @@ def mesh_parser() -> Parser:
 
 
 def membrane_parser() -> Parser:
-    """Options of ``clce-fem membrane`` and ``demos/membrane.py``."""
+    """Options of ``clce-fem membrane`` and ``demos/membrane.py``.
+
+    Examples
+    --------
+    >>> from clce_fem.cli.parsers import membrane_parser
+    >>> args = membrane_parser().parse_args([])
+    >>> args.alignment, args.kinematics, args.n_quad
+    ('longitudinal', 'membrane', 8)
+    """
     p = Parser(prog="clce-fem membrane", epilog=UNITS,
                description="Inflate a CLCE hollow fibre with the membrane or thick-wall model "
                            "(with --kinematics axisymmetric|3d: 'clce-fem inflate' of the same "
@@ -153,7 +212,15 @@ def membrane_parser() -> Parser:
 
 
 def program_parser() -> Parser:
-    """Options of ``clce-fem program`` and ``demos/program.py``."""
+    """Options of ``clce-fem program`` and ``demos/program.py``.
+
+    Examples
+    --------
+    >>> from clce_fem.cli.parsers import program_parser
+    >>> args = program_parser().parse_args(["--protocol", "inflate"])
+    >>> args.protocol, args.relaxed, args.kinematics
+    ('inflate', 1.0, 'thickwall')
+    """
     from clce_fem.model import presets
 
     protocols = tuple(presets.PROTOCOLS)
@@ -210,7 +277,15 @@ def program_parser() -> Parser:
 
 
 def render_parser() -> Parser:
-    """Options of ``clce-fem render``."""
+    """Options of ``clce-fem render``.
+
+    Examples
+    --------
+    >>> from clce_fem.cli.parsers import render_parser
+    >>> args = render_parser().parse_args(["runs/twisted", "--pressures", "0", "40"])
+    >>> args.run_dir, args.pressures, args.height
+    ('runs/twisted', [0.0, 40.0], 720)
+    """
     p = Parser(prog="clce-fem render", epilog=UNITS,
                description="Render a run folder (3D, or axisymmetric revolved): a PNG per "
                            "pressure, a montage, a GIF (MP4 with ffmpeg), and the curves against "

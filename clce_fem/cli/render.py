@@ -1,6 +1,14 @@
 """The ``clce-fem render`` command (and ``python demos/render.py``): the pictures of a run
 folder (a PNG per pressure, a montage, an animation) and its curves beside the reduced
-models."""
+models.
+
+Examples
+--------
+>>> from clce_fem.cli.render import main
+>>> main(["runs/twisted", "--pressures", "0", "40", "--no-animation"])  # doctest: +SKIP
+files: runs/twisted/render/fibre_00_0kPa.png, ...
+0
+"""
 
 from __future__ import annotations
 
@@ -10,7 +18,19 @@ from clce_fem.cli.parsers import render_parser
 
 
 def main(argv: list[str] | None = None) -> int:
-    """``clce-fem render RUN_DIR``: images of the fields and the curve figure."""
+    """``clce-fem render RUN_DIR``: images of the fields and the curve figure; returns the
+    exit code.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from clce_fem.cli.render import main
+    >>> with tempfile.TemporaryDirectory() as empty:  # stderr: no fields.xdmf there
+    ...     main([empty])
+    Traceback (most recent call last):
+    ...
+    SystemExit: 2
+    """
     p = render_parser()
     args = p.parse_args(argv)
     run_dir = Path(args.run_dir)

@@ -1,7 +1,7 @@
 """A run's stored fields as pyvista grids for pictures, an axisymmetric run's revolved into 3D.
 
 :class:`FieldSeries` reads the steps of ``fields.vtkhdf``
-(:class:`clce_fem.fem.measure.VTKHDFSeries`: VTK reads it directly) or, for runs written before it
+(:class:`clce_fem.fem.fields.VTKHDFSeries`: VTK reads it directly) or, for runs written before it
 existed, ``fields.xdmf``: dolfinx's XDMF refers to its mesh through ``xi:include``, which VTK's
 XDMF reader (the one ``pyvista.read`` uses) cannot follow -- it crashes (VTK 9.7) -- so a flat copy
 is read instead (mesh in each time step, absolute ``.h5`` paths; no ``h5py`` needed).
@@ -13,6 +13,14 @@ the Cartesian displacement of ``x = (R + u_R) e_r(Theta + phi) + (Z + u_Z) e_z``
 data (``wavelength_nm``, ...) copied to the wedges, so that
 :func:`clce_fem.pictures.render.render_run` draws both kinds of run alike. Units: mm, rad, nm,
 kPa.
+
+Examples
+--------
+>>> from clce_fem.pictures.revolve import FieldSeries, RevolvedSeries, is_axisymmetric
+>>> with FieldSeries("runs/twisted-axisymmetric/fields.vtkhdf") as series:  # doctest: +SKIP
+...     grid = RevolvedSeries(series).grid(pressure=40.0)
+>>> grid.n_cells  # 64 wedges per triangle of the meridian mesh     # doctest: +SKIP
+34560
 """
 
 from __future__ import annotations
@@ -89,6 +97,19 @@ class FieldSeries:
         pressure (kPa; XDMF files of older runs).
     pressures : list of float
         The gauge pressure (kPa) of each step.
+
+    Raises
+    ------
+    ValueError
+        For a file without time steps.
+
+    Examples
+    --------
+    >>> from clce_fem.pictures.revolve import FieldSeries
+    >>> with FieldSeries("runs/twisted/fields.vtkhdf") as series:     # doctest: +SKIP
+    ...     grid = series.grid(pressure=20.0)
+    ...     print(series.pressures[:3], "wavelength_nm" in grid.cell_data)
+    [0.0, 10.0, 20.0] True
     """
 
     def __init__(self, path: str | os.PathLike, rows: list[dict] | None = None) -> None:
@@ -138,8 +159,20 @@ class FieldSeries:
         return times, (None if None in pressures else pressures)
 
     def step_at(self, pressure: float) -> int:
-        """The first stored step at ``pressure`` (kPa, to 1e-6 relative); ``ValueError`` if
-        there is none (an arc-length path may visit a pressure again: use its step)."""
+        """The first stored step at ``pressure`` (kPa, to 1e-6 relative).
+
+        An arc-length path may visit a pressure again: use its step then.
+
+        Raises
+        ------
+        ValueError
+            If there is none.
+
+        Examples
+        --------
+        >>> series.step_at(20.0)  # an open FieldSeries                  # doctest: +SKIP
+        2
+        """
         tol = 1e-6 * max(1.0, abs(pressure))
         for k, p in enumerate(self.pressures):
             if abs(p - pressure) <= tol:
@@ -160,6 +193,11 @@ class FieldSeries:
         Returns
         -------
         pyvista.UnstructuredGrid
+
+        Examples
+        --------
+        >>> series.grid(0).point_data["displacement"].shape[1]            # doctest: +SKIP
+        3
         """
         if (step is None) == (pressure is None):
             raise TypeError("grid() takes a step or a pressure (kPa), not both")
@@ -171,6 +209,12 @@ class FieldSeries:
         return self._reader.read()
 
     def close(self) -> None:
+        """Remove the flat XDMF copy, if one was made.
+
+        Examples
+        --------
+        >>> series.close()                                                # doctest: +SKIP
+        """
         if self._tmp is not None:
             self._tmp.cleanup()
 
@@ -196,6 +240,20 @@ def revolve(grid2d, n_theta: int = N_THETA):
     -------
     pyvista.UnstructuredGrid
         Wedges with the Cartesian ``displacement`` (mm) and the cell data of their triangle.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import pyvista
+    >>> tri = pyvista.UnstructuredGrid(np.array([3, 0, 1, 2]), [pyvista.CellType.TRIANGLE],
+    ...                                np.array([[0.5, 0, 0], [0.85, 0, 0], [0.85, 1.0, 0]]))
+    >>> tri.point_data["displacement"] = np.tile([0.1, 0.0, 0.0], (3, 1))  # u_R = 0.1 mm
+    >>> tri.point_data["rotation"] = np.zeros(3)
+    >>> tri.cell_data["wavelength_nm"] = [650.0]
+    >>> from clce_fem.pictures.revolve import revolve
+    >>> wedges = revolve(tri, n_theta=8)
+    >>> wedges.n_cells, wedges.point_data["displacement"][2].round(3).tolist()
+    (8, [0.1, 0.0, 0.0])
     """
     import pyvista
 
@@ -233,7 +291,32 @@ def revolve(grid2d, n_theta: int = N_THETA):
 class RevolvedSeries:
     """A :class:`FieldSeries` of an axisymmetric run seen as a 3D one: the same ``times``,
     ``pressures`` and ``grid(step)`` / ``grid(pressure=...)``, the grids revolved
-    (:func:`revolve`). Use as a context manager; it closes the series."""
+    (:func:`revolve`). Use as a context manager; it closes the series.
+
+    Parameters
+    ----------
+    series : FieldSeries
+        An open series of the meridian fields.
+    n_theta : int
+        Wedges around the axis.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import pyvista
+    >>> tri = pyvista.UnstructuredGrid(np.array([3, 0, 1, 2]), [pyvista.CellType.TRIANGLE],
+    ...                                np.array([[0.5, 0, 0], [0.85, 0, 0], [0.85, 1.0, 0]]))
+    >>> tri.point_data["displacement"] = np.tile([0.1, 0.0, 0.0], (3, 1))  # u_R = 0.1 mm
+    >>> tri.point_data["rotation"] = np.zeros(3)
+    >>> tri.cell_data["wavelength_nm"] = [650.0]
+    >>> import types
+    >>> from clce_fem.pictures.revolve import RevolvedSeries
+    >>> series = types.SimpleNamespace(times=[0.0], pressures=[0.0], close=lambda: None,
+    ...                                grid=lambda step=None, pressure=None: tri)  # a stand-in
+    >>> with RevolvedSeries(series, n_theta=8) as revolved:
+    ...     revolved.grid(0).n_cells
+    8
+    """
 
     def __init__(self, series: FieldSeries, n_theta: int = N_THETA) -> None:
         self._series = series  # an open FieldSeries of the meridian fields
@@ -241,10 +324,22 @@ class RevolvedSeries:
         self.n_theta = n_theta
 
     def grid(self, step: int | None = None, *, pressure: float | None = None):
-        """The revolved grid of a stored step (:meth:`FieldSeries.grid`)."""
+        """The revolved grid of a stored step (:meth:`FieldSeries.grid`).
+
+        Examples
+        --------
+        >>> RevolvedSeries(series).grid(pressure=40.0).n_cells            # doctest: +SKIP
+        34560
+        """
         return revolve(self._series.grid(step, pressure=pressure), self.n_theta)
 
     def close(self) -> None:
+        """Close the series.
+
+        Examples
+        --------
+        >>> revolved.close()                                              # doctest: +SKIP
+        """
         self._series.close()
 
     def __enter__(self) -> RevolvedSeries:
@@ -255,7 +350,18 @@ class RevolvedSeries:
 
 
 def is_axisymmetric(run_dir: str | os.PathLike) -> bool:
-    """Whether the run folder ``run_dir`` holds an axisymmetric run (its ``run.json``)."""
+    """Whether the run folder ``run_dir`` holds an axisymmetric run (its ``run.json``).
+
+    Examples
+    --------
+    >>> import json, tempfile
+    >>> from pathlib import Path
+    >>> from clce_fem.pictures.revolve import is_axisymmetric
+    >>> with tempfile.TemporaryDirectory() as run:
+    ...     _ = (Path(run) / "run.json").write_text(json.dumps({"kinematics": "axisymmetric"}))
+    ...     is_axisymmetric(run), is_axisymmetric(Path(run) / "missing")
+    (True, False)
+    """
     import json
 
     try:
