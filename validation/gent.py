@@ -42,7 +42,7 @@ from clce_fem.reduced.study import make_model  # noqa: E402
 FIG = Path(__file__).resolve().parent / "figures"
 P_MAX = 200.0  # kPa: the top of the range the real fibres survive
 SAMPLES: dict[str, dict] = {"polydomain": {}, "longitudinal": {}, "circumferential": {},
-                            "twisted18": {"alignment": "twisted", "twist_density": 18.0}}
+                            "twisted18": {"alignment": "twisted18"}}
 KINEMATICS = ("thickwall", "membrane")
 #: Jm values drawn in the figures (Gent variant of model 1) and scanned for the tables.
 JM_FIGURE: tuple[float, ...] = (1.0, 2.0, 5.0, 20.0)

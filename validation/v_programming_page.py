@@ -238,7 +238,7 @@ def disagreements(table: list[dict], ns_rows: list[dict], parts: list[dict]) -> 
         f"(circumferential). With {presets.STRESS_RELAXED_MEASURED:g} of the stress relaxed the "
         f"stretched fibre springs back to {rel['released_length']:.1f} mm of "
         f"{2 * presets.GEOMETRY['polydomain']['length']:g} and {rel['wavelength_nm']:.0f} nm. "
-        "The model's rule that the pitch follows the radial stretch (physics.md section 6) "
+        "The model's rule that the pitch follows the radial stretch (docs/model.md section 10) "
         "thus does not carry the colour through the programming (a possible reason, not "
         "tested here: the helix pitch re-forms during bond exchange).",
         f"- **Inflation.** The programmed longitudinal fibre does not snap (thick wall, model "

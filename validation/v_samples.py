@@ -100,7 +100,7 @@ def references(name: str) -> dict[str, list[dict]]:
 def _observed_snaps() -> str:
     """The experiment's snaps (``presets.OBSERVATIONS``), for the lines above."""
     lo, tw = presets.OBSERVATIONS["longitudinal"], presets.OBSERVATIONS["twisted"]
-    return (f"Experiment (physics.md section 7): the longitudinal fibre jumps at "
+    return (f"Experiment (docs/model.md section 1): the longitudinal fibre jumps at "
             f"~{lo['p_jump_kPa']:g} kPa to {lo['contraction_after_jump']:.0%} contraction and "
             f"{lo['diameter_strain_after_jump']:.0%} diameter strain; the 18 deg/mm twisted one "
             f"turns {abs(tw['twist_before_jump_deg']):g} deg by ~{tw['p_jump_kPa']:g} kPa, then "

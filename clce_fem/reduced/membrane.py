@@ -6,7 +6,7 @@ rho)`` basis (``det F = 1``). Total energy (uJ) at gauge pressure ``P`` (kPa)
 
     E = pi (Rout^2 - Rin^2) L0 Wbar(F) - P pi Rin^2 L0 lam eta^2 - f_tip L0 (lam - 1).
 
-Observables (physics.md section 5, level 1): length strain ``lam - 1``, diameter strain
+Observables (docs/model.md section 7, level 1): length strain ``lam - 1``, diameter strain
 ``eta - 1``, tip rotation ``phi = gamma L0 / (eta Rout)``, thickness ratio ``1/(lam eta)`` and
 the Bragg wavelength ``lambda_0 t/t0``.
 

@@ -1,5 +1,5 @@
 """Semi-inverse thick-wall model: exact incompressible inflation, extension and torsion of an
-infinitely long tube (physics.md section 5, level 2).
+infinitely long tube (docs/model.md section 7, level 2).
 
 A reference point at radius ``R`` (``Rin <= R <= Rout``), angle ``Theta`` and height ``Z`` goes
 to ``r(R)^2 = a^2 + (R^2 - Rin^2)/lam``, ``theta = Theta + tau Z``, ``z = lam Z``. In the
@@ -16,7 +16,7 @@ integrated by Gauss-Legendre quadrature through the wall (``n_quad`` points). Un
 
 Observables: diameter strain of the *outer* surface ``r(Rout)/Rout - 1``; tip rotation
 ``tau L0``; ``thickness_ratio`` the mean ``(r(Rout) - a)/(Rout - Rin)``; the colour comes from
-the outer layers (physics.md section 6), so ``wavelength_nm = lambda_0 * Rout/(lam r(Rout))``
+the outer layers (docs/model.md section 10), so ``wavelength_nm = lambda_0 * Rout/(lam r(Rout))``
 (outer-surface radial stretch, column ``outer_radial_stretch``); ``wavelength_mean_nm`` uses the
 mean thickness ratio instead.
 
