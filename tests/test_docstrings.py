@@ -5,7 +5,7 @@ The NumPy-only modules (:data:`DOCTESTED`) import no DOLFINx; the finite-element
 programming, picture and command-line modules (:data:`FEM_DOCTESTED`) run their examples with
 DOLFINx imported, the lines that need a mesh and a solve marked ``+SKIP``. The check that every
 public name has an Examples section reads the sources (AST, no import), all of ``clce_fem``
-but :data:`NOT_YET_DOCUMENTED`."""
+but :data:`NOT_YET_DOCUMENTED` (none now)."""
 
 import ast
 import doctest
@@ -94,7 +94,7 @@ def test_modules_are_found():
 PACKAGE = Path(__file__).resolve().parents[1] / "clce_fem"
 #: Modules (paths under clce_fem/) whose docstrings are still being written: left out of the
 #: AST check until they pass it.
-NOT_YET_DOCUMENTED: frozenset[str] = frozenset({"cli/sweep.py", "cli/sweep_plan.py"})
+NOT_YET_DOCUMENTED: frozenset[str] = frozenset()
 #: A numpydoc Examples section: the header line and its underline.
 EXAMPLES = re.compile(r"^[ \t]*Examples[ \t]*\n[ \t]*-{3,}[ \t]*$", re.MULTILINE)
 
@@ -200,12 +200,10 @@ def test_the_ast_check_reads_the_whole_package():
 
 #: The modules whose examples run with DOLFINx (and gmsh, pyvista) importable: the solve lines
 #: are ``+SKIP``, the rest (options, helpers, small meshes, the reduced runs) run.
-FEM_DOCTESTED: tuple[str, ...] = tuple(
-    name for name in (*_package("clce_fem.fem"), *_package("clce_fem.solvers"),
-                      *_package("clce_fem.programming"), *_package("clce_fem.cli"),
-                      "clce_fem.pictures.frames", "clce_fem.pictures.render",
-                      "clce_fem.pictures.revolve")
-    if name not in ("clce_fem.cli.sweep", "clce_fem.cli.sweep_plan"))
+FEM_DOCTESTED: tuple[str, ...] = (
+    *_package("clce_fem.fem"), *_package("clce_fem.solvers"), *_package("clce_fem.programming"),
+    *_package("clce_fem.cli"), "clce_fem.pictures.frames", "clce_fem.pictures.render",
+    "clce_fem.pictures.revolve")
 
 
 @pytest.mark.dolfinx

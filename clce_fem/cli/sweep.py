@@ -97,10 +97,35 @@ class _LastLine:
 
 
 def run_case(case: dict, kind: str, args: argparse.Namespace) -> dict:
-    """Run one case (``RUNNERS[kind](case["case"], args)``): ``{"exit_code", "error", "interrupted",
-    "seconds"}``; exceptions are caught (one-line reason; traceback in traceback.txt), in
-    serial. Under MPI an exception is re-raised: it may have happened on one rank only, with
-    the others blocked in a collective, so the run is aborted on all ranks with the message."""
+    """Run one case of :func:`~clce_fem.cli.sweep_plan.plan` with ``RUNNERS[kind]``.
+
+    Exceptions are caught (one-line reason; traceback in ``traceback.txt``), in serial. Under
+    MPI an exception is re-raised: it may have happened on one rank only, with the others
+    blocked in a collective, so the run is aborted on all ranks with the message.
+
+    Parameters
+    ----------
+    case : dict
+        One planned case (its ``case``, ``folder``, ``label``, ...).
+    kind : str
+        The kinematics.
+    args : argparse.Namespace
+        The command's options for this case (its output folder, ``resume``).
+
+    Returns
+    -------
+    dict
+        ``exit_code``, ``error`` (one line or None), ``interrupted``, ``seconds``.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from clce_fem.cli.sweep_plan import plan
+    >>> _, cases = plan(["--over", "rout", "--values", "0.9", "--kinematics", "membrane",
+    ...                  "--pmax", "10", "--no-paths", "--output", tempfile.mkdtemp()])
+    >>> run_case(cases[0], "membrane", cases[0]["args"])["exit_code"]  # doctest: +SKIP
+    0
+    """
     tee, t0 = _LastLine(sys.stderr), time.perf_counter()
     out = {"exit_code": None, "error": None, "interrupted": False}
     try:
@@ -160,7 +185,25 @@ def _write_tables(sargs: argparse.Namespace, rows: list[dict], cases: list[dict]
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Entry point of ``clce-fem sweep``; returns the exit code (module docstring)."""
+    """Entry point of ``clce-fem sweep``.
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        The options (default ``sys.argv[1:]``): ``--over``, ``--values``, ``--kinematics``,
+        ``--output``, ``--retry`` and any option of the case command.
+
+    Returns
+    -------
+    int
+        0 every case done (completed or ballooned), 3 some case not, 2 bad input.
+
+    Examples
+    --------
+    >>> main(["--over", "rout", "--values", "0.9", "1.0", "--kinematics", "thickwall",
+    ...       "--pmax", "20", "--output", "runs/sweep-rout"])  # doctest: +SKIP
+    0
+    """
     argv = sys.argv[1:] if argv is None else list(argv)
     sargs, cases = plan(argv)
     kind, comm = sargs.kinematics, _comm()

@@ -67,7 +67,21 @@ def vary(case: Case, dest: str, value: object) -> Case:
 
 
 def sweep_parser() -> Parser:
-    """Options of ``clce-fem sweep`` itself (every other option goes to each case)."""
+    """Options of ``clce-fem sweep`` itself (every other option goes to each case).
+
+    Returns
+    -------
+    Parser
+        Parse with ``parse_known_args``: the rest are the cases' options.
+
+    Examples
+    --------
+    >>> args, rest = sweep_parser().parse_known_args(
+    ...     ["--over", "rout", "--values", "0.9", "1.0", "--kinematics", "membrane",
+    ...      "--pmax", "20"])
+    >>> args.over, args.values, rest
+    ('rout', ['0.9', '1.0'], ['--pmax', '20'])
+    """
     p = Parser(prog="clce-fem sweep", allow_abbrev=False,
                description="Run several cases one after another over one case option and "
                            "tabulate them (OUTPUT/sweep.csv, OUTPUT/sweep.json). Any other "
@@ -131,9 +145,30 @@ def _read_json(path: Path) -> dict | None:
 
 
 def plan(argv: list[str]) -> tuple[argparse.Namespace, list[dict]]:
-    """The sweep options and the checked cases (value, folder, Case, options, record) of
-    ``argv``.
-    Bad input prints one line and raises ``SystemExit(2)`` before any case runs."""
+    """The sweep options and the checked cases of ``argv``.
+
+    Bad input prints one line and raises ``SystemExit(2)`` before any case runs.
+
+    Parameters
+    ----------
+    argv : list of str
+        The sweep's command line (without ``sweep``).
+
+    Returns
+    -------
+    tuple
+        The sweep's options and one dict per case: ``value``, ``label``, ``folder``,
+        ``case`` (the :class:`~clce_fem.model.params.Case`), ``args`` (its options) and
+        ``ident`` (what its record must match).
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> _, cases = plan(["--over", "rout", "--values", "0.9", "1.0", "--kinematics",
+    ...                  "membrane", "--output", tempfile.mkdtemp()])
+    >>> [c["label"] for c in cases], cases[1]["case"].geometry.rout
+    (['rout=0.9', 'rout=1'], 1.0)
+    """
     sp = sweep_parser()
     sargs, rest = sp.parse_known_args(argv)
     kind = sargs.kinematics
@@ -221,8 +256,31 @@ def _case_dests() -> set[str]:
 
 
 def inspect(case: dict, kind: str, retry: bool = False) -> dict:
-    """What to do with ``case``'s folder: ``{"action": skip | resume | run, "status"}``, or
-    ``{"error": ...}`` when it holds a run of another case."""
+    """What to do with a planned case's folder.
+
+    Parameters
+    ----------
+    case : dict
+        One case of :func:`plan`.
+    kind : str
+        The kinematics.
+    retry : bool
+        Run again a finite-element case that stopped.
+
+    Returns
+    -------
+    dict
+        ``{"action": "skip" | "resume" | "run", "status"}``, or ``{"error": ...}`` when the
+        folder holds a run of another case.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> _, cases = plan(["--over", "rout", "--values", "0.9", "--kinematics", "membrane",
+    ...                  "--output", tempfile.mkdtemp()])
+    >>> inspect(cases[0], "membrane")  # nothing there yet
+    {'action': 'run', 'status': None}
+    """
     folder, fe = case["folder"], kind not in REDUCED
     record = _read_json(folder / ("run.json" if fe else "summary.json"))
     if record is None:
@@ -246,7 +304,27 @@ def inspect(case: dict, kind: str, retry: bool = False) -> dict:
 
 
 def results(folder: Path, kind: str) -> dict:
-    """The key results of a case folder (whatever is there, also for a failed case)."""
+    """The key results of a case folder (whatever is there, also for a failed case).
+
+    Parameters
+    ----------
+    folder : Path
+        The case's folder.
+    kind : str
+        The kinematics.
+
+    Returns
+    -------
+    dict
+        Of :data:`~clce_fem.cli.sweep.COLUMNS`, those the folder gives (strains, kPa, deg, s).
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from pathlib import Path
+    >>> results(Path(tempfile.mkdtemp()), "membrane")["status"] is None  # an empty folder
+    True
+    """
     out: dict = {}
     if kind not in REDUCED:
         record = _read_json(folder / "run.json") or {}
