@@ -84,7 +84,8 @@ class ReducedModel(ReducedKinematics):
         #: energy scale (uJ): shear modulus times wall volume
         self.e_scale = case.material.mu * self.wall_volume
         #: re-referenced networks at the integration points (:mod:`clce_fem.model.network`), set
-        #: by :func:`clce_fem.programming.simulate.programmed_model`; ``None``: the plain ``n0``
+        #: by :meth:`clce_fem.programming.programmed.Programmed._programmed_model`; ``None``:
+        #: the plain ``n0``
         self.networks: list | None = None
         self._n_prev: np.ndarray | None = None
         self._cache: tuple | None = None
