@@ -32,8 +32,8 @@ from clce_fem.solvers.arclength import ArcLength  # noqa: E402
 
 @pytest.fixture(scope="module")
 def twisted():
-    """The twisted fibre without tip load and its coarse meridian mesh."""
-    case = make_case("twisted", pmax=60.0, tip_load=False)
+    """The paper's 18 deg/mm twisted fibre without tip load and its coarse meridian mesh."""
+    case = make_case("twisted18", pmax=60.0, tip_load=False)
     return case, aximesh.build_mesh(case.geometry, "coarse")
 
 
