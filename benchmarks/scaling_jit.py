@@ -13,7 +13,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from benchmarks.bench_common import HERE, PY, ROOT, say
+from benchmarks.bench_common import PY, ROOT, say
 
 #: The child process: imports, the problem's forms, its first residual and Jacobian, the
 #: baseline's forms (``bench_newton.NeoHookeanBaseline``), timed; printed as JSON.
@@ -21,9 +21,8 @@ JIT_CHILD = r"""
 import json, sys, time
 t0 = time.perf_counter()
 from mpi4py import MPI
-sys.path.insert(0, {here!r})
-from bench_newton import NeoHookeanBaseline
-from clce_fem import geometry as geo
+from benchmarks.bench_newton import NeoHookeanBaseline  # (run with cwd = the checkout)
+from clce_fem.fem import gmshmesh as geo
 from clce_fem.model.params import make_case
 from clce_fem.fem.fibre import FibreProblem
 t_import = time.perf_counter() - t0
@@ -48,7 +47,7 @@ def run_jit(repeat: int) -> dict:
     number of compiled modules."""
     cache = tempfile.mkdtemp(prefix="clce-jit-")
     env = {**os.environ, "XDG_CACHE_HOME": cache}
-    code = JIT_CHILD.format(here=str(HERE))
+    code = JIT_CHILD.format()
     runs = []
     try:
         for label in ["cold"] + ["warm"] * repeat:

@@ -20,7 +20,7 @@ PROFILE_CHILD = r"""
 import sys
 from mpi4py import MPI
 from dolfinx.fem import petsc as fem_petsc
-from clce_fem import geometry as geo
+from clce_fem.fem import gmshmesh as geo
 from clce_fem.model.params import make_case
 from clce_fem.fem.fibre import FibreProblem
 case = make_case("circumferential", pmax=10.0)

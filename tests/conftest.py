@@ -7,6 +7,8 @@ DOLFINx is not installed, the marked tests are skipped here, with the reason.
 
 import importlib.util
 import shutil
+import sys
+from pathlib import Path
 
 import pytest
 
@@ -26,7 +28,8 @@ def _installed(name: str) -> bool:
 def pytest_collection_modifyitems(config, items):
     """Skip the ``dolfinx`` tests without DOLFINx and the ``mpi`` ones without mpiexec."""
     missing = {"dolfinx": not (_installed("dolfinx") and _installed("gmsh")),
-               "mpi": shutil.which("mpiexec") is None}
+               "mpi": not (Path(sys.executable).parent / "mpiexec").exists()
+               and shutil.which("mpiexec") is None}  # the wheel's MPICH sits beside python
     for item in items:
         for mark, absent in missing.items():
             if absent and item.get_closest_marker(mark):

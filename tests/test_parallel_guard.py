@@ -132,7 +132,7 @@ _RANK1_FAILS = """
 
     from mpi4py import MPI
 
-    from clce_fem import cli
+    from clce_fem.cli import main as cli
     from clce_fem.fem.parallel import run_collectively
 
 
