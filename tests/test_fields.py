@@ -77,8 +77,27 @@ MESHIO_READ = """
 """
 
 
+#: The VTKHDF format version the field files carry needs VTK >= 9.4 to be read.
+VTK_FOR_VTKHDF = (9, 4)
+
+
+def _needs_vtk_for_vtkhdf() -> None:
+    """Skip (with the version) where this VTK is older than the files' format."""
+    res = subprocess.run([sys.executable, "-c", "import vtk; v = vtk.vtkVersion; "
+                          "print(v.GetVTKMajorVersion(), v.GetVTKMinorVersion())"],
+                         capture_output=True, text=True, timeout=120, check=False)
+    if res.returncode != 0:
+        pytest.skip("vtk does not import here")
+    version = tuple(int(x) for x in res.stdout.split())
+    if version < VTK_FOR_VTKHDF:
+        pytest.skip(f"VTK {version[0]}.{version[1]} cannot read VTKHDF 2.2 files (needs "
+                    f"{VTK_FOR_VTKHDF[0]}.{VTK_FOR_VTKHDF[1]})")
+
+
 def _read(tmp: Path, code: str, *args) -> dict:
     """Run ``code`` with ``args`` in a fresh interpreter; its JSON output."""
+    if code is PYVISTA_READ:
+        _needs_vtk_for_vtkhdf()
     script = tmp / "read_fields.py"
     script.write_text(textwrap.dedent(code))
     res = subprocess.run([sys.executable, str(script), *map(str, args)], capture_output=True,
@@ -165,6 +184,8 @@ def test_xdmf_holds_the_pressure_of_each_step(axisymmetric_run):
 @pytest.mark.parametrize("name", ["fields.vtkhdf", "fields.xdmf"])
 def test_field_series_by_step_or_pressure(axisymmetric_run, name):
     out, _ = axisymmetric_run
+    if name.endswith(".vtkhdf"):
+        _needs_vtk_for_vtkhdf()
     from clce_fem.pictures.revolve import FieldSeries, RevolvedSeries
 
     with FieldSeries(out / name) as series:
@@ -259,6 +280,7 @@ def test_two_ranks_write_the_nodes_in_the_files_order(tmp_path, kind, level):
                           str(tmp_path / "fields.xdmf")], capture_output=True, text=True,
                          timeout=600, env={**os.environ, "PYTHONPATH": str(ROOT)}, check=False)
     assert res.returncode == 0, res.stderr[-2000:]
+    _needs_vtk_for_vtkhdf()
     got = _read(tmp_path, """
         import json, sys
         import numpy as np

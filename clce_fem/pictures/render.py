@@ -36,7 +36,12 @@ from pathlib import Path
 import numpy as np
 
 from clce_fem.pictures.frames import FRAME_HEIGHT, Framer, _save_png, montage, write_animation
-from clce_fem.pictures.revolve import FieldSeries, RevolvedSeries, is_axisymmetric
+from clce_fem.pictures.revolve import (
+    FieldSeries,
+    RevolvedSeries,
+    is_axisymmetric,
+    reads_vtkhdf,
+)
 
 
 def _deformed_bounds(series) -> list[float]:
@@ -211,7 +216,8 @@ def render_run(run_dir: str | os.PathLike, pressures: Sequence[float] | None = N
     rows = read_csv(csv) if csv.exists() else []
     files: list[Path] = []
     path = run_dir / "fields.vtkhdf"
-    fields = FieldSeries(path if path.exists() else run_dir / "fields.xdmf", rows or None)
+    usable = path.exists() and reads_vtkhdf()  # an older VTK reads the XDMF only
+    fields = FieldSeries(path if usable else run_dir / "fields.xdmf", rows or None)
     with RevolvedSeries(fields) if is_axisymmetric(run_dir) else fields as series:
         states = States(series.times, rows, series.pressures)
         chosen = states.pick(pressures)

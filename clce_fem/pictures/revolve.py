@@ -77,6 +77,24 @@ def _flat_xdmf(src: Path, folder: Path) -> Path:
     return flat
 
 
+#: The VTKHDF version of the field files (2.2) needs this VTK to be read.
+VTK_FOR_VTKHDF: tuple[int, int] = (9, 4)
+
+
+def reads_vtkhdf() -> bool:
+    """Whether this VTK reads the runs' ``fields.vtkhdf`` (else use ``fields.xdmf``).
+
+    Examples
+    --------
+    >>> isinstance(reads_vtkhdf(), bool)
+    True
+    """
+    import vtk
+
+    v = vtk.vtkVersion
+    return (v.GetVTKMajorVersion(), v.GetVTKMinorVersion()) >= VTK_FOR_VTKHDF
+
+
 class FieldSeries:
     """The stored steps of a run's field file as pyvista grids in the reference configuration,
     with point data ``displacement`` (mm) and cell data ``wavelength_nm``, ``mean_director``,
