@@ -117,8 +117,8 @@ def test_stretching_orders_the_polydomain_along_the_axis():
 
 def test_stretch_twist_bias_follows_the_outer_material_helix():
     """The bias angle grows through the wall towards the outer surface, mirrors with the hand,
-    and on the outer surface is within 1 deg of atan(Rout tau0) of the programmed tube (measured
-    12.56 vs 12.50 deg at 18 deg/mm: the samples follow the sheared material lines there)."""
+    and on the outer surface is within 1 deg of atan(Rout tau0) of the programmed tube (the
+    samples follow the sheared material lines there)."""
     right = program(Protocol("stretch-twist", twist_density=18.0))
     left = program(Protocol("stretch-twist", twist_density=18.0, hand="left"))
     sr, sl = right.statistics(), left.statistics()

@@ -217,9 +217,9 @@ def test_displacement_degree_option():
 
 def test_p3_tube_agrees_with_p2():
     """A short neo-Hookean tube at 10 kPa with P3-P2 and with P2-P1 on the same mesh: the
-    same mid-length diameter strain to 1% (measured: 0.17%), both converged in a few Newton
-    iterations. (The pointwise |J - 1| is *not* smaller with P3-P2: 3.3e-3 against 1.4e-3 in
-    the middle third here; J - 1 is orthogonal to the multiplier space, not zero.)"""
+    same mid-length diameter strain to 1%, both converged in a few Newton iterations. (The
+    pointwise |J - 1| is not smaller with P3-P2: J - 1 is orthogonal to the multiplier space,
+    not zero; validation/REPORT.md, the incompressibility section.)"""
     from clce_fem.fem.fibre import SolverOptions
     from clce_fem.fem.measure import Probe
 
@@ -240,9 +240,8 @@ def test_p3_tube_agrees_with_p2():
 
 def test_volumetric_penalty_keeps_volume_without_locking():
     """The circumferential fibre at 20 kPa on the coarse mesh without and with the volumetric
-    penalty kappa = 100 mu: the mid-length strains agree to 1% (no locking; measured 0.2%),
-    and only with the penalty is max |J - 1| in the middle third of the free length within
-    1e-3 (measured 4.9e-3 without, 2.6e-4 with)."""
+    penalty kappa = 100 mu: the mid-length strains agree to 1% (no locking), and only with the
+    penalty is max |J - 1| in the middle third of the free length within 1e-3."""
     import ufl
 
     from clce_fem.fem.fibre import SolverOptions
