@@ -1,6 +1,6 @@
 """The axisymmetric section's runs (``v_axisymmetric.py``): a case on a meridian mesh level
 through its pressure programme with :class:`clce_fem.solvers.inflation.Inflation`, every recorded
-state with its far-field observables (:func:`far_field`), cached as ``figures/v_axi_<name>.csv``."""
+state with its far-field observables (:func:`far_field`), cached as ``data/v_axi_<name>.csv``."""
 
 from __future__ import annotations
 

@@ -9,7 +9,7 @@ tables, at :data:`JM_SCAN` (model 1 and model 2 based); traces the equilibrium p
 helix-averaged shortcut (``energy = "gent-averaged"``) is from the per-sample Gent energy; and
 bisects the largest Jm for which the circumferential fibre has no limit point below 200 kPa
 (model 1; model 2 with ``--threshold-m2``).
-Everything goes to ``figures/gent_summary.json``; the tables of ``validation/gent.md`` are
+Everything goes to ``data/gent_summary.json``; the tables of ``validation/gent.md`` are
 printed (markdown). Paper parameters, 0.6 g tip clamp, Ns = 8, right-handed twisted 18 deg/mm.
 
     PYTHONPATH=. python -m validation.gent [--quick] [--threshold-m2]
@@ -286,7 +286,7 @@ def main() -> None:
                   for m in ((1, 2) if args.threshold_m2 else (1,))}
     record = {"results": results, "shortcut_thickwall": shortcut,
               "jm_max_without_limit_point_circumferential": thresholds}
-    out = FIG / "gent_summary.json"
+    out = FIG.parent / "data" / "gent_summary.json"
     tmp = out.with_suffix(".tmp")
     tmp.write_text(json.dumps(record, indent=1, default=str))
     tmp.replace(out)

@@ -3,7 +3,7 @@
 Runs the membrane and thick-wall models (model 1 with equilibrium paths; model 2 with the
 pressure-controlled sweeps only, its kernel is ~20x slower) for the paper's four samples and the
 9 deg/mm twisted fibre, writes ``validation/figures/<sample>_<kinematics>_m<model>.png`` and
-``validation/figures/summaries.json``, and prints one line per run.
+``validation/data/summaries.json``, and prints one line per run.
 
     PYTHONPATH=. python -m validation.reduced_models [--model 1|2|both]
 """
@@ -29,7 +29,7 @@ def main() -> None:
     args = ap.parse_args()
     models = (1, 2) if args.model == "both" else (int(args.model),)
     FIG.mkdir(parents=True, exist_ok=True)
-    out_json = FIG / "summaries.json"
+    out_json = FIG.parent / "data" / "summaries.json"
     results = json.loads(out_json.read_text()) if out_json.exists() else {}
     for model in models:
         for name, kw in SAMPLES.items():

@@ -1,7 +1,7 @@
 """Write ``validation/REPORT.md`` from the cached tables of the validation scripts.
 
 Nothing is computed here except the reduced-model references (seconds) and the figures: every
-section comes from the ``report()`` of its script, which reads ``figures/v_*.csv``. Missing
+section comes from the ``report()`` of its script, which reads ``data/v_*.csv``. Missing
 tables give a section that says which command produces them.
 
     python -m validation.report [--quick] [--output PATH]
@@ -62,7 +62,7 @@ def runs_table() -> str:
     body = [[name, r.get("status", "")[:50], r.get("mesh", ""), r.get("cells", ""),
              r.get("dofs", ""), r.get("ranks", ""), r.get("newton_its", ""), r.get("run_s", ""),
              r.get("date", ""), f"`{r.get('command', '')}`"] for name, r in sorted(log.items())]
-    return vlib.md_table(["run (figures/v_<run>.csv)", "status", "mesh", "cells", "dofs",
+    return vlib.md_table(["run (data/v_<run>.csv)", "status", "mesh", "cells", "dofs",
                           "ranks", "Newton its", "time (s)", "date", "command"], body)
 
 
@@ -195,7 +195,7 @@ def build(quick: bool = False) -> str:
         "# Validation report" + (" - quick mode" if quick else ""), "",
         f"Generated {now} by `python -m validation.report{' --quick' if quick else ''}` "
         "(called by `python -m validation.run_all`, which also runs the computations; "
-        "`--reuse` regenerates this page from the cached tables in `validation/figures/v_*.csv`"
+        "`--reuse` regenerates this page from the cached tables in `validation/data/v_*.csv`"
         " without recomputing). Software: " + versions() + f". Machine: {os.cpu_count()} "
         "CPU cores, shared with other jobs while these runs were made, so wall times are "
         "indicative only. Units: mm, kPa, mN, uJ, deg, nm. The cached 3D runs dated up to "

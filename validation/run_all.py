@@ -2,7 +2,7 @@
 programming page (``v_programming.py``), the slow 3D validations of the test suite
 (``pytest -m slow``), the validation scripts
 (``v_*.py``, 3D against exact and reduced models, each caching its tables in
-``validation/figures/v_*.csv``) and the page ``validation/REPORT.md`` built from those tables.
+``validation/data/v_*.csv``) and the page ``validation/REPORT.md`` built from those tables.
 
     python -m validation.run_all            # everything (hours on a 2-core machine)
     python -m validation.run_all --reuse    # only REPORT.md (and figures) from cached tables

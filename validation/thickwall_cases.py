@@ -1,6 +1,6 @@
 """Item 2's long tubes (``v_thickwall.py``): the cases and their pressure levels, the
 thick-wall references (:func:`reference`, :func:`first_limit`: reduced-model sweeps with the 3D
-solver's imperfection, cached in ``figures/v_thickwall_<case>_ref.csv`` and ``_sweep.csv``),
+solver's imperfection, cached in ``data/v_thickwall_<case>_ref.csv`` and ``_sweep.csv``),
 the cached 3D tables (:func:`load`) and their comparison with the references
 (:func:`compare`, :func:`pressure_at`, :func:`worst_errors`)."""
 

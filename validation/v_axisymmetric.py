@@ -3,7 +3,7 @@ convergence and its agreement with the 3D solver.
 
     python -m validation.v_axisymmetric [--quick] [--reuse] [--only NAME ...]
 
-Sections (tables ``figures/v_axi_*.csv``):
+Sections (tables ``data/v_axi_*.csv``):
 
 1. Rivlin's tube (neo-Hookean, clamp and plug, no tip load) on every meridian level: the
    mid-length outer radius ``b``, thickness ``t`` and far-field axial stretch ``lam`` against

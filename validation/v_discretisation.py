@@ -18,7 +18,7 @@ The target: the default level's strains within 2% of the fine level's.
     python -m validation.v_discretisation [--quick] [--reuse] [--cases circumferential,twisted]
                                           [--variants mesh_coarse,...]
 
-Outputs ``figures/v_disc_<case>_<variant>.csv``, ``figures/v_discretisation.png``. Runtime:
+Outputs ``data/v_disc_<case>_<variant>.csv``, ``figures/v_discretisation.png``. Runtime:
 circumferential ~45 min in all (finer ~26 of them, 18 GB), twisted ~50 min (fine ~25, curved default
 ~10), measured with two jobs on two cores.
 """

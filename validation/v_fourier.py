@@ -9,13 +9,13 @@ inertia, and the axisymmetric bulge of Rivlin's tube against its closed-form ons
    state: revolved onto the 3D ``coarse`` mesh (16 divisions around: ``m <= 8``), converged by
    3D Newton at the same pressure, its negative eigenvalues counted. An axisymmetric state's
    3D count is ``n_0 + 2 sum_m n_m`` (every non-axisymmetric mode comes with its copy turned by
-   a quarter wave). Table ``figures/v_axi_fourier.csv``.
+   a quarter wave). Table ``data/v_axi_fourier.csv``.
 2. Rivlin's neo-Hookean tube (closed, no tip load): a localised axisymmetric bulge sets in
    where ``det d(P, N)/d(a, lam) = 0`` along the uniform inflation (``P`` the pressure, ``N``
    the axial force, both in closed form, :mod:`clce_fem.reduced.rivlin`). For this tube the
    determinant stays positive, so no bulge precedes the pressure maximum: the meridian
    solver's ``m = 0`` count must stay 0 up to the exact limit pressure and turn positive past
-   it. Table ``figures/v_axi_bulge.csv``.
+   it. Table ``data/v_axi_bulge.csv``.
 """
 
 from __future__ import annotations
@@ -155,7 +155,7 @@ def section(reuse: bool = True) -> list[str]:
     fine = vlib.read_table("axi_fourier_fine")
     if fine:
         lines += ["The same states on the converged `fine` meridian level (table "
-                  "`figures/v_axi_fourier_fine.csv`, the same script with `LEVEL = \"fine\"`; "
+                  "`data/v_axi_fourier_fine.csv`, the same script with `LEVEL = \"fine\"`; "
                   "its revolved states do not fit the coarse 3D elements, so no 3D count): "
                   + _fine_summary(fine), ""]
     b = bulge_check(True) if vlib.read_table("axi_bulge") else None

@@ -19,7 +19,7 @@ strain of the reference, and its axial strain against ``lam - 1``; the log-log s
 
     python -m validation.v_membrane_limit [--quick] [--reuse] [--no-3d]
 
-Outputs ``figures/v_membrane_limit.csv``, ``figures/v_membrane_limit_3d_<w>.csv``,
+Outputs ``data/v_membrane_limit.csv``, ``data/v_membrane_limit_3d_<w>.csv``,
 ``figures/v_membrane_limit.png``. Runtime: reduced models seconds; 3D ~6 min.
 """
 

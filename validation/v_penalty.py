@@ -18,8 +18,8 @@ iterations rise.
                                    [--levels coarse] [--snap arc-length]
                                    [--rivlin-kappas 100,300,1000]
 
-Outputs ``figures/v_thickwall_<case>_<level>_k100.csv``; the runs without the penalty are
-``v_thickwall.py``'s own tables; the sweep's ``figures/v_rivlin_default_k<kappa>.csv`` and
+Outputs ``data/v_thickwall_<case>_<level>_k100.csv``; the runs without the penalty are
+``v_thickwall.py``'s own tables; the sweep's ``data/v_rivlin_default_k<kappa>.csv`` and
 ``figures/v_penalty_sweep.png``. Coarse mesh: 1-5 min per case; each Rivlin default-mesh run
 8-10 min.
 """
@@ -138,7 +138,7 @@ def rivlin_sweep(quick: bool = False, level: str = SWEEP_LEVEL,
     tube = rv.exact_tube()
     base = rv.table_name(level, quick)
     kappas = {0.0} | {float(p.stem.removeprefix(f"v_{base}_k")) for p in
-                      vlib.FIG.glob(f"v_{base}_k*.csv") if not p.stem.endswith("_quick")}
+                      vlib.data_path().glob(f"v_{base}_k*.csv") if not p.stem.endswith("_quick")}
     out = []
     for k in sorted(kappas):
         name = rv.table_name(level, quick, bulk=k)

@@ -144,12 +144,12 @@ def three_d(args: argparse.Namespace) -> None:
         run = Path(args.three_d_from)
     rec = json.loads((run / "3d" / "run.json").read_text())
     prog = json.loads((run / "programming.json").read_text())
-    shutil.copyfile(run / "3d" / "results.csv", vlib.FIG / "programming_3d.csv")
-    shutil.copyfile(run / "programmed.csv", vlib.FIG / "programming_3d_thickwall.csv")
+    shutil.copyfile(run / "3d" / "results.csv", vlib.data_path("programming_3d.csv"))
+    shutil.copyfile(run / "programmed.csv", vlib.data_path("programming_3d_thickwall.csv"))
     info = {"command": prog.get("command", ""), "status": rec["status"], "mesh": rec["mesh"],
             "mpi_ranks": rec["mpi_ranks"], "timings": rec["timings"],
             "date": datetime.now(UTC).strftime("%Y-%m-%d %H:%M UTC")}
-    (vlib.FIG / "programming_3d.json").write_text(json.dumps(info, indent=1, default=str))
+    (vlib.data_path("programming_3d.json")).write_text(json.dumps(info, indent=1, default=str))
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -167,17 +167,17 @@ def main(argv: list[str] | None = None) -> int:
                for k in ("stretch", "stretch-twist", "stretch-twist-9") for ns in NS_LEVELS]
     part_rows = [r for k in ("stretch", "stretch-twist", "inflate") for r in parts(k, VARIANTS[k])]
     strip = [{k: v for k, v in r.items() if not k.startswith("_")} for r in table]
-    write_csv(vlib.FIG / "programming_table.csv", strip, columns=list(strip[0]))
+    write_csv(vlib.data_path("programming_table.csv"), strip, columns=list(strip[0]))
     ns_strip = [{k: v for k, v in r.items() if not k.startswith("_")} for r in ns_rows]
-    write_csv(vlib.FIG / "programming_ns.csv", ns_strip, columns=list(ns_strip[0]))
-    write_csv(vlib.FIG / "programming_parts.csv", part_rows, columns=list(part_rows[0]))
+    write_csv(vlib.data_path("programming_ns.csv"), ns_strip, columns=list(ns_strip[0]))
+    write_csv(vlib.data_path("programming_parts.csv"), part_rows, columns=list(part_rows[0]))
     if args.three_d or args.three_d_from:
         three_d(args)
     fem = None
-    if (vlib.FIG / "programming_3d.csv").exists():
-        fem = (read_csv(vlib.FIG / "programming_3d.csv"),
-               read_csv(vlib.FIG / "programming_3d_thickwall.csv"),
-               json.loads((vlib.FIG / "programming_3d.json").read_text()))
+    if (vlib.data_path("programming_3d.csv")).exists():
+        fem = (read_csv(vlib.data_path("programming_3d.csv")),
+               read_csv(vlib.data_path("programming_3d_thickwall.csv")),
+               json.loads((vlib.data_path("programming_3d.json")).read_text()))
         plot_3d(fem)
     path = Path(args.output) if args.output else vlib.FIG.parent / "programming.md"
     atomic_write(path, page(table, ns_rows, part_rows, fem, time.perf_counter() - t0))

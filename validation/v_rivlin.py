@@ -20,7 +20,7 @@ energy ``int W dX`` (fibre + plug) of the final state.
     python -m validation.v_rivlin [--quick] [--reuse] [--levels coarse,default,fine,finer]
     python -m validation.v_rivlin --levels coarse-p2,default-p2,fine-p2
 
-Outputs: ``figures/v_rivlin_<level>.csv`` (one row per pressure), ``figures/v_rivlin.png``,
+Outputs: ``data/v_rivlin_<level>.csv`` (one row per pressure), ``figures/v_rivlin.png``,
 ``figures/v_rivlin_convergence.png``. Runtime (2-core machine, shared): coarse ~1 min, default
 ~15 min, fine (4 pressures) ~25 min, finer (0.5 P_max only) ~30 min.
 """

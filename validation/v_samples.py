@@ -16,12 +16,12 @@ experiment's whole range (10 kPa steps).
 
 End effects: the 3D tip-based length strain and twist over the thick-wall values (an infinite
 tube), and the axial profile of the outer radius and of the local axial stretch at the last
-pressure (``figures/v_samples_<sample>_profile.csv``, native runs only).
+pressure (``data/v_samples_<sample>_profile.csv``, native runs only).
 
     python -m validation.v_samples [--quick] [--reuse] [--level coarse] [--samples A,B]
     python -m validation.v_samples --import longitudinal=DIR --import twisted18=DIR
 
-Outputs ``figures/v_samples_<sample>.csv``, ``figures/v_samples.png``,
+Outputs ``data/v_samples_<sample>.csv``, ``figures/v_samples.png``,
 ``figures/v_end_effects.png``. Runtime ~2 min for the polydomain and circumferential samples;
 hours for the other two (see above).
 """

@@ -25,7 +25,7 @@ density itself).
 case's levels up to that pressure only (e.g. the fine mesh below the longitudinal tube's
 twist onset).
 
-Outputs ``figures/v_thickwall_<case>_<level>.csv`` and ``figures/v_thickwall.png``. Runtime on
+Outputs ``data/v_thickwall_<case>_<level>.csv`` and ``figures/v_thickwall.png``. Runtime on
 the coarse mesh 1-5 min per case (twisted slowest); default ~5x.
 """
 

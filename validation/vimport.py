@@ -2,7 +2,7 @@
 
 The snaps take hours on the coarse mesh (arc length to the pressure maximum, then the damped
 flow), so they are run, interrupted and resumed with the command line; :func:`import_run` turns
-such a run folder into ``figures/v_<name>.csv`` once it has checked that the run is the case
+such a run folder into ``data/v_<name>.csv`` once it has checked that the run is the case
 the table stands for, and adds the far field (:class:`vlib.FarField`) of its checkpointed last
 state.
 """
@@ -69,7 +69,7 @@ def import_run(name: str, run_dir: str | os.PathLike, case, level: str,
     the row it lands on, and the states between the last one before it and that row (arc-length
     states past the pressure maximum: not on the pressure-controlled path) are dropped. Its
     ``run.toml`` is kept as ``v_<name>.toml`` (the command that repeats it: ``demos/inflate.py
-    --config validation/figures/v_<name>.toml``) and the run is logged. If the run's
+    --config validation/data/v_<name>.toml``) and the run is logged. If the run's
     checkpoint holds its last state, the far-field columns and the axial profile
     (``v_<name>_profile.csv``) of that state are added (:class:`vlib.FarField`).
     Raises ``ValueError`` naming the first field that differs."""
@@ -122,7 +122,7 @@ def import_run(name: str, run_dir: str | os.PathLike, case, level: str,
     toml = run_dir / "run.toml"
     vlib.FIG.mkdir(parents=True, exist_ok=True)
     if toml.exists():
-        (vlib.FIG / f"v_{name}.toml").write_text(toml.read_text())
+        vlib.data_path(f"v_{name}.toml").write_text(toml.read_text())
     mtime = (run_dir / "results.csv").stat().st_mtime
     info = {"status": meta.get("status", "-"), "cells": meta["mesh"]["cells"],
             "dofs": meta["mesh"]["dofs"], "mesh": level, "ranks": meta.get("mpi_ranks", 1),
@@ -131,7 +131,7 @@ def import_run(name: str, run_dir: str | os.PathLike, case, level: str,
             "newton_its": newton_its,
             "levels": len(rows) - 1,
             "date": datetime.fromtimestamp(mtime, UTC).strftime("%Y-%m-%d %H:%M UTC"),
-            "command": f"demos/inflate.py --config validation/figures/v_{name}.toml "
+            "command": f"demos/inflate.py --config validation/data/v_{name}.toml "
                        f"(imported by {Path(sys.argv[0]).name} --import)"}
     vlib.write_table(name, rows)
     vlib.log_run(name, info)

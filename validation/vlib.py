@@ -1,10 +1,10 @@
 """Shared helpers of the validation scripts: paths and command line, result caching
-in ``validation/figures/v_*.csv`` and a run log, and small helpers for errors, convergence
+in ``validation/data/v_*.csv`` and a run log, and small helpers for errors, convergence
 rates, figures and Markdown tables. The 3D runs and reduced-model sweeps are in :mod:`vrun`,
 the far-field observables of a 3D state in :mod:`far_field` (:class:`FarField`, re-exported).
 
 Every script in ``validation/`` (``v_*.py``) computes with :func:`vrun.run_3d` (or a reduced
-model), caches its tables as ``figures/v_<name>.csv`` and has a ``report()`` that turns the
+model), caches its tables as ``data/v_<name>.csv`` and has a ``report()`` that turns the
 cached tables into a Markdown section without computing anything; ``run_all.py`` collects them
 into ``REPORT.md``. Units: mm, kPa, mN, uJ (= kPa mm^3), deg.
 """
@@ -75,9 +75,17 @@ def variant_name(base: str, quick: bool = False, degree: int = 2, bulk: float = 
             + ("_quick" if quick else ""))
 
 
+def data_path(name: str = "") -> Path:
+    """``validation/data/<name>``: the cached tables and records, beside :data:`FIG` (so that a
+    test pointing :data:`FIG` at a temporary folder moves both); the folder is made if absent."""
+    folder = FIG.parent / "data"
+    folder.mkdir(parents=True, exist_ok=True)
+    return folder / name
+
+
 def table_path(name: str) -> Path:
-    """``validation/figures/v_<name>.csv``."""
-    return FIG / f"v_{name}.csv"
+    """``validation/data/v_<name>.csv``."""
+    return data_path(f"v_{name}.csv")
 
 
 def read_table(name: str) -> list[dict] | None:

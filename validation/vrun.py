@@ -1,5 +1,5 @@
 """The computations the validation scripts cache: one 3D inflation with the far-field
-observables (:func:`run_3d`, :class:`far_field.FarField`) into ``figures/v_<name>.csv`` and the
+observables (:func:`run_3d`, :class:`far_field.FarField`) into ``data/v_<name>.csv`` and the
 run log, and a pressure-controlled sweep of a reduced model (:func:`reduced_sweep`).
 """
 
