@@ -20,6 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from clce_fem.model.params import Case, ParameterError
+from clce_fem.output.runtoml import write_run_toml
 from clce_fem.output.tables import atomic_write, read_csv, write_csv
 
 #: The model kinds, cheapest first.
@@ -103,8 +104,9 @@ class Run:
     def write(self, folder: str | Path) -> list[Path]:
         """Write the run's tables and record into ``folder`` (made if missing); returns the
         files: reduced runs ``inflation.csv``, ``deflation.csv``, ``path_<k>.csv``,
-        ``summary.json``, ``run.json``; finite-element runs ``results.csv`` and ``run.json``
-        (the fields stay in the folder the run wrote).
+        ``summary.json``; finite-element runs ``results.csv`` (the fields stay where the run
+        wrote them); both ``run.json`` and ``run.toml`` (``clce-fem inflate --config`` repeats
+        the case; a command's own run.toml is kept).
 
         Examples
         --------
@@ -113,7 +115,7 @@ class Run:
         >>> run = clce_fem.inflate(clce_fem.make_case("longitudinal", pmax=10), "membrane")
         >>> with tempfile.TemporaryDirectory() as tmp:
         ...     [f.name for f in run.write(tmp)]
-        ['inflation.csv', 'deflation.csv', 'path_0.csv', 'summary.json', 'run.json']
+        ['inflation.csv', 'deflation.csv', 'path_0.csv', 'summary.json', 'run.json', 'run.toml']
         """
         out = Path(folder)
         out.mkdir(parents=True, exist_ok=True)
@@ -132,7 +134,10 @@ class Run:
             record = {**json.loads(old.read_text()), **record}
         atomic_write(old, json.dumps(record, indent=2, default=str))
         self.folder = self.folder or out
-        return [*files, old]
+        toml = out / "run.toml"  # a command's own (with its solver options) is kept
+        if self.study is not None or not toml.exists():
+            write_run_toml(toml, self.case, self.kinematics, self.mesh)
+        return [*files, old, toml]
 
     @classmethod
     def open(cls, folder: str | Path) -> Run:
@@ -325,6 +330,8 @@ def inflate(case: Case, kinematics: str = "3d", mesh: str | None = None,
 
     mesh, _ = check_options(kinematics, mesh, options.get("seed"))
     result = fe_inflate(case, kinematics, mesh, output, **options)
+    if output is not None and not (Path(output) / "run.toml").exists():
+        write_run_toml(Path(output) / "run.toml", case, kinematics, mesh)
     return Run(case, kinematics, result.rows, result.jumps, result.status, result.stop_reason,
                result.limit_kPa, result.timings, Path(output) if output is not None else None,
                str(options["mesh_file"]) if options.get("mesh_file") else mesh)

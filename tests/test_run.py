@@ -31,6 +31,19 @@ def test_reduced_run_has_columns_jumps_and_round_trips(tmp_path):
         run.resume()
 
 
+def test_run_toml_written_from_python_repeats_the_case(tmp_path):
+    """A run made from Python writes the run.toml that repeats it: every value explicit, so
+    the command line rebuilds the same case (a sample's measured angle and modulus too)."""
+    from clce_fem.cli.options import case_from_args
+    from clce_fem.cli.parsers import inflate_parser
+
+    case = clce_fem.make_case("twisted9", hand="left", pmax=30, rout=0.9, ns=4)
+    clce_fem.inflate(case, "membrane", output=tmp_path / "m", paths=False)
+    args = inflate_parser().parse_args(["--config", str(tmp_path / "m" / "run.toml")])
+    assert args.kinematics == "membrane"
+    assert case_from_args(args) == case
+
+
 def test_bad_kinematics_and_options_are_one_line():
     case = clce_fem.make_case("twisted")
     with pytest.raises(ParameterError, match="kinematics = '2d' is out of range"):

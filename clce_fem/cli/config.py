@@ -31,11 +31,12 @@ from __future__ import annotations
 
 import argparse
 import difflib
-import math
 import os
 import sys
 import tomllib
 from pathlib import Path
+
+from clce_fem.output.runtoml import toml_value
 
 #: Options that are never written back (``config`` itself; ``help``).
 _SKIP: frozenset[str] = frozenset({"config", "help"})
@@ -201,23 +202,6 @@ def parse_args_with_config(parser: argparse.ArgumentParser, argv: list[str] | No
     return argparse.ArgumentParser.parse_args(parser, argv, namespace)
 
 
-def _toml_value(value) -> str:
-    if isinstance(value, list | tuple):
-        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, int):
-        return str(value)
-    if isinstance(value, float):
-        if math.isnan(value):
-            return "nan"
-        if math.isinf(value):
-            return "inf" if value > 0 else "-inf"
-        return repr(value)
-    text = str(value).replace("\\", "\\\\").replace('"', '\\"')
-    return f'"{text}"'
-
-
 def config_text(args: argparse.Namespace, parser: argparse.ArgumentParser | None = None,
                 header: str = "") -> str:
     """The TOML of the effective options.
@@ -260,7 +244,7 @@ def config_text(args: argparse.Namespace, parser: argparse.ArgumentParser | None
         if value is None:
             lines.append(f"# {key} = (unset: default){comment}")
         elif isinstance(value, bool | int | float | str | list | tuple):
-            lines.append(f"{key} = {_toml_value(value)}{comment}")
+            lines.append(f"{key} = {toml_value(value)}{comment}")
     return "\n".join(lines) + "\n"
 
 

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import time
+from pathlib import Path
 
 from clce_fem.cli import inflate as inflate_command
 from clce_fem.cli.config import write_config
@@ -129,7 +130,8 @@ def execute(case, args: argparse.Namespace) -> int:
     run = inflate(case, args.kinematics, n_quad=args.n_quad, paths=not args.no_paths)
     study = run.study
     files = write_study(study, args.output)
-    files.append(run.write(args.output)[-1])  # run.json: clce_fem.Run.open reads it back
+    run.write(args.output)  # run.json: clce_fem.Run.open reads it back
+    files.append(Path(args.output) / "run.json")
     files.append(write_config(args, args.output, parser))  # run.toml: repeat it exactly
 
     # ## Summary
