@@ -227,3 +227,39 @@ def test_command_line_records_the_energy(tmp_path):
                               text=True, cwd=ROOT, env=env)
         assert done.returncode == 2 and name in done.stderr
         assert len(done.stderr.strip().splitlines()) == 1
+
+
+@pytest.mark.dolfinx
+def test_newton_beyond_the_limit_fails_with_its_reason_instead_of_raising():
+    """Axisymmetric solves that meet the Gent limit (``Jm = 2``) return a failure whose
+    one-line reason names it, never an exception: Newton's first update from rest at 200 kPa
+    overshoots the limit; a start beyond it (a predicted state stretched 5x along the axis)
+    fails at once and is restored without an error, although the restore cannot evaluate
+    the material there either (the pressure tangent there is None). From rest the same
+    problem then converges again."""
+    pytest.importorskip("dolfinx")
+    from mpi4py import MPI  # noqa: F401
+
+    from clce_fem.fem import meridian
+    from clce_fem.fem.axisymmetric import AxisymmetricProblem
+
+    case = make_case("longitudinal", r=1.0, alpha=0.0, mu=350.0, ns=2, tip_load=False,
+                     energy="gent", jm=2.0, pmax=10.0)
+    prob = AxisymmetricProblem(case, meridian.build_mesh(case.geometry, "coarse"))
+    V, dofs = prob.W.sub(0).collapse()
+    stretched = np.zeros_like(prob.w.x.array)
+    # u_Z = 4 Z: clamp-compatible, J = 5, x = 27/5^(2/3) - 3 about 6
+    stretched[np.asarray(dofs).reshape(-1)[2::3]] = 4.0 * V.tabulate_dof_coordinates()[:, 1]
+    for start, pressure in ((np.zeros_like(stretched), 200.0), (stretched, 10.0)):
+        prob.w.x.array[:] = start
+        prob.w.x.scatter_forward()
+        ok, _, reason = prob.solve(pressure)
+        assert not ok and reason == "DIVERGED_FUNCTION_NANORINF"
+        assert prob.failure.startswith("GentDomainError: ") and "jm = 2" in prob.failure
+        assert len(prob.failure.splitlines()) == 1
+        assert np.array_equal(prob.w.x.array, start) and float(prob.pressure.value) == 0.0
+    assert prob.pressure_tangent() is None
+    prob.w.x.array[:] = 0.0
+    prob.w.x.scatter_forward()
+    ok, _, reason = prob.solve(10.0)
+    assert ok, reason

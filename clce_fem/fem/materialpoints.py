@@ -79,8 +79,9 @@ def update(problem, tangent: bool = True) -> None:
     ``F`` and ``p`` are evaluated at the points, the directors re-minimised (started from the
     last converged ones) and the stress ``S = dWbar/dF + p J F^-T``, the cofactor
     ``J F^-T``, ``J - 1`` and, with ``tangent``, ``C = d2Wbar/dF2 + p d2J/dF2`` (kPa) filled.
-    An inverted element (or NaN) fills ``S`` with NaN instead, so that SNES fails on every
-    rank.
+    An inverted element (or NaN) fills ``S`` (and ``C``) with NaN instead, so that SNES fails
+    on every rank, and says so in ``problem.failure``; a kernel error (a state beyond the Gent
+    limit) is raised, for :meth:`~clce_fem.fem.problem.MixedProblem._update_guarded`.
 
     Parameters
     ----------
@@ -98,7 +99,11 @@ def update(problem, tangent: bool = True) -> None:
     F = pb.rule.evaluate(pb.F)
     J = np.linalg.det(F)
     if not np.all(J > 0):  # inverted element or NaN: poison the residual so that
-        assign(pb.S, np.full((len(F), 3, 3), np.nan))  # SNES fails on every rank
+        pb.S.x.array[:] = np.nan  # SNES fails on every rank
+        if tangent:
+            pb.C.x.array[:] = np.nan
+        pb.failure = (f"inverted element: J = det F <= 0 (or NaN) at {int((~(J > 0)).sum())} "
+                      f"of {len(J)} quadrature points")
         return
     # volumetric part: the multiplier p plus the penalty kappa/2 (J-1)^2 (an augmented
     # constraint: p enforces J = 1 weakly, kappa pointwise), p_eff = p + kappa (J - 1)

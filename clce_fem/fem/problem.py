@@ -35,7 +35,7 @@ from petsc4py import PETSc
 from clce_fem.fem import forms, materialpoints
 from clce_fem.fem.linsolve import inertia_negative
 from clce_fem.fem.numerics import SolverOptions
-from clce_fem.fem.quadrature import QuadratureRule, assign, read
+from clce_fem.fem.quadrature import QuadratureRule, read
 from clce_fem.fem.snes import RESIDUAL_CONVERGED, assemble_clamped, land
 from clce_fem.fem.snes import run as snes_run
 from clce_fem.fem.snes import setup as snes_setup
@@ -204,14 +204,20 @@ class MixedProblem:
     def _monitor(self, snes, it: int, norm: float) -> None:
         self.iterations[-1].append(norm)
 
-    def _update_guarded(self, tangent: bool) -> None:
-        """:meth:`update_material`, turning a kernel failure (NaN input, inverted element) into
-        a NaN residual so that SNES stops on every rank with a reason instead of an error."""
+    def _update_guarded(self, tangent: bool) -> bool:
+        """:meth:`update_material` as a failed evaluation: a kernel failure (NaN input, a state
+        beyond the material's domain such as :class:`~clce_fem.model.gent.GentDomainError`)
+        leaves NaN stresses (and tangents), so that SNES stops on every rank instead of
+        raising, and its one-line reason in :attr:`failure`; returns whether it succeeded."""
         try:
             self.update_material(tangent=tangent)
         except (np.linalg.LinAlgError, FloatingPointError, ValueError) as err:
-            self.failure = f"{type(err).__name__}: {err}"
-            assign(self.S, np.full((self.rule.num_points, 3, 3), np.nan))
+            self.failure = f"{type(err).__name__}: {' '.join(str(err).split())}"
+            self.S.x.array[:] = np.nan
+            if tangent:  # no Jacobian from the tangent of another state
+                self.C.x.array[:] = np.nan
+            return False
+        return True
 
     def _residual(self, snes, x, b) -> None:
         for hook in self.before_evaluation:
@@ -276,7 +282,7 @@ class MixedProblem:
         -------
         ndarray or None
             The local array of :attr:`w` (owned and ghosts): displacements mm/kPa, multiplier
-            kPa/kPa; ``None`` if the linear solve fails.
+            kPa/kPa; ``None`` if the material cannot be evaluated or the linear solve fails.
 
         Examples
         --------
@@ -287,7 +293,8 @@ class MixedProblem:
         """
         fem_petsc.assign(self.w, self.x)
         if not self._jacobian_current:
-            self._update_guarded(tangent=True)
+            if not self._update_guarded(tangent=True):
+                return None
             self.A.zeroEntries()
             fem_petsc.assemble_matrix(self.A, self.jacobian, self.bcs)
             self.A.assemble()

@@ -148,9 +148,11 @@ def setup(problem) -> None:
 def run(problem, snes: PETSc.SNES, converged: Callable[[int], bool]) -> tuple[bool, int, str]:
     """Solve ``problem`` with ``snes`` from its current state, on every rank alike.
 
-    A PETSc error, a NaN or a non-converged reason restores the state (and the material at
-    it). A PETSc error raised while ``problem.interrupted`` is set (Ctrl-C, SIGTERM inside a
-    callback) becomes a :class:`KeyboardInterrupt`.
+    A PETSc error, a NaN or a non-converged reason restores the state and the material at it,
+    without an error even where the material cannot be evaluated there (a predicted state
+    beyond the Gent limit: NaN stresses, the reason in ``problem.failure``). A PETSc error
+    raised while ``problem.interrupted`` is set (Ctrl-C, SIGTERM inside a callback) becomes a
+    :class:`KeyboardInterrupt`.
 
     Parameters
     ----------
@@ -186,7 +188,7 @@ def run(problem, snes: PETSc.SNES, converged: Callable[[int], bool]) -> tuple[bo
         if pb.interrupted is not None:  # Ctrl-C/SIGTERM inside a callback
             raise KeyboardInterrupt(f"signal {pb.interrupted}") from err
         reason, ok = f"PETSc error {err.ierr}", False
-        pb.failure = traceback.format_exc(limit=3)
+        pb.failure = pb.failure or traceback.format_exc(limit=3)  # the material's reason first
     ok = pb.comm.allreduce(bool(ok), op=land())
     if ok:
         fem_petsc.assign(pb.x, pb.w)
@@ -196,5 +198,9 @@ def run(problem, snes: PETSc.SNES, converged: Callable[[int], bool]) -> tuple[bo
     if not ok:
         pb.w.x.array[:] = backup
         pb.w.x.scatter_forward()
-        pb.update_material(tangent=True)
+        # a predicted start may lie outside the material's domain: the material then stays NaN
+        # (every evaluation redoes it) and the solve's own reason is kept
+        failure = pb.failure
+        pb._update_guarded(tangent=True)
+        pb.failure = failure or pb.failure
     return ok, snes.getIterationNumber(), reason_text(reason)
