@@ -72,9 +72,10 @@ def far_field_row(sampler: FieldPoints) -> dict:
 
 
 def run(name: str, case, level: str, reuse: bool = False, stability: bool = False,
-        snap: str = "relax") -> list[dict]:
+        snap: str = "relax", command: str | None = None) -> list[dict]:
     """The rows of ``case`` on mesh ``level`` (cached as ``v_axi_<name>``), each with
-    :func:`far_field_row`; logs the run (``vlib.log_run``)."""
+    :func:`far_field_row`; logs the run (``vlib.log_run``) with ``command`` (default: the
+    ``v_axisymmetric.py`` part of ``name``)."""
     table = f"axi_{name}"
     if reuse:  # cached tables only: a missing one is said, not recomputed
         rows = vlib.read_table(table)
@@ -97,7 +98,7 @@ def run(name: str, case, level: str, reuse: bool = False, stability: bool = Fals
                          "cells": problem.fibre.num_cells, "dofs": dofs, "ranks": 1,
                          "newton_its": sum(int(r["newton_its"]) for r in rows),
                          "run_s": round(time.perf_counter() - t0, 1),
-                         "command": "python -m validation.v_axisymmetric --only "
+                         "command": command or "python -m validation.v_axisymmetric --only "
                                     + PART.get(name.split("_")[0], name)})
     return rows
 

@@ -27,13 +27,14 @@ from validation import (
     v_rivlin,
     v_samples,
     v_thickwall,
+    v_thin_walls,
     vlib,
 )
 
 #: Report sections in the order of the targets' items (item 4, conservation, is part of the
 #: Rivlin section).
 SECTIONS = (v_rivlin, v_thickwall, v_penalty, v_membrane_limit, v_discretisation, v_parallel,
-            v_samples, v_axisymmetric)
+            v_samples, v_axisymmetric, v_thin_walls)
 
 
 def versions() -> str:

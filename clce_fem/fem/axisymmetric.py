@@ -46,6 +46,7 @@ from clce_fem.fem.numerics import AXI_FACET_DEGREE as FACET_QUAD_DEGREE
 from clce_fem.fem.numerics import AXI_QUAD_DEGREE as QUAD_DEGREE
 from clce_fem.fem.numerics import SolverOptions
 from clce_fem.fem.problem import MixedProblem
+from clce_fem.fem.thinwall import wall_options
 from clce_fem.model.director import helix_angles
 from clce_fem.model.params import Case
 
@@ -209,7 +210,8 @@ class AxisymmetricProblem(MixedProblem):
     CAP_TAG = geo.CAP
 
     def __init__(self, case: Case, fibre: FibreMesh, options: SolverOptions | None = None):
-        super().__init__(case, fibre, axisymmetric_options(options))
+        opts = wall_options(axisymmetric_options(options), case.geometry)
+        super().__init__(case, fibre, opts)
         self._fourier = None  # the non-axisymmetric stability, made on first use
 
     def _programmed_directors(self) -> tuple[np.ndarray, None]:

@@ -49,6 +49,7 @@ from clce_fem.fem.numerics import (
     facet_degree,
 )
 from clce_fem.fem.problem import MixedProblem
+from clce_fem.fem.thinwall import wall_options
 from clce_fem.fem.volumetric import volumetric  # noqa: F401  (re-exported: clce_fem.fem.fibre.volumetric)
 from clce_fem.model.director import (
     cylindrical_basis,
@@ -112,7 +113,7 @@ class FibreProblem(MixedProblem):
             raise ParameterError("give either director_field or networks, not both")
         self._director_field = director_field
         self._networks_of = networks
-        super().__init__(case, fibre, options)
+        super().__init__(case, fibre, wall_options(options or SolverOptions(), case.geometry))
 
     def _programmed_directors(self) -> tuple[np.ndarray, list[Network] | None]:
         case = self.case

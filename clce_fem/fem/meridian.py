@@ -9,8 +9,9 @@ fibre of :mod:`clce_fem.fem.gmshmesh`, with the same facet tags (``CLAMP`` the b
 How it is made (built-in gmsh kernel): the radial segment ``[rin, rout]`` at ``Z = 0`` is a
 transfinite line of ``n_wall`` elements, extruded along ``Z`` in the same graded segments as the
 3D mesh (:func:`clce_fem.fem.mesh.axial_segments`), each quadrilateral split into two triangles;
-the plug's segment ``[0, rin]`` (elements of the wall's radial size) is extruded with the last
-one, so the two share their nodes. Wall and axial resolution therefore match the 3D level of the
+the plug's segment ``[0, rin]`` (elements of the wall's radial size; on a thin wall growing
+towards the axis, :func:`clce_fem.fem.thinwall.plug_divisions`) is extruded with the last one,
+so the two share their nodes. Wall and axial resolution therefore match the 3D level of the
 same name exactly, and ``Z = length/2`` is a node line. Units: mm.
 
 Examples
@@ -36,6 +37,7 @@ from clce_fem.fem.fibremesh import FibreMesh
 from clce_fem.fem.gmshmesh import _gmsh_session, mesh_or_fail
 from clce_fem.fem.mesh import LEVELS as LEVELS_3D
 from clce_fem.fem.mesh import MeshSizes, axial_segments
+from clce_fem.fem.thinwall import plug_divisions
 from clce_fem.model.params import Geometry, ParameterError
 
 #: Facet tag of the plug's segment of the axis (``u_R = 0`` there).
@@ -107,8 +109,8 @@ def resolve_sizes(sizes: MeshSizes | str) -> MeshSizes:
 
 
 def _plug_divisions(geometry: Geometry, sizes: MeshSizes) -> int:
-    """Radial elements of the plug: the wall's radial element size over ``[0, rin]``."""
-    return max(2, math.ceil(geometry.rin / (geometry.wall / sizes.n_wall) - 1e-9))
+    """Radial elements of the plug (:func:`clce_fem.fem.thinwall.plug_divisions`)."""
+    return plug_divisions(geometry, sizes)[0]
 
 
 def estimate_triangles(geometry: Geometry, sizes: MeshSizes | str) -> int:
@@ -186,7 +188,8 @@ def _build_model(gmsh, geometry: Geometry, sizes: MeshSizes) -> None:
         if i == len(segs) - 1:  # the plug's inner face, extruded with the last wall segment
             axis_point = model.addPoint(0.0, za, 0)
             plug = model.addLine(axis_point, _point_at(gmsh, wall, 0))
-            model.mesh.setTransfiniteCurve(plug, _plug_divisions(g, sizes) + 1)
+            n, ratio = plug_divisions(g, sizes)
+            model.mesh.setTransfiniteCurve(plug, n + 1, "Progression", ratio)
             groups[geo.CAP_INNER].append(plug)
             base.append((1, plug))
         out = model.extrude(base, 0, zb - za, 0, [1] * len(heights), heights, recombine=False)

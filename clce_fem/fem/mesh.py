@@ -8,6 +8,8 @@ The fibre is a tube ``rin < rho < rout``, ``0 < z < length`` (mm), clamped over
 ``axial_size`` (mm) long in the middle of the fibre and graded geometrically to
 ``end_axial_size`` towards the clamp edge and the cap, where the clamp and plug concentrate
 strain; the clamp and cap segments are uniform at ``end_axial_size`` (:func:`axial_segments`).
+On a thin wall (``h/R < 1/8``) both lengths shrink with the wall's boundary-layer length
+``sqrt(R h)`` (:mod:`clce_fem.fem.thinwall`).
 
 Examples
 --------
@@ -244,7 +246,10 @@ def axial_segments(geometry: Geometry, sizes: MeshSizes) -> list[tuple[float, fl
     >>> [(z0, z1, len(heights)) for z0, z1, heights in segs]
     [(0.0, 1.0, 2), (1.0, 7.5, 10), (7.5, 14.5, 10), (14.5, 15.0, 1)]
     """
-    g, h, he = geometry, sizes.axial_size, sizes.end_size
+    from clce_fem.fem.thinwall import wall_sizes
+
+    s = wall_sizes(geometry, sizes)
+    g, h, he = geometry, s.axial_size, s.end_size
     zc, zm, zp = g.clamp_length, 0.5 * g.length, g.length - g.cap_length
     segs = [(zc, zm, _graded(zm - zc, he, h)), (zm, zp, _graded(zp - zm, h, he)),
             (zp, g.length, _graded(g.cap_length, he, he))]
@@ -277,7 +282,9 @@ def estimate_cells(geometry: Geometry, sizes: MeshSizes | str) -> int:
     >>> estimate_cells(make_case("twisted").geometry, "default")
     20075
     """
-    s = resolve_sizes(sizes)
+    from clce_fem.fem.thinwall import wall_sizes
+
+    s = wall_sizes(geometry, resolve_sizes(sizes))
     g, h, he = geometry, s.axial_size, s.end_size
     zc, zm, zp = g.clamp_length, 0.5 * g.length, g.length - g.cap_length
     cap_layers = _n_layers(g.cap_length, he, he)
