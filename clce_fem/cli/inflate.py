@@ -250,7 +250,8 @@ def execute(case, args) -> int:
         if args.kinematics == "3d" and not args.resume:  # estimated cells vs memory
             geometry.check_mesh_size(case.geometry, mesh)
         options = SolverOptions(line_search=args.line_search, bulk_ratio=args.bulk_ratio)
-        control = StepControl(stability=not args.no_stability, snap=args.snap)
+        control = StepControl(stability=not args.no_stability, snap=args.snap,
+                              control=args.control)
     except ParameterError as err:
         print(f"error: {err}", file=sys.stderr)
         return 2

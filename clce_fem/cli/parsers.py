@@ -15,7 +15,13 @@ import argparse
 
 from clce_fem.cli.options import Parser, add_case_arguments, add_render_argument
 from clce_fem.fem.numerics import BULK_RATIO
-from clce_fem.model.presets import DEFAULT_LINE_SEARCH, LINE_SEARCHES, SNAP_METHODS
+from clce_fem.model.presets import (
+    CONTROLS,
+    DEFAULT_LINE_SEARCH,
+    DEFAULT_SNAP,
+    LINE_SEARCHES,
+    SNAP_METHODS,
+)
 
 COMMANDS: dict[str, str] = {
     "inflate": "finite-element inflation of a fibre: 3d (seeded) or axisymmetric (DOLFINx)",
@@ -132,10 +138,16 @@ def inflate_parser() -> Parser:
                         "runs/<alignment>-axisymmetric, reduced runs/<alignment>-<kinematics>)")
     p.add_argument("--no-stability", action="store_true",
                    help="skip the stability (inertia) check of each converged state")
-    p.add_argument("--snap", default="relax", choices=SNAP_METHODS,
-                   help="past the end of a pressure-controlled branch: relax (damped flow to "
-                        "the state the fibre jumps to; default) or arc-length (follow the "
-                        "connected path through its unstable part)")
+    p.add_argument("--snap", default=DEFAULT_SNAP, choices=SNAP_METHODS,
+                   help="past the end of a pressure-controlled branch: path (follow the "
+                        "equilibrium path in volume through the snap to the state the fibre "
+                        "lands in, the damped flow where it cannot; default), relax (the damped "
+                        "flow at once) or arc-length (the pressure arc length along the "
+                        "connected path)")
+    p.add_argument("--control", default="pressure", choices=CONTROLS,
+                   help="the load of the whole run: pressure (the experiment's; default) or "
+                        "volume (the enclosed volume prescribed, as by a syringe pump, the "
+                        "pressure its multiplier: the path goes through every snap)")
     p.add_argument("--line-search", default=DEFAULT_LINE_SEARCH, choices=LINE_SEARCHES,
                    help="SNES line search: basic (full Newton steps, one residual per "
                         "iteration), cp (minimises the energy along each step), bt "

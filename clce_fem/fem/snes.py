@@ -27,6 +27,55 @@ from clce_fem.fem.linsolve import configure_linear_solver
 RESIDUAL_CONVERGED = (PETSc.SNES.ConvergedReason.CONVERGED_FNORM_ABS,
                       PETSc.SNES.ConvergedReason.CONVERGED_FNORM_RELATIVE)
 
+#: A residual (mN) below this that Newton no longer halves is at the round-off floor of its
+#: assembly, which for a stiff, large state lies above ``SolverOptions.atol``: converged (a
+#: nanonewton against loads of tens to hundreds of mN).
+ROUNDOFF_ATOL: float = 1e-6
+
+
+def at_roundoff(norms: list[float]) -> bool:
+    """Whether a Newton residual history (mN) has stalled at the round-off floor.
+
+    Parameters
+    ----------
+    norms : list of float
+        The residual norms of the iterations so far, the current one last.
+
+    Returns
+    -------
+    bool
+        The last norm is at most :data:`ROUNDOFF_ATOL` and more than half the one before.
+
+    Examples
+    --------
+    >>> from clce_fem.fem.snes import at_roundoff
+    >>> at_roundoff([4e-1, 2e-4, 6e-8, 3.9e-8]), at_roundoff([4e-1, 2e-4, 6e-8, 1e-11])
+    (True, False)
+    >>> at_roundoff([1e-2, 9e-3])  # slow, but far from round-off
+    False
+    """
+    return len(norms) > 1 and norms[-1] <= ROUNDOFF_ATOL and norms[-1] > 0.5 * norms[-2]
+
+
+def _converged(snes: PETSc.SNES, it: int, norms: tuple[float, float, float], problem):
+    """SNES's residual tests (absolute, relative to the first), and the round-off floor."""
+    fnorm = norms[2]
+    rtol, atol, _stol, max_it = snes.getTolerances()
+    reason = PETSc.SNES.ConvergedReason
+    if it == 0:
+        problem._fnorm0 = fnorm
+    if not np.isfinite(fnorm):
+        return reason.DIVERGED_FNORM_NAN
+    if fnorm <= atol:
+        return reason.CONVERGED_FNORM_ABS
+    if it > 0 and fnorm <= rtol * problem._fnorm0:
+        return reason.CONVERGED_FNORM_RELATIVE
+    if it > 0 and problem.iterations and at_roundoff(problem.iterations[-1]):
+        return reason.CONVERGED_FNORM_ABS
+    if it >= max_it:
+        return reason.DIVERGED_MAX_IT
+    return reason.ITERATING
+
 
 def assemble_clamped(b, form, bcs, x0=None, alpha: float = -1.0, scale: float = 1.0) -> None:
     """Assemble a vector form with the homogeneous clamp's rows set.
@@ -140,6 +189,7 @@ def setup(problem) -> None:
     n = pb.W.dofmap.index_map.size_global * pb.W.dofmap.index_map_bs
     pb.lag = configure_linear_solver(snes, pb.opts.linear_solver, pb.opts.lag_factorisation, n)
     snes.setMonitor(pb._monitor)
+    snes.setConvergenceTest(_converged, args=(pb,))
     pb.snes = snes
     pb._jacobian_current = False  # is A the Jacobian at (next to) the current state?
     pb._dvdw = None  # work vectors of pressure_tangent, made on first use

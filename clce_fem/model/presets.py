@@ -26,8 +26,14 @@ HANDS: tuple[str, ...] = ("right", "left")
 #: Energy variants (clce_fem.model.gent): the paper's neo-classical energy, its Gent-type
 #: finite-extensibility variant per helix sample, and the Gent transform of the helix average.
 ENERGIES: tuple[str, ...] = ("neoclassical", "gent", "gent-averaged")
-#: How the 3D solver passes the end of a pressure-controlled branch (clce_fem.solvers.snap).
-SNAP_METHODS: tuple[str, ...] = ("relax", "arc-length")
+#: How the solvers pass the end of a pressure-controlled branch (clce_fem.solvers.snap): "path"
+#: follows the equilibrium path in volume to the landing state (the damped flow where it cannot),
+#: "relax" the damped flow at once, "arc-length" the pressure arc length along the connected path.
+SNAP_METHODS: tuple[str, ...] = ("path", "relax", "arc-length")
+DEFAULT_SNAP: str = "path"
+#: The load parameter of a whole run: the bore's pressure, or its enclosed volume (the pressure
+#: then its multiplier; clce_fem.solvers.volume).
+CONTROLS: tuple[str, ...] = ("pressure", "volume")
 
 #: SNES line searches of the 3D solver (``SolverOptions.line_search``, ``--line-search``):
 #: basic takes the full Newton step (one residual per iteration), cp minimises the energy along

@@ -30,6 +30,11 @@ from pathlib import Path
 COLUMNS: tuple[str, ...] = ("pressure_kPa", "length_strain", "diameter_strain", "twist_deg",
                             "thickness_ratio", "wavelength_nm", "stable")
 
+#: The ``path`` of the rows that trace a path through states the fibre under pressure control
+#: does not visit (the arc length's and the volume path's through a snap); a volume-controlled
+#: run's own rows are "volume-control".
+OFF_PATH: tuple[str, ...] = ("arc-length", "volume")
+
 
 def columns_for(rows: Iterable[dict], columns: Sequence[str] = COLUMNS) -> list[str]:
     """The columns of a table of ``rows``.

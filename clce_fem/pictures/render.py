@@ -35,6 +35,7 @@ from pathlib import Path
 
 import numpy as np
 
+from clce_fem.output.tables import OFF_PATH
 from clce_fem.pictures.frames import FRAME_HEIGHT, Framer, _save_png, montage, write_animation
 from clce_fem.pictures.revolve import (
     FieldSeries,
@@ -112,8 +113,8 @@ class States:
         lam = row.get("wavelength_nm")
         if isinstance(lam, float) and math.isfinite(lam):
             text += f"\n{lam:.0f} nm"
-        if row.get("path") == "arc-length":
-            text += "\narc-length path"
+        if row.get("path") in OFF_PATH:
+            text += f"\n{row['path']} path"
         if row.get("stable") == 0.0:
             text += "\nunstable"
         return text
@@ -153,7 +154,7 @@ class States:
         ...
         ValueError: pressure 5 kPa is not a stored state; stored: 0, 10, 20
         """
-        onpath = [k for k, r in enumerate(self.rows) if (r or {}).get("path") != "arc-length"]
+        onpath = [k for k, r in enumerate(self.rows) if (r or {}).get("path") not in OFF_PATH]
         if pressures is None:
             pool = onpath or list(range(len(self.times)))
             idx = np.unique(np.round(np.linspace(0, len(pool) - 1, min(most, len(pool)))))

@@ -58,9 +58,16 @@ class StepControl:
     balloon_diameter_strain : float
         The diameter strain past which a path that keeps losing pressure (or a flow) is
         declared ballooning.
-    snap : {"relax", "arc-length"}
-        How the end of a pressure-controlled branch is passed: the damped flow (``relax`` its
-        control) or the arc length through the unstable part.
+    path_max_steps : int
+        Steps at most of a path followed in volume (one landing, or a volume-controlled run).
+    snap : {"path", "relax", "arc-length"}
+        How the end of a pressure-controlled branch is passed: the equilibrium path followed
+        in volume to the landing state (the damped flow where it cannot be followed:
+        :mod:`clce_fem.solvers.landing`), the damped flow at once (``relax`` its control) or
+        the pressure arc length through the unstable part.
+    control : {"pressure", "volume"}
+        The load parameter of the whole run: the pressure (the experiment's), or the
+        enclosed volume, the pressure its multiplier (no snaps: the path goes through them).
     relax : RelaxControl
         The damped flow's control.
     predictor : str
@@ -80,12 +87,16 @@ class StepControl:
     --------
     >>> from clce_fem.solvers.control import StepControl
     >>> control = StepControl()
-    >>> control.snap, control.predictor, control.relax.damping
-    ('relax', 'secant', 0.1)
+    >>> control.snap, control.control, control.predictor, control.relax.damping
+    ('path', 'pressure', 'secant', 0.1)
     >>> StepControl(snap="jump")
     Traceback (most recent call last):
     ...
-    clce_fem.model.params.ParameterError: snap must be one of relax, arc-length, got 'jump'
+    clce_fem.model.params.ParameterError: snap must be one of path, relax, arc-length, got 'jump'
+    >>> StepControl(control="flow")
+    Traceback (most recent call last):
+    ...
+    clce_fem.model.params.ParameterError: control must be one of pressure, volume, got 'flow'
     """
 
     min_step: float = 1 / 8
@@ -96,7 +107,9 @@ class StepControl:
     arc_easy_its: int = 8
     arc_min_length: float = 1e-3
     balloon_diameter_strain: float = 3.0
-    snap: str = "relax"
+    path_max_steps: int = 400
+    snap: str = presets.DEFAULT_SNAP
+    control: str = "pressure"
     relax: RelaxControl = field(default_factory=RelaxControl)
     predictor: str = presets.DEFAULT_PREDICTOR
     stable_steps: bool = False
@@ -105,6 +118,9 @@ class StepControl:
         if self.snap not in SNAP_METHODS:
             raise ParameterError(f"snap must be one of {', '.join(SNAP_METHODS)}, "
                                  f"got {self.snap!r}")
+        if self.control not in presets.CONTROLS:
+            raise ParameterError(f"control must be one of {', '.join(presets.CONTROLS)}, "
+                                 f"got {self.control!r}")
         if self.predictor not in presets.PREDICTORS:
             raise ParameterError(f"predictor must be one of {', '.join(presets.PREDICTORS)}, "
                                  f"got {self.predictor!r}")

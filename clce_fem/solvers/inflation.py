@@ -108,7 +108,8 @@ class Inflation:
         --------
         >>> run.write_record({"mesh_level": "coarse"})  # status "running"  # doctest: +SKIP
         """
-        self.recorder.write_record(extra)
+        self.recorder.write_record({"control": self.control.control, "snap": self.control.snap,
+                                    **(extra or {})})
 
     # --- one load parameter, adaptive steps ---------------------------------------------
     def _ramp(self, apply: Callable[[float], None], start: float, stop: float, step: float,
@@ -198,7 +199,9 @@ class Inflation:
             self.progress(f"    step cut to {step:.3g} ({reason} after {its} its)"
                           + (f": {self.problem.failure.strip().splitlines()[-1]}"
                              if self.problem.failure else ""))
-            if step < self.control.min_step * self.problem.case.loading.dp:
+            # the tip ramp's parameter is a fraction of the load, the pressure's is in kPa
+            scale = self.problem.case.loading.dp if name == "pressure" else 1.0
+            if step < self.control.min_step * scale:
                 apply(value)
                 return value, its_total
         return value, its_total
@@ -237,10 +240,16 @@ class Inflation:
             if not self.resumed:
                 self._tip_load()
                 s.step = self.problem.case.loading.dp  # the tip ramp's step is a fraction
+                if self.control.control == "volume":
+                    ends.volume_path.start(levels[-1], mode="run")
             for k, level in enumerate(levels, start=1):
                 while level > s.P + 1e-12:
                     if s.relaxing is not None:  # resumed in the middle of a flow
                         if not ends.relax():
+                            raise RunStopped(s.stop_reason)
+                        continue
+                    if s.volume is not None:  # following the path in volume
+                        if not ends.volume_path.follow():
                             raise RunStopped(s.stop_reason)
                         continue
                     if s.arc is None and ends.at_rest():  # Newton cannot close it
@@ -260,6 +269,11 @@ class Inflation:
                             rec.record(reached, its)
                         if self._landing is not None:  # the seed's snap, taken by the flow
                             self._flow_from_landing()
+                            continue
+                        if self.control.snap == "path":
+                            self.progress(f"  pressure steps stall near {reached:g} kPa: "
+                                          "following the path in volume")
+                            ends.volume_path.start(level)
                             continue
                         self.progress(f"  pressure steps stall near {reached:g} kPa: "
                                       "following the path by arc length")

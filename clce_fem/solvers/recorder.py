@@ -48,6 +48,9 @@ class PathState:
         Pressure (kPa) where the last step failed: where a damped flow would run.
     relaxing : dict or None
         The damped flow in progress (its pressure, damping, steps, pseudo-time, kind).
+    volume : dict or None
+        The path followed in volume in progress (:class:`clce_fem.solvers.landing.VolumePath`:
+        its mode, target, step, the row of the pressure maximum, the previous path point).
     pending_jump : dict or None
         A seeded step crossed a snap from this row; the next recorded row is its landing.
     stop_reason, stop_kind : str
@@ -66,6 +69,7 @@ class PathState:
     arc: dict | None = None
     stalled_at: float = 0.0
     relaxing: dict | None = None
+    volume: dict | None = None
     pending_jump: dict | None = None
     stop_reason: str = ""
     stop_kind: str = ""
@@ -250,7 +254,8 @@ class Recorder:
             f"twist {row['twist_deg']:+7.1f} deg  {row['wavelength_nm']:5.0f} nm {stable}"
             f" | {self.elapsed():6.1f} s")
 
-    def note_jump(self, limit: dict, to: dict, via: str, snap: bool) -> None:
+    def note_jump(self, limit: dict, to: dict, via: str, snap: bool,
+                  info: dict | None = None) -> None:
         """Record the passage from the end of a branch to another state, and say it.
 
         Parameters
@@ -263,6 +268,9 @@ class Recorder:
             How (``"relaxation-1"``, ``"arc-length"``, ``"seed"``).
         snap : bool
             A snap, else a sharp turn of the branch.
+        info : dict, optional
+            How the state was found: ``method`` ("path", "flow", "arc-length", "seed"), its
+            ``residual_mN``, ...
 
         Examples
         --------
@@ -281,7 +289,7 @@ class Recorder:
         """
         self.result.jumps.append({"pressure_kPa": limit["pressure_kPa"],
                                   "to_pressure_kPa": to["pressure_kPa"], "snap": snap,
-                                  "via": via, "from": limit, "to": to})
+                                  "via": via, **(info or {}), "from": limit, "to": to})
         self.progress(f"  {'JUMP' if snap else 'turn'} at {limit['pressure_kPa']:g} kPa "
                       f"({via}): length {limit['length_strain']:+.3f} -> "
                       f"{to['length_strain']:+.3f}, diameter {limit['diameter_strain']:+.3f} -> "
@@ -317,6 +325,12 @@ class Recorder:
             meta["arc"] = {k: v for k, v in s.arc.items() if k != "tangent"}
             if s.arc["tangent"] is not None:
                 arrays["arc_tangent"] = s.arc["tangent"]
+        if s.volume is not None:
+            prev = s.volume["prev"]
+            meta["volume"] = {**s.volume, "prev": None if prev is None else
+                              {"P": prev["P"], "V": prev["V"]}}
+            if prev is not None:
+                arrays["volume_prev"] = prev["w"]
         checkpoint.save(self.output / "checkpoint", p.comm, arrays, meta)
 
     def restore(self) -> None:
@@ -345,6 +359,9 @@ class Recorder:
         if "arc" in meta:
             s.arc = {**meta["arc"], "tangent": arrays.get("arc_tangent")}
         s.relaxing = meta.get("relax")
+        s.volume = meta.get("volume")
+        if s.volume is not None and s.volume["prev"] is not None:
+            s.volume["prev"]["w"] = arrays["volume_prev"]
         self.t0 -= meta["elapsed_s"]
         self.progress(f"resumed from the checkpoint at {meta['pressure']:g} kPa "
                       f"({len(self.result.rows)} states recorded)")

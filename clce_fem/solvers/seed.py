@@ -30,6 +30,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from dolfinx import fem, geometry
 
+from clce_fem.output.tables import OFF_PATH
+
 
 @dataclass
 class AxisymmetricPath:
@@ -75,7 +77,7 @@ class AxisymmetricPath:
         self.pressures.append(float(row["pressure_kPa"]))
         # stable in the axisymmetric sense: the state the 3D run would land in
         self.stable.append(row.get("negative_modes_m0", 0) in (0, "") and
-                           row.get("path") != "arc-length")
+                           row.get("path") not in OFF_PATH)
         self.states.append(self.problem.w.x.array.copy())
         self.jumps_after.append(False)
         self.rotations.append(-np.radians(float(row["twist_deg"])))

@@ -1,11 +1,16 @@
 """Passing the end of a pressure-controlled branch (a snap, or a turn so sharp that pressure
 steps stall): :class:`BranchEnds`, the solvers the load stepping
-(:class:`clce_fem.solvers.inflation.Inflation`) hands over to, in two ways.
+(:class:`clce_fem.solvers.inflation.Inflation`) hands over to, in three ways.
 
-Both start with PETSc's SNESNEWTONAL, the pressure free, which takes the fibre round sharp
-turns of a stable branch (the longitudinal fibre's twist onset).
+- ``path`` (default): the equilibrium path followed in volume, the pressure its multiplier,
+  through the pressure maximum and the unstable branch until the pressure is back up at the
+  maximum on a stable branch: the landing state (:mod:`clce_fem.solvers.landing`). Where the
+  path cannot be followed the damped flow below takes over from the furthest state reached.
 
-- ``relax`` (default): once the arc length has passed a pressure maximum (or cannot go on),
+The other two start with PETSc's SNESNEWTONAL, the pressure free, which takes the fibre round
+sharp turns of a stable branch (the longitudinal fibre's twist onset).
+
+- ``relax``: once the arc length has passed a pressure maximum (or cannot go on),
   the damped flow of :mod:`clce_fem.solvers.relaxation` at 1% above the maximum, as the fibre moves
   in the experiment, until it settles in a stable equilibrium (or comes to rest, where Newton
   cannot close the residual); that state is recorded (``path`` = "relaxation", with its
@@ -33,6 +38,7 @@ import math
 
 from clce_fem.output import tables as table_io
 from clce_fem.solvers.arclength import ArcLength
+from clce_fem.solvers.landing import VolumePath
 from clce_fem.solvers.relaxation import DampedFlow, relax
 
 #: A relaxation that changes the length or diameter strain by more than this, or the twist by
@@ -83,6 +89,19 @@ class BranchEnds:
         self.progress = recorder.progress
         self._arc_solver: ArcLength | None = None  # made on first use
         self._flow: DampedFlow | None = None
+        self._volume_path: VolumePath | None = None
+
+    @property
+    def volume_path(self) -> VolumePath:
+        """The follower of the path in volume (made on first use).
+
+        Examples
+        --------
+        >>> ends.volume_path.start(60.0)                                  # doctest: +SKIP
+        """
+        if self._volume_path is None:
+            self._volume_path = VolumePath(self)
+        return self._volume_path
 
     @property
     def rows(self) -> list[dict]:
@@ -218,7 +237,8 @@ class BranchEnds:
                 limit = self.rows[arc["limit"]]
                 if P >= limit["pressure_kPa"] > p_old:
                     self._note_jump(limit, _interpolate(self.rows[-2], row,
-                                                        limit["pressure_kPa"]), "arc-length")
+                                                        limit["pressure_kPa"]), "arc-length",
+                                    info={"method": "arc-length"})
                     arc["limit"] = None
             if P >= arc["target"] - 1e-9:
                 s.arc, s.P = None, arc["target"]
@@ -370,14 +390,17 @@ class BranchEnds:
                 s.step = min(s.step * self.control.growth, p.case.loading.dp)
         else:
             self._note_jump(limit, row, f"relaxation-{n}",
-                            snap=True if flow["kind"] in ("snap", "seed") else None)
+                            snap=True if flow["kind"] in ("snap", "seed") else None,
+                            info={"method": "flow", "residual_mN": res.residual,
+                                  "newton_its": row["newton_its"], "flow_steps": len(res.steps)})
         return True
 
-    def _note_jump(self, limit: dict, to: dict, via: str, snap: bool | None = None) -> None:
+    def _note_jump(self, limit: dict, to: dict, via: str, snap: bool | None = None,
+                   info: dict | None = None) -> None:
         """Record the passage from the ``limit`` state (the end of a branch) to the state
         ``to``: a snap if ``snap``, or (``None``) if the length, diameter or twist changed by
         more than :data:`SNAP_STRAIN` / :data:`SNAP_TWIST_DEG`, else a sharp turn."""
         if snap is None:
             snap = (max(abs(to[k] - limit[k]) for k in ("length_strain", "diameter_strain"))
                     > SNAP_STRAIN or abs(to["twist_deg"] - limit["twist_deg"]) > SNAP_TWIST_DEG)
-        self.recorder.note_jump(limit, to, via, snap)
+        self.recorder.note_jump(limit, to, via, snap, info)
