@@ -10,6 +10,7 @@ from pathlib import Path
 
 from benchmarks.report_axisymmetric import section_axisymmetric
 from benchmarks.report_fields import section_fields
+from benchmarks.report_landing import section_landing
 from benchmarks.report_newton import section_iterations, section_ratio, section_snes
 from benchmarks.report_plots import plots
 from benchmarks.report_scaling import (
@@ -89,6 +90,8 @@ def write_report(results: dict, log: list, runs: list, path: Path, fig_dir: Path
     L = _header(_machine(results), runs) + summary(results, meta)
     if "axisymmetric" in results:
         L += section_axisymmetric(results["axisymmetric"])
+    if "landing" in results:
+        L += section_landing(results["landing"])
     if "fields" in results:
         L += section_fields(results["fields"])
     if "ratio" in results:

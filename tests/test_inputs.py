@@ -172,6 +172,19 @@ def test_inflate_checks_before_any_mesh(tmp_path, capsys):
     assert time.perf_counter() - t0 < 5 and not out.exists()
 
 
+@pytest.mark.parametrize(("options", "words"), [
+    (["--control", "flow"], ["--control", "'flow'", "'pressure', 'volume'"]),
+    (["--control", "volume", "--kinematics", "thickwall"],
+     ["control = 'volume'", "--kinematics thickwall", "allowed 'pressure'"]),
+])
+def test_inflate_control_one_line_exit_2(tmp_path, capsys, options, words):
+    """The load of the run: pressure or volume, the latter for the finite elements only."""
+    out = tmp_path / "o"
+    assert _run(["inflate", *options, "--output", str(out)]) == 2
+    _assert_one_line(capsys, words)
+    assert not out.exists()
+
+
 @pytest.mark.parametrize(("script", "options", "words"), [
     ("membrane.py", ["--alignment", "twisted", "--twist-density", "50"],
      ["twist_density = 50.0", "<= 36.0 deg/mm"]),

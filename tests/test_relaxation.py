@@ -94,7 +94,8 @@ def test_stalled_steps_relax_onto_the_branch(setup, tmp_path):
     snap: the state is the one a plain solve finds."""
     case, fibre, u_eq = setup
     prob = FibreProblem(case, fibre, SolverOptions(max_it=2))
-    inf = Inflation(prob, tmp_path, StepControl(stability=False, min_step=0.6, arc_max_steps=0),
+    inf = Inflation(prob, tmp_path, StepControl(stability=False, min_step=0.6, arc_max_steps=0,
+                                             snap="relax"),
                     progress=None)
     result = inf.run()
     assert result.status == "completed", result.status
@@ -117,7 +118,7 @@ def test_a_flow_interrupted_resumes_from_its_last_step(setup, tmp_path):
         if "relax   2:" in msg:
             raise KeyboardInterrupt("test")
 
-    control = StepControl(stability=False, min_step=0.6, arc_max_steps=0,
+    control = StepControl(stability=False, min_step=0.6, arc_max_steps=0, snap="relax",
                           relax=RelaxControl(damping=1.0, easy_its=0))
     first = Inflation(FibreProblem(case, fibre, SolverOptions(max_it=2)), tmp_path, control,
                       progress=stop_in_the_flow).run()
@@ -142,7 +143,7 @@ def test_from_a_state_at_rest_the_next_level_is_reached_by_the_flow(tmp_path):
     case = make_case("circumferential", pmax=4.0, dp=2.0, tip_load=False)
     fibre = geo.build_mesh(case.geometry, "coarse")
     prob = FibreProblem(case, fibre, SolverOptions(max_it=2))
-    control = StepControl(stability=False, min_step=0.6, arc_max_steps=0,
+    control = StepControl(stability=False, min_step=0.6, arc_max_steps=0, snap="relax",
                           relax=RelaxControl(settle_its=0, rest=1e-2))
     messages: list[str] = []
     result = Inflation(prob, tmp_path, control, progress=messages.append).run()

@@ -21,6 +21,7 @@ from datetime import UTC, datetime
 from validation import (
     v_axisymmetric,
     v_discretisation,
+    v_landing,
     v_membrane_limit,
     v_parallel,
     v_penalty,
@@ -34,7 +35,7 @@ from validation import (
 #: Report sections in the order of the targets' items (item 4, conservation, is part of the
 #: Rivlin section).
 SECTIONS = (v_rivlin, v_thickwall, v_penalty, v_membrane_limit, v_discretisation, v_parallel,
-            v_samples, v_axisymmetric, v_thin_walls)
+            v_samples, v_axisymmetric, v_thin_walls, v_landing)
 
 
 def versions() -> str:

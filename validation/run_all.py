@@ -17,7 +17,8 @@ from pathlib import Path
 HERE = Path(__file__).resolve().parent
 #: The validation scripts of ``REPORT.md``, in the report's order.
 VALIDATIONS = ("v_rivlin.py", "v_thickwall.py", "v_penalty.py", "v_membrane_limit.py",
-               "v_discretisation.py", "v_parallel.py", "v_samples.py", "v_thin_walls.py")
+               "v_discretisation.py", "v_parallel.py", "v_samples.py", "v_thin_walls.py",
+               "v_landing.py")
 
 
 def main() -> int:

@@ -232,6 +232,11 @@ def execute(case, args) -> int:
         if args.resume:
             case, out = resumed_case(args)
         elif args.kinematics in ("membrane", "thickwall"):
+            if args.control != "pressure":
+                raise ParameterError(f"control = {args.control!r} is out of range for "
+                                     f"--kinematics {args.kinematics}: allowed 'pressure' (the "
+                                     "reduced models trace their whole equilibrium path, "
+                                     "unstable branches included, in every run)")
             return reduced(args, case, parser)
     except ParameterError as err:
         print(f"error: {err}", file=sys.stderr)

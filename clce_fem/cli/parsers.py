@@ -6,7 +6,7 @@ Examples
 >>> from clce_fem.cli.parsers import inflate_parser
 >>> args = inflate_parser().parse_args(["--kinematics", "axisymmetric", "--pmax", "40"])
 >>> args.kinematics, args.pmax, args.mesh, args.snap
-('axisymmetric', 40.0, None, 'relax')
+('axisymmetric', 40.0, None, 'path')
 """
 
 from __future__ import annotations

@@ -82,6 +82,13 @@ class VolumePath:
 
     @property
     def rows(self) -> list[dict]:
+        """The rows recorded so far (the recorder's).
+
+        Examples
+        --------
+        >>> follower.rows[-1]["path"]                                     # doctest: +SKIP
+        'volume'
+        """
         return self.recorder.result.rows
 
     def _owned(self, a: np.ndarray) -> np.ndarray:
@@ -193,13 +200,13 @@ class VolumePath:
                 vs["dV"] *= grow
             else:
                 vs["arc"] *= grow
+            if (vs["mode"] == "run" or not vs["descended"]) and P >= vs["target"] - 1e-9:
+                return self._finish_at(vs["target"], its)
             row = self._record(P, its)
             if vs["turns"] > MAX_TURNS:
                 return self._give_way(f"the volume turns back and forth {vs['turns']} times near "
                                       f"{P:g} kPa (a neutral mode: a bulge that moves along the "
                                       f"tube)")
-            if (vs["mode"] == "run" or not vs["descended"]) and P >= vs["target"] - 1e-9:
-                return self._finish_at(vs["target"])
             if vs["mode"] == "snap":
                 peak = self.rows[vs["peak_row"]]["pressure_kPa"]
                 if P > peak and not vs["descended"]:
@@ -262,10 +269,10 @@ class VolumePath:
                                 c_w=self._owned(dw) / length, w0=self._owned(w0))
         return self.solver.solve(constraint, pressure=P0 + f * dP)
 
-    def _record(self, P: float, its: int) -> dict:
+    def _record(self, P: float, its: int, path: str | None = None) -> dict:
         vs = self.state.volume
         extra = {"negative_modes_volume": ""}
-        path = "volume-control" if vs["mode"] == "run" else "volume"
+        path = path or ("volume-control" if vs["mode"] == "run" else "volume")
         row = self.recorder.record(P, its, path=path, extra=extra)
         if isinstance(row.get("negative_modes"), numbers.Integral):
             n0 = row.get("negative_modes_m0", row["negative_modes"])
@@ -317,23 +324,31 @@ class VolumePath:
         s.volume, s.P = None, peak
         return True
 
-    def _finish_at(self, pressure: float) -> bool:
-        """The path is up at ``pressure`` with no pressure maximum on the way (a sharp turn
-        of a stable branch, or the end of a volume-controlled run): the state there."""
+    def _finish_at(self, pressure: float, its: int) -> bool:
+        """The path's last step (``its`` Newton iterations) got up to or past ``pressure`` with
+        no pressure maximum on the way (a sharp turn of a stable branch, or the end of a
+        volume-controlled run): the state at ``pressure`` is recorded in its place (the
+        path's own point where Newton cannot find it)."""
         pb, s = self.problem, self.state
         P1, w1 = float(pb.pressure.value), pb.w.x.array.copy()
+        solved = False
         if P1 > pressure + 1e-9:
             self._interpolate_to(pressure)
-            ok, its, reason = pb.solve(pressure)
-            if not ok:  # keep the path's own point past the target
+            ok, more, _reason = pb.solve(pressure)
+            its += more
+            if ok:
+                pb.commit()
+                solved = True
+            else:
                 pb.w.x.array[:] = w1
                 pb.w.x.scatter_forward()
                 pb.pressure.value = P1
                 pb.update_material(tangent=False)
                 pressure = P1
-            else:
-                pb.commit()
-                self._record(pressure, its)
+        # a stable branch's state solved at the level is a pressure step's, as if the path
+        # had not been needed
+        self._record(pressure, its, path="pressure" if solved and s.volume["mode"] == "snap"
+                     else None)
         s.volume, s.P = None, pressure
         return True
 

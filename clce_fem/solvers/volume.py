@@ -79,7 +79,7 @@ class Constraint:
     0.5
     >>> arc = Constraint.arc((10.0, 40.0), (0.6, 0.8), scales=(10.0, 40.0), ds=0.1)
     >>> round(arc.value(10.6, 40.0), 12)
-    -0.04
+    -0.064
     """
 
     c_V: float
@@ -92,19 +92,38 @@ class Constraint:
 
     @classmethod
     def volume(cls, target: float) -> Constraint:
-        """Volume control: ``V = target`` (mm^3)."""
+        """Volume control: ``V = target`` (mm^3).
+
+        Examples
+        --------
+        >>> Constraint.volume(5.0).value(4.0, 100.0)
+        -1.0
+        """
         return cls(1.0, 0.0, target, 0.0)
 
     @classmethod
     def arc(cls, start: tuple[float, float], direction: tuple[float, float],
             scales: tuple[float, float], ds: float) -> Constraint:
         """The pseudo-arc of length ``ds`` from ``start = (V0, P0)`` along the unit
-        ``direction`` of the plane scaled by ``scales = (V_s, P_s)`` (mm^3, kPa)."""
+        ``direction`` of the plane scaled by ``scales = (V_s, P_s)`` (mm^3, kPa).
+
+        Examples
+        --------
+        >>> c = Constraint.arc((10.0, 40.0), (1.0, 0.0), scales=(10.0, 40.0), ds=0.1)
+        >>> c.value(11.0, 45.0)  # one tenth of the volume scale along the volume: on the arc
+        0.0
+        """
         (V0, P0), (tV, tP), (Vs, Ps) = start, direction, scales
         return cls(tV / Vs, tP / Ps, V0, P0, ds)
 
     def value(self, V: float, P: float, w_dot: float = 0.0) -> float:
-        """``c(V, P)``, plus ``w_dot = c_w . (w - w0)`` (already reduced over the ranks)."""
+        """``c(V, P)``, plus ``w_dot = c_w . (w - w0)`` (already reduced over the ranks).
+
+        Examples
+        --------
+        >>> Constraint.volume(5.0).value(5.0, 20.0, w_dot=0.25)
+        0.25
+        """
         return self.c_V * (V - self.V0) + self.c_P * (P - self.P0) + w_dot - self.ds
 
 
@@ -309,8 +328,8 @@ class VolumeControl:
 
         Examples
         --------
-        >>> vc.dV_dP = -2.0
-        >>> vc.negative_modes(1)  # the descending branch of a snap          # doctest: +SKIP
+        >>> vc.dV_dP = -2.0  # the descending branch of a snap             # doctest: +SKIP
+        >>> vc.negative_modes(1)                                          # doctest: +SKIP
         0
         """
         return max(0, negative_modes_pressure - (1 if self.dV_dP < 0 else 0))

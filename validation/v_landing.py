@@ -1,0 +1,228 @@
+"""Snaps that land: the path in volume through the Gent tube's loop and through thin walls' snaps.
+
+Three checks of :mod:`clce_fem.solvers.landing` (the default ``--snap path``):
+
+* **The neo-Hookean Gent tube** (``r = 1``, ``alpha = 0``, ``mu`` 350 kPa, Gent ``Jm`` 20, 30,
+  60, no tip load, to 250 kPa; the longitudinal geometry) on the meridian levels
+  :data:`LEVELS`: how each run ends, its jumps and the method that found each landing state,
+  and the landing's mid-length outer diameter against the thick-wall model's stable state at
+  the same pressure (target within :data:`FAR_FIELD_TARGET`).
+* **The bulge's propagation pressure** of the volume-controlled tube (``--control volume``): the
+  plateau of its pressure-volume path against the Maxwell (equal-area) pressure of the
+  thick-wall model's uniform curve (:func:`clce_fem.reduced.maxwell.maxwell_pressure`; target
+  within :data:`MAXWELL_TARGET`).
+* **Thin walls through the snap**: the longitudinal and twisted fibres with ``h/R = 1/4 ...
+  1/80`` (as :mod:`validation.v_thin_walls`) to past their first snap on the ``coarse`` level:
+  the pressure of the first jump against the membrane and thick-wall models' (target at
+  ``h/R = 1/80``: within :data:`SNAP_TARGET` of the membrane model's).
+
+    python -m validation.v_landing [--quick] [--reuse]
+
+Outputs ``data/v_landing.csv`` (the Gent runs), ``data/v_landing_maxwell.csv`` and
+``data/v_landing_thin.csv``. Runtime: ~20 min (``--quick``: the coarse level and the thinnest
+wall only).
+"""
+
+from __future__ import annotations
+
+import sys
+
+from clce_fem import inflate, make_case
+from validation import vlib
+
+GENT = dict(r=1.0, alpha=0.0, mu=350.0, energy="gent", tip_load=False, pmax=250.0)
+JMS = (20.0, 30.0, 60.0)
+LEVELS = ("coarse", "default", "fine")
+RATIOS = (4, 10, 20, 40, 80)
+ROUT = 0.85
+FAR_FIELD_TARGET = 5e-3
+MAXWELL_TARGET = 0.01
+SNAP_TARGET = 0.03
+#: The thin walls' last pressure over the thick-wall model's first jump pressure.
+PAST_SNAP = 1.3
+COMMAND = "python -m validation.v_landing"
+
+
+def _gent_case(jm: float, **kw):
+    return make_case("longitudinal", jm=jm, **{**GENT, **kw})
+
+
+def _first_jump(run) -> dict | None:
+    snaps = [j for j in run.jumps if j.get("snap", True)]
+    return snaps[0] if snaps else None
+
+
+def gent_rows(quick: bool) -> list[dict]:
+    """The Gent tubes on every level: the end, the jumps, the landing against the thick wall."""
+    from clce_fem.reduced.paths import pressure_sweep
+    from clce_fem.reduced.thickwall import ThickWallModel
+
+    rows = []
+    for jm in JMS:
+        case = _gent_case(jm)
+        for level in LEVELS[:1] if quick else LEVELS:
+            run = inflate(case, "axisymmetric", level, progress=None)
+            row = {"jm": jm, "level": level, "status": run.status[:60],
+                   "last_kPa": run.rows[-1]["pressure_kPa"], "jumps": len(run.jumps),
+                   "methods": " ".join(j.get("method", "") for j in run.jumps),
+                   "wall_s": run.timings.get("total_s")}
+            jump = _first_jump(run)
+            if jump is not None:
+                to, P = jump["to"], jump["to_pressure_kPa"]
+                ref = pressure_sweep(ThickWallModel(case), [0.0, 0.5 * P, 0.9 * P, P]).rows[-1]
+                row.update(jump_kPa=jump["pressure_kPa"], newton_its=jump.get("newton_its"),
+                           valley_kPa=jump.get("valley_kPa"), dD=to["diameter_strain"],
+                           dD_tw=ref["diameter_strain"],
+                           err_dD=vlib.rel_err(1 + to["diameter_strain"],
+                                               1 + ref["diameter_strain"]))
+            rows.append(row)
+            print(row, flush=True)
+    return rows
+
+
+def maxwell_rows(quick: bool) -> list[dict]:
+    """The volume-controlled tube's plateau against the thick wall's Maxwell pressure."""
+    from clce_fem.reduced.maxwell import maxwell_pressure
+
+    rows = []
+    for jm in JMS[1:2] if quick else JMS[1:]:
+        case = _gent_case(jm)
+        maxwell = maxwell_pressure(case)
+        from clce_fem.solvers.control import StepControl
+
+        run = inflate(case, "axisymmetric", "default", progress=None,
+                      control=StepControl(control="volume"))
+        path = [r for r in run.rows if r["path"] == "volume-control"]
+        k_max = next(k for k in range(1, len(path))
+                     if path[k]["pressure_kPa"] < path[k - 1]["pressure_kPa"]) - 1
+        plateau = min(r["pressure_kPa"] for r in path[k_max:])
+        v0 = run.rows[0]["volume_mm3"]
+        rows.append({"jm": jm, "status": run.status[:60], "p_max_kPa":
+                     path[k_max]["pressure_kPa"], "plateau_kPa": plateau,
+                     "v_last": path[-1]["volume_mm3"] / v0,
+                     "maxwell_kPa": maxwell["pressure_kPa"], "v1": maxwell["v1"],
+                     "v3": maxwell["v3"],
+                     "err": vlib.rel_err(plateau, maxwell["pressure_kPa"])})
+        print(rows[-1], flush=True)
+    return rows
+
+
+def thin_rows(quick: bool) -> list[dict]:
+    """Thin walls to past their first snap: the jump pressures of the three models."""
+    rows = []
+    for alignment in ("longitudinal", "twisted"):
+        for ratio in RATIOS[-1:] if quick else RATIOS:
+            geo = dict(rin=ROUT * (1 - 1 / ratio), rout=ROUT)
+            tw = inflate(make_case(alignment, **geo), "thickwall")
+            memb = inflate(make_case(alignment, **geo), "membrane")
+            p_tw = _first_jump(tw)["pressure_kPa"] if _first_jump(tw) else tw.limit_kPa
+            pmax = round(PAST_SNAP * p_tw, 2)
+            case = make_case(alignment, pmax=pmax, dp=pmax / 10, **geo)
+            run = inflate(case, "axisymmetric", "coarse", progress=None)
+            jump = _first_jump(run)
+            p_memb = _first_jump(memb)["pressure_kPa"] if _first_jump(memb) else memb.limit_kPa
+            row = {"alignment": alignment, "R_over_h": ratio, "status": run.status[:60],
+                   "p_tw": p_tw, "p_memb": p_memb,
+                   "p_axi": jump["pressure_kPa"] if jump else run.limit_kPa,
+                   "method": jump.get("method", "") if jump else "",
+                   "limit_kPa": run.limit_kPa}
+            row["err_memb"] = vlib.rel_err(row["p_axi"], p_memb) if row["p_axi"] else None
+            row["err_tw"] = vlib.rel_err(row["p_axi"], p_tw) if row["p_axi"] else None
+            rows.append(row)
+            print(row, flush=True)
+    return rows
+
+
+def compute(quick: bool = False, reuse: bool = False) -> None:
+    for name, fn in (("landing", gent_rows), ("landing_maxwell", maxwell_rows),
+                     ("landing_thin", thin_rows)):
+        if reuse and vlib.read_table(name):
+            continue
+        vlib.write_table(name, fn(quick))
+
+
+def report(quick: bool = False) -> str:
+    """The section from the cached tables."""
+    head = "## Snaps that land: the path in volume"
+    gent = vlib.read_table("landing")
+    if not gent:
+        return head + f"\n\nNo cached results: run `{COMMAND}`.\n"
+    lines = [head, "",
+             f"Command: `{COMMAND}` (cached: `--reuse`). Past a pressure maximum the run "
+             "follows the equilibrium path in volume until the pressure is back at the "
+             "maximum on a stable branch (`--snap path`, the default; the damped flow where "
+             "the path cannot be followed): [the model](../docs/model.md).", "",
+             "**The neo-Hookean Gent tube** (longitudinal geometry, r = 1, alpha = 0, "
+             "mu = 350 kPa, no tip load, to 250 kPa) on each meridian level: how the run ends, "
+             "its first snap, the method that found its landing state, and the landing's "
+             "mid-length outer diameter strain against the thick-wall model's stable state at "
+             "the same pressure.", "",
+             vlib.md_table(["Jm", "level", "status", "last (kPa)", "jumps (method)",
+                            "snap (kPa)", "Newton its", "valley (kPa)", "dD axi", "dD thick",
+                            "rel. error", "time (s)"],
+                           [[vlib.fmt(r["jm"], "g"), r["level"], r["status"],
+                             vlib.fmt(r["last_kPa"], ".1f"),
+                             f"{int(r['jumps'])} ({r.get('methods') or '-'})",
+                             vlib.fmt(r.get("jump_kPa"), ".2f"), vlib.fmt(r.get("newton_its")),
+                             vlib.fmt(r.get("valley_kPa"), ".2f"), vlib.fmt(r.get("dD"), ".4f"),
+                             vlib.fmt(r.get("dD_tw"), ".4f"), vlib.fmt(r.get("err_dD"), ".1e"),
+                             vlib.fmt(r.get("wall_s"), ".0f")] for r in gent]), ""]
+    landed = [r for r in gent if r.get("err_dD") not in (None, "")]
+    worst = max((abs(r["err_dD"]) for r in landed), default=float("nan"))
+    ended = all(str(r["status"]) in ("completed", "ballooned") for r in gent)
+    lines += [f"Targets: every Gent run ends with exit 0: {vlib.verdict(ended)}; the landing's "
+              f"far field within {FAR_FIELD_TARGET:.1%} of the thick-wall model: worst "
+              f"{worst:.1e}, {vlib.verdict(worst < FAR_FIELD_TARGET)}.", ""]
+    maxw = vlib.read_table("landing_maxwell") or []
+    if maxw:
+        lines += ["**The bulge's propagation pressure**: the volume-controlled tube (`--control "
+                  "volume`, level `default`): its pressure maximum, the lowest pressure of its "
+                  "path after it (the plateau along which the bulge travels), the volume "
+                  "reached (over the unloaded bore's), against the thick-wall model's Maxwell "
+                  "pressure and its two coexisting phases' volumes.", "",
+                  vlib.md_table(["Jm", "status", "P max (kPa)", "plateau (kPa)",
+                                 "volume reached", "Maxwell (kPa)", "phases v1 / v3",
+                                 "rel. error"],
+                                [[vlib.fmt(r["jm"], "g"), r["status"],
+                                  vlib.fmt(r["p_max_kPa"], ".2f"),
+                                  vlib.fmt(r["plateau_kPa"], ".2f"), vlib.fmt(r["v_last"], ".1f"),
+                                  vlib.fmt(r["maxwell_kPa"], ".2f"),
+                                  f"{r['v1']:.2f} / {r['v3']:.1f}", vlib.fmt(r["err"], ".1e")]
+                                 for r in maxw]), ""]
+        worst = max(abs(r["err"]) for r in maxw)
+        lines += [f"Target: the propagation pressure within {MAXWELL_TARGET:.0%} of the "
+                  f"Maxwell pressure: worst {worst:.1e}, {vlib.verdict(worst < MAXWELL_TARGET)}.",
+                  ""]
+    thin = vlib.read_table("landing_thin") or []
+    if thin:
+        lines += ["**Thin walls through the snap** (paper material, tip load, Rout = "
+                  f"{ROUT:g} mm, level `coarse`, to {PAST_SNAP:g} times the thick-wall model's "
+                  "first jump): the pressure of the first jump of each model (the ballooning "
+                  "limit where there is no jump), and the axisymmetric one's relative "
+                  "difference.", "",
+                  vlib.md_table(["fibre", "h/R", "status", "axi (kPa)", "landed by",
+                                 "membrane (kPa)", "thick wall (kPa)", "vs membrane",
+                                 "vs thick wall"],
+                                [[r["alignment"], f"1/{r['R_over_h']:g}", r["status"],
+                                  vlib.fmt(r["p_axi"], ".3f"), r.get("method") or "-",
+                                  vlib.fmt(r["p_memb"], ".3f"), vlib.fmt(r["p_tw"], ".3f"),
+                                  vlib.fmt(r.get("err_memb"), "+.1e"),
+                                  vlib.fmt(r.get("err_tw"), "+.1e")] for r in thin]), ""]
+        last = [r for r in thin if r["R_over_h"] == max(x["R_over_h"] for x in thin)]
+        worst = max((abs(r["err_memb"]) for r in last if r.get("err_memb") not in (None, "")),
+                    default=float("nan"))
+        lines += [f"Target: at h/R = 1/{last[0]['R_over_h']:g} the snap pressure within "
+                  f"{SNAP_TARGET:.0%} of the membrane model's: worst {worst:.1e}, "
+                  f"{vlib.verdict(worst < SNAP_TARGET)}.", ""]
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = vlib.cli(__doc__.splitlines()[0], argv)
+    compute(args.quick, args.reuse)
+    print(report(args.quick))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
