@@ -136,7 +136,7 @@ class VolumePath:
                     "peak_row": at if mode == "snap" else None, "descended": False,
                     "dV": dV, "arc": None, "shrinking": False, "turns": 0, "steps": 0,
                     "its": 0,
-                    "prev": prev}
+                    "prev": prev, "peak_w": pb.w.x.array.copy()}
 
     def follow(self) -> bool:
         """Follow ``state.volume`` until it lands (``mode`` "snap") or reaches its target.
@@ -203,6 +203,10 @@ class VolumePath:
             if (vs["mode"] == "run" or not vs["descended"]) and P >= vs["target"] - 1e-9:
                 return self._finish_at(vs["target"], its)
             row = self._record(P, its)
+            if vs["mode"] == "snap" and self._left_the_path(row):
+                return self._give_way(f"the path in volume is unstable at {P:g} kPa with the "
+                                      "volume held too (it crossed a bifurcation: the fibre "
+                                      "leaves it)")
             if vs["turns"] > MAX_TURNS:
                 return self._give_way(f"the volume turns back and forth {vs['turns']} times near "
                                       f"{P:g} kPa (a neutral mode: a bulge that moves along the "
@@ -210,12 +214,19 @@ class VolumePath:
             if vs["mode"] == "snap":
                 peak = self.rows[vs["peak_row"]]["pressure_kPa"]
                 if P > peak and not vs["descended"]:
-                    vs["peak_row"] = len(self.rows) - 1
+                    vs["peak_row"], vs["peak_w"] = len(self.rows) - 1, w.array.copy()
                 elif P < peak:
                     vs["descended"] = True
                 elif vs["descended"] and self._land(peak):
                     return True
-            if self.ends.ballooning(row):
+            if row["diameter_strain"] > c.balloon_diameter_strain:
+                if vs["mode"] == "snap":  # another branch may hold the fibre: the flow decides,
+                    # from the pressure maximum, as the fibre would go
+                    w.array[:] = vs["peak_w"]
+                    w.scatter_forward()
+                    pb.update_material(tangent=False)
+                    return self._give_way(f"the path in volume balloons past {P:g} kPa")
+                self.ends.ballooning(row)
                 return False
         return self._give_way(f"the volume path did not land in {c.path_max_steps} steps")
 
@@ -280,6 +291,14 @@ class VolumePath:
                                             + self.solver.negative_modes(n0))
         self.recorder.report(row, f"V {row['volume_mm3'] / self._rest_volume():.3g} V0")
         return row
+
+    def _left_the_path(self, row: dict) -> bool:
+        """Whether a path point has an unstable mode with the volume held: the path crossed
+        a bifurcation there (axisymmetric: of the axisymmetric modes, as for a landing)."""
+        n0 = row.get("negative_modes_m0", row.get("negative_modes"))
+        if not isinstance(n0, numbers.Integral):
+            return False
+        return self.solver.negative_modes(n0) > 0
 
     def _interpolate_to(self, pressure: float) -> None:
         """The state between the last two path points where the pressure is ``pressure``."""

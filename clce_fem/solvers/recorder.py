@@ -328,9 +328,10 @@ class Recorder:
         if s.volume is not None:
             prev = s.volume["prev"]
             meta["volume"] = {**s.volume, "prev": None if prev is None else
-                              {"P": prev["P"], "V": prev["V"]}}
+                              {"P": prev["P"], "V": prev["V"]}, "peak_w": None}
             if prev is not None:
                 arrays["volume_prev"] = prev["w"]
+            arrays["volume_peak"] = s.volume["peak_w"]
         checkpoint.save(self.output / "checkpoint", p.comm, arrays, meta)
 
     def restore(self) -> None:
@@ -360,8 +361,10 @@ class Recorder:
             s.arc = {**meta["arc"], "tangent": arrays.get("arc_tangent")}
         s.relaxing = meta.get("relax")
         s.volume = meta.get("volume")
-        if s.volume is not None and s.volume["prev"] is not None:
-            s.volume["prev"]["w"] = arrays["volume_prev"]
+        if s.volume is not None:
+            s.volume["peak_w"] = arrays["volume_peak"]
+            if s.volume["prev"] is not None:
+                s.volume["prev"]["w"] = arrays["volume_prev"]
         self.t0 -= meta["elapsed_s"]
         self.progress(f"resumed from the checkpoint at {meta['pressure']:g} kPa "
                       f"({len(self.result.rows)} states recorded)")
