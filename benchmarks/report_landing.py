@@ -3,12 +3,15 @@ volume against the damped flow, per case and per landing, timed in one process."
 
 from __future__ import annotations
 
+import re
+
 
 def _end(run: dict) -> str:
     if run["status"] == "completed":
         return f"completed at {run['last_kPa']:g} kPa"
-    if run["status"] == "ballooned":
-        return f"ballooned ({run['last_kPa']:g} kPa last)"
+    peak = re.search(r"peaks at ([0-9.]+) kPa", run.get("stop_reason", ""))
+    if run["status"] == "ballooned" and peak:
+        return f"ballooned above {float(peak.group(1)):g} kPa"
     return f"stopped at {run['last_kPa']:g} kPa"
 
 
@@ -30,7 +33,12 @@ def section_landing(r: dict) -> list[str]:
          "`--snap path` (the default: the equilibrium path in volume to the landing state, the "
          "damped flow where it cannot be followed) and `--snap relax` (the damped flow at "
          "once). A landing's Newton iterations and time run from the branch's end to the "
-         "state it lands in; `method` says what found it.", "",
+         "state it lands in; `method` says what found it: `path` where the path came back up "
+         "at the pressure maximum on a stable branch, `flow` where the path gave way to the "
+         "flow (its volume turned back and forth, it crossed a bifurcation or it ballooned) "
+         "or under `--snap relax`. A jump that one method records and the other does not is "
+         "a passage the other made without a snap (the path through a sharp turn with the "
+         "pressure rising, the flow by a 1% pressure step).", "",
          "| case | snap | end | states | Newton its | time | landings (pressure: method, "
          "Newton its, time) |", "|---|---|---|---|---|---|---|"]
     for name, case in r["cases"].items():
