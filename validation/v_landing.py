@@ -13,7 +13,8 @@ Three checks of :mod:`clce_fem.solvers.landing` (the default ``--snap path``):
   within :data:`MAXWELL_TARGET`).
 * **Thin walls through the snap**: the longitudinal and twisted fibres with ``h/R = 1/4 ...
   1/80`` (as :mod:`validation.v_thin_walls`) to past their first snap on the ``coarse`` level:
-  the pressure of the first jump against the membrane and thick-wall models' (target at
+  the pressure of the first jump (the first pressure maximum) against the membrane and
+  thick-wall models' first pressure maxima (their snap or ballooning; target at
   ``h/R = 1/80``: within :data:`SNAP_TARGET` of the membrane model's).
 
     python -m validation.v_landing [--quick] [--reuse]
@@ -29,6 +30,7 @@ import sys
 
 from clce_fem import inflate, make_case
 from validation import vlib
+from validation.v_thin_walls import first_maximum
 
 GENT = dict(r=1.0, alpha=0.0, mu=350.0, energy="gent", tip_load=False, pmax=250.0)
 JMS = (20.0, 30.0, 60.0)
@@ -113,14 +115,12 @@ def thin_rows(quick: bool) -> list[dict]:
     for alignment in ("longitudinal", "twisted"):
         for ratio in RATIOS[-1:] if quick else RATIOS:
             geo = dict(rin=ROUT * (1 - 1 / ratio), rout=ROUT)
-            tw = inflate(make_case(alignment, **geo), "thickwall")
-            memb = inflate(make_case(alignment, **geo), "membrane")
-            p_tw = _first_jump(tw)["pressure_kPa"] if _first_jump(tw) else tw.limit_kPa
+            p_tw = first_maximum(make_case(alignment, **geo), "thickwall")
+            p_memb = first_maximum(make_case(alignment, **geo), "membrane")
             pmax = round(PAST_SNAP * p_tw, 2)
             case = make_case(alignment, pmax=pmax, dp=pmax / 10, **geo)
             run = inflate(case, "axisymmetric", "coarse", progress=None)
             jump = _first_jump(run)
-            p_memb = _first_jump(memb)["pressure_kPa"] if _first_jump(memb) else memb.limit_kPa
             row = {"alignment": alignment, "R_over_h": ratio, "status": run.status[:60],
                    "p_tw": p_tw, "p_memb": p_memb,
                    "p_axi": jump["pressure_kPa"] if jump else run.limit_kPa,
@@ -197,17 +197,17 @@ def report(quick: bool = False) -> str:
     if thin:
         lines += ["**Thin walls through the snap** (paper material, tip load, Rout = "
                   f"{ROUT:g} mm, level `coarse`, to {PAST_SNAP:g} times the thick-wall model's "
-                  "first jump): the pressure of the first jump of each model (the ballooning "
-                  "limit where there is no jump), and the axisymmetric one's relative "
-                  "difference.", "",
+                  "first pressure maximum): the first pressure maximum of each model (where "
+                  "the fibre snaps, or balloons), how the axisymmetric run passed it (`path`, "
+                  "`flow`; none where it ballooned), and the relative differences.", "",
                   vlib.md_table(["fibre", "h/R", "status", "axi (kPa)", "landed by",
                                  "membrane (kPa)", "thick wall (kPa)", "vs membrane",
                                  "vs thick wall"],
                                 [[r["alignment"], f"1/{r['R_over_h']:g}", r["status"],
                                   vlib.fmt(r["p_axi"], ".3f"), r.get("method") or "-",
                                   vlib.fmt(r["p_memb"], ".3f"), vlib.fmt(r["p_tw"], ".3f"),
-                                  vlib.fmt(r.get("err_memb"), "+.1e"),
-                                  vlib.fmt(r.get("err_tw"), "+.1e")] for r in thin]), ""]
+                                  vlib.fmt(r.get("err_memb"), ".1e"),
+                                  vlib.fmt(r.get("err_tw"), ".1e")] for r in thin]), ""]
         last = [r for r in thin if r["R_over_h"] == max(x["R_over_h"] for x in thin)]
         worst = max((abs(r["err_memb"]) for r in last if r.get("err_memb") not in (None, "")),
                     default=float("nan"))
