@@ -141,6 +141,41 @@ def compute(quick: bool = False, reuse: bool = False) -> None:
         vlib.write_table(name, fn(quick))
 
 
+def targets(quick: bool = False) -> list[dict]:
+    """The section's targets, from the cached tables."""
+    out = []
+    gent = vlib.read_table("landing") or []
+    if gent:
+        ended = [r for r in gent if str(r["status"]) in ("completed", "ballooned")]
+        out.append({"item": "land", "check": "the Gent tubes (Jm 20, 30, 60) end with exit 0 "
+                    "on every meridian level", "target": f"{len(gent)} of {len(gent)}",
+                    "measured": f"{len(ended)} of {len(gent)}",
+                    "ok": len(ended) == len(gent)})
+        errs = [abs(r["err_dD"]) for r in gent if r.get("err_dD") not in (None, "")]
+        if errs:
+            out.append({"item": "land", "check": "landing state's far field (mid-length "
+                        "outer diameter) against the thick-wall model at the same pressure",
+                        "target": f"< {FAR_FIELD_TARGET:g}", "measured": f"{max(errs):.1e}",
+                        "ok": max(errs) < FAR_FIELD_TARGET})
+    maxw = vlib.read_table("landing_maxwell") or []
+    if maxw:
+        worst = max(abs(r["err"]) for r in maxw)
+        out.append({"item": "land", "check": "volume-controlled Gent tube: propagation "
+                    "pressure against the thick-wall Maxwell pressure",
+                    "target": f"< {MAXWELL_TARGET:g}", "measured": f"{worst:.1e}",
+                    "ok": worst < MAXWELL_TARGET})
+    thin = vlib.read_table("landing_thin") or []
+    if thin:
+        k = max(r["R_over_h"] for r in thin)
+        errs = [abs(r["err_memb"]) for r in thin
+                if r["R_over_h"] == k and r.get("err_memb") not in (None, "")]
+        worst = max(errs) if errs else float("nan")
+        out.append({"item": "land", "check": f"snap pressure at h/R = 1/{k:g} against the "
+                    "membrane model", "target": f"< {SNAP_TARGET:g}", "measured":
+                    f"{worst:.1e}", "ok": bool(errs) and worst < SNAP_TARGET})
+    return out
+
+
 def report(quick: bool = False) -> str:
     """The section from the cached tables."""
     head = "## Snaps that land: the path in volume"
@@ -167,12 +202,6 @@ def report(quick: bool = False) -> str:
                              vlib.fmt(r.get("valley_kPa"), ".2f"), vlib.fmt(r.get("dD"), ".4f"),
                              vlib.fmt(r.get("dD_tw"), ".4f"), vlib.fmt(r.get("err_dD"), ".1e"),
                              vlib.fmt(r.get("wall_s"), ".0f")] for r in gent]), ""]
-    landed = [r for r in gent if r.get("err_dD") not in (None, "")]
-    worst = max((abs(r["err_dD"]) for r in landed), default=float("nan"))
-    ended = all(str(r["status"]) in ("completed", "ballooned") for r in gent)
-    lines += [f"Targets: every Gent run ends with exit 0: {vlib.verdict(ended)}; the landing's "
-              f"far field within {FAR_FIELD_TARGET:.1%} of the thick-wall model: worst "
-              f"{worst:.1e}, {vlib.verdict(worst < FAR_FIELD_TARGET)}.", ""]
     maxw = vlib.read_table("landing_maxwell") or []
     if maxw:
         lines += ["**The bulge's propagation pressure**: the volume-controlled tube (`--control "
@@ -189,10 +218,6 @@ def report(quick: bool = False) -> str:
                                   vlib.fmt(r["maxwell_kPa"], ".2f"),
                                   f"{r['v1']:.2f} / {r['v3']:.1f}", vlib.fmt(r["err"], ".1e")]
                                  for r in maxw]), ""]
-        worst = max(abs(r["err"]) for r in maxw)
-        lines += [f"Target: the propagation pressure within {MAXWELL_TARGET:.0%} of the "
-                  f"Maxwell pressure: worst {worst:.1e}, {vlib.verdict(worst < MAXWELL_TARGET)}.",
-                  ""]
     thin = vlib.read_table("landing_thin") or []
     if thin:
         lines += ["**Thin walls through the snap** (paper material, tip load, Rout = "
@@ -208,12 +233,9 @@ def report(quick: bool = False) -> str:
                                   vlib.fmt(r["p_memb"], ".3f"), vlib.fmt(r["p_tw"], ".3f"),
                                   vlib.fmt(r.get("err_memb"), ".1e"),
                                   vlib.fmt(r.get("err_tw"), ".1e")] for r in thin]), ""]
-        last = [r for r in thin if r["R_over_h"] == max(x["R_over_h"] for x in thin)]
-        worst = max((abs(r["err_memb"]) for r in last if r.get("err_memb") not in (None, "")),
-                    default=float("nan"))
-        lines += [f"Target: at h/R = 1/{last[0]['R_over_h']:g} the snap pressure within "
-                  f"{SNAP_TARGET:.0%} of the membrane model's: worst {worst:.1e}, "
-                  f"{vlib.verdict(worst < SNAP_TARGET)}.", ""]
+    for t in targets(quick):
+        lines += [f"Target ({t['check']}): {t['target']}; measured {t['measured']}: "
+                  f"{vlib.verdict(t['ok'])}.", ""]
     return "\n".join(lines)
 
 
