@@ -18,6 +18,10 @@ from clce_fem.model.params import ParameterError
 from clce_fem.model.presets import SNAP_METHODS
 from clce_fem.solvers.relaxation import RelaxControl
 
+#: Past a pressure maximum the damped flow runs this fraction above it, where the branch has
+#: no equilibrium.
+SNAP_OVERSHOOT = 0.01
+
 
 class RunStopped(RuntimeError):
     """The run could not go on (no convergence, or ballooning); results are kept.

@@ -39,6 +39,7 @@ import numbers
 
 import numpy as np
 
+from clce_fem.solvers.control import SNAP_OVERSHOOT
 from clce_fem.solvers.volume import Constraint, VolumeControl
 
 #: The first volume step, a fraction of the unloaded bore's volume, where the pressure steps
@@ -80,23 +81,12 @@ class VolumePath:
         self.state, self.recorder = ends.state, ends.recorder
         self.solver = VolumeControl(self.problem)
 
-    @property
-    def rows(self) -> list[dict]:
-        """The rows recorded so far (the recorder's).
-
-        Examples
-        --------
-        >>> follower.rows[-1]["path"]                                     # doctest: +SKIP
-        'volume'
-        """
-        return self.recorder.result.rows
-
     def _owned(self, a: np.ndarray) -> np.ndarray:
         pb = self.problem
         return a[:pb.W.dofmap.index_map.size_local * pb.W.dofmap.index_map_bs]
 
     def _rest_volume(self) -> float:
-        return float(self.rows[0]["volume_mm3"]) if self.rows else self.problem.volume()
+        return float(self.ends.rows[0]["volume_mm3"]) if self.ends.rows else self.problem.volume()
 
     def start(self, target: float, mode: str = "snap") -> None:
         """Begin following the path at the current (converged) state.
@@ -131,7 +121,7 @@ class VolumePath:
                 dV, prev = V - V_prev, {"P": float(s.history[1]), "V": V_prev,
                                         "w": s.history[2].copy()}
         s.history = None  # the pressure-controlled secant is not valid past here
-        at = len(self.rows) - 1
+        at = len(self.ends.rows) - 1
         s.volume = {"mode": mode, "target": target, "start_row": at,
                     "peak_row": at if mode == "snap" else None, "descended": False,
                     "dV": dV, "arc": None, "shrinking": False, "turns": 0, "steps": 0,
@@ -212,9 +202,9 @@ class VolumePath:
                                       f"{P:g} kPa (a neutral mode: a bulge that moves along the "
                                       f"tube)")
             if vs["mode"] == "snap":
-                peak = self.rows[vs["peak_row"]]["pressure_kPa"]
+                peak = self.ends.rows[vs["peak_row"]]["pressure_kPa"]
                 if P > peak and not vs["descended"]:
-                    vs["peak_row"], vs["peak_w"] = len(self.rows) - 1, w.array.copy()
+                    vs["peak_row"], vs["peak_w"] = len(self.ends.rows) - 1, w.array.copy()
                 elif P < peak:
                     vs["descended"] = True
                 elif vs["descended"] and self._land(peak):
@@ -329,8 +319,8 @@ class VolumePath:
         residual = pb.iterations[-1][-1] if pb.iterations and pb.iterations[-1] else 0.0
         row = self.recorder.record(peak, its, path="pressure", extra={"residual_mN": residual})
         self.recorder.report(row, "landed")
-        limit = self.rows[vs["peak_row"]]
-        between = self.rows[vs["peak_row"]:-1]
+        limit = self.ends.rows[vs["peak_row"]]
+        between = self.ends.rows[vs["peak_row"]:-1]
         valley = min(between, key=lambda r: r["pressure_kPa"])
         rest = self._rest_volume()
         plateau = [r["volume_mm3"] for r in between
@@ -379,6 +369,6 @@ class VolumePath:
         if vs["mode"] == "run" or self.control.snap == "arc-length":
             return self.ends._stop(reason)
         self.ends.progress(f"    {reason}: the damped flow instead")
-        peak = self.rows[vs["peak_row"]]["pressure_kPa"]
-        s.stalled_at = max(peak, self.rows[-1]["pressure_kPa"]) * (1 + 0.01)
+        peak = self.ends.rows[vs["peak_row"]]["pressure_kPa"]
+        s.stalled_at = max(peak, self.ends.rows[-1]["pressure_kPa"]) * (1 + SNAP_OVERSHOOT)
         return self.ends.relax(vs["peak_row"], kind="snap" if vs["descended"] else "stall")

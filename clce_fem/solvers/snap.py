@@ -38,6 +38,7 @@ import math
 
 from clce_fem.output import tables as table_io
 from clce_fem.solvers.arclength import ArcLength
+from clce_fem.solvers.control import SNAP_OVERSHOOT
 from clce_fem.solvers.landing import VolumePath
 from clce_fem.solvers.relaxation import DampedFlow, relax
 
@@ -47,9 +48,6 @@ from clce_fem.solvers.relaxation import DampedFlow, relax
 SNAP_STRAIN = 0.01
 SNAP_TWIST_DEG = 5.0
 
-#: Past a pressure maximum found by the arc length the damped flow runs this fraction above
-#: the maximum, where the branch has no equilibrium.
-SNAP_OVERSHOOT = 0.01
 
 
 def _interpolate(below: dict, above: dict, pressure: float) -> dict:
