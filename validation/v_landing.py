@@ -19,8 +19,9 @@ Three checks of :mod:`clce_fem.solvers.landing` (the default ``--snap path``):
 
     python -m validation.v_landing [--quick] [--reuse]
 
-Outputs ``data/v_landing.csv`` (the Gent runs), ``data/v_landing_maxwell.csv`` and
-``data/v_landing_thin.csv``. Runtime: ~20 min (``--quick``: the coarse level and the thinnest
+Outputs ``data/v_landing.csv`` (the Gent runs), ``data/v_landing_maxwell.csv``,
+``data/v_landing_path_<Jm>.csv`` (the volume-controlled paths), ``data/v_landing_thin.csv`` and
+``figures/v_landing_paths.png``. Runtime: ~20 min (``--quick``: the coarse level and the thinnest
 wall only).
 """
 
@@ -95,6 +96,10 @@ def maxwell_rows(quick: bool) -> list[dict]:
         run = inflate(case, "axisymmetric", "default", progress=None,
                       control=StepControl(control="volume"))
         path = [r for r in run.rows if r["path"] == "volume-control"]
+        v_rest = run.rows[0]["volume_mm3"]
+        vlib.write_table(f"landing_path_{jm:g}", [
+            {"pressure_kPa": r["pressure_kPa"], "volume_ratio": r["volume_mm3"] / v_rest,
+             "diameter_strain": r["diameter_strain"]} for r in run.rows])
         k_max = next(k for k in range(1, len(path))
                      if path[k]["pressure_kPa"] < path[k - 1]["pressure_kPa"]) - 1
         plateau = min(r["pressure_kPa"] for r in path[k_max:])
@@ -139,6 +144,43 @@ def compute(quick: bool = False, reuse: bool = False) -> None:
         if reuse and vlib.read_table(name):
             continue
         vlib.write_table(name, fn(quick))
+
+
+def figure() -> str:
+    """The volume-controlled tubes' paths against the thick-wall uniform curve and its Maxwell
+    pressure (``figures/v_landing_paths.png``); "" without the cached paths."""
+    from clce_fem.reduced.continuation import continuation
+    from clce_fem.reduced.thickwall import ThickWallModel
+
+    maxw = {r["jm"]: r for r in vlib.read_table("landing_maxwell") or []}
+    paths = {jm: vlib.read_table(f"landing_path_{jm:g}") for jm in maxw}
+    paths = {jm: rows for jm, rows in paths.items() if rows}
+    if not paths:
+        return ""
+    plt = vlib.pyplot()
+    fig, ax = plt.subplots(figsize=(7.5, 4.2))
+    for k, (jm, rows) in enumerate(sorted(paths.items())):
+        colour = f"C{k}"
+        ax.plot([r["volume_ratio"] for r in rows], [r["pressure_kPa"] for r in rows], ".-",
+                color=colour, ms=3, lw=1, label=f"axisymmetric, volume control, Jm {jm:g}")
+        branch = continuation(ThickWallModel(_gent_case(jm)), 1.05 * maxw[jm]["p_max_kPa"],
+                              volume_stop=1.2 * max(r["volume_ratio"] for r in rows), ds_max=0.01)
+        ax.plot([r["volume_ratio"] for r in branch.rows],
+                [r["pressure_kPa"] for r in branch.rows], "x--", color=colour, lw=0.8, ms=3,
+                label=f"thick wall, uniform tube, Jm {jm:g} (its traced points)")
+        ax.axhline(maxw[jm]["maxwell_kPa"], color=colour, ls=":", lw=1,
+                   label=f"Maxwell pressure {maxw[jm]['maxwell_kPa']:.1f} kPa")
+    ax.set_xlabel("enclosed volume / unloaded volume")
+    ax.set_ylabel("pressure (kPa)")
+    ax.set_xscale("log")
+    ax.legend(fontsize=7)
+    ax.set_title("Gent tubes inflated by volume: the bulge travels at the Maxwell pressure",
+                 fontsize=9)
+    vlib.savefig(fig, "landing_paths")
+    return vlib.figure_link("landing_paths", "The volume-controlled Gent tubes (axisymmetric, "
+                            "level default): the pressure falls past its maximum as a bulge "
+                            "forms and stays at the thick-wall model's Maxwell pressure while "
+                            "the bulge travels (`python -m validation.v_landing`).")
 
 
 def targets(quick: bool = False) -> list[dict]:
@@ -217,7 +259,7 @@ def report(quick: bool = False) -> str:
                                   vlib.fmt(r["plateau_kPa"], ".2f"), vlib.fmt(r["v_last"], ".1f"),
                                   vlib.fmt(r["maxwell_kPa"], ".2f"),
                                   f"{r['v1']:.2f} / {r['v3']:.1f}", vlib.fmt(r["err"], ".1e")]
-                                 for r in maxw]), ""]
+                                 for r in maxw]), "", figure(), ""]
     thin = vlib.read_table("landing_thin") or []
     if thin:
         lines += ["**Thin walls through the snap** (paper material, tip load, Rout = "
