@@ -275,9 +275,7 @@ def report(quick: bool = False) -> str:
                                   vlib.fmt(r["p_memb"], ".3f"), vlib.fmt(r["p_tw"], ".3f"),
                                   vlib.fmt(r.get("err_memb"), ".1e"),
                                   vlib.fmt(r.get("err_tw"), ".1e")] for r in thin]), ""]
-    for t in targets(quick):
-        lines += [f"Target ({t['check']}): {t['target']}; measured {t['measured']}: "
-                  f"{vlib.verdict(t['ok'])}.", ""]
+    lines += vlib.target_lines(targets(quick))
     return "\n".join(lines)
 
 

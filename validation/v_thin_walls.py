@@ -302,9 +302,7 @@ def report(quick: bool = False) -> str:
                   vlib.md_table(["fibre", "level", "thin-wall mesh", "triangles",
                                  "length strain", "rel. error", "twist (deg)", "error (deg)"],
                                 body), ""]
-    for t in targets(quick):
-        lines += [f"Target ({t['check']}): {t['target']}; measured {t['measured']}: "
-                  f"{vlib.verdict(t['ok'])}.", ""]
+    lines += vlib.target_lines(targets(quick))
     return "\n".join(lines)
 
 

@@ -183,6 +183,16 @@ def verdict(ok: bool) -> str:
     return "met" if ok else "**MISSED**"
 
 
+def target_lines(targets: Sequence[dict]) -> list[str]:
+    """A section's closing lines: each target (``check``, ``target``, ``measured``, ``ok``) and
+    its verdict."""
+    lines: list[str] = []
+    for t in targets:
+        lines += [f"Target ({t['check']}): {t['target']}; measured {t['measured']}: "
+                  f"{verdict(t['ok'])}.", ""]
+    return lines
+
+
 def figure_link(name: str, caption: str) -> str:
     """Markdown image of ``figures/v_<name>.png``."""
     return f"![{caption}](figures/v_{name}.png)\n\n*{caption}*"
