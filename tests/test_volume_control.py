@@ -128,3 +128,21 @@ def test_a_volume_controlled_run_goes_through_the_snap_without_a_jump(gent):
     peak = int(np.argmax(np.diff(P) < 0))  # the first maximum
     assert peak > 0 and P[peak:].min() < P[peak] - 2.0  # the loop: down, then up to the end
     assert rows[-1]["pressure_kPa"] == pytest.approx(160.0)
+
+
+def test_volume_control_in_3d_finds_the_pressure_controlled_state():
+    """The same solver on the 3D problem (its residual, Jacobian and volume form): at the
+    volume of the equilibrium at 2 kPa, the pressure-controlled state and its pressure."""
+    from clce_fem.fem import gmshmesh
+    from clce_fem.fem.fibre import FibreProblem
+
+    case = make_case("circumferential", pmax=2.0, dp=2.0, tip_load=False)
+    fibre = gmshmesh.build_mesh(case.geometry, "coarse")
+    by_pressure = FibreProblem(case, fibre)
+    assert by_pressure.solve(2.0)[0]
+    by_volume = FibreProblem(case, fibre)
+    ok, its, reason = VolumeControl(by_volume).solve(Constraint.volume(by_pressure.volume()))
+    assert ok, reason
+    assert float(by_volume.pressure.value) == pytest.approx(2.0, rel=1e-8)
+    scale = np.abs(by_pressure.w.x.array).max()
+    assert np.abs(by_volume.w.x.array - by_pressure.w.x.array).max() < 1e-6 * scale
