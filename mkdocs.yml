@@ -80,6 +80,7 @@ nav:
   - Demos:
       - Inflation (3D and axisymmetric): demos/inflate.md
       - Reduced models: demos/membrane.md
+      - Through a snap by volume: demos/volume.md
       - Programming: demos/program.md
       - Pictures: demos/render.md
   - API reference:
