@@ -27,24 +27,56 @@ from clce_fem.fem.linsolve import configure_linear_solver
 RESIDUAL_CONVERGED = (PETSc.SNES.ConvergedReason.CONVERGED_FNORM_ABS,
                       PETSc.SNES.ConvergedReason.CONVERGED_FNORM_RELATIVE)
 
-#: A residual (mN) below this that Newton no longer halves is at the round-off floor of its
-#: assembly, which for a stiff, large state lies above ``SolverOptions.atol``: converged (a
-#: nanonewton against loads of tens to hundreds of mN).
+#: A residual (mN) that Newton no longer halves is at the round-off floor of its assembly once it
+#: is below this, or below :data:`ROUNDOFF_RTOL` times the pressure load ``|P dV/dw|``: the floor
+#: grows with the stresses and the size of the state (a large Gent tube's, a damped flow's step)
+#: and can lie far above ``SolverOptions.atol``. Converged: 1e-7 of the load it balances.
 ROUNDOFF_ATOL: float = 1e-6
+ROUNDOFF_RTOL: float = 1e-7
 
 
-def at_roundoff(norms: list[float]) -> bool:
+def roundoff_limit(problem) -> float:
+    """The residual (mN) below which a stalled Newton solve of ``problem`` is converged:
+    :data:`ROUNDOFF_ATOL`, or :data:`ROUNDOFF_RTOL` times its current pressure load.
+
+    Parameters
+    ----------
+    problem : MixedProblem
+        Its pressure and enclosed volume's derivative (``dvolume_form``).
+
+    Returns
+    -------
+    float
+
+    Examples
+    --------
+    >>> from clce_fem.fem.snes import roundoff_limit
+    >>> roundoff_limit(problem) >= 1e-6                                  # doctest: +SKIP
+    True
+    """
+    P = abs(float(problem.pressure.value))
+    if P == 0.0:
+        return ROUNDOFF_ATOL
+    if getattr(problem, "_load_vec", None) is None:
+        problem._load_vec = problem.b.duplicate()
+    assemble_clamped(problem._load_vec, problem.dvolume_form, problem.bcs, alpha=0.0)
+    return max(ROUNDOFF_ATOL, ROUNDOFF_RTOL * P * problem._load_vec.norm())
+
+
+def at_roundoff(norms: list[float], limit: float = ROUNDOFF_ATOL) -> bool:
     """Whether a Newton residual history (mN) has stalled at the round-off floor.
 
     Parameters
     ----------
     norms : list of float
         The residual norms of the iterations so far, the current one last.
+    limit : float
+        The floor's bound (mN; :func:`roundoff_limit`).
 
     Returns
     -------
     bool
-        The last norm is at most :data:`ROUNDOFF_ATOL` and more than half the one before.
+        The last norm is at most ``limit`` and more than half the one before.
 
     Examples
     --------
@@ -53,8 +85,10 @@ def at_roundoff(norms: list[float]) -> bool:
     (True, False)
     >>> at_roundoff([1e-2, 9e-3])  # slow, but far from round-off
     False
+    >>> at_roundoff([6e1, 9e-1, 1.4e-5, 1.1e-5], limit=2e-4)  # a large state's floor
+    True
     """
-    return len(norms) > 1 and norms[-1] <= ROUNDOFF_ATOL and norms[-1] > 0.5 * norms[-2]
+    return len(norms) > 1 and norms[-1] <= limit and norms[-1] > 0.5 * norms[-2]
 
 
 def _converged(snes: PETSc.SNES, it: int, norms: tuple[float, float, float], problem):
@@ -64,13 +98,14 @@ def _converged(snes: PETSc.SNES, it: int, norms: tuple[float, float, float], pro
     reason = PETSc.SNES.ConvergedReason
     if it == 0:
         problem._fnorm0 = fnorm
+        problem._roundoff = roundoff_limit(problem)
     if not np.isfinite(fnorm):
         return reason.DIVERGED_FNORM_NAN
     if fnorm <= atol:
         return reason.CONVERGED_FNORM_ABS
     if it > 0 and fnorm <= rtol * problem._fnorm0:
         return reason.CONVERGED_FNORM_RELATIVE
-    if it > 0 and problem.iterations and at_roundoff(problem.iterations[-1]):
+    if it > 0 and problem.iterations and at_roundoff(problem.iterations[-1], problem._roundoff):
         return reason.CONVERGED_FNORM_ABS
     if it >= max_it:
         return reason.DIVERGED_MAX_IT

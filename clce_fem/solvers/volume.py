@@ -41,7 +41,7 @@ from dolfinx.fem import petsc as fem_petsc
 from petsc4py import PETSc
 
 from clce_fem.fem.numerics import MAX_STEP_HALVINGS
-from clce_fem.fem.snes import assemble_clamped, at_roundoff, land
+from clce_fem.fem.snes import assemble_clamped, at_roundoff, land, roundoff_limit
 from clce_fem.fem.stepguard import InversionGuard
 
 #: Newton iterations at least of a bordered solve: near a bulge's onset the path turns sharply
@@ -235,6 +235,7 @@ class VolumeControl:
                             abs(constraint.c_P) * max(abs(P), 1.0), abs(constraint.ds), 1e-12)
         max_it = max(opts.max_it, MAX_ITERATIONS)
         dP, halvings = 0.0, 0
+        roundoff = roundoff_limit(pb)
         for its in range(max_it + 1):
             out = self._evaluate(x, P)
             while out is None and its > 0 and halvings < MAX_STEP_HALVINGS:
@@ -254,7 +255,7 @@ class VolumeControl:
             c = constraint.value(V, P, self._w_dot(constraint, x))
             pb.iterations[-1].append(norm)
             norm0 = norm if norm0 is None else norm0
-            floor = halvings == 0 and at_roundoff(pb.iterations[-1])
+            floor = halvings == 0 and at_roundoff(pb.iterations[-1], roundoff)
             if ((norm <= max(opts.atol, opts.rtol * norm0) or floor)
                     and abs(c) <= c_tol):
                 ok, reason = True, "converged" if not floor else "converged to round-off"
