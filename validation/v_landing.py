@@ -55,11 +55,27 @@ def _first_jump(run) -> dict | None:
     return snaps[0] if snaps else None
 
 
-def gent_rows(quick: bool) -> list[dict]:
-    """The Gent tubes on every level: the end, the jumps, the landing against the thick wall."""
-    from clce_fem.reduced.paths import pressure_sweep
+def far_branch(case, pressure: float) -> dict:
+    """The thick-wall model's state at ``pressure`` on the rising branch past its loop (the
+    stable state a snap lands in), from its equilibrium path, interpolated linearly."""
+    from clce_fem.reduced.continuation import continuation
     from clce_fem.reduced.thickwall import ThickWallModel
 
+    rows = continuation(ThickWallModel(case), 1.2 * pressure, volume_stop=1e3,
+                        ds_max=0.01).rows
+    P = [r["pressure_kPa"] for r in rows]
+    peak = next(k for k in range(1, len(P)) if P[k] < P[k - 1]) - 1  # the loop's maximum
+    low = min(range(peak, len(P)), key=P.__getitem__)  # and its minimum
+    for a, b in zip(rows[low:-1], rows[low + 1:], strict=True):
+        if a["pressure_kPa"] <= pressure <= b["pressure_kPa"]:
+            t = (pressure - a["pressure_kPa"]) / (b["pressure_kPa"] - a["pressure_kPa"])
+            return {k: a[k] + t * (b[k] - a[k]) for k in ("diameter_strain",
+                                                          "inner_diameter_strain")}
+    return {"diameter_strain": float("nan"), "inner_diameter_strain": float("nan")}
+
+
+def gent_rows(quick: bool) -> list[dict]:
+    """The Gent tubes on every level: the end, the jumps, the landing against the thick wall."""
     rows = []
     for jm in JMS:
         case = _gent_case(jm)
@@ -72,8 +88,9 @@ def gent_rows(quick: bool) -> list[dict]:
             jump = _first_jump(run)
             if jump is not None:
                 to, P = jump["to"], jump["to_pressure_kPa"]
-                ref = pressure_sweep(ThickWallModel(case), [0.0, 0.5 * P, 0.9 * P, P]).rows[-1]
-                row.update(jump_kPa=jump["pressure_kPa"], newton_its=jump.get("newton_its"),
+                ref = far_branch(case, P)
+                row.update(jump_kPa=jump["pressure_kPa"], to_kPa=P,
+                           newton_its=jump.get("newton_its"),
                            valley_kPa=jump.get("valley_kPa"), dD=to["diameter_strain"],
                            dD_tw=ref["diameter_strain"],
                            err_dD=vlib.rel_err(1 + to["diameter_strain"],

@@ -209,7 +209,7 @@ class VolumePath:
                     vs["descended"] = True
                 elif vs["descended"] and self._land(peak):
                     return True
-            if row["diameter_strain"] > c.balloon_diameter_strain:
+            if row["diameter_strain"] > self.ends.balloon_limit:
                 if vs["mode"] == "snap":  # another branch may hold the fibre: the flow decides,
                     # from the pressure maximum, as the fibre would go
                     w.array[:] = vs["peak_w"]

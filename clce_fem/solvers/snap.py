@@ -259,6 +259,22 @@ class BranchEnds:
         self.state.arc = None
         return self.relax()
 
+    @property
+    def balloon_limit(self) -> float:
+        """The diameter strain past which a path or flow that finds no equilibrium balloons:
+        ``control.balloon_diameter_strain``, or for a finite extensibility ``Jm`` the strain
+        at which a circumferential stretch alone reaches its limit, ``sqrt(Jm + 3) - 1``
+        (short of it the stiffening still holds the fibre).
+
+        Examples
+        --------
+        >>> ends.balloon_limit  # the paper's energy: no limit of its own    # doctest: +SKIP
+        3.0
+        """
+        jm = self.problem.case.material.jm
+        return max(self.control.balloon_diameter_strain,
+                   math.sqrt(jm + 3.0) - 1.0 if math.isfinite(jm) else 0.0)
+
     def ballooning(self, row: dict) -> str:
         """Whether a state is past the balloon limit, with the message why.
 
@@ -271,14 +287,14 @@ class BranchEnds:
         -------
         str
             The stop message (also set as ``state.stop_reason``, the run marked "ballooned")
-            when the diameter strain is past ``control.balloon_diameter_strain``, else "".
+            when the diameter strain is past :attr:`balloon_limit`, else "".
 
         Examples
         --------
         >>> ends.ballooning({"diameter_strain": 0.2, "pressure_kPa": 40.0})  # doctest: +SKIP
         ''
         """
-        if row["diameter_strain"] <= self.control.balloon_diameter_strain:
+        if row["diameter_strain"] <= self.balloon_limit:
             return ""
         peak = max(r["pressure_kPa"] for r in self.rows)
         self._stop(f"the fibre balloons: the pressure peaks at {peak:g} kPa and the fibre reaches "
