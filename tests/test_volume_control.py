@@ -21,7 +21,7 @@ from clce_fem.solvers.inflation import Inflation, StepControl  # noqa: E402
 from clce_fem.solvers.volume import Constraint, VolumeControl  # noqa: E402
 
 #: A short neo-Hookean Gent tube (no tip load): its pressure maximum near 146 kPa, landing on
-#: the far branch of its loop (the thick-wall model's Maxwell phases at diameter +0.26 / +1.29).
+#: the far branch of its loop.
 GENT = dict(r=1.0, alpha=0.0, mu=350.0, energy="gent", jm=30.0, tip_load=False, length=12.0)
 
 
