@@ -57,7 +57,7 @@ def roundoff_limit(problem) -> float:
     P = abs(float(problem.pressure.value))
     if P == 0.0:
         return ROUNDOFF_ATOL
-    if getattr(problem, "_load_vec", None) is None:
+    if problem._load_vec is None:
         problem._load_vec = problem.b.duplicate()
     assemble_clamped(problem._load_vec, problem.dvolume_form, problem.bcs, alpha=0.0)
     return max(ROUNDOFF_ATOL, ROUNDOFF_RTOL * P * problem._load_vec.norm())
@@ -228,6 +228,8 @@ def setup(problem) -> None:
     pb.snes = snes
     pb._jacobian_current = False  # is A the Jacobian at (next to) the current state?
     pb._dvdw = None  # work vectors of pressure_tangent, made on first use
+    pb._load_vec = None  # and of roundoff_limit
+    pb._fnorm0, pb._roundoff = 0.0, ROUNDOFF_ATOL  # the convergence test's, per solve
 
 
 def run(problem, snes: PETSc.SNES, converged: Callable[[int], bool]) -> tuple[bool, int, str]:
