@@ -103,5 +103,5 @@ def test_a_1_80_wall_takes_its_tip_load_and_a_pressure_step(alignment):
         ok, _, reason = problem.solve(0.0)
         assert ok, (frac, reason)
         problem.commit()
-    ok, _, reason = problem.solve(0.4)  # below a fifth of the snap's ~2.3 kPa
+    ok, _, reason = problem.solve(0.4)  # well below the snap pressure
     assert ok, reason
