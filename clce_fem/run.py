@@ -20,6 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from clce_fem.model.params import Case, ParameterError
+from clce_fem.output.findings import stability_findings
 from clce_fem.output.runtoml import write_run_toml
 from clce_fem.output.tables import atomic_write, read_csv, write_csv
 
@@ -127,8 +128,8 @@ class Run:
         record = {"case": self.case.to_dict(), "derived": self.case.derived(),
                   "kinematics": self.kinematics,
                   "status": self.status, "stop_reason": self.stop_reason,
-                  "limit_pressure_kPa": self.limit_kPa, "jumps": self.jumps,
-                  "timings": self.timings, "mesh_level": self.mesh}
+                  "limit_pressure_kPa": self.limit_kPa, **stability_findings(self.rows),
+                  "jumps": self.jumps, "timings": self.timings, "mesh_level": self.mesh}
         old = out / "run.json"
         if old.exists() and self.study is None:  # keep what the solver recorded
             record = {**json.loads(old.read_text()), **record}

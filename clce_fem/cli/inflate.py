@@ -278,16 +278,8 @@ def execute(case, args) -> int:
         print(f"error: {err}", file=sys.stderr)
         return 2
     say.close()
-    rows = run.rows
-    if rows:
-        shortest = min(rows, key=lambda r: r["length_strain"])
-        widest = max(rows, key=lambda r: r["diameter_strain"])
-        say(f"summary: {len(rows)} states up to {rows[-1]['pressure_kPa']:g} kPa; "
-            f"shortest: length strain {shortest['length_strain']:+.1%} at "
-            f"{shortest['pressure_kPa']:g} kPa; max diameter strain "
-            f"{widest['diameter_strain']:.1%}; final twist {rows[-1]['twist_deg']:+.1f} deg; "
-            f"wavelength {rows[0]['wavelength_nm']:.0f} -> {rows[-1]['wavelength_nm']:.0f} nm;"
-            f" {len(run.jumps)} jump(s)")
+    if run.rows:
+        say(summary_line(run))
     if run.status == "ballooned":
         say(f"ballooned: no equilibrium above {run.limit_kPa:g} kPa ({run.stop_reason})")
     say(f"files: {out}/results.csv, {out}/fields.vtkhdf (pyvista, ParaView), {out}/fields.xdmf, "
@@ -298,6 +290,45 @@ def execute(case, args) -> int:
 
         render_after_run(out, say)
     return 0 if run.status in ("completed", "ballooned") else 3
+
+
+def summary_line(run) -> str:
+    """The line that ends a finite-element run: how far it went, the extremes, the jumps and
+    the stability of its states (:func:`clce_fem.output.findings.describe`).
+
+    Parameters
+    ----------
+    run : Run
+        The finished run (at least one row).
+
+    Returns
+    -------
+    str
+
+    Examples
+    --------
+    >>> import clce_fem
+    >>> from clce_fem.cli.inflate import summary_line
+    >>> row = {"length_strain": -0.01, "diameter_strain": 0.05, "twist_deg": -20.0,
+    ...        "wavelength_nm": 650.0, "path": "pressure"}
+    >>> rows = [{**row, "pressure_kPa": 0.0, "stable": True, "negative_modes_m1": 0},
+    ...         {**row, "pressure_kPa": 30.0, "stable": False, "negative_modes_m1": 2}]
+    >>> print(summary_line(clce_fem.Run(clce_fem.make_case("twisted"), "axisymmetric", rows)))
+    summary: 2 states up to 30 kPa; shortest: length strain -1.0% at 0 kPa; max diameter strain
+    5.0%; final twist -20.0 deg; wavelength 650 -> 650 nm; 0 jump(s); 1 of 2 states unstable,
+    first at 30 kPa, wavenumbers m = 1
+    """
+    from clce_fem.output.findings import describe, stability_findings
+
+    rows = run.rows
+    shortest = min(rows, key=lambda r: r["length_strain"])
+    widest = max(rows, key=lambda r: r["diameter_strain"])
+    return (f"summary: {len(rows)} states up to {rows[-1]['pressure_kPa']:g} kPa; "
+            f"shortest: length strain {shortest['length_strain']:+.1%} at "
+            f"{shortest['pressure_kPa']:g} kPa; max diameter strain "
+            f"{widest['diameter_strain']:.1%}; final twist {rows[-1]['twist_deg']:+.1f} deg; "
+            f"wavelength {rows[0]['wavelength_nm']:.0f} -> {rows[-1]['wavelength_nm']:.0f} nm;"
+            f" {len(run.jumps)} jump(s); {describe(stability_findings(rows))}")
 
 
 def header(case) -> str:

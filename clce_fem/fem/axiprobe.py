@@ -10,7 +10,8 @@ The same columns, units and signs as the 3D :class:`clce_fem.fem.measure.Probe`:
   the clamp (``-phi``), the ``R^2``-weighted mean of ``phi`` over the tip face as in 3D; ``phi``
   is an unknown, so no unwrapping is needed;
 * ``thickness_ratio``, ``outer_radial_stretch`` (``1/|F^-T E_R|`` averaged over the outer
-  surface within 0.1 ``L0`` of mid-length), ``wavelength_nm``, ``volume_mm3``, ``max_J_error``.
+  surface within 0.1 ``L0`` of mid-length), ``wavelength_nm``, ``volume_mm3``, ``max_J_error``,
+  ``max_J_error_middle`` (the middle third of the free length, in ``Z``).
 
 MPI-safe: owned dofs only, then ``allreduce``. Units: mm, deg, nm.
 
@@ -99,7 +100,7 @@ class AxiProbe(MidLength):
         self.tip_rotation = phi_w / w
         s_sum, s_area = self._sum(self._outer_band)
         return table_row(p, uz / area, self.tip_rotation, self._radius(self.outer),
-                         self._radius(self.inner), s_sum / s_area)
+                         self._radius(self.inner), s_sum / s_area, self.max_volume_error_middle())
 
 
 class AxiFieldWriter(FieldWriter):

@@ -12,7 +12,10 @@ to XDMF and VTKHDF are :mod:`clce_fem.fem.fields`.
   the reference wall;
 * ``outer_radial_stretch``: the local stretch of the helix axis (layer spacing
   ``1/|F^-T e_R|``) on the outer surface near mid-length, where the reflected light comes from;
-  ``wavelength_nm = wavelength0 * outer_radial_stretch`` (docs/model.md section 10).
+  ``wavelength_nm = wavelength0 * outer_radial_stretch`` (docs/model.md section 10);
+* ``max_J_error`` / ``max_J_error_middle``: ``max |J - 1|`` at the quadrature points of the
+  whole fibre / of the middle third of its free length (:func:`middle_third`), away from the
+  clamp's and the plug's corners.
 
 All reductions are MPI-safe (owned entities only, then ``allreduce``). Units: mm, deg, nm.
 
@@ -34,6 +37,7 @@ import ufl
 from dolfinx import fem
 
 from clce_fem.fem import fibremesh as geo
+from clce_fem.fem.quadrature import read
 
 
 class MidLength:
@@ -55,6 +59,9 @@ class MidLength:
         The owned nodes' reference coordinates (mm).
     u : dolfinx.fem.Function
         The displacement, interpolated there by each measurement.
+    middle : ndarray of bool
+        The quadrature points of the fibre in the middle third of its free length
+        (:func:`middle_third`), for :meth:`max_volume_error_middle`.
 
     Examples
     --------
@@ -75,6 +82,25 @@ class MidLength:
         self.inner = np.flatnonzero(mid & (np.abs(R - g.rin) < 1e-9 * g.rin))
         self.X = X
         self.u = fem.Function(V)
+        Xq = problem.rule.evaluate(ufl.SpatialCoordinate(problem.fibre.mesh))
+        self.middle = problem.in_fibre & middle_third(g, z(Xq))
+
+    def max_volume_error_middle(self) -> float:
+        """``max |J - 1|`` over the quadrature points of :attr:`middle` (collective).
+
+        From the last material update, as
+        :meth:`~clce_fem.fem.problem.MixedProblem.max_volume_error` over the whole fibre,
+        whose maximum sits at the re-entrant corners of the clamp and the plug.
+
+        Examples
+        --------
+        >>> probe = problem.probe()                                       # doctest: +SKIP
+        >>> probe.max_volume_error_middle() <= problem.max_volume_error()  # doctest: +SKIP
+        True
+        """
+        dJ = read(self.problem.volume_change, ())[self.middle]  # J - 1
+        local = float(np.abs(dJ).max()) if dJ.size else 0.0
+        return self.comm.allreduce(local, op=MPI.MAX)
 
     def _sum(self, forms) -> list[float]:
         return [self.comm.allreduce(fem.assemble_scalar(f), op=MPI.SUM) for f in forms]
@@ -181,11 +207,42 @@ class Probe(MidLength):
         self.tip_rotation = phi
         r_out, r_in = self._mean_radius(self.outer), self._mean_radius(self.inner)
         s_sum, s_area = self._sum(self._outer_band)
-        return table_row(p, uz / area, phi, r_out, r_in, s_sum / s_area)
+        return table_row(p, uz / area, phi, r_out, r_in, s_sum / s_area,
+                         self.max_volume_error_middle())
+
+
+def middle_third(geometry, z: np.ndarray) -> np.ndarray:
+    """Which reference heights ``z`` (mm) lie in the middle third of the fibre's free length.
+
+    The free length runs from the clamp's end (``clamp_length``) to the plug's inner face
+    (``length - cap_length``), where the wall is neither held nor bonded.
+
+    Parameters
+    ----------
+    geometry : Geometry
+        The fibre.
+    z : array_like
+        Reference heights (mm).
+
+    Returns
+    -------
+    ndarray of bool
+
+    Examples
+    --------
+    >>> from clce_fem.fem.measure import middle_third
+    >>> from clce_fem.model.params import Geometry
+    >>> g = Geometry(rin=0.5, rout=0.85, length=15.0)  # free from z = 1 to z = 14.5 mm
+    >>> middle_third(g, [1.0, 5.4, 5.6, 9.9, 10.1, 14.0]).tolist()
+    [False, False, True, True, False, False]
+    """
+    z0, z1 = geometry.clamp_length, geometry.length - geometry.cap_length
+    z = np.asarray(z, dtype=float)
+    return (z > z0 + (z1 - z0) / 3) & (z < z1 - (z1 - z0) / 3)
 
 
 def table_row(problem, tip_uz: float, phi: float, r_out: float, r_in: float,
-              stretch: float) -> dict[str, float]:
+              stretch: float, J_error_middle: float = math.nan) -> dict[str, float]:
     """The observables' columns, shared by every kinematics, from what was measured.
 
     Parameters
@@ -200,13 +257,16 @@ def table_row(problem, tip_uz: float, phi: float, r_out: float, r_in: float,
         The mean deformed outer and inner radii at mid-length (mm).
     stretch : float
         The outer surface's layer stretch.
+    J_error_middle : float, optional
+        ``max |J - 1|`` in the middle third of the free length
+        (:meth:`MidLength.max_volume_error_middle`).
 
     Returns
     -------
     dict of str to float
         ``length_strain``, ``diameter_strain``, ``twist_deg``, ``thickness_ratio``,
         ``wavelength_nm``, ``outer_radial_stretch``, ``inner_diameter_strain``,
-        ``volume_mm3``, ``max_J_error``.
+        ``volume_mm3``, ``max_J_error``, ``max_J_error_middle``.
 
     Examples
     --------
@@ -218,6 +278,8 @@ def table_row(problem, tip_uz: float, phi: float, r_out: float, r_in: float,
     >>> row = table_row(problem, -0.15, math.radians(-20), 0.9, 0.56, 1.05)
     >>> round(row["twist_deg"], 6), round(row["diameter_strain"], 4), row["wavelength_nm"]
     (20.0, 0.0588, 682.5)
+    >>> table_row(problem, -0.15, 0.0, 0.9, 0.56, 1.05, 2e-4)["max_J_error_middle"]
+    0.0002
     """
     g, lam0 = problem.case.geometry, problem.case.wavelength0
     return {
@@ -230,4 +292,5 @@ def table_row(problem, tip_uz: float, phi: float, r_out: float, r_in: float,
         "inner_diameter_strain": r_in / g.rin - 1,
         "volume_mm3": problem.volume(),
         "max_J_error": problem.max_volume_error(),
+        "max_J_error_middle": J_error_middle,
     }

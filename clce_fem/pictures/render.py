@@ -244,7 +244,9 @@ def curve_figure(run_dir: str | os.PathLike, path: str | os.PathLike | None = No
     """The curves of a finite-element run against the reduced models of the same case.
 
     ``results.csv`` against the thick-wall (equilibrium paths and sweep) and membrane (sweep)
-    models and the paper's observations: four panels vs pressure (kPa).
+    models and the paper's observations: four panels vs pressure (kPa), titled and labelled
+    with the run's kinematics (3D or axisymmetric, from ``run.json``) and its sample
+    (:func:`sample_name`).
 
     Parameters
     ----------
@@ -283,15 +285,50 @@ def curve_figure(run_dir: str | os.PathLike, path: str | os.PathLike | None = No
     memb = run(case, "membrane", paths=False)
     path = Path(path) if path is not None else run_dir / "curves.png"
     mesh = record.get("mesh", {}).get("cells")
-    label = f"3D FE ({mesh} cells)" if mesh else "3D FE"
+    kind = {"3d": "3D"}.get(record.get("kinematics", "3d"), record.get("kinematics"))
+    sample = sample_name(pr)
+    label = f"{kind} FE, {sample}" + (f" ({mesh} cells)" if mesh else "")
     seen = [o for o in observation_points(pr["alignment"], pr["hand"], pr["twist_density"])
             if o[1] <= 1.05 * pmax]  # (the others would only stretch the axes)
     plot_curves(path, {"thick wall": thick.inflation, "membrane": memb.inflation},
                 thick.branches, seen,
-                title=f"{pr['alignment']} ({pr['hand']}), model {m['model']}: 3D run "
+                title=f"{sample} ({pr['hand']}), model {m['model']}: {kind} run "
                       f"{run_dir.name} vs reduced models",
                 pmax=pmax, fem={label: Sweep(rows=rows)}, fem_jumps=record.get("jumps", []))
     return path
+
+
+def sample_name(programme: dict) -> str:
+    """The name of the sample a run's programme (run.json's ``case["programme"]``) is.
+
+    One of the paper's samples (:data:`~clce_fem.model.presets.SAMPLES`) where its twist
+    density and bias angle are the sample's, else the alignment (with the twist density of a
+    twisted fibre that is not the alignment's own).
+
+    Examples
+    --------
+    >>> from clce_fem import make_case
+    >>> from clce_fem.pictures.render import sample_name
+    >>> sample_name(make_case("twisted9").to_dict()["programme"])
+    'twisted9'
+    >>> sample_name(make_case("twisted", twist_density=12.0).to_dict()["programme"])
+    'twisted, 12 deg/mm'
+    >>> sample_name(make_case("twisted").to_dict()["programme"])
+    'twisted'
+    """
+    from clce_fem.model.presets import SAMPLES, TWIST_DENSITY_DEG_PER_MM
+
+    def same(a, b) -> bool:
+        return (a is None) == (b is None) and (a is None or math.isclose(a, b, rel_tol=1e-9))
+
+    align, density = programme["alignment"], programme.get("twist_density")
+    for name, values in SAMPLES.items():
+        if (len(values) > 1 and values["alignment"] == align
+                and same(values.get("twist_density"), density)
+                and same(values.get("theta0"), programme.get("theta0"))):
+            return name
+    own = same(density, TWIST_DENSITY_DEG_PER_MM) and programme.get("theta0") is None
+    return align if align != "twisted" or own else f"{align}, {density:g} deg/mm"
 
 
 def render_after_run(run_dir: str | os.PathLike,

@@ -33,6 +33,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 from clce_fem.fem.problem import MixedProblem
+from clce_fem.output.findings import describe, stability_findings
 from clce_fem.solvers.control import RunResult, RunStopped, StepControl  # noqa: F401  (re-exported)
 from clce_fem.solvers.recorder import PathState, Recorder
 from clce_fem.solvers.snap import BranchEnds
@@ -291,8 +292,10 @@ class Inflation:
             for sig, handler in old.items():
                 signal.signal(sig, handler)
             rec.close()
+        found = describe(stability_findings(self.result.rows))  # the status does not say it
         self.progress(f"  {self.result.status}" + (f": {self.result.stop_reason}"
-                                                   if s.stop_kind == "ballooned" else ""))
+                                                   if s.stop_kind == "ballooned" else "")
+                      + f"; {found}")
         return self.result
 
     def _flow_from_landing(self) -> None:

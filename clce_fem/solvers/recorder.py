@@ -27,6 +27,7 @@ from pathlib import Path
 from clce_fem.fem.problem import MixedProblem
 from clce_fem.output import checkpoint
 from clce_fem.output import tables as table_io
+from clce_fem.output.findings import stability_findings
 from clce_fem.solvers.control import RunResult
 
 
@@ -312,6 +313,8 @@ class Recorder:
         p, s = self.problem, self.state
         self._serial += 1
         arrays = {"w": p.w.x.array, "directors": p.directors_converged}
+        if getattr(p, "laminate_converged", None) is not None:
+            arrays.update(p.laminate_converged.to_arrays())
         meta = {"serial": self._serial, "pressure": float(p.pressure.value), "P": s.P,
                 "step": s.step, "tip_traction": float(p.tip_traction.value),
                 "phi_ref": self.probe.tip_rotation, "rows": self.result.rows,
@@ -370,7 +373,8 @@ class Recorder:
                       f"({len(self.result.rows)} states recorded)")
 
     def write_record(self, extra: dict | None = None) -> None:
-        """Write the run's JSON record ``run.json`` (rank 0, with a folder).
+        """Write the run's JSON record ``run.json`` (rank 0, with a folder), the stability of
+        the recorded states included (:func:`clce_fem.output.findings.stability_findings`).
 
         Parameters
         ----------
@@ -401,6 +405,7 @@ class Recorder:
             "status": self.result.status,
             "stop_reason": self.result.stop_reason,
             "limit_pressure_kPa": self.result.limit_kPa,
+            **stability_findings(self.result.rows),  # the status does not say it
             "jumps": self.result.jumps,
             "timings": self.result.timings,
             **(extra or {}),

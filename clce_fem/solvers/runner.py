@@ -29,6 +29,7 @@ from clce_fem.fem import mesh as geometry
 from clce_fem.fem.gmshmesh import build_mesh
 from clce_fem.fem.numerics import SolverOptions
 from clce_fem.model.params import Case, ParameterError
+from clce_fem.output.findings import describe, stability_findings
 from clce_fem.solvers.inflation import Inflation, RunResult, StepControl
 
 #: The finite-element kinematics, and the seeds a 3D run can start its steps from.
@@ -224,7 +225,7 @@ def axisymmetric_seed(case: Case, problem3d, output: Path | None, mesh: str,
     run.write_record({"mesh_level": mesh})
     path.finish(result)
     progress(f"axisymmetric seed: {len(path.states)} states in {time.perf_counter() - t0:.1f} s"
-             f" ({result.status})")
+             f" ({result.status}; {describe(stability_findings(result.rows))})")
     return Seeder(path, Revolver(axi, problem3d))
 
 
