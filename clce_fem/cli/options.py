@@ -123,6 +123,11 @@ def add_case_arguments(p: argparse.ArgumentParser, alignment: str = "twisted") -
                         "gent-averaged: applied to the helix average (both need --jm)")
     p.add_argument("--jm", type=float,
                    help="Gent extensibility limit Jm of 2w/mu - 3 (dimensionless, > 0)")
+    p.add_argument("--relaxation", default=presets.DEFAULT_RELAXATION,
+                   choices=presets.RELAXATIONS,
+                   help="the energy at a material point: none, the pointwise one (the paper's); "
+                        "laminate, relaxed by laminates where it loses ellipticity (the "
+                        f"microstructure; default {presets.DEFAULT_RELAXATION})")
     p.add_argument("--hand", default="right", choices=presets.HANDS,
                    help="handedness of a twisted fibre (default right)")
     p.add_argument("--twist-density", type=float, default=None,
@@ -166,7 +171,8 @@ def case_from_args(args: argparse.Namespace) -> Case:
                          mu=args.mu, r=args.r, alpha=args.alpha, mu2=args.mu2,
                          delta=args.delta, theta0=args.theta0, ns=args.ns, pmax=args.pmax,
                          dp=args.dp,
-                         tip_load=not args.no_tip_load, energy=args.energy, jm=args.jm)
+                         tip_load=not args.no_tip_load, energy=args.energy, jm=args.jm,
+                         relaxation=args.relaxation)
     except ParameterError as err:
         print(f"error: {err}", file=sys.stderr)
         raise SystemExit(2) from None

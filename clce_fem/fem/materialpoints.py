@@ -24,6 +24,7 @@ from dolfinx import fem
 
 from clce_fem.fem.quadrature import assign
 from clce_fem.fem.volumetric import volumetric
+from clce_fem.model.laminate import Laminate
 from clce_fem.model.material import isochoric_response
 from clce_fem.model.network import networks_response
 from clce_fem.model.params import Material
@@ -35,7 +36,8 @@ def setup(problem) -> None:
     Sets ``n0`` and ``networks`` (the kinematics' programmed directors), ``in_cap`` /
     ``in_fibre`` (per point), ``cap_material``, ``kappa`` (the penalty per point, kPa), the
     quadrature functions ``S``, ``C``, ``cofactor``, ``volume_change``, ``directors`` (set to
-    ``n0``) and ``directors_converged``.
+    ``n0``) and ``directors_converged``; with the relaxed energy the laminates
+    ``laminate_converged`` and ``laminate`` (of the last update), else ``None``.
 
     Parameters
     ----------
@@ -68,6 +70,11 @@ def setup(problem) -> None:
     pb.directors = fem.Function(pb.rule.space((ns, 3)), name="directors")
     assign(pb.directors, pb.n0)
     pb.directors_converged = pb.n0.copy()
+    # the relaxed energy's internal variable: the laminate per point (fibre points only)
+    relaxed = case.material.relaxation == "laminate"
+    pb.laminate_converged = Laminate.none(len(pb.n0)) if relaxed else None
+    pb.laminate = None if pb.laminate_converged is None else pb.laminate_converged.copy()
+    pb.rank_one_curvature = None  # q (kPa) per fibre point, from the relaxed energy's updates
     # F and directors of the last residual evaluation, reused by the Jacobian at that state
     pb._last_F = pb._last_directors = pb._last_start = None
 
@@ -121,16 +128,22 @@ def update(problem, tangent: bool = True) -> None:
         else:
             # the Jacobian at the state of the last residual: its directors are known
             # (the same F and the same starting directors: the same minimisers)
-            known = (pb._last_directors if lce and tangent and pb._last_F is not None
-                     and pb._last_start is n_prev and np.array_equal(pb._last_F, F)
-                     else None)
+            same = (lce and tangent and pb._last_F is not None and pb._last_start is n_prev
+                    and np.array_equal(pb._last_F, F))
+            known = pb._last_directors if same else None
+            # the relaxed energy's local solver starts from the last evaluation's laminates
+            # (a solve starts from the converged ones: MixedProblem.restart_internal)
+            start = pb.laminate.take(mask) if lce and pb.laminate is not None else None
             res = isochoric_response(F[mask], pb.n0[mask] if lce else pb.n0[mask][:, :1],
                                      mat, n_prev=n_prev[mask] if lce else None,
                                      tangent=tangent, directors=known,
-                                     into=(S, C, np.flatnonzero(mask)))
+                                     into=(S, C, np.flatnonzero(mask)), laminate=start)
             if lce and not tangent:
                 pb._last_F, pb._last_directors = F.copy(), res.n
                 pb._last_start = n_prev
+            if res.laminate is not None:
+                pb.laminate.put(mask, res.laminate)
+                pb.rank_one_curvature = res.q
         if res.P is not None:  # (the networks' response; the kernel added its own above)
             S[mask] += res.P
             if tangent:

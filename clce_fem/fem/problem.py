@@ -40,6 +40,7 @@ from clce_fem.fem.snes import RESIDUAL_CONVERGED, assemble_clamped, land
 from clce_fem.fem.snes import run as snes_run
 from clce_fem.fem.snes import setup as snes_setup
 from clce_fem.fem.stepguard import InversionGuard
+from clce_fem.model.laminate import Laminate
 from clce_fem.model.params import Case
 
 
@@ -329,9 +330,22 @@ class MixedProblem:
         ...     problem.commit()
         """
         self.directors_converged = read(self.directors, (self.case.programme.ns, 3)).copy()
+        if self.laminate is not None:  # the laminates start the next local solves too
+            self.laminate_converged = self.laminate.copy()
         self._last_F = None  # the next minimisations start from the new directors
 
-    def restore_directors(self, n: np.ndarray) -> None:
+    def restart_internal(self) -> None:
+        """Start the next solve's local problems from the converged internal variables (the
+        laminates of the relaxed energy; the directors always start from theirs).
+
+        Examples
+        --------
+        >>> problem.restart_internal()  # done at the start of every solve  # doctest: +SKIP
+        """
+        if self.laminate_converged is not None:
+            self.laminate = self.laminate_converged.copy()
+
+    def restore_directors(self, n: np.ndarray, laminate: Laminate | None = None) -> None:
         """Set the converged directors (a checkpoint's), which start the next local
         minimisations.
 
@@ -339,6 +353,8 @@ class MixedProblem:
         ----------
         n : array_like, shape (N, Ns, 3)
             One director per quadrature point and helix sample, in the frame of ``F``.
+        laminate : Laminate, optional
+            The converged laminates of the relaxed energy (ignored with the pointwise one).
 
         Examples
         --------
@@ -346,6 +362,9 @@ class MixedProblem:
         >>> problem.restore_directors(saved)                              # doctest: +SKIP
         """
         self.directors_converged = np.asarray(n, dtype=float)
+        if laminate is not None and self.laminate_converged is not None:
+            self.laminate_converged = laminate.copy()
+            self.laminate = laminate.copy()
         self._last_F = None
 
     # --- diagnostics ------------------------------------------------------------------

@@ -265,6 +265,7 @@ def run(problem, snes: PETSc.SNES, converged: Callable[[int], bool]) -> tuple[bo
     pb.iterations.append([])
     pb.failure = ""
     pb._jacobian_current = False  # A changes now (solve() sets it again on success)
+    pb.restart_internal()
     backup = pb.w.x.array.copy()
     fem_petsc.assign(pb.w, pb.x)
     try:

@@ -121,6 +121,10 @@ class Material:
     jm : float, default inf
         Gent limit (-) of ``2w/mu - 3``; ``inf``: none (the only value the neo-classical
         energy accepts).
+    relaxation : str, default :data:`~clce_fem.model.presets.DEFAULT_RELAXATION`
+        One of :data:`~clce_fem.model.presets.RELAXATIONS`: ``"none"`` the pointwise energy
+        (the paper's), ``"laminate"`` its relaxation by first-order laminates where it is not
+        rank-one convex (:mod:`clce_fem.model.laminate`).
 
     Raises
     ------
@@ -130,8 +134,9 @@ class Material:
     Examples
     --------
     >>> from clce_fem.model.params import Material
-    >>> Material(mu=350.0)
-    Material(mu=350.0, r=5.5, alpha=0.05, model=1, mu2=0.0, energy='neoclassical', jm=inf)
+    >>> m = Material(mu=350.0)
+    >>> m.r, m.alpha, m.model, m.energy, m.relaxation
+    (5.5, 0.05, 1, 'neoclassical', 'none')
     >>> Material(mu=350.0, energy="gent", jm=20.0).jm
     20.0
     """
@@ -143,8 +148,11 @@ class Material:
     mu2: float = 0.0
     energy: str = "neoclassical"
     jm: float = math.inf
+    relaxation: str = presets.DEFAULT_RELAXATION
 
     def __post_init__(self) -> None:
+        _check(self.relaxation in presets.RELAXATIONS, "relaxation", self.relaxation,
+               " | ".join(presets.RELAXATIONS))
         _check(self.model in (1, 2), "model", self.model, "1 or 2")
         mu, r = _finite("mu", self.mu), _finite("r", self.r)
         _check(mu > 0, "mu", mu, "mu > 0 (kPa)")

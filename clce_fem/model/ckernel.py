@@ -151,6 +151,9 @@ def _load():
         lib.clce_directors1.restype = ctypes.c_long
         lib.clce_directors1.argtypes = ([ctypes.c_long, ctypes.c_int, dp, dp, dp]
                                         + [ctypes.c_double] * 3 + [ctypes.c_int, dp])
+        lib.clce_acoustic.restype = ctypes.c_long
+        lib.clce_acoustic.argtypes = [ctypes.c_long, dp, dp, ctypes.c_int, dp, vp, ctypes.c_int,
+                                      ctypes.c_double, dp, dp, dp]
     _state["lib"] = lib
     return lib
 
@@ -363,3 +366,47 @@ def directors_model1(F: np.ndarray, n0: np.ndarray, ref: np.ndarray, g1: float, 
     out = np.empty(n0.shape)
     lib.clce_directors1(len(F), n0.shape[1], F, n0, ref, g1, gd, rtol, int(iso), out)
     return out
+
+
+def acoustic(F: np.ndarray, C: np.ndarray, dirs: np.ndarray, start: np.ndarray | None,
+             refine: int, h0: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The compiled twin of ``ellipticity.acoustic_minimum`` (needs the kernel).
+
+    Parameters
+    ----------
+    F : ndarray, shape (N, 3, 3)
+        Deformation gradients.
+    C : ndarray, shape (N, 3, 3, 3, 3)
+        Tangents (kPa).
+    dirs : ndarray, shape (d, 3)
+        The fixed set of unit normals.
+    start : ndarray, shape (N, 3), or None
+        One more candidate normal per point.
+    refine : int
+        Halvings of the pattern search's angle.
+    h0 : float
+        Its first angle (rad).
+
+    Returns
+    -------
+    tuple
+        ``q (N,)`` (kPa), ``N (N, 3)``, ``a (N, 3)``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from clce_fem.model.ckernel import acoustic
+    >>> C = np.einsum("ik,jl->ijkl", np.eye(3), np.eye(3))[None]
+    >>> q, N, a = acoustic(np.eye(3)[None], C, np.eye(3), None, 4, 0.3)
+    >>> round(float(q[0]), 12)
+    1.0
+    """
+    lib = _load()
+    F, C, dirs = _c(F), _c(C), _c(dirs)
+    n = len(F)
+    q, Nout, aout = np.empty(n), np.empty((n, 3)), np.empty((n, 3))
+    start = None if start is None else _c(start)
+    bad = lib.clce_acoustic(n, F, C, len(dirs), dirs, _ptr(start), refine, h0, q, Nout, aout)
+    if bad >= 0:
+        raise FloatingPointError(f"singular F at point {bad}")
+    return q, Nout, aout

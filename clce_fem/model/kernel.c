@@ -411,3 +411,81 @@ long clce_directors1(long N, int ns, const double *F, const double *n0, const do
     }
     return fallbacks;
 }
+
+/* Smallest isochoric rank-one curvature q = a.Q(N)a over unit a with a.F^-T N = 0, for one
+ * normal (ellipticity.projected_curvature): Q_ik = C_iJkL N_J N_L projected on the plane. */
+static double projected_curvature(const double *Fi, const double *C, const double *N,
+                                  double *a) {
+    double Q[9] = {0}, m[3], t1[3], t2[3];
+    for (int i = 0; i < 3; ++i)
+        for (int k = 0; k < 3; ++k) {
+            double s = 0.0;
+            for (int J = 0; J < 3; ++J)
+                for (int L = 0; L < 3; ++L) s += C[9 * (3 * i + J) + 3 * k + L] * N[J] * N[L];
+            Q[3 * i + k] = s;
+        }
+    for (int i = 0; i < 3; ++i) m[i] = Fi[i] * N[0] + Fi[3 + i] * N[1] + Fi[6 + i] * N[2];
+    const double nm = sqrt(dot3(m, m));
+    for (int i = 0; i < 3; ++i) m[i] /= nm;
+    tangent_basis(m, t1, t2);
+    double Q1[3], Q2[3];
+    for (int i = 0; i < 3; ++i) {
+        Q1[i] = Q[3 * i] * t1[0] + Q[3 * i + 1] * t1[1] + Q[3 * i + 2] * t1[2];
+        Q2[i] = Q[3 * i] * t2[0] + Q[3 * i + 1] * t2[1] + Q[3 * i + 2] * t2[2];
+    }
+    const double q00 = dot3(t1, Q1), q11 = dot3(t2, Q2);
+    const double q01 = 0.5 * (dot3(t2, Q1) + dot3(t1, Q2));
+    const double q = 0.5 * (q00 + q11) - hypot(0.5 * (q00 - q11), q01);
+    const double phi = 0.5 * atan2(-2 * q01, -(q00 - q11));
+    for (int i = 0; i < 3; ++i) a[i] = cos(phi) * t1[i] + sin(phi) * t2[i];
+    return q;
+}
+
+/* The minimum of projected_curvature over unit N per point (ellipticity.acoustic_minimum):
+ * the fixed set dirs (ndir, 3), the optional start (N, 3), then `refine` halvings of a
+ * pattern search from the angle h. Returns the index of a singular F, or -1. */
+long clce_acoustic(long N, const double *F, const double *C, int ndir, const double *dirs,
+                   const double *start, int refine, double h0, double *q, double *Nout,
+                   double *aout) {
+    for (long p = 0; p < N; ++p) {
+        const double *Fp = F + 9 * p, *Cp = C + 81 * p;
+        const double J = det3(Fp);
+        if (!(fabs(J) > 0)) return p;
+        double FiT[9], Fi[9], best[3], a[3], besta[3];
+        inv_transpose(Fp, J, FiT);
+        for (int i = 0; i < 3; ++i)
+            for (int k = 0; k < 3; ++k) Fi[3 * i + k] = FiT[3 * k + i];
+        double bq = INFINITY;
+        for (int d = 0; d <= ndir; ++d) {
+            const double *n = d < ndir ? dirs + 3 * d : (start ? start + 3 * p : NULL);
+            if (!n) break;
+            const double qd = projected_curvature(Fi, Cp, n, a);
+            if (qd < bq) {
+                bq = qd;
+                memcpy(best, n, sizeof best);
+                memcpy(besta, a, sizeof besta);
+            }
+        }
+        double h = h0;
+        for (int it = 0; it < refine; ++it, h *= 0.5) {
+            double t1[3], t2[3], cand[3], c = cos(h), s = sin(h), nb[3];
+            tangent_basis(best, t1, t2);
+            memcpy(nb, best, sizeof nb);
+            for (int k = 0; k < 4; ++k) {
+                const double *t = k < 2 ? t1 : t2;
+                const double sg = (k % 2) ? -s : s;
+                for (int i = 0; i < 3; ++i) cand[i] = c * nb[i] + sg * t[i];
+                const double qd = projected_curvature(Fi, Cp, cand, a);
+                if (qd < bq) {
+                    bq = qd;
+                    memcpy(best, cand, sizeof best);
+                    memcpy(besta, a, sizeof besta);
+                }
+            }
+        }
+        q[p] = bq;
+        memcpy(Nout + 3 * p, best, sizeof best);
+        memcpy(aout + 3 * p, besta, sizeof besta);
+    }
+    return -1;
+}

@@ -34,6 +34,7 @@ from clce_fem.model import ckernel
 from clce_fem.model.case import Material
 from clce_fem.model.energy import _directors
 from clce_fem.model.gent import gent_response
+from clce_fem.model.laminate import Laminate, relaxed_response
 from clce_fem.model.tangent import _block
 
 _CHUNK = 2048  # points per block of the fused kernel (keeps its temporaries in cache)
@@ -53,6 +54,12 @@ class Response:
         Consistent tangent ``dP/dF`` (kPa); ``None`` if not asked for.
     n : ndarray, shape (N, Ns, 3)
         The minimising current directors.
+    laminate : Laminate, optional
+        With ``relaxation = "laminate"``: the laminates at the points
+        (:class:`clce_fem.model.laminate.Laminate`).
+    q : ndarray, shape (N,), optional
+        With ``relaxation = "laminate"``: the pointwise energy's minimum isochoric rank-one
+        curvature (kPa, :mod:`clce_fem.model.ellipticity`).
 
     Examples
     --------
@@ -64,9 +71,11 @@ class Response:
     """
 
     W: np.ndarray
-    P: np.ndarray
+    P: np.ndarray | None
     C: np.ndarray | None
     n: np.ndarray
+    laminate: Laminate | None = None
+    q: np.ndarray | None = None
 
 
 def response(F: np.ndarray, n0: np.ndarray, mat: Material, n_prev: np.ndarray | None = None,
@@ -76,7 +85,9 @@ def response(F: np.ndarray, n0: np.ndarray, mat: Material, n_prev: np.ndarray | 
 
     All samples are processed at once, in blocks of points, with the tangent assembled as
     ``delta (x) S + N (x) delta + sum_rows w A A^T`` (rank-one rows in ``(N, 9, 9)`` layout).
-    A Gent ``mat.energy`` is evaluated by :func:`clce_fem.model.gent.gent_response`.
+    A Gent ``mat.energy`` is evaluated by :func:`clce_fem.model.gent.gent_response`; with
+    ``mat.relaxation = "laminate"`` the energy is relaxed by laminates
+    (:func:`clce_fem.model.laminate.relaxed_response`, searched afresh at every call).
 
     Parameters
     ----------
@@ -111,6 +122,9 @@ def response(F: np.ndarray, n0: np.ndarray, mat: Material, n_prev: np.ndarray | 
     >>> res.W.shape, res.C.shape, round(float(res.W[0]), 3)
     ((4,), (4, 3, 3, 3, 3), 536.54)
     """
+    if mat.relaxation == "laminate":
+        rr, lam = relaxed_response(response, F, n0, mat, None, n_prev, tangent)
+        return Response(rr.W, rr.P, rr.C, rr.n, lam, rr.q)
     if mat.energy != "neoclassical":
         return Response(*gent_response(F, n0, mat, n_prev, tangent, relax, response))
     F = np.asarray(F, dtype=float)
@@ -159,8 +173,8 @@ def _pullback(F: np.ndarray, Pb: np.ndarray, Cb: np.ndarray | None):
 def isochoric_response(F: np.ndarray, n0: np.ndarray, mat: Material,
                        n_prev: np.ndarray | None = None, tangent: bool = True,
                        relax: bool = True, directors: np.ndarray | None = None,
-                       into: tuple[np.ndarray, np.ndarray | None, np.ndarray] | None = None
-                       ) -> Response:
+                       into: tuple[np.ndarray, np.ndarray | None, np.ndarray] | None = None,
+                       laminate: Laminate | None = None) -> Response:
     """:func:`response` on the isochoric part ``Fb = J^(-1/3) F``, pulled back to ``F``.
 
     The stress and tangent follow by the chain rule (for near-incompressible mixed forms).
@@ -175,6 +189,9 @@ def isochoric_response(F: np.ndarray, n0: np.ndarray, mat: Material,
         Add the stress and tangent of point ``k`` to row ``rows[k]`` of the C-contiguous
         ``P_all (M,3,3)``, ``C_all (M,3,3,3,3)`` (the solver's quadrature arrays) instead of
         returning them.
+    laminate : Laminate, optional
+        With ``mat.relaxation = "laminate"``: the points' last converged laminates, from which
+        the local solver starts (``None``: searched afresh).
 
     Returns
     -------
@@ -198,11 +215,17 @@ def isochoric_response(F: np.ndarray, n0: np.ndarray, mat: Material,
     if np.any(J <= 0):
         raise FloatingPointError(f"inverted element: det F = {J.min():.3g} <= 0")
     N = len(F)
-    if mat.energy == "neoclassical" and ckernel.available():
+    if mat.relaxation == "laminate":
+        rr, lam = relaxed_response(response, (J ** (-1 / 3))[:, None, None] * F, n0, mat,
+                                   laminate, n_prev, tangent)
+        res = Response(rr.W, rr.P, None if rr.C is None else rr.C.reshape(N, 9, 9), rr.n, lam,
+                       rr.q)
+    elif mat.energy == "neoclassical" and ckernel.available():
         n0 = np.broadcast_to(n0, (N,) + np.shape(n0)[-2:]) if np.ndim(n0) == 2 else n0
         return _compiled(F, n0, mat, n_prev, tangent, relax, directors, J=J, into=into)
-    res = response((J ** (-1 / 3))[:, None, None] * F, n0, mat, n_prev, tangent, relax,
-                   directors)
+    else:
+        res = response((J ** (-1 / 3))[:, None, None] * F, n0, mat, n_prev, tangent, relax,
+                       directors)
     P = np.empty((N, 3, 3))
     C = np.empty((N, 9, 9)) if tangent else None
     for s in range(0, N, _CHUNK):
@@ -213,11 +236,11 @@ def isochoric_response(F: np.ndarray, n0: np.ndarray, mat: Material,
             C[sl] = Ck
     C = None if C is None else C.reshape(N, 3, 3, 3, 3)
     if into is None:
-        return Response(res.W, P, C, res.n)
+        return Response(res.W, P, C, res.n, res.laminate, res.q)
     into[0][into[2]] += P
     if tangent:
         into[1][into[2]] += C
-    return Response(res.W, None, None, res.n)
+    return Response(res.W, None, None, res.n, res.laminate, res.q)
 
 
 def _compiled(F: np.ndarray, n0: np.ndarray, mat: Material, n_prev: np.ndarray | None,

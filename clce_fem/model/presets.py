@@ -26,6 +26,10 @@ HANDS: tuple[str, ...] = ("right", "left")
 #: Energy variants (clce_fem.model.gent): the paper's neo-classical energy, its Gent-type
 #: finite-extensibility variant per helix sample, and the Gent transform of the helix average.
 ENERGIES: tuple[str, ...] = ("neoclassical", "gent", "gent-averaged")
+#: The energy at a material point: the pointwise one, or relaxed by laminates where it is not
+#: rank-one convex (the microstructure the mesh cannot resolve).
+RELAXATIONS: tuple[str, ...] = ("none", "laminate")
+DEFAULT_RELAXATION = "none"
 #: How the solvers pass the end of a pressure-controlled branch (clce_fem.solvers.snap): "path"
 #: follows the equilibrium path in volume to the landing state (the damped flow where it cannot),
 #: "relax" the damped flow at once, "arc-length" the pressure arc length along the connected path.

@@ -34,6 +34,7 @@ from pathlib import Path
 import numpy as np
 
 from clce_fem.model import presets
+from clce_fem.model.laminate import Laminate
 from clce_fem.model.params import Case, Geometry, Loading, Material, ParameterError, Programme
 
 STATE = "state.json"
@@ -141,8 +142,8 @@ def load(directory: str | os.PathLike, comm) -> tuple[dict[str, np.ndarray], dic
 def restore(problem, directory: str | os.PathLike) -> tuple[dict[str, np.ndarray], dict]:
     """Put the checkpointed state in ``directory`` into ``problem``.
 
-    The unknowns, the converged directors, the pressure (kPa) and the tip traction are set and
-    the material is updated at that state.
+    The unknowns, the converged directors (and laminates), the pressure (kPa) and the tip
+    traction are set and the material is updated at that state.
 
     Parameters
     ----------
@@ -190,7 +191,11 @@ def restore(problem, directory: str | os.PathLike) -> tuple[dict[str, np.ndarray
                              f"{problem.w.x.array.size}); use the same --mesh and geometry")
     problem.w.x.array[:] = arrays["w"]
     problem.w.x.scatter_forward()
-    problem.restore_directors(arrays["directors"])
+    laminate = Laminate.from_arrays(arrays)
+    if laminate is None:
+        problem.restore_directors(arrays["directors"])
+    else:  # the relaxed energy's internal variable too
+        problem.restore_directors(arrays["directors"], laminate)
     problem.pressure.value = meta["pressure"]
     problem.tip_traction.value = meta["tip_traction"]
     problem.update_material(tangent=False)

@@ -54,7 +54,8 @@ def case_options(case: Case) -> tuple[dict[str, object], list[str]]:
     g, m, pr, lo = case.geometry, case.material, case.programme, case.loading
     options: dict[str, object] = {
         "alignment": pr.alignment, "hand": pr.hand, "twist-density": pr.twist_density,
-        "model": m.model, "energy": m.energy, "rin": g.rin, "rout": g.rout,
+        "model": m.model, "energy": m.energy, "relaxation": m.relaxation, "rin": g.rin,
+        "rout": g.rout,
         "length": g.length, "mu": m.mu, "r": m.r, "alpha": m.alpha, "mu2": m.mu2,
         "ns": pr.ns, "pmax": lo.pmax, "dp": lo.dp, "no-tip-load": lo.tip_load == 0.0}
     for key, value in (("jm", m.jm), ("delta", pr.delta), ("theta0", pr.theta0)):

@@ -229,6 +229,7 @@ class VolumeControl:
         pb.iterations.append([])
         pb.failure = ""
         pb._jacobian_current = False  # A is overwritten here
+        pb.restart_internal()
         reason, ok, norm0, its = "DIVERGED_MAX_IT", False, None, 0
         # the constraint to 1e-10 of the size of its terms (dimensionless, like c)
         c_tol = 1e-10 * max(abs(constraint.c_V) * abs(constraint.V0),

@@ -1,0 +1,118 @@
+"""Where the fibre's energy loses strong ellipticity, and where it is laminated.
+
+At a converged state the isochoric rank-one curvature ``q`` (:mod:`clce_fem.model.ellipticity`)
+is evaluated at every quadrature point of the fibre (the plug left out): from the solver's own
+tangent ``C`` with the pointwise energy, from the local solver's diagnostic with the relaxed
+one (whose tangent gives ``q`` of the relaxed energy as well). :func:`ellipticity_columns` gives
+the columns of ``results.csv``; :func:`point_volumes` the reference volume of each point (the
+kinematics' volume element included, ghosts 0), for the volume fractions. Units: ``q`` over the
+shear modulus ``mu`` (-).
+
+Examples
+--------
+>>> from clce_fem.fem.ellipticity import ellipticity_columns
+>>> ellipticity_columns(problem)                                      # doctest: +SKIP
+{'ellipticity_min': -0.1, 'nonelliptic_fraction': 0.67}
+"""
+
+from __future__ import annotations
+
+from mpi4py import MPI
+
+import numpy as np
+import ufl
+from dolfinx import fem
+
+from clce_fem.fem.quadrature import read
+from clce_fem.model.ellipticity import acoustic_minimum
+
+
+def point_volumes(problem) -> np.ndarray:
+    """The reference volume of each quadrature point (mm^3; 0 at ghost cells' points).
+
+    ``int v dx`` for the quadrature space's test functions, with the kinematics' volume
+    element (``2 pi R`` axisymmetric): computed once per problem.
+
+    Examples
+    --------
+    >>> from clce_fem.fem.ellipticity import point_volumes
+    >>> float(point_volumes(problem).sum()) > 0                         # doctest: +SKIP
+    True
+    """
+    cached = getattr(problem, "_point_volumes", None)
+    if cached is not None:
+        return cached
+    v = ufl.TestFunction(problem.rule.space(()))
+    vec = fem.assemble_vector(fem.form(problem.dx(v)))
+    n_owned = vec.index_map.size_local
+    out = np.zeros(problem.rule.num_points)
+    out[:n_owned] = vec.array[:n_owned]
+    problem._point_volumes = out
+    return out
+
+
+def curvature(problem) -> tuple[np.ndarray, np.ndarray | None]:
+    """``q / mu`` per quadrature point at the last material update (with the tangent).
+
+    Returns
+    -------
+    pointwise : ndarray, shape (num_points,)
+        Of the pointwise energy (NaN in the plug).
+    relaxed : ndarray or None
+        Of the relaxed energy (its tangent), ``None`` with the pointwise energy.
+
+    Examples
+    --------
+    >>> from clce_fem.fem.ellipticity import curvature
+    >>> q, q_relaxed = curvature(problem)                               # doctest: +SKIP
+    """
+    F = problem.rule.evaluate(problem.F)
+    C = read(problem.C, (3, 3, 3, 3))
+    mask = problem.in_fibre
+    mu = problem.case.material.mu
+    own, _, _ = acoustic_minimum(F[mask], C[mask])
+    pointwise = np.full(len(F), np.nan)
+    if problem.laminate is None:
+        pointwise[mask] = own / mu
+        return pointwise, None
+    relaxed = np.full(len(F), np.nan)
+    relaxed[mask] = own / mu
+    if problem.rank_one_curvature is not None:
+        pointwise[mask] = problem.rank_one_curvature / mu
+    return pointwise, relaxed
+
+
+def ellipticity_columns(problem) -> dict[str, float]:
+    """The ellipticity columns of a converged state (collective).
+
+    ``ellipticity_min`` (the smallest ``q / mu`` of the pointwise energy over the fibre) and
+    ``nonelliptic_fraction`` (the fraction of the fibre's volume where it is negative); with
+    the relaxed energy also ``ellipticity_min_relaxed`` and ``laminate_fraction`` (the
+    fraction of the volume that is laminated).
+
+    Examples
+    --------
+    >>> from clce_fem.fem.ellipticity import ellipticity_columns
+    >>> problem.solve(10.0)[0], sorted(ellipticity_columns(problem))    # doctest: +SKIP
+    (True, ['ellipticity_min', 'nonelliptic_fraction'])
+    """
+    problem.update_material(tangent=True)
+    comm = problem.comm
+    vol = point_volumes(problem) * problem.in_fibre
+    total = comm.allreduce(float(vol.sum()))
+    pointwise, relaxed = curvature(problem)
+    fib = problem.in_fibre
+
+    def smallest(q):
+        local = float(np.min(q[fib])) if np.any(fib) else np.inf
+        return comm.allreduce(local, op=MPI.MIN)
+
+    def fraction(mask):
+        return comm.allreduce(float(vol[mask].sum())) / total
+
+    row = {"ellipticity_min": smallest(pointwise),
+           "nonelliptic_fraction": fraction(fib & (pointwise < 0))}
+    if relaxed is not None:
+        row["ellipticity_min_relaxed"] = smallest(relaxed)
+        row["laminate_fraction"] = fraction(fib & problem.laminate.active)
+    return row
