@@ -82,8 +82,10 @@ def curvature(problem) -> tuple[np.ndarray, np.ndarray | None]:
     return pointwise, relaxed
 
 
-def ellipticity_columns(problem) -> dict[str, float]:
+def ellipticity_columns(problem, update: bool = True) -> dict[str, float]:
     """The ellipticity columns of a converged state (collective).
+
+    ``update`` False: the material's tangent is current (the stability check just made it).
 
     ``ellipticity_min`` (the smallest ``q / mu`` of the pointwise energy over the fibre) and
     ``nonelliptic_fraction`` (the fraction of the fibre's volume where it is negative); with
@@ -96,7 +98,8 @@ def ellipticity_columns(problem) -> dict[str, float]:
     >>> problem.solve(10.0)[0], sorted(ellipticity_columns(problem))    # doctest: +SKIP
     (True, ['ellipticity_min', 'nonelliptic_fraction'])
     """
-    problem.update_material(tangent=True)
+    if update:
+        problem.update_material(tangent=True)
     comm = problem.comm
     vol = point_volumes(problem) * problem.in_fibre
     total = comm.allreduce(float(vol.sum()))
@@ -116,3 +119,26 @@ def ellipticity_columns(problem) -> dict[str, float]:
         row["ellipticity_min_relaxed"] = smallest(relaxed)
         row["laminate_fraction"] = fraction(fib & problem.laminate.active)
     return row
+
+
+def onset_message(row: dict) -> str | None:
+    """The progress line of a state whose pointwise energy is not strongly elliptic, or None.
+
+    Examples
+    --------
+    >>> from clce_fem.fem.ellipticity import onset_message
+    >>> print(onset_message({"pressure_kPa": 30.0, "ellipticity_min": -0.1,
+    ...                      "nonelliptic_fraction": 0.67}))  # doctest: +NORMALIZE_WHITESPACE
+      loses strong ellipticity at 30 kPa: min q/mu -0.1 in 67% of the wall
+      (microstructure; --relaxation laminate relaxes it)
+    >>> onset_message({"pressure_kPa": 30.0, "ellipticity_min": 0.02}) is None
+    True
+    """
+    fraction = row.get("nonelliptic_fraction")
+    if not isinstance(fraction, float) or fraction <= 0:
+        return None
+    laminated = row.get("laminate_fraction")
+    how = (f"laminated in {100 * laminated:.0f}% of the wall" if isinstance(laminated, float)
+           else "microstructure; --relaxation laminate relaxes it")
+    return (f"  loses strong ellipticity at {row['pressure_kPa']:g} kPa: min q/mu "
+            f"{row['ellipticity_min']:.3g} in {100 * fraction:.0f}% of the wall ({how})")

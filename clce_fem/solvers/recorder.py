@@ -24,6 +24,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
+from clce_fem.fem.ellipticity import ellipticity_columns, onset_message
 from clce_fem.fem.problem import MixedProblem
 from clce_fem.output import checkpoint
 from clce_fem.output import tables as table_io
@@ -205,6 +206,7 @@ class Recorder:
             row.update(self.problem.stability())
         else:
             row["stable"], row["negative_modes"] = "", ""
+        row.update(ellipticity_columns(self.problem, update=not self.stability))
         row["newton_its"] = its
         row["wall_time_s"] = self.elapsed()
         self.result.rows.append(row)
@@ -254,6 +256,9 @@ class Recorder:
             f"length {row['length_strain']:+.3f} diameter {row['diameter_strain']:+.3f} "
             f"twist {row['twist_deg']:+7.1f} deg  {row['wavelength_nm']:5.0f} nm {stable}"
             f" | {self.elapsed():6.1f} s")
+        if not getattr(self, "_lost_ellipticity", False) and onset_message(row):
+            self._lost_ellipticity = True  # said once per run: the first state that loses it
+            self.progress(onset_message(row))
 
     def note_jump(self, limit: dict, to: dict, via: str, snap: bool,
                   info: dict | None = None) -> None:

@@ -1,0 +1,188 @@
+"""One answer past the snap: the four samples' axisymmetric programmes with the pointwise and the
+relaxed (laminate) energy on four meridian levels.
+
+Each of the paper's samples (polydomain, longitudinal, circumferential, twisted 18 deg/mm) is
+inflated through its whole programme (paper's geometry, material, tip load and pressure range,
+10 kPa levels; snaps landed by the path in volume) with ``--kinematics axisymmetric`` on the
+levels :data:`LEVELS`, with ``--relaxation none`` and ``laminate``. Per run: how it ends, its
+jumps (pressures and landing states), the wall time, the Newton iterations, the Fourier
+stability (which wavenumbers go unstable) and the ellipticity columns; per sample and energy, the
+differences between successive levels: of the jump pressures, and of the curves on the
+programme's pressure levels (length and diameter strain in % of the undeformed length and
+diameter, twist in degrees). Convergence target with the relaxed energy: the two finest levels
+within :data:`JUMP_TARGET_KPA` in the jump pressures and :data:`CURVE_TARGET` in the curves.
+
+    python -m validation.v_relaxation [--quick] [--reuse] [--samples A,B] [--levels A,B]
+                                      [--relaxations none,laminate]
+
+Outputs ``data/v_relax_<sample>_<level>_<relaxation>.csv`` (every recorded state of a run) and
+``..._summary.csv`` (its summary), ``data/v_relaxation.csv`` (all summaries) and
+``figures/v_relaxation.png``. Runtime: about an hour and a half on two cores for everything
+(``--quick``: the twisted sample, coarse only); runs already in ``data/`` are kept unless
+``--rerun``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+
+from clce_fem import inflate, make_case
+from validation import vlib
+
+SAMPLES = ("polydomain", "longitudinal", "circumferential", "twisted18")
+LEVELS = ("coarse", "default", "fine", "finer")
+RELAXATIONS = ("none", "laminate")
+JUMP_TARGET_KPA = 0.2
+CURVE_TARGET = 0.01
+COMMAND = "python -m validation.v_relaxation"
+#: The recorded columns kept per state.
+KEEP = ("pressure_kPa", "length_strain", "diameter_strain", "twist_deg", "wavelength_nm",
+        "stable", "path", "newton_its", "negative_modes", "negative_modes_m0",
+        "negative_modes_m1", "negative_modes_m2", "negative_modes_m3", "negative_modes_m4",
+        "ellipticity_min", "nonelliptic_fraction", "ellipticity_min_relaxed",
+        "laminate_fraction", "max_J_error", "max_J_error_middle")
+
+
+def run_name(sample: str, level: str, relaxation: str) -> str:
+    """The cached table of one run."""
+    return f"relax_{sample}_{level}_{relaxation}"
+
+
+def one_run(sample: str, level: str, relaxation: str) -> dict:
+    """Inflate one sample on one level with one energy; cache its states; its summary row."""
+    case = make_case(sample, relaxation=relaxation)
+    run = inflate(case, "axisymmetric", level, progress=None)
+    vlib.write_table(run_name(sample, level, relaxation),
+                     [{k: r.get(k, "") for k in KEEP} for r in run.rows])
+    snaps = [j for j in run.jumps if j.get("snap", True)]
+    unstable_m = sorted({k.removeprefix("negative_modes_m") for r in run.rows
+                         for k, v in r.items() if k.startswith("negative_modes_m")
+                         and isinstance(v, (int, float)) and v > 0 and r.get("path")
+                         == "pressure"})
+    row = {"sample": sample, "level": level, "relaxation": relaxation,
+           "status": run.status[:60], "last_kPa": run.rows[-1]["pressure_kPa"],
+           "jumps": len(snaps), "jump_kPa": " ".join(f"{j['pressure_kPa']:.2f}" for j in snaps),
+           "methods": " ".join(j.get("method", "") for j in snaps),
+           "unstable_m": " ".join(unstable_m),
+           "newton_its": sum(int(r.get("newton_its") or 0) for r in run.rows),
+           "states": len(run.rows), "wall_s": run.timings.get("total_s")}
+    if snaps:
+        to = snaps[0]["to"]
+        row.update(first_jump_kPa=snaps[0]["pressure_kPa"],
+                   land_length=to["length_strain"], land_diameter=to["diameter_strain"],
+                   land_twist=to["twist_deg"])
+    vlib.write_table(run_name(sample, level, relaxation) + "_summary", [row])
+    print(row, flush=True)
+    return row
+
+
+def summaries() -> list[dict]:
+    """The summary rows of every cached run, in the order samples, energies, levels."""
+    rows = []
+    for sample in SAMPLES:
+        for relaxation in RELAXATIONS:
+            for level in LEVELS:
+                rows += vlib.read_table(run_name(sample, level, relaxation) + "_summary") or []
+    return rows
+
+
+def on_levels(rows: list[dict]) -> dict[float, dict]:
+    """The stable pressure-controlled states of a run on the programme's levels (whole kPa)."""
+    out = {}
+    for r in rows:
+        P = r["pressure_kPa"]
+        if r.get("path") == "pressure" and abs(P - round(P)) < 1e-6 and r.get("stable") in (
+                1, True, "True", 1.0):
+            out[round(P)] = r
+    return out
+
+
+def level_differences(sample: str, relaxation: str, levels=LEVELS) -> list[dict]:
+    """Between successive levels: the first jump pressure's change and the largest change of
+    the curves over the pressure levels both runs reach (strains in %, twist in deg)."""
+    summary = {r["level"]: r for r in summaries()
+               if r["sample"] == sample and r["relaxation"] == relaxation}
+    out = []
+    for a, b in zip(levels[:-1], levels[1:], strict=True):
+        ra, rb = (vlib.read_table(run_name(sample, lv, relaxation)) for lv in (a, b))
+        if not ra or not rb:
+            continue
+        la, lb = on_levels(ra), on_levels(rb)
+        common = sorted(set(la) & set(lb))
+        row = {"sample": sample, "relaxation": relaxation, "levels": f"{a}->{b}",
+               "pressures": len(common)}
+        for key, scale in (("length_strain", 100), ("diameter_strain", 100), ("twist_deg", 1)):
+            d = [abs(la[P][key] - lb[P][key]) * scale for P in common]
+            row[f"d_{key}"] = max(d) if d else math.nan
+        ja, jb = (summary.get(lv, {}).get("first_jump_kPa") for lv in (a, b))
+        row["d_jump_kPa"] = abs(ja - jb) if isinstance(ja, float) and isinstance(jb, float) \
+            else math.nan
+        out.append(row)
+    return out
+
+
+def compute(samples, levels, relaxations, rerun: bool = False) -> None:
+    for sample in samples:
+        for relaxation in relaxations:
+            for level in levels:
+                name = run_name(sample, level, relaxation) + "_summary"
+                if rerun or vlib.read_table(name) is None:
+                    one_run(sample, level, relaxation)
+    vlib.write_table("relaxation", summaries())
+
+
+def figure() -> str:
+    """The twisted sample's diameter and twist against pressure on every level, both
+    energies (``figures/v_relaxation.png``); "" without the cached runs."""
+    plt = vlib.pyplot()
+    fig, axes = plt.subplots(2, 2, figsize=(9, 6), sharex=True)
+    drawn = False
+    for col, relaxation in enumerate(RELAXATIONS):
+        for k, level in enumerate(LEVELS):
+            rows = vlib.read_table(run_name("twisted18", level, relaxation))
+            if not rows:
+                continue
+            drawn = True
+            P = [r["pressure_kPa"] for r in rows]
+            for ax, key, scale in ((axes[0, col], "diameter_strain", 100),
+                                   (axes[1, col], "twist_deg", 1)):
+                ax.plot(P, [r[key] * scale for r in rows], lw=1, color=f"C{k}", label=level)
+        axes[0, col].set_title(f"twisted18, axisymmetric, relaxation {relaxation}", fontsize=9)
+        axes[1, col].set_xlabel("pressure (kPa)")
+    if not drawn:
+        plt.close(fig)
+        return ""
+    axes[0, 0].set_ylabel("diameter strain (%)")
+    axes[1, 0].set_ylabel("twist (deg)")
+    axes[0, 0].legend(fontsize=7, title="meridian level", title_fontsize=7)
+    vlib.savefig(fig, "relaxation")
+    return vlib.figure_link("relaxation", "The twisted sample on four meridian levels with the "
+                            f"pointwise energy (left) and the relaxed one (right): `{COMMAND}`.")
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="the twisted sample, coarse only")
+    ap.add_argument("--reuse", action="store_true", help="only redraw from the cached tables")
+    ap.add_argument("--rerun", action="store_true", help="recompute runs already cached")
+    ap.add_argument("--samples", default=",".join(SAMPLES))
+    ap.add_argument("--levels", default=",".join(LEVELS))
+    ap.add_argument("--relaxations", default=",".join(RELAXATIONS))
+    args = ap.parse_args(argv)
+    samples, levels = args.samples.split(","), args.levels.split(",")
+    if args.quick:
+        samples, levels = ["twisted18"], ["coarse"]
+    if not args.reuse:
+        compute(samples, levels, args.relaxations.split(","), args.rerun)
+    figure()
+    for sample in SAMPLES:
+        for relaxation in RELAXATIONS:
+            for row in level_differences(sample, relaxation):
+                print(row)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
