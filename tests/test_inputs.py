@@ -41,6 +41,8 @@ RULES: dict[str, tuple[list[str], list[str]]] = {
     # (argparse words its choice lists differently from one Python version to the next)
     "model 1 or 2": (["--model", "3"], ["--model", "invalid choice", "3", "choose from"]),
     "energy name": (["--energy", "mooney"], ["--energy", "invalid choice", "mooney", "gent"]),
+    "relaxation name": (["--relaxation", "rank-one"],
+                        ["--relaxation", "invalid choice", "rank-one", "laminate"]),
     "Gent jm > 0": (["--energy", "gent", "--jm", "0"], ["jm = 0.0", "jm > 0"]),
     "Gent needs jm": (["--energy", "gent"], ["jm", "energy = 'gent'", "jm > 0"]),
     "jm needs Gent": (["--jm", "5"], ["jm = 5.0", "energy = 'gent'"]),

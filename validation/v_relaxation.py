@@ -127,8 +127,8 @@ def compute(samples, levels, relaxations, rerun: bool = False) -> None:
     for sample in samples:
         for relaxation in relaxations:
             for level in levels:
-                name = run_name(sample, level, relaxation) + "_summary"
-                if rerun or vlib.read_table(name) is None:
+                done = vlib.read_table(run_name(sample, level, relaxation) + "_summary")
+                if rerun or not done or done[0]["status"].startswith("interrupted"):
                     one_run(sample, level, relaxation)
     vlib.write_table("relaxation", summaries())
 

@@ -142,3 +142,52 @@ def onset_message(row: dict) -> str | None:
            else "microstructure; --relaxation laminate relaxes it")
     return (f"  loses strong ellipticity at {row['pressure_kPa']:g} kPa: min q/mu "
             f"{row['ellipticity_min']:.3g} in {100 * fraction:.0f}% of the wall ({how})")
+
+
+def write_microstructure(problem, fields: dict) -> None:
+    """The cell fields of the ellipticity and the laminates (DG0, owned cells).
+
+    ``ellipticity``: the smallest ``q / mu`` of the pointwise energy over the cell's points
+    (0 in the plug); with the relaxed energy ``laminate_fraction`` (the fraction of the cell's
+    points that are laminated), ``laminate_volume_fraction`` (the mean ``lam`` over them),
+    ``laminate_amplitude`` (the mean ``|a|``) and ``laminate_normal`` (their mean normal, the
+    sign of each aligned with the first; axisymmetric: along ``e_r, e_theta, e_z``).
+
+    Parameters
+    ----------
+    problem : MixedProblem
+        At a state whose tangent is current.
+    fields : dict of str to dolfinx.fem.Function
+        The DG0 functions by name; those missing are skipped.
+
+    Examples
+    --------
+    >>> from clce_fem.fem.ellipticity import write_microstructure
+    >>> write_microstructure(problem, {"ellipticity": writer.ellipticity})  # doctest: +SKIP
+    """
+    nq = len(problem.rule.weights)
+    pointwise, _ = curvature(problem)
+    per_cell = np.nan_to_num(pointwise, nan=np.inf).reshape(-1, nq).min(axis=1)
+    values = {"ellipticity": np.where(np.isfinite(per_cell), per_cell, 0.0)}
+    lam = problem.laminate
+    if lam is not None:
+        active = lam.active.reshape(-1, nq)
+        count = np.maximum(active.sum(axis=1), 1)
+        values["laminate_fraction"] = active.mean(axis=1)
+        values["laminate_volume_fraction"] = (lam.lam.reshape(-1, nq) * active).sum(1) / count
+        values["laminate_amplitude"] = (np.linalg.norm(lam.a, axis=1).reshape(-1, nq)
+                                        * active).sum(1) / count
+        N = lam.N.reshape(-1, nq, 3) * active[:, :, None]
+        N *= np.where(np.einsum("cqi,ci->cq", N, N[:, 0]) < 0, -1.0, 1.0)[:, :, None]
+        mean = N.sum(axis=1)
+        norm = np.linalg.norm(mean, axis=1)
+        values["laminate_normal"] = mean / np.where(norm > 0, norm, 1.0)[:, None]
+    for name, f in fields.items():
+        if name not in values:
+            continue
+        dofs = f.function_space.dofmap.list[:, 0]
+        ncell = len(dofs)
+        v = values[name][:ncell]
+        f.x.array.reshape(-1, f.function_space.dofmap.index_map_bs)[dofs] = (
+            v if v.ndim == 2 else v[:, None])
+        f.x.scatter_forward()

@@ -20,6 +20,7 @@ from pathlib import Path
 import numpy as np
 from dolfinx import fem
 
+from clce_fem.fem.ellipticity import write_microstructure
 from clce_fem.fem.measure import Probe
 from clce_fem.fem.quadrature import read
 
@@ -256,6 +257,12 @@ class FieldWriter:
         self.stretch = fem.Function(DG0, name="thickness_stretch")
         self.wavelength = fem.Function(DG0, name="wavelength_nm")
         self.pressure = fem.Function(DG0, name="pressure_kPa")
+        self.microstructure = {"ellipticity": fem.Function(DG0, name="ellipticity")}
+        if problem.laminate is not None:  # the relaxed energy's internal variable
+            self.microstructure.update(
+                {n: fem.Function(DG0, name=n) for n in ("laminate_fraction",
+                 "laminate_volume_fraction", "laminate_amplitude")},
+                laminate_normal=fem.Function(DG0v, name="laminate_normal"))
         self._stretch_expr = fem.Expression(probe.layer_stretch,
                                             DG0.element.interpolation_points)
         self.path = Path(path)
@@ -268,7 +275,8 @@ class FieldWriter:
         if self.file is None:
             self.file = io.XDMFFile(msh.comm, str(self.path), "w")
             self.file.write_mesh(msh)
-        self.cell_fields = (self.director, self.order, self.stretch, self.wavelength)
+        self.cell_fields = (self.director, self.order, self.stretch, self.wavelength,
+                            *self.microstructure.values())
         # displacement last: meshio's TimeSeriesReader reads the file's last time series only
         self.fields = (self.p1, *self.cell_fields, self.pressure,
                        *(f for f, _ in reversed(self.kinematic)))
@@ -308,6 +316,7 @@ class FieldWriter:
         self.wavelength.x.array[:] = p.case.wavelength0 * self.stretch.x.array
         self.pressure.x.array[:] = pressure
         write_directors(p, self.order, self.director)
+        write_microstructure(p, self.microstructure)
 
     def write(self, step: int, pressure: float | None = None) -> None:
         """Append the current state as time ``step`` to both files.
