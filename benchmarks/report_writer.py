@@ -13,6 +13,7 @@ from benchmarks.report_fields import section_fields
 from benchmarks.report_landing import section_landing
 from benchmarks.report_newton import section_iterations, section_ratio, section_snes
 from benchmarks.report_plots import plots
+from benchmarks.report_relaxation import section_relaxation
 from benchmarks.report_scaling import (
     section_e2e,
     section_e2e_twisted,
@@ -92,6 +93,8 @@ def write_report(results: dict, log: list, runs: list, path: Path, fig_dir: Path
         L += section_axisymmetric(results["axisymmetric"])
     if "landing" in results:
         L += section_landing(results["landing"])
+    if "relaxation" in results:
+        L += section_relaxation(results["relaxation"])
     if "fields" in results:
         L += section_fields(results["fields"])
     if "ratio" in results:

@@ -7,7 +7,7 @@ from scipy.spatial.transform import Rotation
 from clce_fem.model import ckernel
 from clce_fem.model.director import helix_angles
 from clce_fem.model.ellipticity import acoustic_minimum, projected_curvature
-from clce_fem.model.laminate import _phases
+from clce_fem.model.laminate import _phases, level_energy
 from clce_fem.model.laminate import relaxed_response as _relaxed
 from clce_fem.model.material import response
 from clce_fem.model.params import Material, ParameterError, make_case
@@ -83,12 +83,14 @@ def test_ideal_energy_reaches_desimone_dolzmann_where_laminates_suffice(F):
     assert bool(lam.active[0]) == (res.W_unrelaxed[0] > exact + 1e-9)
 
 
-def test_soft_regime_is_above_its_envelope_with_first_order_laminates():
+def test_soft_regime_needs_laminates_within_laminates():
     F = np.diag([1.05, 1.05, 1 / 1.05**2])  # l1 >= r^(-1/6): fully soft
     mat = Material(mu=2.0, r=R, alpha=0.0)
-    res, _ = relaxed_response(F[None], np.array([[0.0, 0.0, 1.0]]), mat)
+    n0 = np.array([[0.0, 0.0, 1.0]])
+    res, _ = relaxed_response(F[None], n0, mat)
     assert desimone_dolzmann(F, R) == 3.0
-    assert 3.0 < res.W[0] < res.W_unrelaxed[0]
+    assert 3.0 + 1e-3 < res.W[0] < res.W_unrelaxed[0]  # first order: above the envelope
+    assert level_energy(response, 2)(F[None], n0, mat).W[0] == pytest.approx(3.0, rel=1e-5)
 
 
 def test_non_ideal_relaxed_energy_is_bracketed():

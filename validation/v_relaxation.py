@@ -186,3 +186,88 @@ def main(argv=None) -> int:
 
 if __name__ == "__main__":
     sys.exit(main())
+
+
+def _finest_pair(sample: str, relaxation: str) -> dict | None:
+    diffs = level_differences(sample, relaxation)
+    return diffs[-1] if diffs else None
+
+
+def targets(quick: bool = False) -> list[dict]:
+    """The section's targets: with the relaxed energy the two finest levels agree."""
+    out = []
+    for sample in SAMPLES:
+        pair = _finest_pair(sample, "laminate")
+        if pair is None:
+            continue
+        worst = max(pair["d_length_strain"], pair["d_diameter_strain"]) / 100
+        jump = pair["d_jump_kPa"]
+        ok_jump = math.isnan(jump) or jump <= JUMP_TARGET_KPA
+        out.append({"item": "relax", "check": f"{sample}, relaxed: the two finest levels "
+                    f"({pair['levels']}): first jump pressure, curves (strains)",
+                    "target": f"<= {JUMP_TARGET_KPA:g} kPa, <= {100 * CURVE_TARGET:g}%",
+                    "measured": f"{vlib.fmt(jump, '.2f')} kPa, {100 * worst:.2f}%",
+                    "ok": ok_jump and worst <= CURVE_TARGET})
+    return out
+
+
+def report(quick: bool = False) -> str:
+    """The section from the cached tables."""
+    head = "## One answer past the snap: the relaxed (laminate) energy"
+    rows = summaries()
+    if not rows:
+        return head + f"\n\nNo cached results: run `{COMMAND}`.\n"
+    lines = [head, "",
+             f"Command: `{COMMAND}` (cached: `--reuse`). The paper's four samples, "
+             "axisymmetric with twist, whole programme (paper's geometry, material, tip load, "
+             "pressure range, 10 kPa levels, snaps landed by the path in volume, Fourier "
+             "stability m <= 4 at every state), on four meridian levels, with the pointwise "
+             "energy (`--relaxation none`, the paper's) and the relaxed one (`--relaxation "
+             "laminate`: first-order laminates where the energy is not rank-one convex; "
+             "[the model](../docs/model.md), section 13). `ell. min` is the smallest q/mu of "
+             "the pointwise energy over the whole programme and `non-ell.` the largest "
+             "fraction of the wall where it is negative; `laminated` the largest laminated "
+             "fraction; `unstable m` the Fourier wavenumbers with a negative mode at some "
+             "pressure-controlled state.", "",
+             vlib.md_table(["sample", "energy", "level", "status", "last (kPa)", "jumps (kPa)",
+                            "landed by", "first landing: length / diameter / twist",
+                            "ell. min", "non-ell.", "laminated", "unstable m", "Newton its",
+                            "time (s)"],
+                           [_summary_cells(r) for r in rows]), ""]
+    diffs = [d for s in SAMPLES for e in RELAXATIONS for d in level_differences(s, e)]
+    if diffs:
+        lines += ["**Convergence in the mesh.** Between successive levels: the change of the "
+                  "first jump pressure, and the largest change of the curves over the "
+                  "programme's pressure levels both runs reach on their stable "
+                  "pressure-controlled branches (length and diameter strain in percentage "
+                  "points, twist in degrees).", "",
+                  vlib.md_table(["sample", "energy", "levels", "pressures", "first jump (kPa)",
+                                 "length (%)", "diameter (%)", "twist (deg)"],
+                                [[d["sample"], d["relaxation"], d["levels"], d["pressures"],
+                                  vlib.fmt(d["d_jump_kPa"], ".2f"),
+                                  vlib.fmt(d["d_length_strain"], ".2f"),
+                                  vlib.fmt(d["d_diameter_strain"], ".2f"),
+                                  vlib.fmt(d["d_twist_deg"], ".1f")] for d in diffs]), ""]
+    fig = figure()
+    if fig:
+        lines += [fig, ""]
+    lines += vlib.target_lines(targets(quick))
+    return "\n".join(lines)
+
+
+def _summary_cells(r: dict) -> list[str]:
+    states = vlib.read_table(run_name(r["sample"], r["level"], r["relaxation"])) or []
+
+    def extreme(key, fn):
+        vals = [s[key] for s in states if isinstance(s.get(key), float)]
+        return vlib.fmt(fn(vals), ".2f") if vals else "-"
+
+    land = "-"
+    if isinstance(r.get("land_length"), float):
+        land = (f"{100 * r['land_length']:+.1f}% / {100 * r['land_diameter']:+.1f}% / "
+                f"{r['land_twist']:+.0f} deg")
+    return [r["sample"], r["relaxation"], r["level"], r["status"], vlib.fmt(r["last_kPa"], ".1f"),
+            str(r.get("jump_kPa") or "-"), str(r.get("methods") or "-"), land,
+            extreme("ellipticity_min", min), extreme("nonelliptic_fraction", max),
+            extreme("laminate_fraction", max), str(r.get("unstable_m") or "-"),
+            vlib.fmt(r["newton_its"], "g"), vlib.fmt(r["wall_s"], ".0f")]

@@ -528,3 +528,44 @@ def relaxed_response(energy: Callable, F: np.ndarray, n0: np.ndarray, mat: Mater
         lam.N[idx] = np.where(keep[:, None], ph.N, qN[idx])
         lam.active[idx] = keep
     return RelaxedResponse(W, P, C, base.n, base.W, q, qN, its), lam
+
+
+def level_energy(energy: Callable, level: int) -> Callable:
+    """The energy relaxed by laminates of order ``level`` (laminates within laminates).
+
+    Level 0 is ``energy`` itself; level ``k`` is :func:`relaxed_response` applied to level
+    ``k - 1``, its laminates searched afresh at every evaluation (a reference for single
+    points: each evaluation of level ``k`` solves the local problems of every level below).
+
+    Parameters
+    ----------
+    energy : callable
+        The pointwise energy, as for :func:`relaxed_response`.
+    level : int
+        The order (``>= 0``).
+
+    Returns
+    -------
+    callable
+        ``f(F, n0, mat, n_prev=None, tangent=True)`` returning a :class:`RelaxedResponse`
+        (level 0: what ``energy`` returns).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from clce_fem.model.laminate import level_energy
+    >>> from clce_fem.model.material import response
+    >>> from clce_fem.model.params import Material
+    >>> F = np.diag([1.05, 1.05, 1 / 1.05**2])[None]  # the ideal energy's fully soft regime
+    >>> n0, mat = np.array([[0.0, 0.0, 1.0]]), Material(mu=2.0, r=5.5, alpha=0.0)
+    >>> [round(float(level_energy(response, k)(F, n0, mat).W[0]), 4) for k in (1, 2)]
+    [3.0073, 3.0]
+    """
+    if level <= 0:
+        return energy
+    below = level_energy(energy, level - 1)
+
+    def relaxed(F, n0, mat, n_prev=None, tangent=True):
+        return relaxed_response(below, F, n0, mat, None, n_prev, tangent)[0]
+
+    return relaxed

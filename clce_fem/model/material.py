@@ -80,14 +80,15 @@ class Response:
 
 def response(F: np.ndarray, n0: np.ndarray, mat: Material, n_prev: np.ndarray | None = None,
              tangent: bool = True, relax: bool = True,
-             directors: np.ndarray | None = None) -> Response:
+             directors: np.ndarray | None = None, laminate: Laminate | None = None
+             ) -> Response:
     """Helix-averaged energy, stress and tangent at deformation gradients ``F``.
 
     All samples are processed at once, in blocks of points, with the tangent assembled as
     ``delta (x) S + N (x) delta + sum_rows w A A^T`` (rank-one rows in ``(N, 9, 9)`` layout).
     A Gent ``mat.energy`` is evaluated by :func:`clce_fem.model.gent.gent_response`; with
     ``mat.relaxation = "laminate"`` the energy is relaxed by laminates
-    (:func:`clce_fem.model.laminate.relaxed_response`, searched afresh at every call).
+    (:func:`clce_fem.model.laminate.relaxed_response`).
 
     Parameters
     ----------
@@ -106,6 +107,9 @@ def response(F: np.ndarray, n0: np.ndarray, mat: Material, n_prev: np.ndarray | 
     directors : ndarray, shape (N, Ns, 3), optional
         The minimising directors at this very ``F``, if known (the solver's Jacobian at the
         state of its last residual): the local minimisation is skipped.
+    laminate : Laminate, optional
+        With ``mat.relaxation = "laminate"``: the laminates to start from (the last ones at
+        these points); ``None``: searched afresh.
 
     Returns
     -------
@@ -123,7 +127,7 @@ def response(F: np.ndarray, n0: np.ndarray, mat: Material, n_prev: np.ndarray | 
     ((4,), (4, 3, 3, 3, 3), 536.54)
     """
     if mat.relaxation == "laminate":
-        rr, lam = relaxed_response(response, F, n0, mat, None, n_prev, tangent)
+        rr, lam = relaxed_response(response, F, n0, mat, laminate, n_prev, tangent)
         return Response(rr.W, rr.P, rr.C, rr.n, lam, rr.q)
     if mat.energy != "neoclassical":
         return Response(*gent_response(F, n0, mat, n_prev, tangent, relax, response))

@@ -36,6 +36,7 @@ from __future__ import annotations
 import numpy as np
 
 from clce_fem.model.director import helix_angles, programmed_directors
+from clce_fem.model.ellipticity import acoustic_minimum
 from clce_fem.model.gent import GentDomainError
 from clce_fem.model.material import response
 from clce_fem.model.network import networks_response
@@ -88,6 +89,7 @@ class ReducedModel(ReducedKinematics):
         #: the plain ``n0``
         self.networks: list | None = None
         self._n_prev: np.ndarray | None = None
+        self._laminate = None  # the relaxed energy's last laminates at the points
         self._cache: tuple | None = None
         self.directors: np.ndarray | None = None
         self.n_evaluations = 0
@@ -133,6 +135,7 @@ class ReducedModel(ReducedKinematics):
             return (np.inf, None, None)
         self.n_evaluations += 1
         self._n_prev = res.n
+        self._laminate = res.laminate
         self.directors = res.n
         V, dV, d2V = self.volume(q)
         w = self.weights
@@ -257,8 +260,38 @@ class ReducedModel(ReducedKinematics):
         """The material response at the integration points: one network with the programme's
         ``n0``, or the re-referenced networks of a programmed fibre."""
         if self.networks is None:
-            return response(F, self.n0, self.case.material, n_prev=n_prev, tangent=tangent)
+            return response(F, self.n0, self.case.material, n_prev=n_prev, tangent=tangent,
+                            laminate=self._laminate)
         return networks_response(F, self.networks, self.case.material, n_prev, tangent)
+
+    def ellipticity(self, q: np.ndarray) -> dict[str, float]:
+        """The ellipticity columns of state ``q``: the smallest ``q / mu`` of the pointwise
+        energy over the wall (``ellipticity_min``), at its inner and outer integration points
+        (``ellipticity_inner``, ``ellipticity_outer``) and the fraction of the wall's volume
+        where it is negative (``nonelliptic_fraction``); with the relaxed energy also
+        ``laminate_fraction`` (:mod:`clce_fem.model.ellipticity`).
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from clce_fem.model.params import make_case
+        >>> from clce_fem.reduced.thickwall import ThickWallModel
+        >>> model = ThickWallModel(make_case("longitudinal"))
+        >>> model.ellipticity(model.q_ref)["nonelliptic_fraction"]
+        0.0
+        """
+        F = self.kinematics(np.asarray(q, dtype=float))[0]
+        res = self._response(F, self._n_prev, tangent=True)
+        mu = self.case.material.mu
+        curv = res.q if res.q is not None else acoustic_minimum(F, res.C)[0]
+        curv = curv / mu
+        w = self.weights / self.weights.sum()
+        row = {"ellipticity_min": float(curv.min()), "ellipticity_inner": float(curv[0]),
+               "ellipticity_outer": float(curv[-1]),
+               "nonelliptic_fraction": float(w @ (curv < 0))}
+        if res.laminate is not None:
+            row["laminate_fraction"] = float(w @ res.laminate.active)
+        return row
 
     def pressure_derivative(self, q: np.ndarray) -> np.ndarray:
         """Derivative of the energy gradient with respect to the pressure.

@@ -191,4 +191,5 @@ class MembraneModel(ReducedModel):
             "lam": lam, "eta": eta, "gamma": gamma,
             "volume_ratio": lam * eta**2,
             "director_angle_deg": self.mean_director_angle_deg(),
+            **self.ellipticity(q),
         }

@@ -290,6 +290,7 @@ class ThickWallModel(ReducedModel):
             "a": a, "lam": lam, "tau": tau,
             "volume_ratio": a**2 * lam / g.rin**2,
             "director_angle_deg": self.mean_director_angle_deg(),
+            **self.ellipticity(q),
         }
 
 
