@@ -17,9 +17,10 @@ within :data:`JUMP_TARGET_KPA` in the jump pressures and :data:`CURVE_TARGET` in
 
 Outputs ``data/v_relax_<sample>_<level>_<relaxation>.csv`` (every recorded state of a run) and
 ``..._summary.csv`` (its summary), ``data/v_relaxation.csv`` (all summaries) and
-``figures/v_relaxation.png``. Runtime: about an hour and a half on two cores for everything
-(``--quick``: the twisted sample, coarse only); runs already in ``data/`` are kept unless
-``--rerun``.
+``figures/v_relaxation.png``; ``data/v_relaxation_second.csv`` (where laminates within
+laminates lower the first-order relaxed energy further). Runtime: about an hour and a half
+on two cores for everything (``--quick``: the twisted sample, coarse only); runs already in
+``data/`` are kept unless ``--rerun``.
 """
 
 from __future__ import annotations
@@ -86,6 +87,47 @@ def summaries() -> list[dict]:
             for level in LEVELS:
                 rows += vlib.read_table(run_name(sample, level, relaxation) + "_summary") or []
     return rows
+
+
+def second_level_rows(n: int = 40, seed: int = 0) -> list[dict]:
+    """Where first-order laminates are not enough: per sample, ``n`` homogeneous wall states
+    over the range the inflated fibres visit (hoop stretch 1-2.4, axial 0.55-1.1, twist shear
+    -0.3-0.3, in (e_r, e_theta, e_z)): how many lose ellipticity, how many of their
+    first-order relaxations are still not rank-one convex (min q/mu < -1e-6) and how much
+    energy laminates within laminates gain there (W1 - W2, over mu)."""
+    import numpy as np
+
+    from clce_fem.model.director import helix_angles
+    from clce_fem.model.ellipticity import acoustic_minimum
+    from clce_fem.model.laminate import level_energy
+    from clce_fem.model.material import response
+
+    rng = np.random.default_rng(seed)
+    out = []
+    for sample in SAMPLES:
+        case = make_case(sample)
+        mat, theta = case.material, helix_angles(case.programme, case.geometry.rout)
+        n0 = np.stack([0 * theta, np.sin(theta), np.cos(theta)], axis=1)
+        lt, lz = rng.uniform(1.0, 2.4, n), rng.uniform(0.55, 1.1, n)
+        F = np.zeros((n, 3, 3))
+        F[:, 0, 0], F[:, 1, 1], F[:, 2, 2] = 1 / (lt * lz), lt, lz
+        F[:, 1, 2] = rng.uniform(-0.3, 0.3, n) * lt
+        first = level_energy(response, 1)(F, n0, mat)
+        lost = first.q < 0
+        q1 = acoustic_minimum(F, first.C)[0] / mat.mu
+        still = lost & (q1 < -1e-6)
+        gain = []
+        if np.any(still):
+            second = level_energy(response, 2)(F[still], n0, mat)
+            gain = (first.W[still] - second.W) / mat.mu
+        out.append({"sample": sample, "states": n, "nonelliptic": int(lost.sum()),
+                    "first_order_not_enough": int(still.sum()),
+                    "q1_min": float(q1[lost].min()) if np.any(lost) else math.nan,
+                    "gain_max": float(np.max(gain)) if len(gain) else 0.0,
+                    "gain_mean": float(np.mean(gain)) if len(gain) else 0.0,
+                    "drop_first_max": float(np.max(first.W_unrelaxed - first.W) / mat.mu)})
+        print(out[-1], flush=True)
+    return out
 
 
 def on_levels(rows: list[dict]) -> dict[float, dict]:
@@ -176,6 +218,8 @@ def main(argv=None) -> int:
         samples, levels = ["twisted18"], ["coarse"]
     if not args.reuse:
         compute(samples, levels, args.relaxations.split(","), args.rerun)
+        if args.rerun or vlib.read_table("relaxation_second") is None:
+            vlib.write_table("relaxation_second", second_level_rows(8 if args.quick else 40))
     figure()
     for sample in SAMPLES:
         for relaxation in RELAXATIONS:
@@ -251,6 +295,24 @@ def report(quick: bool = False) -> str:
     fig = figure()
     if fig:
         lines += [fig, ""]
+    second = vlib.read_table("relaxation_second") or []
+    if second:
+        lines += ["**Laminates within laminates.** Random homogeneous wall states over the "
+                  "range the fibres visit (hoop stretch 1 to 2.4, axial 0.55 to 1.1, twist "
+                  "shear -0.3 to 0.3): how many lose ellipticity, the largest energy drop of "
+                  "the first-order laminate (over mu), how many of those first-order "
+                  "relaxations are still not rank-one convex (min q/mu < -1e-6; the smallest "
+                  "q/mu), and what the second level gains there (W1 - W2, over mu; "
+                  "`second_level_rows` in the script).", "",
+                  vlib.md_table(["sample", "states", "not elliptic", "drop W - W1 (max)",
+                                 "first order not enough", "q1/mu min",
+                                 "gain W1 - W2 max", "mean"],
+                                [[r["sample"], vlib.fmt(r["states"], "g"),
+                                  vlib.fmt(r["nonelliptic"], "g"),
+                                  vlib.fmt(r["drop_first_max"], ".3f"),
+                                  vlib.fmt(r["first_order_not_enough"], "g"),
+                                  vlib.fmt(r["q1_min"], ".2g"), vlib.fmt(r["gain_max"], ".1e"),
+                                  vlib.fmt(r["gain_mean"], ".1e")] for r in second]), ""]
     lines += vlib.target_lines(targets(quick))
     return "\n".join(lines)
 
