@@ -25,6 +25,8 @@ from dolfinx import fem
 
 from clce_fem.fem.quadrature import read
 from clce_fem.model.ellipticity import acoustic_minimum
+from clce_fem.model.laminate import unrelaxed
+from clce_fem.model.material import response
 
 
 def point_volumes(problem) -> np.ndarray:
@@ -69,16 +71,19 @@ def curvature(problem) -> tuple[np.ndarray, np.ndarray | None]:
     F = problem.rule.evaluate(problem.F)
     C = read(problem.C, (3, 3, 3, 3))
     mask = problem.in_fibre
-    mu = problem.case.material.mu
+    mat = problem.case.material
     own, _, _ = acoustic_minimum(F[mask], C[mask])
     pointwise = np.full(len(F), np.nan)
     if problem.laminate is None:
-        pointwise[mask] = own / mu
+        pointwise[mask] = own / mat.mu
         return pointwise, None
     relaxed = np.full(len(F), np.nan)
-    relaxed[mask] = own / mu
-    if problem.rank_one_curvature is not None:
-        pointwise[mask] = problem.rank_one_curvature / mu
+    relaxed[mask] = own / mat.mu
+    # the pointwise energy's own tangent at the same state and directors
+    Fb = np.cbrt(1 / np.linalg.det(F[mask]))[:, None, None] * F[mask]
+    n = read(problem.directors, (problem.case.programme.ns, 3))[mask]
+    base = response(Fb, problem.n0[mask], unrelaxed(mat), n_prev=n, tangent=True)
+    pointwise[mask] = acoustic_minimum(Fb, base.C)[0] / mat.mu
     return pointwise, relaxed
 
 

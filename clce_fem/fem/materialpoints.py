@@ -74,7 +74,6 @@ def setup(problem) -> None:
     relaxed = case.material.relaxation == "laminate"
     pb.laminate_converged = Laminate.none(len(pb.n0)) if relaxed else None
     pb.laminate = None if pb.laminate_converged is None else pb.laminate_converged.copy()
-    pb.rank_one_curvature = None  # q (kPa) per fibre point, from the relaxed energy's updates
     # F and directors of the last residual evaluation, reused by the Jacobian at that state
     pb._last_F = pb._last_directors = pb._last_start = None
 
@@ -143,7 +142,6 @@ def update(problem, tangent: bool = True) -> None:
                 pb._last_start = n_prev
             if res.laminate is not None:
                 pb.laminate.put(mask, res.laminate)
-                pb.rank_one_curvature = res.q
         if res.P is not None:  # (the networks' response; the kernel added its own above)
             S[mask] += res.P
             if tangent:

@@ -13,8 +13,9 @@ not, the energy is lowered by microstructure (:mod:`clce_fem.model.laminate`).
 :func:`acoustic_minimum` finds ``min q`` per point: the smallest eigenvalue of the projected
 2x2 acoustic tensor on a fixed set of :data:`N_DIRECTIONS` nearly uniform directions of the
 unit hemisphere (``N`` and ``-N`` give the same ``q``), then a local refinement of the best one
-(a pattern search on the sphere: the four neighbours at angle ``h`` in the tangent plane, ``h``
-halved :data:`REFINEMENTS` times from the grid's spacing). Units: those of ``C`` (kPa).
+(a pattern search on the sphere: it moves to the lowest of the four neighbours at angle ``h`` in
+the tangent plane while one is lower, at most three times, then halves ``h``,
+:data:`REFINEMENTS` times from half the grid's spacing). Units: those of ``C`` (kPa).
 
 Examples
 --------
@@ -39,9 +40,9 @@ from clce_fem.model import ckernel
 from clce_fem.model.sphere import _fibonacci_hemisphere, tangent_basis
 
 #: Directions ``N`` of the fixed search set on the unit hemisphere.
-N_DIRECTIONS = 96
+N_DIRECTIONS = 48
 #: Halvings of the pattern search's angle after the fixed set.
-REFINEMENTS = 8
+REFINEMENTS = 10
 
 _DIRS = _fibonacci_hemisphere(N_DIRECTIONS)
 _SPACING = math.sqrt(2 * math.pi / N_DIRECTIONS)  # rad: the set's typical spacing
@@ -143,15 +144,18 @@ def acoustic_minimum(F: np.ndarray, C: np.ndarray, start: np.ndarray | None = No
     best_q, best_N, best_a = q[rows, k], dirs[rows, k].copy(), a[rows, k]
     h = 0.5 * _SPACING
     for _ in range(REFINEMENTS):
-        t = tangent_basis(best_N)
-        c, s = math.cos(h), math.sin(h)
-        cand = np.stack([c * best_N + s * t[:, 0], c * best_N - s * t[:, 0],
-                         c * best_N + s * t[:, 1], c * best_N - s * t[:, 1]], axis=1)
-        qc, ac = projected_curvature(F, C, cand)
-        k = np.argmin(qc, axis=1)
-        better = qc[rows, k] < best_q
-        best_q = np.where(better, qc[rows, k], best_q)
-        best_N = np.where(better[:, None], cand[rows, k], best_N)
-        best_a = np.where(better[:, None], ac[rows, k], best_a)
+        for _move in range(3):  # move while a neighbour is lower, then halve the angle
+            t = tangent_basis(best_N)
+            c, s = math.cos(h), math.sin(h)
+            cand = np.stack([c * best_N + s * t[:, 0], c * best_N - s * t[:, 0],
+                             c * best_N + s * t[:, 1], c * best_N - s * t[:, 1]], axis=1)
+            qc, ac = projected_curvature(F, C, cand)
+            k = np.argmin(qc, axis=1)
+            better = qc[rows, k] < best_q
+            best_q = np.where(better, qc[rows, k], best_q)
+            best_N = np.where(better[:, None], cand[rows, k], best_N)
+            best_a = np.where(better[:, None], ac[rows, k], best_a)
+            if not np.any(better):
+                break
         h *= 0.5
     return best_q, best_N, best_a

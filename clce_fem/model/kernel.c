@@ -413,17 +413,30 @@ long clce_directors1(long N, int ns, const double *F, const double *n0, const do
 }
 
 /* Smallest isochoric rank-one curvature q = a.Q(N)a over unit a with a.F^-T N = 0, for one
- * normal (ellipticity.projected_curvature): Q_ik = C_iJkL N_J N_L projected on the plane. */
-static double projected_curvature(const double *Fi, const double *C, const double *N,
-                                  double *a) {
-    double Q[9] = {0}, m[3], t1[3], t2[3];
+ * normal (ellipticity.projected_curvature): Q_ik = C_iJkL N_J N_L projected on the plane.
+ * A (9 x 6) holds C_iJkL symmetrised in (J, L), so that Q_ik = sum_s A[ik][s] (N N)_s. */
+static const int SYM_J[6] = {0, 1, 2, 0, 0, 1}, SYM_L[6] = {0, 1, 2, 1, 2, 2};
+
+static void symmetrised(const double *C, double *A) {
     for (int i = 0; i < 3; ++i)
-        for (int k = 0; k < 3; ++k) {
-            double s = 0.0;
-            for (int J = 0; J < 3; ++J)
-                for (int L = 0; L < 3; ++L) s += C[9 * (3 * i + J) + 3 * k + L] * N[J] * N[L];
-            Q[3 * i + k] = s;
-        }
+        for (int k = 0; k < 3; ++k)
+            for (int s = 0; s < 6; ++s) {
+                const int J = SYM_J[s], L = SYM_L[s];
+                const double c = C[9 * (3 * i + J) + 3 * k + L];
+                A[6 * (3 * i + k) + s] = J == L ? c : c + C[9 * (3 * i + L) + 3 * k + J];
+            }
+}
+
+static double projected_curvature(const double *Fi, const double *A, const double *N,
+                                  double *a) {
+    double Q[9], m[3], t1[3], t2[3];
+    const double nn[6] = {N[0] * N[0], N[1] * N[1], N[2] * N[2],
+                          N[0] * N[1], N[0] * N[2], N[1] * N[2]};
+    for (int p = 0; p < 9; ++p) {
+        const double *row = A + 6 * p;
+        Q[p] = row[0] * nn[0] + row[1] * nn[1] + row[2] * nn[2] + row[3] * nn[3]
+               + row[4] * nn[4] + row[5] * nn[5];
+    }
     for (int i = 0; i < 3; ++i) m[i] = Fi[i] * N[0] + Fi[3 + i] * N[1] + Fi[6 + i] * N[2];
     const double nm = sqrt(dot3(m, m));
     for (int i = 0; i < 3; ++i) m[i] /= nm;
@@ -448,10 +461,11 @@ long clce_acoustic(long N, const double *F, const double *C, int ndir, const dou
                    const double *start, int refine, double h0, double *q, double *Nout,
                    double *aout) {
     for (long p = 0; p < N; ++p) {
-        const double *Fp = F + 9 * p, *Cp = C + 81 * p;
+        const double *Fp = F + 9 * p;
         const double J = det3(Fp);
         if (!(fabs(J) > 0)) return p;
-        double FiT[9], Fi[9], best[3], a[3], besta[3];
+        double FiT[9], Fi[9], best[3], a[3], besta[3], Cp[54];
+        symmetrised(C + 81 * p, Cp);
         inv_transpose(Fp, J, FiT);
         for (int i = 0; i < 3; ++i)
             for (int k = 0; k < 3; ++k) Fi[3 * i + k] = FiT[3 * k + i];
@@ -468,19 +482,24 @@ long clce_acoustic(long N, const double *F, const double *C, int ndir, const dou
         }
         double h = h0;
         for (int it = 0; it < refine; ++it, h *= 0.5) {
-            double t1[3], t2[3], cand[3], c = cos(h), s = sin(h), nb[3];
-            tangent_basis(best, t1, t2);
-            memcpy(nb, best, sizeof nb);
-            for (int k = 0; k < 4; ++k) {
-                const double *t = k < 2 ? t1 : t2;
-                const double sg = (k % 2) ? -s : s;
-                for (int i = 0; i < 3; ++i) cand[i] = c * nb[i] + sg * t[i];
-                const double qd = projected_curvature(Fi, Cp, cand, a);
-                if (qd < bq) {
-                    bq = qd;
-                    memcpy(best, cand, sizeof best);
-                    memcpy(besta, a, sizeof besta);
+            for (int move = 0; move < 3; ++move) {  /* move while a neighbour is lower */
+                double t1[3], t2[3], cand[3], c = cos(h), s = sin(h), nb[3];
+                tangent_basis(best, t1, t2);
+                memcpy(nb, best, sizeof nb);
+                int moved = 0;
+                for (int k = 0; k < 4; ++k) {
+                    const double *t = k < 2 ? t1 : t2;
+                    const double sg = (k % 2) ? -s : s;
+                    for (int i = 0; i < 3; ++i) cand[i] = c * nb[i] + sg * t[i];
+                    const double qd = projected_curvature(Fi, Cp, cand, a);
+                    if (qd < bq) {
+                        bq = qd;
+                        memcpy(best, cand, sizeof best);
+                        memcpy(besta, a, sizeof besta);
+                        moved = 1;
+                    }
                 }
+                if (!moved) break;
             }
         }
         q[p] = bq;

@@ -193,7 +193,8 @@ class RelaxedResponse:
     W_unrelaxed : ndarray, shape (n,)
         The energy without microstructure (kPa).
     q : ndarray, shape (n,)
-        The unrelaxed energy's minimum isochoric rank-one curvature (kPa).
+        The unrelaxed energy's minimum isochoric rank-one curvature (kPa; NaN where not
+        evaluated).
     q_normal : ndarray, shape (n, 3)
         Its normal.
     iterations : int
@@ -448,7 +449,8 @@ def _stress_tangent(F: np.ndarray, ph: _Phases, tangent: bool, mu: float):
 
 def relaxed_response(energy: Callable, F: np.ndarray, n0: np.ndarray, mat: Material,
                      start: Laminate | None = None, n_prev: np.ndarray | None = None,
-                     tangent: bool = True) -> tuple[RelaxedResponse, Laminate]:
+                     tangent: bool = True, diagnose: bool = True
+                     ) -> tuple[RelaxedResponse, Laminate]:
     """The first-order laminate relaxation of the helix-averaged energy at ``F``.
 
     Parameters
@@ -469,6 +471,9 @@ def relaxed_response(energy: Callable, F: np.ndarray, n0: np.ndarray, mat: Mater
         Previous directors (start the director minimisation).
     tangent : bool, default True
         Compute the consistent tangent ``C``.
+    diagnose : bool, default True
+        The pointwise energy's ellipticity ``q`` at every point; False: only where there is no
+        laminate yet (the onset test; ``q`` is NaN at laminated points).
 
     Returns
     -------
@@ -494,9 +499,13 @@ def relaxed_response(energy: Callable, F: np.ndarray, n0: np.ndarray, mat: Mater
     n0 = np.broadcast_to(n0, (n,) + np.shape(n0)[-2:]) if np.ndim(n0) == 2 else np.asarray(n0)
     base_mat = unrelaxed(mat)
     base = energy(F, n0, base_mat, n_prev, tangent=True)
-    q, qN, qa = acoustic_minimum(F, base.C, None if start is None else start.N)
     lam = Laminate.none(n) if start is None else start.copy()
-    new = ~lam.active & (q < ONSET * mat.mu)
+    # the onset test where there is no laminate yet (and, to diagnose, everywhere)
+    look = np.ones(n, dtype=bool) if diagnose else ~lam.active
+    q, qN, qa = np.full(n, np.nan), lam.N.copy(), np.zeros((n, 3))
+    if np.any(look):
+        q[look], qN[look], qa[look] = acoustic_minimum(F[look], base.C[look], lam.N[look])
+    new = look & ~lam.active & (q < ONSET * mat.mu)
     W, P = base.W.copy(), base.P.copy()
     C = base.C.copy() if tangent else None
     its = 0

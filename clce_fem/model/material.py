@@ -221,7 +221,7 @@ def isochoric_response(F: np.ndarray, n0: np.ndarray, mat: Material,
     N = len(F)
     if mat.relaxation == "laminate":
         rr, lam = relaxed_response(response, (J ** (-1 / 3))[:, None, None] * F, n0, mat,
-                                   laminate, n_prev, tangent)
+                                   laminate, n_prev, tangent, diagnose=False)
         res = Response(rr.W, rr.P, None if rr.C is None else rr.C.reshape(N, 9, 9), rr.n, lam,
                        rr.q)
     elif mat.energy == "neoclassical" and ckernel.available():
