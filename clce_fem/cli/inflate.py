@@ -341,12 +341,14 @@ def header(case) -> str:
     >>> from clce_fem.cli.inflate import header
     >>> print(header(make_case("twisted")))
     twisted fibre (right, 18 deg/mm, theta0 14.95 deg, delta 0.2 rad, 8 helix samples): Rin 0.5
-    mm, Rout 0.85 mm, L0 15.0 mm; mu 370 kPa, r 5.5, alpha 0.05, model 1; tip load 5.886 mN, to
-    140 kPa in 10 kPa levels
+    mm, Rout 0.85 mm, L0 15.0 mm; mu 370 kPa, r 5.5, alpha 0.05, model 1, pointwise energy; tip
+    load 5.886 mN, to 140 kPa in 10 kPa levels
     """
     g, m, pr, d = case.geometry, case.material, case.programme, case.derived()
     return (f"{pr.alignment} fibre ({pr.hand}, {pr.twist_density:g} deg/mm, theta0 "
             f"{d['theta0_deg']:.2f} deg, delta {d['delta_rad']:g} rad, {pr.ns} helix samples): "
             f"Rin {g.rin} mm, Rout {g.rout} mm, L0 {g.length} mm; mu {m.mu:g} kPa, r {m.r:g}, "
-            f"alpha {m.alpha:g}, model {m.model}; tip load {case.loading.tip_load:g} mN, "
+            f"alpha {m.alpha:g}, model {m.model}, "
+            + ("relaxed by laminates" if m.relaxation == "laminate" else "pointwise energy")
+            + f"; tip load {case.loading.tip_load:g} mN, "
             f"to {case.loading.pmax:g} kPa in {case.loading.dp:g} kPa levels")
