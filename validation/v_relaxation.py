@@ -3,7 +3,8 @@ relaxed (laminate) energy on four meridian levels.
 
 Each of the paper's samples (polydomain, longitudinal, circumferential, twisted 18 deg/mm) is
 inflated through its whole programme (paper's geometry, material, tip load and pressure range,
-10 kPa levels; snaps landed by the path in volume) with ``--kinematics axisymmetric`` on the
+10 kPa levels, pressure steps cut to 1/64 of a level before a branch is taken to have ended;
+snaps landed by the path in volume) with ``--kinematics axisymmetric`` on the
 levels :data:`LEVELS`, with ``--relaxation none`` and ``laminate``. Per run: how it ends, its
 jumps (pressures and landing states), the wall time, the Newton iterations, the Fourier
 stability (which wavenumbers go unstable) and the ellipticity columns; per sample and energy, the
@@ -38,6 +39,9 @@ RELAXATIONS = ("none", "laminate")
 JUMP_TARGET_KPA = 0.2
 CURVE_TARGET = 0.01
 COMMAND = "python -m validation.v_relaxation"
+#: The smallest pressure step (of the 10 kPa levels) before a branch is taken to have ended:
+#: finer than the default, so that a jump pressure is known to within 0.16 kPa.
+MIN_STEP = 1 / 64
 #: The recorded columns kept per state.
 KEEP = ("pressure_kPa", "length_strain", "diameter_strain", "twist_deg", "wavelength_nm",
         "stable", "path", "newton_its", "negative_modes", "negative_modes_m0",
@@ -53,8 +57,11 @@ def run_name(sample: str, level: str, relaxation: str) -> str:
 
 def one_run(sample: str, level: str, relaxation: str) -> dict:
     """Inflate one sample on one level with one energy; cache its states; its summary row."""
+    from clce_fem.solvers.control import StepControl
+
     case = make_case(sample, relaxation=relaxation)
-    run = inflate(case, "axisymmetric", level, progress=None)
+    run = inflate(case, "axisymmetric", level, progress=None,
+                  control=StepControl(min_step=MIN_STEP))
     vlib.write_table(run_name(sample, level, relaxation),
                      [{k: r.get(k, "") for k in KEEP} for r in run.rows])
     snaps = [j for j in run.jumps if j.get("snap", True)]

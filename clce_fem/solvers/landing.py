@@ -45,6 +45,9 @@ from clce_fem.solvers.volume import Constraint, VolumeControl
 #: The first volume step, a fraction of the unloaded bore's volume, where the pressure steps
 #: give no secant.
 FIRST_STEP = 0.02
+#: The first volume step past a branch's end, a fraction of the last pressure step's volume
+#: change: small, so that the path resolves the pressure maximum the steps stalled below.
+PEAK_STEP = 0.25
 #: The shortest volume step, a fraction of the unloaded bore's volume: below it the pseudo-arc
 #: takes over.
 MIN_STEP = 1e-4
@@ -120,6 +123,8 @@ class VolumePath:
             if V > V_prev:
                 dV, prev = V - V_prev, {"P": float(s.history[1]), "V": V_prev,
                                         "w": s.history[2].copy()}
+                if mode == "snap":
+                    dV *= PEAK_STEP
         s.history = None  # the pressure-controlled secant is not valid past here
         at = len(self.ends.rows) - 1
         s.volume = {"mode": mode, "target": target, "start_row": at,
