@@ -180,3 +180,27 @@ def test_relaxation_option_is_checked():
     assert make_case("twisted18", relaxation="laminate").material.relaxation == "laminate"
     with pytest.raises(ParameterError, match="relaxation"):
         Material(mu=350.0, relaxation="rank-one")
+
+
+def test_reduced_models_evaluate_the_relaxed_energy():
+    from clce_fem import inflate
+
+    runs = {e: inflate(make_case("twisted18", pmax=50.0, relaxation=e), "thickwall")
+            for e in ("none", "laminate")}
+    rows = {e: {r["pressure_kPa"]: r for r in run.rows} for e, run in runs.items()}
+    same = differ = 0
+    for P, relaxed in rows["laminate"].items():
+        pointwise = rows["none"].get(P)
+        if pointwise is None:
+            continue
+        assert relaxed["ellipticity_min"] == pytest.approx(pointwise["ellipticity_min"],
+                                                          abs=1e-6) or relaxed[
+            "laminate_fraction"] > 0 or pointwise["nonelliptic_fraction"] > 0
+        if relaxed["laminate_fraction"] == 0 and pointwise["nonelliptic_fraction"] == 0:
+            assert relaxed["diameter_strain"] == pytest.approx(pointwise["diameter_strain"],
+                                                              rel=1e-9)
+            same += 1
+        elif relaxed["laminate_fraction"] > 0:
+            assert relaxed["diameter_strain"] > pointwise["diameter_strain"]  # softer
+            differ += 1
+    assert same > 0 and differ > 0

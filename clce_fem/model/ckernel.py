@@ -153,7 +153,7 @@ def _load():
                                         + [ctypes.c_double] * 3 + [ctypes.c_int, dp])
         lib.clce_acoustic.restype = ctypes.c_long
         lib.clce_acoustic.argtypes = [ctypes.c_long, dp, dp, ctypes.c_int, dp, vp, ctypes.c_int,
-                                      ctypes.c_double, dp, dp, dp]
+                                      ctypes.c_double, ctypes.c_double, dp, dp, dp]
     _state["lib"] = lib
     return lib
 
@@ -369,7 +369,8 @@ def directors_model1(F: np.ndarray, n0: np.ndarray, ref: np.ndarray, g1: float, 
 
 
 def acoustic(F: np.ndarray, C: np.ndarray, dirs: np.ndarray, start: np.ndarray | None,
-             refine: int, h0: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+             refine: int, h0: float, screen: float = np.inf
+             ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The compiled twin of ``ellipticity.acoustic_minimum`` (needs the kernel).
 
     Parameters
@@ -386,6 +387,8 @@ def acoustic(F: np.ndarray, C: np.ndarray, dirs: np.ndarray, start: np.ndarray |
         Halvings of the pattern search's angle.
     h0 : float
         Its first angle (rad).
+    screen : float, default inf
+        No refinement where the fixed set's minimum is above it (kPa).
 
     Returns
     -------
@@ -406,7 +409,8 @@ def acoustic(F: np.ndarray, C: np.ndarray, dirs: np.ndarray, start: np.ndarray |
     n = len(F)
     q, Nout, aout = np.empty(n), np.empty((n, 3)), np.empty((n, 3))
     start = None if start is None else _c(start)
-    bad = lib.clce_acoustic(n, F, C, len(dirs), dirs, _ptr(start), refine, h0, q, Nout, aout)
+    bad = lib.clce_acoustic(n, F, C, len(dirs), dirs, _ptr(start), refine, h0, float(screen),
+                            q, Nout, aout)
     if bad >= 0:
         raise FloatingPointError(f"singular F at point {bad}")
     return q, Nout, aout

@@ -12,10 +12,11 @@ not, the energy is lowered by microstructure (:mod:`clce_fem.model.laminate`).
 
 :func:`acoustic_minimum` finds ``min q`` per point: the smallest eigenvalue of the projected
 2x2 acoustic tensor on a fixed set of :data:`N_DIRECTIONS` nearly uniform directions of the
-unit hemisphere (``N`` and ``-N`` give the same ``q``), then a local refinement of the best one
-(a pattern search on the sphere: it moves to the lowest of the four neighbours at angle ``h`` in
-the tangent plane while one is lower, at most three times, then halves ``h``,
-:data:`REFINEMENTS` times from half the grid's spacing). Units: those of ``C`` (kPa).
+unit hemisphere (``N`` and ``-N`` give the same ``q``), then a local refinement of the
+:data:`STARTS` lowest: a pattern search on the sphere, which moves to the lowest of the eight
+neighbours at angle ``h`` in the tangent plane (diagonals included: ``q`` has kinks where the
+two eigenvalues cross) while one is lower, at most three times, then halves ``h``,
+:data:`REFINEMENTS` times from half the grid's spacing. Units: those of ``C`` (kPa).
 
 Examples
 --------
@@ -41,10 +42,15 @@ from clce_fem.model.sphere import _fibonacci_hemisphere, tangent_basis
 
 #: Directions ``N`` of the fixed search set on the unit hemisphere.
 N_DIRECTIONS = 48
+#: The lowest directions of the fixed set that the pattern search refines.
+STARTS = 3
 #: Halvings of the pattern search's angle after the fixed set.
-REFINEMENTS = 10
+REFINEMENTS = 7
 
 _DIRS = _fibonacci_hemisphere(N_DIRECTIONS)
+#: The pattern search's eight neighbours, in the tangent plane's basis (the diagonals too: at a
+#: crossing of the acoustic tensor's two eigenvalues ``q`` has a kink along any direction).
+_COMPASS = np.array([[math.cos(k * math.pi / 4), math.sin(k * math.pi / 4)] for k in range(8)])
 _SPACING = math.sqrt(2 * math.pi / N_DIRECTIONS)  # rad: the set's typical spacing
 
 
@@ -99,8 +105,8 @@ def projected_curvature(F: np.ndarray, C: np.ndarray, N: np.ndarray
     return q, a
 
 
-def acoustic_minimum(F: np.ndarray, C: np.ndarray, start: np.ndarray | None = None
-                     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def acoustic_minimum(F: np.ndarray, C: np.ndarray, start: np.ndarray | None = None,
+                     screen: float = np.inf) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The minimum over unit ``N`` of the isochoric rank-one curvature ``q(a, N)``, per point.
 
     Parameters
@@ -111,6 +117,9 @@ def acoustic_minimum(F: np.ndarray, C: np.ndarray, start: np.ndarray | None = No
         Tangents ``d2W/dF2`` (kPa).
     start : ndarray, shape (n, 3), optional
         An extra candidate normal per point (the last minimiser), searched with the fixed set.
+    screen : float, default inf
+        Points whose minimum over the fixed set is above it (kPa) are not refined: a test for
+        the loss of ellipticity needs the minimum only where it is near 0.
 
     Returns
     -------
@@ -134,28 +143,35 @@ def acoustic_minimum(F: np.ndarray, C: np.ndarray, start: np.ndarray | None = No
     n = len(F)
     if ckernel.available():
         return ckernel.acoustic(F, np.reshape(C, (n, 3, 3, 3, 3)), _DIRS, start, REFINEMENTS,
-                                0.5 * _SPACING)
+                                0.5 * _SPACING, screen)
     dirs = np.broadcast_to(_DIRS, (n,) + _DIRS.shape)
     if start is not None:
         dirs = np.concatenate([dirs, np.asarray(start, dtype=float)[:, None, :]], axis=1)
     q, a = projected_curvature(F, C, dirs)
-    k = np.argmin(q, axis=1)
     rows = np.arange(n)
-    best_q, best_N, best_a = q[rows, k], dirs[rows, k].copy(), a[rows, k]
-    h = 0.5 * _SPACING
-    for _ in range(REFINEMENTS):
-        for _move in range(3):  # move while a neighbour is lower, then halve the angle
-            t = tangent_basis(best_N)
-            c, s = math.cos(h), math.sin(h)
-            cand = np.stack([c * best_N + s * t[:, 0], c * best_N - s * t[:, 0],
-                             c * best_N + s * t[:, 1], c * best_N - s * t[:, 1]], axis=1)
-            qc, ac = projected_curvature(F, C, cand)
-            k = np.argmin(qc, axis=1)
-            better = qc[rows, k] < best_q
-            best_q = np.where(better, qc[rows, k], best_q)
-            best_N = np.where(better[:, None], cand[rows, k], best_N)
-            best_a = np.where(better[:, None], ac[rows, k], best_a)
-            if not np.any(better):
-                break
-        h *= 0.5
+    order = np.argsort(q, axis=1)
+    best_q, best_N, best_a = (q[rows, order[:, 0]], dirs[rows, order[:, 0]].copy(),
+                              a[rows, order[:, 0]])
+    near = best_q <= screen
+    for k in order[:, :STARTS].T if np.any(near) else []:  # each of the lowest, refined
+        cq, cN, ca = q[rows, k], dirs[rows, k].copy(), a[rows, k]
+        h = 0.5 * _SPACING
+        for _ in range(REFINEMENTS):
+            for _move in range(3):  # move while a neighbour is lower, then halve the angle
+                t = tangent_basis(cN)
+                c, s = math.cos(h), math.sin(h)
+                cand = c * cN[:, None, :] + s * np.einsum("dk,nki->ndi", _COMPASS, t)
+                qc, ac = projected_curvature(F, C, cand)
+                j = np.argmin(qc, axis=1)
+                better = qc[rows, j] < cq
+                cq = np.where(better, qc[rows, j], cq)
+                cN = np.where(better[:, None], cand[rows, j], cN)
+                ca = np.where(better[:, None], ac[rows, j], ca)
+                if not np.any(better):
+                    break
+            h *= 0.5
+        lower = (cq < best_q) & near
+        best_q = np.where(lower, cq, best_q)
+        best_N = np.where(lower[:, None], cN, best_N)
+        best_a = np.where(lower[:, None], ca, best_a)
     return best_q, best_N, best_a

@@ -18,6 +18,10 @@
 #include <math.h>
 #include <string.h>
 
+#ifndef M_PI
+#define M_PI 3.14159265358979323846
+#endif
+
 static double dot3(const double *a, const double *b) {
     return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
 }
@@ -415,6 +419,9 @@ long clce_directors1(long N, int ns, const double *F, const double *n0, const do
 /* Smallest isochoric rank-one curvature q = a.Q(N)a over unit a with a.F^-T N = 0, for one
  * normal (ellipticity.projected_curvature): Q_ik = C_iJkL N_J N_L projected on the plane.
  * A (9 x 6) holds C_iJkL symmetrised in (J, L), so that Q_ik = sum_s A[ik][s] (N N)_s. */
+#define R2 0.70710678118654752440
+static const double COMPASS[8][2] = {{1, 0}, {R2, R2}, {0, 1}, {-R2, R2},
+                                     {-1, 0}, {-R2, -R2}, {0, -1}, {R2, -R2}};
 static const int SYM_J[6] = {0, 1, 2, 0, 0, 1}, SYM_L[6] = {0, 1, 2, 1, 2, 2};
 
 static void symmetrised(const double *C, double *A) {
@@ -458,8 +465,8 @@ static double projected_curvature(const double *Fi, const double *A, const doubl
  * the fixed set dirs (ndir, 3), the optional start (N, 3), then `refine` halvings of a
  * pattern search from the angle h. Returns the index of a singular F, or -1. */
 long clce_acoustic(long N, const double *F, const double *C, int ndir, const double *dirs,
-                   const double *start, int refine, double h0, double *q, double *Nout,
-                   double *aout) {
+                   const double *start, int refine, double h0, double screen, double *q,
+                   double *Nout, double *aout) {
     for (long p = 0; p < N; ++p) {
         const double *Fp = F + 9 * p;
         const double J = det3(Fp);
@@ -469,37 +476,61 @@ long clce_acoustic(long N, const double *F, const double *C, int ndir, const dou
         inv_transpose(Fp, J, FiT);
         for (int i = 0; i < 3; ++i)
             for (int k = 0; k < 3; ++k) Fi[3 * i + k] = FiT[3 * k + i];
-        double bq = INFINITY;
+        /* the three lowest of the fixed set (and the start), each refined */
+        double tq[3] = {INFINITY, INFINITY, INFINITY}, tn[3][3];
         for (int d = 0; d <= ndir; ++d) {
             const double *n = d < ndir ? dirs + 3 * d : (start ? start + 3 * p : NULL);
             if (!n) break;
-            const double qd = projected_curvature(Fi, Cp, n, a);
-            if (qd < bq) {
-                bq = qd;
-                memcpy(best, n, sizeof best);
-                memcpy(besta, a, sizeof besta);
-            }
-        }
-        double h = h0;
-        for (int it = 0; it < refine; ++it, h *= 0.5) {
-            for (int move = 0; move < 3; ++move) {  /* move while a neighbour is lower */
-                double t1[3], t2[3], cand[3], c = cos(h), s = sin(h), nb[3];
-                tangent_basis(best, t1, t2);
-                memcpy(nb, best, sizeof nb);
-                int moved = 0;
-                for (int k = 0; k < 4; ++k) {
-                    const double *t = k < 2 ? t1 : t2;
-                    const double sg = (k % 2) ? -s : s;
-                    for (int i = 0; i < 3; ++i) cand[i] = c * nb[i] + sg * t[i];
-                    const double qd = projected_curvature(Fi, Cp, cand, a);
-                    if (qd < bq) {
-                        bq = qd;
-                        memcpy(best, cand, sizeof best);
-                        memcpy(besta, a, sizeof besta);
-                        moved = 1;
+            double qd = projected_curvature(Fi, Cp, n, a);
+            double nd[3] = {n[0], n[1], n[2]};
+            for (int k = 0; k < 3; ++k)
+                if (qd < tq[k]) {  /* insert, shifting the rest down */
+                    for (int j = 2; j > k; --j) {
+                        tq[j] = tq[j - 1];
+                        memcpy(tn[j], tn[j - 1], sizeof tn[j]);
                     }
+                    tq[k] = qd;
+                    memcpy(tn[k], nd, sizeof nd);
+                    break;
                 }
-                if (!moved) break;
+        }
+        double bq = INFINITY;
+        if (tq[0] > screen) {  /* far from losing ellipticity: the fixed set's value will do */
+            bq = tq[0];
+            memcpy(best, tn[0], sizeof best);
+            projected_curvature(Fi, Cp, best, besta);
+        }
+        for (int c0 = 0; c0 < 3 && tq[0] <= screen; ++c0) {
+            if (!(tq[c0] < INFINITY)) continue;
+            double cq = tq[c0], cn[3], ca[3];
+            memcpy(cn, tn[c0], sizeof cn);
+            projected_curvature(Fi, Cp, cn, ca);
+            double h = h0;
+            for (int it = 0; it < refine; ++it, h *= 0.5) {
+                for (int move = 0; move < 3; ++move) {  /* move while a neighbour is lower */
+                    double t1[3], t2[3], cand[3], c = cos(h), s = sin(h), nb[3];
+                    tangent_basis(cn, t1, t2);
+                    memcpy(nb, cn, sizeof nb);
+                    int moved = 0;
+                    for (int k = 0; k < 8; ++k) {  /* the diagonals too: q has kinks */
+                        for (int i = 0; i < 3; ++i)
+                            cand[i] = c * nb[i] + s * (COMPASS[k][0] * t1[i]
+                                                       + COMPASS[k][1] * t2[i]);
+                        const double qd = projected_curvature(Fi, Cp, cand, a);
+                        if (qd < cq) {
+                            cq = qd;
+                            memcpy(cn, cand, sizeof cn);
+                            memcpy(ca, a, sizeof ca);
+                            moved = 1;
+                        }
+                    }
+                    if (!moved) break;
+                }
+            }
+            if (cq < bq) {
+                bq = cq;
+                memcpy(best, cn, sizeof best);
+                memcpy(besta, ca, sizeof besta);
             }
         }
         q[p] = bq;

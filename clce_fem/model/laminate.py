@@ -64,6 +64,8 @@ _NORMALS = _fibonacci_hemisphere(START_NORMALS)
 STARTS, SEARCH_ITERATIONS = 8, 25
 #: Relative curvature ``q / mu`` below which a point without a laminate gets one.
 ONSET = -1e-8
+#: Without diagnosis, the onset test refines the acoustic minimum only below this (over mu).
+SCREEN = 0.1
 #: Newton's tolerance on the reduced gradient (relative to ``mu``) and its iteration limit.
 GRADIENT_TOL, MAX_ITERATIONS = 1e-10, 60
 #: The shift (relative to ``mu``) of the KKT matrix in the tangent: the flat laminate direction.
@@ -504,7 +506,8 @@ def relaxed_response(energy: Callable, F: np.ndarray, n0: np.ndarray, mat: Mater
     look = np.ones(n, dtype=bool) if diagnose else ~lam.active
     q, qN, qa = np.full(n, np.nan), lam.N.copy(), np.zeros((n, 3))
     if np.any(look):
-        q[look], qN[look], qa[look] = acoustic_minimum(F[look], base.C[look], lam.N[look])
+        q[look], qN[look], qa[look] = acoustic_minimum(
+            F[look], base.C[look], lam.N[look], np.inf if diagnose else SCREEN * mat.mu)
     new = look & ~lam.active & (q < ONSET * mat.mu)
     W, P = base.W.copy(), base.P.copy()
     C = base.C.copy() if tangent else None
