@@ -27,7 +27,7 @@ from clce_fem.fem.volumetric import volumetric
 from clce_fem.model.laminate import Laminate
 from clce_fem.model.material import isochoric_response
 from clce_fem.model.network import networks_response
-from clce_fem.model.params import Material
+from clce_fem.model.params import Material, ParameterError
 
 
 def setup(problem) -> None:
@@ -72,6 +72,9 @@ def setup(problem) -> None:
     pb.directors_converged = pb.n0.copy()
     # the relaxed energy's internal variable: the laminate per point (fibre points only)
     relaxed = case.material.relaxation == "laminate"
+    if relaxed and pb.networks is not None:
+        raise ParameterError("relaxation = 'laminate' is not available for a programmed "
+                             "fibre's networks: allowed relaxation = 'none'")
     pb.laminate_converged = Laminate.none(len(pb.n0)) if relaxed else None
     pb.laminate = None if pb.laminate_converged is None else pb.laminate_converged.copy()
     # F and directors of the last residual evaluation, reused by the Jacobian at that state
