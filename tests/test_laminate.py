@@ -204,3 +204,12 @@ def test_reduced_models_evaluate_the_relaxed_energy():
             assert relaxed["diameter_strain"] > pointwise["diameter_strain"]  # softer
             differ += 1
     assert same > 0 and differ > 0
+
+
+def test_records_without_a_relaxation_are_the_pointwise_energy():
+    from clce_fem.output.checkpoint import case_from_record
+
+    record = make_case("twisted18", relaxation="laminate").to_dict()
+    assert case_from_record(record).material.relaxation == "laminate"
+    del record["material"]["relaxation"]  # a run.json written before the relaxed energy
+    assert case_from_record(record).material.relaxation == "none"

@@ -233,7 +233,8 @@ def case_from_record(record: dict, legacy: bool = False) -> Case:
     if legacy and programme["alignment"] == "twisted" and programme.get("theta0") is None:
         programme["theta0"] = presets.legacy_bias_angle(programme["twist_density"],
                                                         record["geometry"]["rout"])
-    return Case(Geometry(**record["geometry"]), Material(**record["material"]),
+    material = {"relaxation": "none", **record["material"]}  # older records: the pointwise one
+    return Case(Geometry(**record["geometry"]), Material(**material),
                 Programme(**programme), Loading(**record["loading"]), record["wavelength0"])
 
 
