@@ -137,6 +137,23 @@ def second_level_rows(n: int = 40, seed: int = 0) -> list[dict]:
     return out
 
 
+def main_jump(rows: list[dict]) -> dict | None:
+    """The run's main snap from its states: of the consecutive pressure-controlled or landed
+    states less than 1 kPa apart (a branch's end and the state it lands in: at the maximum the
+    path found, or 1% above the branch's end after the damped flow), the pair with the largest
+    change of diameter; the branch end's pressure and the landing state."""
+    states = [r for r in rows if r.get("path") in ("pressure", "relaxation")]
+    pairs = [(a, b) for a, b in zip(states[:-1], states[1:], strict=True)
+             if abs(a["pressure_kPa"] - b["pressure_kPa"]) < 1.0]
+    if not pairs:
+        return None
+    a, b = max(pairs, key=lambda ab: abs(ab[1]["diameter_strain"] - ab[0]["diameter_strain"]))
+    if abs(b["diameter_strain"] - a["diameter_strain"]) < 0.05:  # no snap: close steps only
+        return None
+    return {"pressure_kPa": a["pressure_kPa"], **{k: b[k] for k in
+            ("length_strain", "diameter_strain", "twist_deg")}}
+
+
 def on_levels(rows: list[dict]) -> dict[float, dict]:
     """The stable pressure-controlled states of a run on the programme's levels (whole kPa)."""
     out = {}
@@ -151,8 +168,6 @@ def on_levels(rows: list[dict]) -> dict[float, dict]:
 def level_differences(sample: str, relaxation: str, levels=LEVELS) -> list[dict]:
     """Between successive levels: the first jump pressure's change and the largest change of
     the curves over the pressure levels both runs reach (strains in %, twist in deg)."""
-    summary = {r["level"]: r for r in summaries()
-               if r["sample"] == sample and r["relaxation"] == relaxation}
     out = []
     for a, b in zip(levels[:-1], levels[1:], strict=True):
         ra, rb = (vlib.read_table(run_name(sample, lv, relaxation)) for lv in (a, b))
@@ -165,9 +180,11 @@ def level_differences(sample: str, relaxation: str, levels=LEVELS) -> list[dict]
         for key, scale in (("length_strain", 100), ("diameter_strain", 100), ("twist_deg", 1)):
             d = [abs(la[P][key] - lb[P][key]) * scale for P in common]
             row[f"d_{key}"] = max(d) if d else math.nan
-        ja, jb = (summary.get(lv, {}).get("first_jump_kPa") for lv in (a, b))
-        row["d_jump_kPa"] = abs(ja - jb) if isinstance(ja, float) and isinstance(jb, float) \
-            else math.nan
+        ja, jb = main_jump(ra), main_jump(rb)
+        row["d_jump_kPa"] = (abs(ja["pressure_kPa"] - jb["pressure_kPa"]) if ja and jb
+                             else math.nan)
+        row["d_landing_diameter"] = (abs(ja["diameter_strain"] - jb["diameter_strain"]) * 100
+                                     if ja and jb else math.nan)
         out.append(row)
     return out
 
@@ -255,7 +272,7 @@ def targets(quick: bool = False) -> list[dict]:
         jump = pair["d_jump_kPa"]
         ok_jump = math.isnan(jump) or jump <= JUMP_TARGET_KPA
         out.append({"item": "relax", "check": f"{sample}, relaxed: the two finest levels "
-                    f"({pair['levels']}): first jump pressure, curves (strains)",
+                    f"({pair['levels']}): main snap pressure, curves (strains)",
                     "target": f"<= {JUMP_TARGET_KPA:g} kPa, <= {100 * CURVE_TARGET:g}%",
                     "measured": f"{vlib.fmt(jump, '.2f')} kPa, {100 * worst:.2f}%",
                     "ok": ok_jump and worst <= CURVE_TARGET})
@@ -281,21 +298,26 @@ def report(quick: bool = False) -> str:
              "fraction; `unstable m` the Fourier wavenumbers with a negative mode at some "
              "pressure-controlled state.", "",
              vlib.md_table(["sample", "energy", "level", "status", "last (kPa)", "jumps (kPa)",
-                            "landed by", "first landing: length / diameter / twist",
+                            "landed by",
+                            "main snap: its pressure, landing length / diameter / twist",
                             "ell. min", "non-ell.", "laminated", "unstable m", "Newton its",
                             "time (s)"],
                            [_summary_cells(r) for r in rows]), ""]
     diffs = [d for s in SAMPLES for e in RELAXATIONS for d in level_differences(s, e)]
     if diffs:
         lines += ["**Convergence in the mesh.** Between successive levels: the change of the "
-                  "first jump pressure, and the largest change of the curves over the "
+                  "main snap's pressure (the branch's end before the largest jump in "
+                  "diameter; known to within the smallest pressure step, 0.16 kPa) and of its "
+                  "landing diameter, and the largest change of the curves over the "
                   "programme's pressure levels both runs reach on their stable "
                   "pressure-controlled branches (length and diameter strain in percentage "
-                  "points, twist in degrees).", "",
-                  vlib.md_table(["sample", "energy", "levels", "pressures", "first jump (kPa)",
-                                 "length (%)", "diameter (%)", "twist (deg)"],
+                  "points of the undeformed length and diameter, twist in degrees).", "",
+                  vlib.md_table(["sample", "energy", "levels", "pressures", "main snap (kPa)",
+                                 "landing diameter (%)", "length (%)", "diameter (%)",
+                                 "twist (deg)"],
                                 [[d["sample"], d["relaxation"], d["levels"], d["pressures"],
                                   vlib.fmt(d["d_jump_kPa"], ".2f"),
+                                  vlib.fmt(d["d_landing_diameter"], ".2f"),
                                   vlib.fmt(d["d_length_strain"], ".2f"),
                                   vlib.fmt(d["d_diameter_strain"], ".2f"),
                                   vlib.fmt(d["d_twist_deg"], ".1f")] for d in diffs]), ""]
@@ -331,12 +353,19 @@ def _summary_cells(r: dict) -> list[str]:
         vals = [s[key] for s in states if isinstance(s.get(key), float)]
         return vlib.fmt(fn(vals), ".2f") if vals else "-"
 
-    land = "-"
-    if isinstance(r.get("land_length"), float):
-        land = (f"{100 * r['land_length']:+.1f}% / {100 * r['land_diameter']:+.1f}% / "
-                f"{r['land_twist']:+.0f} deg")
+    land, main = "-", main_jump(states)
+    if main:
+        land = (f"{main['pressure_kPa']:.2f} kPa: {100 * main['length_strain']:+.1f}% / "
+                f"{100 * main['diameter_strain']:+.1f}% / {main['twist_deg']:+.0f} deg")
     return [r["sample"], r["relaxation"], r["level"], r["status"], vlib.fmt(r["last_kPa"], ".1f"),
-            str(r.get("jump_kPa") or "-"), str(r.get("methods") or "-"), land,
+            _words(r.get("jump_kPa")), _words(r.get("methods")), land,
             extreme("ellipticity_min", min), extreme("nonelliptic_fraction", max),
-            extreme("laminate_fraction", max), str(r.get("unstable_m") or "-"),
+            extreme("laminate_fraction", max), _words(r.get("unstable_m")),
             vlib.fmt(r["newton_its"], "g"), vlib.fmt(r["wall_s"], ".0f")]
+
+
+def _words(value) -> str:
+    """A cached cell that holds a space-separated list (read back as a number when single)."""
+    if value in (None, ""):
+        return "-"
+    return f"{value:g}" if isinstance(value, float) else str(value)
