@@ -155,12 +155,12 @@ def main_jump(rows: list[dict]) -> dict | None:
 
 
 def on_levels(rows: list[dict]) -> dict[float, dict]:
-    """The stable pressure-controlled states of a run on the programme's levels (whole kPa)."""
+    """The pressure-controlled states of a run on the programme's levels (whole kPa), stable
+    or not (the pointwise energy's states past its snap are unstable in some wavenumber)."""
     out = {}
     for r in rows:
         P = r["pressure_kPa"]
-        if r.get("path") == "pressure" and abs(P - round(P)) < 1e-6 and r.get("stable") in (
-                1, True, "True", 1.0):
+        if r.get("path") == "pressure" and abs(P - round(P)) < 1e-6 and P % 10 == 0:
             out[round(P)] = r
     return out
 
@@ -309,8 +309,8 @@ def report(quick: bool = False) -> str:
                   "main snap's pressure (the branch's end before the largest jump in "
                   "diameter; known to within the smallest pressure step, 0.16 kPa) and of its "
                   "landing diameter, and the largest change of the curves over the "
-                  "programme's pressure levels both runs reach on their stable "
-                  "pressure-controlled branches (length and diameter strain in percentage "
+                  "programme's 10 kPa levels both runs reach on their pressure-controlled "
+                  "branches, stable or not (length and diameter strain in percentage "
                   "points of the undeformed length and diameter, twist in degrees).", "",
                   vlib.md_table(["sample", "energy", "levels", "pressures", "main snap (kPa)",
                                  "landing diameter (%)", "length (%)", "diameter (%)",
