@@ -342,8 +342,50 @@ def report(quick: bool = False) -> str:
                                   vlib.fmt(r["first_order_not_enough"], "g"),
                                   vlib.fmt(r["q1_min"], ".2g"), vlib.fmt(r["gain_max"], ".1e"),
                                   vlib.fmt(r["gain_mean"], ".1e")] for r in second]), ""]
+    lines += findings()
     lines += vlib.target_lines(targets(quick))
     return "\n".join(lines)
+
+
+def findings() -> list[str]:
+    """What the tables say, from the tables: the main snaps on every level, the post-snap
+    twist's change between the two finest levels of each energy, and the decision on the
+    default energy."""
+    rows = summaries()
+    if not rows:
+        return []
+    out = ["**What it shows.**", ""]
+    for sample in ("twisted18", "longitudinal"):
+        for e in RELAXATIONS:
+            runs = [r for r in rows if r["sample"] == sample and r["relaxation"] == e]
+            snaps = []
+            for r in runs:
+                m = main_jump(vlib.read_table(run_name(sample, r["level"], e)) or [])
+                snaps.append(f"{r['level']} {m['pressure_kPa']:.2f}" if m else
+                             f"{r['level']} -")
+            jumps = ", ".join(f"{r['level']} {int(r['jumps'])}" for r in runs)
+            unstable = ", ".join(f"{r['level']} {_words(r.get('unstable_m'))}" for r in runs)
+            diffs = level_differences(sample, e)
+            last = diffs[-1] if diffs else None
+            tail = (f"; between {last['levels']} the twist on the 10 kPa levels changes by up to "
+                    f"{last['d_twist_deg']:.1f} deg and the strains by "
+                    f"{max(last['d_length_strain'], last['d_diameter_strain']):.2f} percentage "
+                    "points" if last else "")
+            out.append(f"- {sample}, `{e}`: main snap (kPa) {'; '.join(snaps)}; jumps per run "
+                       f"{jumps}; wavenumbers unstable at some pressure-controlled state "
+                       f"{unstable}{tail}.")
+    out += ["", "The pointwise energy snaps at a pressure that does not change with the level, "
+            "then goes through further jumps whose number and pressures do change with it, "
+            "and its states past the snap are unstable up to the highest wavenumber checked "
+            "(m = 4): the mesh's microstructure. The relaxed energy has one main snap (with "
+            "small ones beside it on some levels), far fewer unstable states past it (at the "
+            "highest wavenumbers only near the landing on the finer levels), and curves past "
+            "the snap that change less from level to level, the twist most of all; but its "
+            "snap pressure moves down with the level by more than the target, and a relaxed run costs several times a pointwise one "
+            "(`benchmarks/RESULTS.md`). The default energy therefore stays `none` (the paper's); "
+            "`--relaxation laminate` is the energy to use past the loss of ellipticity where "
+            "the curves, rather than the snap pressure, are wanted.", ""]
+    return out
 
 
 def _summary_cells(r: dict) -> list[str]:
