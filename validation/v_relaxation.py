@@ -381,7 +381,8 @@ def findings() -> list[str]:
             "small ones beside it on some levels), far fewer unstable states past it (at the "
             "highest wavenumbers only near the landing on the finer levels), and curves past "
             "the snap that change less from level to level, the twist most of all; but its "
-            "snap pressure moves down with the level by more than the target, and a relaxed run costs several times a pointwise one "
+            "snap pressure moves down with the level by more than the target, and a relaxed "
+            "run costs several times a pointwise one "
             "(`benchmarks/RESULTS.md`). The default energy therefore stays `none` (the paper's); "
             "`--relaxation laminate` is the energy to use past the loss of ellipticity where "
             "the curves, rather than the snap pressure, are wanted.", ""]
