@@ -137,6 +137,57 @@ def second_level_rows(n: int = 40, seed: int = 0) -> list[dict]:
     return out
 
 
+def _observables(rows: list[dict], jump_kPa) -> dict:
+    """First jump pressure, largest contraction, largest diameter strain (over the states under
+    pressure control and the landed ones) and the twist reversal of the main snap (deg)."""
+    kept = [r for r in rows if r.get("path") in ("pressure", "relaxation")]
+    L = [r["length_strain"] for r in kept]
+    D = [r["diameter_strain"] for r in kept]
+    main = main_jump(rows)
+    before = None
+    if main:  # the twist at the branch's end before the main snap, and after it
+        at = [r for r in rows if r.get("path") in ("pressure", "relaxation")]
+        k = next(i for i, r in enumerate(at) if r["pressure_kPa"] == main["pressure_kPa"])
+        before = at[k]["twist_deg"]
+    return {"jump_kPa": jump_kPa, "contraction": -min(L), "diameter": max(D),
+            "reversal_deg": (main["twist_deg"] - before) if main and before is not None
+            else math.nan}
+
+
+def kinds_rows() -> list[dict]:
+    """The model kinds with both energies beside the experiment: the membrane and thick-wall
+    models run here (seconds), the axisymmetric runs from this study's finest cached level."""
+    from clce_fem.model import presets
+
+    out = []
+    for sample in SAMPLES:
+        for e in RELAXATIONS:
+            for kind in ("membrane", "thickwall"):
+                run = inflate(make_case(sample, relaxation=e), kind)
+                first = next((j["pressure_kPa"] for j in run.jumps if j.get("snap", True)),
+                             math.nan)
+                rows = [{**r, "path": "pressure"} for r in run.rows]
+                out.append({"sample": sample, "kind": kind, "relaxation": e,
+                            **_observables(rows, first)})
+            for level in reversed(LEVELS):
+                rows = vlib.read_table(run_name(sample, level, e))
+                if rows:
+                    m = main_jump(rows)
+                    out.append({"sample": sample, "kind": f"axisymmetric ({level})",
+                                "relaxation": e, **_observables(
+                                    rows, m["pressure_kPa"] if m else math.nan)})
+                    break
+        obs = presets.OBSERVATIONS["twisted" if sample == "twisted18" else sample]
+        out.append({"sample": sample, "kind": "experiment", "relaxation": "",
+                    "jump_kPa": obs.get("p_jump_kPa", math.nan),
+                    "contraction": obs.get("max_contraction",
+                                           obs.get("contraction_after_jump", math.nan)),
+                    "diameter": obs.get("max_diameter_strain",
+                                        obs.get("diameter_strain_final", math.nan)),
+                    "reversal_deg": obs.get("twist_reversal_deg", math.nan)})
+    return out
+
+
 def main_jump(rows: list[dict]) -> dict | None:
     """The run's main snap from its states: of the consecutive pressure-controlled or landed
     states less than 1 kPa apart (a branch's end and the state it lands in: at the maximum the
@@ -242,6 +293,7 @@ def main(argv=None) -> int:
         samples, levels = ["twisted18"], ["coarse"]
     if not args.reuse:
         compute(samples, levels, args.relaxations.split(","), args.rerun)
+        vlib.write_table("relaxation_kinds", kinds_rows())
         if args.rerun or vlib.read_table("relaxation_second") is None:
             vlib.write_table("relaxation_second", second_level_rows(8 if args.quick else 40))
     figure()
@@ -342,6 +394,25 @@ def report(quick: bool = False) -> str:
                                   vlib.fmt(r["first_order_not_enough"], "g"),
                                   vlib.fmt(r["q1_min"], ".2g"), vlib.fmt(r["gain_max"], ".1e"),
                                   vlib.fmt(r["gain_mean"], ".1e")] for r in second]), ""]
+    kinds = vlib.read_table("relaxation_kinds") or []
+    if kinds:
+        lines += ["**The model kinds with both energies beside the experiment** (the membrane "
+                  "and thick-wall models over the whole programme; the axisymmetric runs of "
+                  "this study on their finest cached level; the experiment's values from the "
+                  "paper, `clce_fem.model.presets.OBSERVATIONS`; its twisted fibre is "
+                  "left-handed, the model's right-handed, so the reversal is compared in "
+                  "magnitude): first jump pressure, largest contraction and diameter strain, "
+                  "twist reversal in the main snap. The 3D runs with the relaxed energy are "
+                  "not in this table (see the note on the 3D runs below).", "",
+                  vlib.md_table(["sample", "model", "energy", "jump (kPa)", "contraction",
+                                 "max diameter strain", "twist reversal (deg)"],
+                                [[r["sample"], r["kind"], r["relaxation"] or "-",
+                                  vlib.fmt(r["jump_kPa"], ".1f"),
+                                  vlib.fmt(r["contraction"], ".2f"),
+                                  vlib.fmt(r["diameter"], ".2f"),
+                                  vlib.fmt(abs(r["reversal_deg"]) if isinstance(
+                                      r["reversal_deg"], float) else r["reversal_deg"], ".0f")]
+                                 for r in kinds]), ""]
     lines += findings()
     lines += vlib.target_lines(targets(quick))
     return "\n".join(lines)
@@ -385,7 +456,17 @@ def findings() -> list[str]:
             "run costs several times a pointwise one "
             "(`benchmarks/RESULTS.md`). The default energy therefore stays `none` (the paper's); "
             "`--relaxation laminate` is the energy to use past the loss of ellipticity where "
-            "the curves, rather than the snap pressure, are wanted.", ""]
+            "the curves, rather than the snap pressure, are wanted.", "",
+            "**Not yet measured.** The polydomain and circumferential samples' axisymmetric "
+            "runs (the thick-wall model finds the circumferential sample elliptic along its "
+            "whole programme and the polydomain one barely laminated), the twisted sample's "
+            "pointwise run on the finest level, the longitudinal sample's relaxed run on the "
+            "finest level, and the 3D runs with the relaxed energy through the snap on two "
+            "meshes: a seeded 3D run of the twisted sample on the `coarse` mesh took minutes "
+            "per pressure level already before the snap, more than this study's compute "
+            "allowed. Whether the relaxed fibre stays axisymmetric past the snap in 3D is "
+            "therefore still open; the Fourier check above says which wavenumbers would "
+            "grow.", ""]
     return out
 
 
