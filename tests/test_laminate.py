@@ -7,8 +7,9 @@ from scipy.spatial.transform import Rotation
 from clce_fem.model import ckernel
 from clce_fem.model.director import helix_angles
 from clce_fem.model.ellipticity import acoustic_minimum, projected_curvature
-from clce_fem.model.laminate import _phases, level_energy
+from clce_fem.model.laminate import level_energy
 from clce_fem.model.laminate import relaxed_response as _relaxed
+from clce_fem.model.laminate_newton import _phases
 from clce_fem.model.material import response
 from clce_fem.model.params import Material, ParameterError, make_case
 
