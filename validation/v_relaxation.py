@@ -137,13 +137,12 @@ def second_level_rows(n: int = 40, seed: int = 0) -> list[dict]:
     return out
 
 
-def _observables(rows: list[dict], jump_kPa) -> dict:
+def _observables(rows: list[dict], jump_kPa, main: dict | None) -> dict:
     """First jump pressure, largest contraction, largest diameter strain (over the states under
     pressure control and the landed ones) and the twist reversal of the main snap (deg)."""
     kept = [r for r in rows if r.get("path") in ("pressure", "relaxation")]
     L = [r["length_strain"] for r in kept]
     D = [r["diameter_strain"] for r in kept]
-    main = main_jump(rows)
     before = None
     if main:  # the twist at the branch's end before the main snap, and after it
         at = [r for r in rows if r.get("path") in ("pressure", "relaxation")]
@@ -168,14 +167,14 @@ def kinds_rows() -> list[dict]:
                              math.nan)
                 rows = [{**r, "path": "pressure"} for r in run.rows]
                 out.append({"sample": sample, "kind": kind, "relaxation": e,
-                            **_observables(rows, first)})
+                            **_observables(rows, first, main_jump(rows) if run.jumps else None)})
             for level in reversed(LEVELS):
                 rows = vlib.read_table(run_name(sample, level, e))
                 if rows:
-                    m = main_jump(rows)
+                    m = snap_of(sample, level, e)
                     out.append({"sample": sample, "kind": f"axisymmetric ({level})",
                                 "relaxation": e, **_observables(
-                                    rows, m["pressure_kPa"] if m else math.nan)})
+                                    rows, m["pressure_kPa"] if m else math.nan, m)})
                     break
         obs = presets.OBSERVATIONS["twisted" if sample == "twisted18" else sample]
         out.append({"sample": sample, "kind": "experiment", "relaxation": "",
@@ -186,6 +185,14 @@ def kinds_rows() -> list[dict]:
                                         obs.get("diameter_strain_final", math.nan)),
                     "reversal_deg": obs.get("twist_reversal_deg", math.nan)})
     return out
+
+
+def snap_of(sample: str, level: str, relaxation: str) -> dict | None:
+    """:func:`main_jump` of a cached run, or None where the run recorded no snap."""
+    summary = vlib.read_table(run_name(sample, level, relaxation) + "_summary") or []
+    if not summary or not summary[0].get("jumps"):
+        return None
+    return main_jump(vlib.read_table(run_name(sample, level, relaxation)) or [])
 
 
 def main_jump(rows: list[dict]) -> dict | None:
@@ -231,7 +238,7 @@ def level_differences(sample: str, relaxation: str, levels=LEVELS) -> list[dict]
         for key, scale in (("length_strain", 100), ("diameter_strain", 100), ("twist_deg", 1)):
             d = [abs(la[P][key] - lb[P][key]) * scale for P in common]
             row[f"d_{key}"] = max(d) if d else math.nan
-        ja, jb = main_jump(ra), main_jump(rb)
+        ja, jb = snap_of(sample, a, relaxation), snap_of(sample, b, relaxation)
         row["d_jump_kPa"] = (abs(ja["pressure_kPa"] - jb["pressure_kPa"]) if ja and jb
                              else math.nan)
         row["d_landing_diameter"] = (abs(ja["diameter_strain"] - jb["diameter_strain"]) * 100
@@ -431,7 +438,7 @@ def findings() -> list[str]:
             runs = [r for r in rows if r["sample"] == sample and r["relaxation"] == e]
             snaps = []
             for r in runs:
-                m = main_jump(vlib.read_table(run_name(sample, r["level"], e)) or [])
+                m = snap_of(sample, r["level"], e)
                 snaps.append(f"{r['level']} {m['pressure_kPa']:.2f}" if m else
                              f"{r['level']} -")
             jumps = ", ".join(f"{r['level']} {int(r['jumps'])}" for r in runs)
@@ -457,9 +464,8 @@ def findings() -> list[str]:
             "(`benchmarks/RESULTS.md`). The default energy therefore stays `none` (the paper's); "
             "`--relaxation laminate` is the energy to use past the loss of ellipticity where "
             "the curves, rather than the snap pressure, are wanted.", "",
-            "**Not yet measured.** The polydomain and circumferential samples' axisymmetric "
-            "runs (the thick-wall model finds the circumferential sample elliptic along its "
-            "whole programme and the polydomain one barely laminated), the twisted sample's "
+            "**Not yet measured.** The polydomain sample's axisymmetric runs (the thick-wall "
+            "model changes nothing for it with the relaxed energy), the twisted sample's "
             "pointwise run on the finest level, the longitudinal sample's relaxed run on the "
             "finest level, and the 3D runs with the relaxed energy through the snap on two "
             "meshes: a seeded 3D run of the twisted sample on the `coarse` mesh took minutes "
@@ -477,7 +483,7 @@ def _summary_cells(r: dict) -> list[str]:
         vals = [s[key] for s in states if isinstance(s.get(key), float)]
         return vlib.fmt(fn(vals), ".2f") if vals else "-"
 
-    land, main = "-", main_jump(states)
+    land, main = "-", snap_of(r["sample"], r["level"], r["relaxation"])
     if main:
         land = (f"{main['pressure_kPa']:.2f} kPa: {100 * main['length_strain']:+.1f}% / "
                 f"{100 * main['diameter_strain']:+.1f}% / {main['twist_deg']:+.0f} deg")
