@@ -356,7 +356,7 @@ def report(quick: bool = False) -> str:
              "fraction of the wall where it is negative; `laminated` the largest laminated "
              "fraction; `unstable m` the Fourier wavenumbers with a negative mode at some "
              "pressure-controlled state.", "",
-             vlib.md_table(["sample", "energy", "level", "status", "last (kPa)", "jumps (kPa)",
+             vlib.md_table(["sample", "energy", "level", "status", "highest (kPa)", "jumps (kPa)",
                             "landed by",
                             "main snap: its pressure, landing length / diameter / twist",
                             "ell. min", "non-ell.", "laminated", "unstable m", "Newton its",
@@ -487,7 +487,8 @@ def _summary_cells(r: dict) -> list[str]:
     if main:
         land = (f"{main['pressure_kPa']:.2f} kPa: {100 * main['length_strain']:+.1f}% / "
                 f"{100 * main['diameter_strain']:+.1f}% / {main['twist_deg']:+.0f} deg")
-    return [r["sample"], r["relaxation"], r["level"], r["status"], vlib.fmt(r["last_kPa"], ".1f"),
+    top = max((s["pressure_kPa"] for s in states), default=r["last_kPa"])
+    return [r["sample"], r["relaxation"], r["level"], r["status"], vlib.fmt(top, ".1f"),
             _words(r.get("jump_kPa")), _words(r.get("methods")), land,
             extreme("ellipticity_min", min), extreme("nonelliptic_fraction", max),
             extreme("laminate_fraction", max), _words(r.get("unstable_m")),
