@@ -115,6 +115,7 @@ class Recorder:
                  progress: Callable[[str], None] | None = print,
                  observers: tuple[Callable[[dict], None], ...] = (), stability: bool = True):
         self.problem, self.state, self.stability = problem, state, stability
+        self._lost_ellipticity = False  # the onset line is said once per run
         self.probe = problem.probe()
         self.rank0 = problem.comm.rank == 0
         self.progress = progress if self.rank0 and progress else (lambda msg: None)
@@ -256,9 +257,10 @@ class Recorder:
             f"length {row['length_strain']:+.3f} diameter {row['diameter_strain']:+.3f} "
             f"twist {row['twist_deg']:+7.1f} deg  {row['wavelength_nm']:5.0f} nm {stable}"
             f" | {self.elapsed():6.1f} s")
-        if not getattr(self, "_lost_ellipticity", False) and onset_message(row):
-            self._lost_ellipticity = True  # said once per run: the first state that loses it
-            self.progress(onset_message(row))
+        onset = None if self._lost_ellipticity else onset_message(row)
+        if onset:
+            self._lost_ellipticity = True
+            self.progress(onset)
 
     def note_jump(self, limit: dict, to: dict, via: str, snap: bool,
                   info: dict | None = None) -> None:
