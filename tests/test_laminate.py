@@ -1,5 +1,7 @@
 """The relaxed energy: ellipticity, first-order laminates, their known answers and checks."""
 
+import contextlib
+
 import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
@@ -70,6 +72,38 @@ def test_compiled_and_numpy_acoustic_minimum_agree():
     with ckernel.numpy_only():
         q_n = acoustic_minimum(F, C)[0]
     assert np.allclose(q_c, q_n, rtol=1e-10, atol=1e-9)
+
+
+def test_compiled_and_numpy_acoustic_screens_agree_on_the_onset():
+    mat, n0 = sample("twisted18")
+    rng = np.random.default_rng(3)
+    F = np.array([wall_state(1 + rng.random(), 0.5 + 0.6 * rng.random(),
+                             0.4 * rng.random() - 0.2) for _ in range(300)])
+    C = response(F, n0, mat).C
+    exact = acoustic_minimum(F, C)[0] < 0
+    for kernel in ("c", "numpy"):  # the screened test decides as the exact minimum does
+        with ckernel.numpy_only() if kernel == "numpy" else contextlib.nullcontext():
+            assert np.array_equal(acoustic_minimum(F, C, None, 0.1 * mat.mu)[0] < 0, exact)
+    assert 0 < exact.sum() < len(F)
+
+
+def test_compiled_and_numpy_local_solvers_agree():
+    if not ckernel.available():
+        pytest.skip("no compiled kernel")
+    for name, states in (("twisted18", [(1.5, 1.0, 0.1), (1.8, 0.6, -0.2), (1.2, 0.8, 0.05)]),
+                         ("longitudinal", [(1.5, 1.0, 0.0), (2.1, 0.6, 0.1)])):
+        mat, n0 = sample(name)
+        F = np.array([wall_state(*s) for s in states])
+        ref, lam_ref = _relaxed(response, F, n0, mat)
+        res, lam = _relaxed(response, F, n0, mat, compiled=True)
+        assert lam.active.all() and np.array_equal(lam.active, lam_ref.active)
+        assert np.allclose(res.W, ref.W, rtol=1e-12)
+        assert np.allclose(lam.lam, lam_ref.lam, atol=1e-6)
+        assert np.abs(res.P - ref.P).max() < 1e-8 * mat.mu
+        assert np.abs(res.C - ref.C).max() < 1e-7 * mat.mu
+        # warm-started at the converged laminates: no iteration, the same answer
+        again, _ = _relaxed(response, F, n0, mat, lam, compiled=True)
+        assert again.iterations == 0 and np.allclose(again.W, res.W, rtol=1e-14)
 
 
 @pytest.mark.parametrize("F", [wall_state(1.3, 1.0), wall_state(1.6, 1.0),

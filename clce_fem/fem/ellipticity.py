@@ -69,6 +69,14 @@ def curvature(problem) -> tuple[np.ndarray, np.ndarray | None]:
     >>> q, q_relaxed = curvature(problem)                               # doctest: +SKIP
     """
     F = problem.rule.evaluate(problem.F)
+    cached = getattr(problem, "_curvature", None)  # the columns and the fields of one state
+    if cached is not None and np.array_equal(cached[0], F):
+        return cached[1]
+    problem._curvature = (F, _curvature(problem, F))
+    return problem._curvature[1]
+
+
+def _curvature(problem, F: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
     C = read(problem.C, (3, 3, 3, 3))
     mask = problem.in_fibre
     mat = problem.case.material

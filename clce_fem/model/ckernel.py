@@ -1,11 +1,13 @@
-"""The compiled material kernel: ``kernel.c`` built once per machine and loaded with ctypes.
+"""The compiled material kernel: ``kernel.c`` and ``laminate.c`` built once per machine and
+loaded with ctypes.
 
 The NumPy kernels (:mod:`clce_fem.model.material`, ``energy``, ``tangent``) are the reference;
 ``kernel.c`` translates them line by line into C (stress, consistent tangent with the director
 relaxation, the isochoric pull-back, and model 1's closed-form director), because in NumPy the
 material update is a large share of the 3D solver's Newton iteration (benchmarks/RESULTS.md, the
-material kernel). It needs only a C compiler, which the stack has anyway: FFCx compiles every
-form with one.
+material kernel); ``laminate.c`` is the relaxed energy's local solver
+(:mod:`clce_fem.model.laminate_newton`). It needs only a C compiler, which the stack has anyway:
+FFCx compiles every form with one.
 
 The shared library is cached in ``$CLCE_FEM_CACHE_DIR`` (default ``$XDG_CACHE_HOME/clce_fem``,
 i.e. ``~/.cache/clce_fem``), named by a hash of the source and the compile command, built under
@@ -38,6 +40,8 @@ from pathlib import Path
 import numpy as np
 
 SOURCE = Path(__file__).with_name("kernel.c")
+#: Every file of the library (the header and the C files compiled together).
+SOURCES = (SOURCE, SOURCE.with_name("kernel.h"), SOURCE.with_name("laminate.c"))
 FLAGS = ["-O3", "-fPIC", "-shared", "-std=c99", "-D_DEFAULT_SOURCE"]
 KERNELS = ("auto", "c", "numpy")
 
@@ -98,9 +102,10 @@ def cache_dir() -> Path:
 
 
 def _build() -> Path:
-    """Compile ``kernel.c`` into the cache unless it is already there; the library's path."""
-    cmd = _compiler() + FLAGS
-    key = hashlib.sha256(SOURCE.read_bytes() + " ".join(cmd).encode()).hexdigest()[:16]
+    """Compile the C files into the cache unless they are already there; the library's path."""
+    cmd = _compiler() + FLAGS + ["-I", str(SOURCE.parent)]
+    text = b"".join(f.read_bytes() for f in SOURCES)
+    key = hashlib.sha256(text + " ".join(cmd).encode()).hexdigest()[:16]
     out = cache_dir() / f"libclce_kernel_{key}.so"
     if out.exists():
         return out
@@ -111,8 +116,9 @@ def _build() -> Path:
             fd, tmp = tempfile.mkstemp(suffix=".so", dir=out.parent)
             os.close(fd)
             try:
-                run = subprocess.run(cmd + [str(SOURCE), "-o", tmp, "-lm"], capture_output=True,
-                                     text=True, timeout=120)
+                run = subprocess.run(cmd + [str(f) for f in SOURCES if f.suffix == ".c"]
+                                     + ["-o", tmp, "-lm"], capture_output=True, text=True,
+                                     timeout=120)
                 if run.returncode != 0:
                     raise KernelError(f"compiling {SOURCE.name} failed ({' '.join(cmd)}):\n"
                                       f"{run.stderr.strip()}")
@@ -154,6 +160,13 @@ def _load():
         lib.clce_acoustic.restype = ctypes.c_long
         lib.clce_acoustic.argtypes = [ctypes.c_long, dp, dp, ctypes.c_int, dp, vp, ctypes.c_int,
                                       ctypes.c_double, ctypes.c_double, dp, dp, dp]
+        ip = np.ctypeslib.ndpointer(dtype=np.intc, flags="C_CONTIGUOUS")
+        lib.clce_laminate.restype = ctypes.c_long
+        lib.clce_laminate.argtypes = ([ctypes.c_long, ctypes.c_int, dp, dp, dp]
+                                      + [ctypes.c_double] * 3 + [dp, dp, ip, dp, dp]
+                                      + [ctypes.c_int, dp, ctypes.c_int, dp, ctypes.c_int, dp]
+                                      + [ctypes.c_int] * 3 + [ctypes.c_double] * 2
+                                      + [ctypes.c_int, dp, dp, dp, ip, dp, dp, vp])
     _state["lib"] = lib
     return lib
 

@@ -118,8 +118,10 @@ def acoustic_minimum(F: np.ndarray, C: np.ndarray, start: np.ndarray | None = No
     start : ndarray, shape (n, 3), optional
         An extra candidate normal per point (the last minimiser), searched with the fixed set.
     screen : float, default inf
-        Points whose minimum over the fixed set is above it (kPa) are not refined: a test for
-        the loss of ellipticity needs the minimum only where it is near 0.
+        Points whose minimum over the fixed set is above it (kPa) are not refined, and a
+        candidate is left at the refinement whose angle is ``2^-k`` of the first when above
+        ``2^-k screen``: a test for the loss of ellipticity needs the minimum only where it is
+        near 0 (the fixed set's gap to the minimum, below ``screen``, shrinks with the angle).
 
     Returns
     -------
@@ -155,21 +157,24 @@ def acoustic_minimum(F: np.ndarray, C: np.ndarray, start: np.ndarray | None = No
     near = best_q <= screen
     for k in order[:, :STARTS].T if np.any(near) else []:  # each of the lowest, refined
         cq, cN, ca = q[rows, k], dirs[rows, k].copy(), a[rows, k]
-        h = 0.5 * _SPACING
+        h, bound = 0.5 * _SPACING, screen
         for _ in range(REFINEMENTS):
+            live = cq <= bound  # a candidate above the halved screen cannot reach 0
+            if not np.any(live):
+                break
             for _move in range(3):  # move while a neighbour is lower, then halve the angle
                 t = tangent_basis(cN)
                 c, s = math.cos(h), math.sin(h)
                 cand = c * cN[:, None, :] + s * np.einsum("dk,nki->ndi", _COMPASS, t)
                 qc, ac = projected_curvature(F, C, cand)
                 j = np.argmin(qc, axis=1)
-                better = qc[rows, j] < cq
+                better = (qc[rows, j] < cq) & live
                 cq = np.where(better, qc[rows, j], cq)
                 cN = np.where(better[:, None], cand[rows, j], cN)
                 ca = np.where(better[:, None], ac[rows, j], ca)
                 if not np.any(better):
                     break
-            h *= 0.5
+            h, bound = 0.5 * h, 0.5 * bound
         lower = (cq < best_q) & near
         best_q = np.where(lower, cq, best_q)
         best_N = np.where(lower[:, None], cN, best_N)

@@ -18,11 +18,13 @@
 #include <math.h>
 #include <string.h>
 
+#include "kernel.h"
+
 #ifndef M_PI
 #define M_PI 3.14159265358979323846
 #endif
 
-static double dot3(const double *a, const double *b) {
+double dot3(const double *a, const double *b) {
     return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
 }
 
@@ -36,7 +38,7 @@ static void rank_one(double *C, const double *a, double w) {
 }
 
 /* Orthonormal tangent vectors t1, t2 of the unit sphere at n (director.tangent_basis). */
-static void tangent_basis(const double *n, double *t1, double *t2) {
+void tangent_basis(const double *n, double *t1, double *t2) {
     const double a[3] = {fabs(n[0]), fabs(n[1]), fabs(n[2])};
     int k = 0;
     if (a[1] < a[k]) k = 1;
@@ -76,7 +78,7 @@ static void relaxation_rows(double a, double b, double d, const double *B0, cons
 }
 
 /* One point of tangent._block: W, P (9) and, with `tangent`, C (81) at F. */
-static void block_point(int ns, const double *F, const double *n0, const double *n, double mu,
+void block_point(int ns, const double *F, const double *n0, const double *n, double mu,
                         double r, double alpha, double mu2, int model2, int tangent, int relax,
                         double *W, double *P, double *C) {
     const double c = 1 - 1 / r, g1 = alpha - c, gd = -alpha - c * (r - 1);
@@ -173,13 +175,13 @@ static void block_point(int ns, const double *F, const double *n0, const double 
             }
 }
 
-static double det3(const double *F) {
+double det3(const double *F) {
     return F[0] * (F[4] * F[8] - F[5] * F[7]) - F[1] * (F[3] * F[8] - F[5] * F[6])
            + F[2] * (F[3] * F[7] - F[4] * F[6]);
 }
 
 /* F^-T (row-major) given det F. */
-static void inv_transpose(const double *F, double J, double *FiT) {
+void inv_transpose(const double *F, double J, double *FiT) {
     FiT[0] = (F[4] * F[8] - F[5] * F[7]) / J;
     FiT[1] = (F[5] * F[6] - F[3] * F[8]) / J;
     FiT[2] = (F[3] * F[7] - F[4] * F[6]) / J;
@@ -424,7 +426,7 @@ static const double COMPASS[8][2] = {{1, 0}, {R2, R2}, {0, 1}, {-R2, R2},
                                      {-1, 0}, {-R2, -R2}, {0, -1}, {R2, -R2}};
 static const int SYM_J[6] = {0, 1, 2, 0, 0, 1}, SYM_L[6] = {0, 1, 2, 1, 2, 2};
 
-static void symmetrised(const double *C, double *A) {
+void symmetrised(const double *C, double *A) {
     for (int i = 0; i < 3; ++i)
         for (int k = 0; k < 3; ++k)
             for (int s = 0; s < 6; ++s) {
@@ -434,7 +436,7 @@ static void symmetrised(const double *C, double *A) {
             }
 }
 
-static double projected_curvature(const double *Fi, const double *A, const double *N,
+double projected_curvature(const double *Fi, const double *A, const double *N,
                                   double *a) {
     double Q[9], m[3], t1[3], t2[3];
     const double nn[6] = {N[0] * N[0], N[1] * N[1], N[2] * N[2],
@@ -463,7 +465,8 @@ static double projected_curvature(const double *Fi, const double *A, const doubl
 
 /* The minimum of projected_curvature over unit N per point (ellipticity.acoustic_minimum):
  * the fixed set dirs (ndir, 3), the optional start (N, 3), then `refine` halvings of a
- * pattern search from the angle h. Returns the index of a singular F, or -1. */
+ * pattern search from the angle h; a candidate above `screen` halved at every halving is
+ * left (it cannot reach 0). Returns the index of a singular F, or -1. */
 long clce_acoustic(long N, const double *F, const double *C, int ndir, const double *dirs,
                    const double *start, int refine, double h0, double screen, double *q,
                    double *Nout, double *aout) {
@@ -505,8 +508,8 @@ long clce_acoustic(long N, const double *F, const double *C, int ndir, const dou
             double cq = tq[c0], cn[3], ca[3];
             memcpy(cn, tn[c0], sizeof cn);
             projected_curvature(Fi, Cp, cn, ca);
-            double h = h0;
-            for (int it = 0; it < refine; ++it, h *= 0.5) {
+            double h = h0, bound = screen;
+            for (int it = 0; it < refine && cq <= bound; ++it, h *= 0.5, bound *= 0.5) {
                 for (int move = 0; move < 3; ++move) {  /* move while a neighbour is lower */
                     double t1[3], t2[3], cand[3], c = cos(h), s = sin(h), nb[3];
                     tangent_basis(cn, t1, t2);

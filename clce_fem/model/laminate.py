@@ -50,6 +50,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from clce_fem.model import laminate_newton
 from clce_fem.model.case import Material
 from clce_fem.model.ellipticity import acoustic_minimum
 from clce_fem.model.laminate_newton import _newton, _search, _stress_tangent
@@ -223,8 +224,8 @@ def unrelaxed(mat: Material) -> Material:
 
 def relaxed_response(energy: Callable, F: np.ndarray, n0: np.ndarray, mat: Material,
                      start: Laminate | None = None, n_prev: np.ndarray | None = None,
-                     tangent: bool = True, diagnose: bool = True
-                     ) -> tuple[RelaxedResponse, Laminate]:
+                     tangent: bool = True, diagnose: bool = True, compiled: bool = False,
+                     onset: bool = True) -> tuple[RelaxedResponse, Laminate]:
     """The first-order laminate relaxation of the helix-averaged energy at ``F``.
 
     Parameters
@@ -248,6 +249,14 @@ def relaxed_response(energy: Callable, F: np.ndarray, n0: np.ndarray, mat: Mater
     diagnose : bool, default True
         The pointwise energy's ellipticity ``q`` at every point; False: only where there is no
         laminate yet (the onset test; ``q`` is NaN at laminated points).
+    onset : bool, default True
+        Test the points without a laminate for its onset; False: ``start`` holds the local
+        solutions at this very ``F`` (a Jacobian at the state of the last residual), so only
+        the laminated points are solved again.
+    compiled : bool, default False
+        Solve the local problems in C (:func:`clce_fem.model.laminate_newton.compiled`): only
+        for ``energy`` the neo-classical :func:`~clce_fem.model.material.response` with model
+        1's directors (what :mod:`clce_fem.model.material` passes where the kernel is built).
 
     Returns
     -------
@@ -275,7 +284,7 @@ def relaxed_response(energy: Callable, F: np.ndarray, n0: np.ndarray, mat: Mater
     base = energy(F, n0, base_mat, n_prev, tangent=True)
     lam = Laminate.none(n) if start is None else start.copy()
     # the onset test where there is no laminate yet (and, to diagnose, everywhere)
-    look = np.ones(n, dtype=bool) if diagnose else ~lam.active
+    look = np.ones(n, dtype=bool) if diagnose else ~lam.active & onset
     q, qN, qa = np.full(n, np.nan), lam.N.copy(), np.zeros((n, 3))
     if np.any(look):
         q[look], qN[look], qa[look] = acoustic_minimum(
@@ -285,7 +294,16 @@ def relaxed_response(energy: Callable, F: np.ndarray, n0: np.ndarray, mat: Mater
     C = base.C.copy() if tangent else None
     its = 0
     idx = np.flatnonzero(lam.active | new)
-    if len(idx):
+    if len(idx) and compiled:
+        sl, sa, sN, keep, Wr, Pr, Cr, its = laminate_newton.compiled(
+            F[idx], n0[idx], base.n[idx], base_mat, base.W[idx], base.C[idx], new[idx],
+            qN[idx], qa[idx], (lam.lam[idx], lam.a[idx], lam.N[idx]), tangent)
+        rows = idx[keep]
+        W[rows], P[rows] = Wr[keep], Pr[keep]
+        if tangent:
+            C[rows] = Cr[keep]
+        _store(lam, idx, keep, sl, sa, sN, qN)
+    elif len(idx):
         sl, sa, sN = lam.lam[idx], lam.a[idx], lam.N[idx]
         fresh = new[idx]
         if np.any(fresh):
@@ -304,11 +322,16 @@ def relaxed_response(energy: Callable, F: np.ndarray, n0: np.ndarray, mat: Mater
             W[rows], P[rows] = ph.f[keep], Pr
             if tangent:
                 C[rows] = Cr
-        lam.lam[idx] = np.where(keep, ph.lam, 0.0)
-        lam.a[idx] = np.where(keep[:, None], ph.a, 0.0)
-        lam.N[idx] = np.where(keep[:, None], ph.N, qN[idx])
-        lam.active[idx] = keep
+        _store(lam, idx, keep, ph.lam, ph.a, ph.N, qN)
     return RelaxedResponse(W, P, C, base.n, base.W, q, qN, its), lam
+
+
+def _store(lam: Laminate, idx, keep, sl, sa, sN, qN) -> None:
+    """The converged laminates at the points ``idx``; none where ``keep`` is False."""
+    lam.lam[idx] = np.where(keep, sl, 0.0)
+    lam.a[idx] = np.where(keep[:, None], sa, 0.0)
+    lam.N[idx] = np.where(keep[:, None], sN, qN[idx])
+    lam.active[idx] = keep
 
 
 def level_energy(energy: Callable, level: int) -> Callable:

@@ -9,7 +9,8 @@ Hessian's eigenvalues floored where it is not convex and an Armijo line search (
 restores the constraint exactly); :func:`_search` starts new laminates; :func:`_stress_tangent`
 gives ``dL/dF`` and ``d2L/dF2 - B^T K^-1 B`` from the 7x7 KKT matrix ``K``. The phases'
 energies, stresses and tangents come from the energy callable passed in (:class:`_Phases`).
-Units: kPa.
+:func:`compiled` is the same local solver in C (``laminate.c``), for the neo-classical energy
+with model 1's directors; these functions are its reference. Units: kPa.
 
 Examples
 --------
@@ -25,6 +26,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from clce_fem.model import ckernel
 from clce_fem.model.ellipticity import projected_curvature
 from clce_fem.model.sphere import _fibonacci_hemisphere, tangent_basis
 
@@ -257,3 +259,65 @@ def _stress_tangent(F: np.ndarray, ph: _Phases, tangent: bool, mu: float):
     K[:, :6, 6] = K[:, 6, :6] = gz
     C = LFF - np.einsum("nap,nab->npb", B, np.linalg.solve(K, B))
     return P, C.reshape(k, 3, 3, 3, 3)
+
+
+def compiled(F: np.ndarray, n0: np.ndarray, ref: np.ndarray, mat, W: np.ndarray,
+             C: np.ndarray, fresh: np.ndarray, qN: np.ndarray, qa: np.ndarray,
+             start: tuple[np.ndarray, np.ndarray, np.ndarray], tangent: bool):
+    """The local solver of :func:`_search`, :func:`_newton` and :func:`_stress_tangent` in C.
+
+    Parameters
+    ----------
+    F : ndarray, shape (k, 3, 3)
+        Isochoric deformation gradients.
+    n0, ref : ndarray, shape (k, Ns, 3)
+        Programmed directors and the directors' sign references.
+    mat : Material
+        A neo-classical elastomer with model 1's directors (kPa).
+    W, C : ndarray, shapes (k,) and (k, 3, 3, 3, 3)
+        The pointwise energy and tangent at ``F`` (kPa).
+    fresh : ndarray of bool, shape (k,)
+        Search a new laminate from the acoustic pair ``(qa, qN)`` (each ``(k, 3)``) and
+        :data:`START_NORMALS` normals; elsewhere start from ``start = (lam, a, N)``.
+    tangent : bool
+        Compute the consistent tangent.
+
+    Returns
+    -------
+    tuple
+        ``(lam, a, N, keep, W, P, C, iterations)``: the converged laminates, whether each lowers
+        the energy, the relaxed energy, stress and tangent where it does (kPa; ``W`` elsewhere
+        as given, ``P`` and ``C`` unset there) and the most Newton iterations of a point.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from clce_fem.model.laminate_newton import compiled
+    >>> from clce_fem.model.material import response
+    >>> from clce_fem.model.params import make_case
+    >>> mat = make_case("longitudinal").material
+    >>> F = np.diag([1 / 1.5, 1.5, 1.0])[None]
+    >>> n0 = np.array([[[0.0, np.sin(t), np.cos(t)] for t in 0.15 * np.sin(np.linspace(0, 6, 8))]])
+    >>> base = response(F, n0, mat)
+    >>> out = compiled(F, n0, base.n, mat, base.W, base.C, np.array([True]),
+    ...                np.array([[0.0, 0.6, 0.8]]), np.array([[1.0, 0.0, 0.0]]),
+    ...                (np.zeros(1), np.zeros((1, 3)), np.eye(3)[:1]), True)
+    >>> bool(out[3][0]), bool(out[4][0] < base.W[0])  # laminated, and lower
+    (True, True)
+    """
+    lib = ckernel._load()
+    c = ckernel._c
+    k, ns = len(F), n0.shape[1]
+    lam, a, N = (np.array(x, dtype=float, order="C") for x in start)
+    keep = np.zeros(k, dtype=np.intc)
+    Wout, P = np.array(W, dtype=float), np.empty((k, 3, 3))
+    Cout = np.empty((k, 3, 3, 3, 3)) if tangent else None
+    its = lib.clce_laminate(
+        k, ns, c(F), c(n0), c(ref), mat.mu, mat.r, mat.alpha, c(W), c(C),
+        np.ascontiguousarray(fresh, dtype=np.intc), c(qN), c(qa), len(_NORMALS), c(_NORMALS),
+        len(AMPLITUDES), c(np.array(AMPLITUDES)), len(FRACTIONS), c(np.array(FRACTIONS)),
+        STARTS, SEARCH_ITERATIONS, MAX_ITERATIONS, GRADIENT_TOL, SHIFT, int(tangent), lam, a, N,
+        keep, Wout, P, ckernel._ptr(Cout))
+    if its < 0:
+        raise FloatingPointError(f"inverted laminate state: det F <= 0 at point {-its - 1}")
+    return lam, a, N, keep.astype(bool), Wout, P, Cout, int(its)

@@ -127,7 +127,8 @@ def response(F: np.ndarray, n0: np.ndarray, mat: Material, n_prev: np.ndarray | 
     ((4,), (4, 3, 3, 3, 3), 536.54)
     """
     if mat.relaxation == "laminate":
-        rr, lam = relaxed_response(response, F, n0, mat, laminate, n_prev, tangent)
+        rr, lam = relaxed_response(response, F, n0, mat, laminate, n_prev, tangent,
+                                   compiled=_compiled_laminate(mat))
         return Response(rr.W, rr.P, rr.C, rr.n, lam, rr.q)
     if mat.energy != "neoclassical":
         return Response(*gent_response(F, n0, mat, n_prev, tangent, relax, response))
@@ -195,7 +196,8 @@ def isochoric_response(F: np.ndarray, n0: np.ndarray, mat: Material,
         returning them.
     laminate : Laminate, optional
         With ``mat.relaxation = "laminate"``: the points' last converged laminates, from which
-        the local solver starts (``None``: searched afresh).
+        the local solver starts (``None``: searched afresh). With ``directors`` given they are
+        this very state's, and no new laminate is looked for.
 
     Returns
     -------
@@ -221,7 +223,8 @@ def isochoric_response(F: np.ndarray, n0: np.ndarray, mat: Material,
     N = len(F)
     if mat.relaxation == "laminate":
         rr, lam = relaxed_response(response, (J ** (-1 / 3))[:, None, None] * F, n0, mat,
-                                   laminate, n_prev, tangent, diagnose=False)
+                                   laminate, n_prev, tangent, diagnose=False,
+                                   compiled=_compiled_laminate(mat), onset=directors is None)
         res = Response(rr.W, rr.P, None if rr.C is None else rr.C.reshape(N, 9, 9), rr.n, lam,
                        rr.q)
     elif mat.energy == "neoclassical" and ckernel.available():
@@ -245,6 +248,13 @@ def isochoric_response(F: np.ndarray, n0: np.ndarray, mat: Material,
     if tangent:
         into[1][into[2]] += C
     return Response(res.W, None, None, res.n, res.laminate, res.q)
+
+
+def _compiled_laminate(mat: Material) -> bool:
+    """Whether the relaxed energy's local problems of ``mat`` are solved in C (``laminate.c``
+    knows the neo-classical energy with model 1's directors)."""
+    return (mat.energy == "neoclassical" and (mat.model == 1 or mat.mu2 == 0)
+            and ckernel.available())
 
 
 def _compiled(F: np.ndarray, n0: np.ndarray, mat: Material, n_prev: np.ndarray | None,
