@@ -201,6 +201,29 @@ def test_colour_observable_is_exact_in_the_reference_state(fibre):
     assert obs["wavelength_nm"] == pytest.approx(fibre.case.wavelength0, rel=1e-12)
 
 
+def test_bending_and_ovality_are_measured_and_zero_when_axisymmetric(fibre):
+    """At rest and under an axisymmetric swelling the tip does not move sideways and the
+    mid-length circle stays round; a sideways shear that grows along the fibre moves the tip
+    by its value at the tip, and an elliptic stretch of the section shows as its ovality."""
+    from clce_fem.fem.measure import Probe
+
+    prob = FibreProblem(fibre.case, fibre.fibre)
+    L = fibre.case.geometry.length
+    cases = {"rest": (lambda X: 0 * X, 0.0, 0.0),
+             "swelling": (lambda X: np.stack([0.1 * X[0], 0.1 * X[1], 0 * X[2]]), 0.0, 0.0),
+             "bent": (lambda X: np.stack([0.05 * X[2] / L + 0 * X[0], 0 * X[1], 0 * X[2]]),
+                      0.05, 0.0),
+             "oval": (lambda X: np.stack([0.1 * X[0], -0.1 * X[1], 0 * X[2]]), 0.0, 0.2)}
+    for name, (u, offset, spread) in cases.items():
+        prob.w.sub(0).interpolate(u)
+        prob.w.x.scatter_forward()
+        obs = Probe(prob).observables()
+        assert obs["tip_offset_mm"] == pytest.approx(offset, abs=1e-9), name
+        # radii 1.1 and 0.9 Rout about the centre, over a mean radius between Rout and 1.01 Rout
+        assert spread / 1.01 - 1e-9 <= obs["ovality"] <= spread + 1e-9, name
+    prob.w.x.array[:] = 0.0
+
+
 def test_displacement_degree_option():
     """P3-P2 on request: the spaces and quadrature follow ``degree``; other degrees are
     refused with the parameter named."""

@@ -25,7 +25,7 @@ from validation import (
     v_membrane_limit,
     v_parallel,
     v_penalty,
-    v_relaxation,
+    v_relaxation_report,
     v_rivlin,
     v_samples,
     v_thickwall,
@@ -36,7 +36,7 @@ from validation import (
 #: Report sections in the order of the targets' items (item 4, conservation, is part of the
 #: Rivlin section).
 SECTIONS = (v_rivlin, v_thickwall, v_penalty, v_membrane_limit, v_discretisation, v_parallel,
-            v_samples, v_axisymmetric, v_thin_walls, v_landing, v_relaxation)
+            v_samples, v_axisymmetric, v_thin_walls, v_landing, v_relaxation_report)
 
 
 def versions() -> str:

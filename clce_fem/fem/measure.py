@@ -16,6 +16,10 @@ to XDMF and VTKHDF are :mod:`clce_fem.fem.fields`.
 * ``max_J_error`` / ``max_J_error_middle``: ``max |J - 1|`` at the quadrature points of the
   whole fibre / of the middle third of its free length (:func:`middle_third`), away from the
   clamp's and the plug's corners.
+* 3D only, what an axisymmetric state has 0 of: ``tip_offset_mm``, the sideways displacement of
+  the tip face's centre (a bent fibre, ``m = 1``), and ``ovality``, the outer mid-length
+  circle's largest minus smallest radius about its own centre, over their mean (an oval
+  section, ``m = 2``).
 
 All reductions are MPI-safe (owned entities only, then ``allreduce``). Units: mm, deg, nm.
 
@@ -150,7 +154,8 @@ class Probe(MidLength):
         xr0 = self._cos * x[0] + self._sin * x[1]
         xr1 = -self._sin * x[0] + self._cos * x[1]
         angle = ufl.atan2(Xs[0] * xr1 - Xs[1] * xr0, Xs[0] * xr0 + Xs[1] * xr1)
-        self._tip = [fem.form(f * ds(geo.TIP)) for f in (u[2], 1.0, rho2 * angle, rho2)]
+        self._tip = [fem.form(f * ds(geo.TIP)) for f in (u[2], 1.0, rho2 * angle, rho2, u[0],
+                                                          u[1])]
         e_R = ufl.as_vector([Xs[0], Xs[1], 0]) / ufl.sqrt(rho2)
         F = problem.F
         self.layer_stretch = 1 / ufl.sqrt(ufl.inner(ufl.inv(F).T * e_R, ufl.inv(F).T * e_R))
@@ -202,13 +207,25 @@ class Probe(MidLength):
         """
         p = self.problem
         self.u.interpolate(p.w.sub(0))
-        uz, area, ang, w = self._sum(self._tip)
+        uz, area, ang, w, ux, uy = self._sum(self._tip)
         phi = self._phi_ref + ang / w  # rotation about +z (rad), unwrapped
         self.tip_rotation = phi
         r_out, r_in = self._mean_radius(self.outer), self._mean_radius(self.inner)
         s_sum, s_area = self._sum(self._outer_band)
-        return table_row(p, uz / area, phi, r_out, r_in, s_sum / s_area,
-                         self.max_volume_error_middle())
+        row = table_row(p, uz / area, phi, r_out, r_in, s_sum / s_area,
+                        self.max_volume_error_middle())
+        row["tip_offset_mm"] = math.hypot(ux, uy) / area
+        row["ovality"] = self._ovality()
+        return row
+
+    def _ovality(self) -> float:
+        """The outer mid-length circle's radial spread about its centre over its mean radius."""
+        x = (self.X[self.outer] + self.u.x.array.reshape(-1, 3)[self.outer])[:, :2]
+        centre = np.array([self._mean(x[:, 0]), self._mean(x[:, 1])])
+        r = np.hypot(*(x - centre).T)
+        big = self.comm.allreduce(float(r.max()) if r.size else -np.inf, op=MPI.MAX)
+        small = self.comm.allreduce(float(r.min()) if r.size else np.inf, op=MPI.MIN)
+        return (big - small) / self._mean(r)
 
 
 def middle_third(geometry, z: np.ndarray) -> np.ndarray:
