@@ -62,6 +62,16 @@ RULES: dict[str, tuple[list[str], list[str]]] = {
     "Ns >= 2": (["--ns", "1"], ["ns = 1", "integer ns >= 2"]),
     "Ns an integer": (["--ns", "2.5"], ["--ns", "'2.5'", "int"]),
     "delta": (["--delta", "3"], ["delta = 3.0", "|delta| <= pi/2"]),
+    # an option the chosen fibre has no use for would change nothing: refused
+    "twist density of a twisted fibre only": (
+        ["--alignment", "longitudinal", "--twist-density", "9"],
+        ["twist_density = 9.0", "no effect on a longitudinal fibre", "twisted"]),
+    "hand of a twisted fibre only": (
+        ["--alignment", "circumferential", "--hand", "left"],
+        ["hand = 'left'", "no effect on a circumferential fibre", "twisted"]),
+    "no bias angle for a polydomain fibre": (
+        ["--alignment", "polydomain", "--theta0", "0.2"],
+        ["theta0 = 0.2", "no effect on a polydomain fibre"]),
     # the reduced model's own options
     "kinematics name": (["--kinematics", "shell"], ["--kinematics", "'shell'", "'thickwall'"]),
     "n_quad >= 2": (["--n-quad", "1"], ["n_quad = 1", "integer >= 2"]),
@@ -106,6 +116,13 @@ def test_toml_values_get_the_same_range_checks(tmp_path, capsys):
     cfg.write_text('alignment = "twisted"\ntwist-density = 50.0\n')
     assert _run(["membrane", "--config", str(cfg), "--output", str(tmp_path / "o")]) == 2
     _assert_one_line(capsys, ["twist_density = 50.0", "<= 36.0 deg/mm"])
+
+
+def test_config_that_is_not_text_is_one_line(tmp_path, capsys):
+    bad = tmp_path / "run.toml"
+    bad.write_bytes(b"\x80\xff\xfe not text")
+    assert _run(["membrane", "--config", str(bad), "--output", str(tmp_path / "o")]) == 2
+    _assert_one_line(capsys, [str(bad), "not valid TOML", "not UTF-8"])
 
 
 def test_r_exactly_one_is_allowed():
@@ -178,6 +195,10 @@ def test_inflate_checks_before_any_mesh(tmp_path, capsys):
     (["--control", "flow"], ["--control", "'flow'", "'pressure', 'volume'"]),
     (["--control", "volume", "--kinematics", "thickwall"],
      ["control = 'volume'", "--kinematics thickwall", "allowed 'pressure'"]),
+    (["--seed", "axisymmetric", "--kinematics", "thickwall"],
+     ["seed = 'axisymmetric'", "no effect on --kinematics thickwall", "axisymmetric | 3d"]),
+    (["--mesh", "coarse", "--kinematics", "membrane"],
+     ["mesh = 'coarse'", "no effect on --kinematics membrane"]),
 ])
 def test_inflate_control_one_line_exit_2(tmp_path, capsys, options, words):
     """The load of the run: pressure or volume, the latter for the finite elements only."""

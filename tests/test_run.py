@@ -13,6 +13,10 @@ import clce_fem
 from clce_fem.model.params import ParameterError
 
 
+def _not_strict(token: str):
+    raise ValueError(f"{token} is not JSON")
+
+
 def test_reduced_run_has_columns_jumps_and_round_trips(tmp_path):
     case = clce_fem.make_case("longitudinal", pmax=80)
     run = clce_fem.inflate(case, "thickwall", output=tmp_path / "tw")
@@ -21,6 +25,8 @@ def test_reduced_run_has_columns_jumps_and_round_trips(tmp_path):
     assert run.jumps and run.jumps[0]["from"]["pressure_kPa"] <= run.jumps[0]["pressure_kPa"]
     again = clce_fem.Run.open(tmp_path / "tw")
     assert again.case == case and again.kinematics == "thickwall"
+    for name in ("run.json", "summary.json"):  # strict JSON: no Infinity or NaN tokens
+        json.loads((tmp_path / "tw" / name).read_text(), parse_constant=_not_strict)
     assert np.allclose(again["twist_deg"], run["twist_deg"])
     assert run.plot().exists()
     with pytest.raises(KeyError, match="no such column"):

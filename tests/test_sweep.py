@@ -64,6 +64,26 @@ def test_reduced_sweep_writes_the_table_then_skips_done_cases(tmp_path, capsys):
     assert again[1]["final_twist_deg"] == rows[1]["final_twist_deg"]
 
 
+def test_a_twisted_parameter_sweeps_the_twisted_fibre_and_is_refused_elsewhere(tmp_path,
+                                                                               capsys):
+    """Without an alignment every command takes the twisted fibre, so a sweep over its twist
+    density gives different rows; on another fibre the parameter is refused (it would change
+    nothing)."""
+    out = tmp_path / "tw"
+    assert _code(["sweep", "--over", "twist-density", "--values", "9", "18", "--kinematics",
+                  "thickwall", "--hand", "left", "--pmax", "20", "--no-paths",
+                  "--output", str(out)]) == 0
+    rows = read_csv(out / "sweep.csv")
+    assert rows[0]["final_twist_deg"] != rows[1]["final_twist_deg"]
+    assert rows[0]["max_contraction"] != rows[1]["max_contraction"]
+    capsys.readouterr()
+    assert _code(["sweep", "--over", "twist-density", "--values", "9", "18", "--kinematics",
+                  "thickwall", "--alignment", "longitudinal", "--output",
+                  str(tmp_path / "lo")]) == 2
+    _one_line_error(capsys, "twist_density = 9.0", "no effect on a longitudinal fibre")
+    assert not (tmp_path / "lo").exists()
+
+
 def test_membrane_sweep_over_a_flag(tmp_path):
     out = tmp_path / "flag"
     assert _code(["sweep", "--over", "no-tip-load", "--values", "true", "false",

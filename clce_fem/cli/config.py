@@ -140,6 +140,8 @@ def load_config(path: str | os.PathLike, parser: argparse.ArgumentParser) -> dic
         _fail(f"cannot read the configuration {source}: {err.strerror}")
     except tomllib.TOMLDecodeError as err:
         _fail(f"{source} is not valid TOML: {err}")
+    except UnicodeDecodeError as err:  # TOML is UTF-8 text; this is not
+        _fail(f"{source} is not valid TOML: not UTF-8 text (byte {err.start})")
     actions = _options(parser)
     names = sorted({n for a in actions.values() for n in (a.dest, a.dest.replace("_", "-"))})
     out = {}

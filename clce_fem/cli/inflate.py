@@ -232,6 +232,12 @@ def execute(case, args) -> int:
         if args.resume:
             case, out = resumed_case(args)
         elif args.kinematics in ("membrane", "thickwall"):
+            for name in ("mesh", "mesh_file", "seed", "seed_mesh"):
+                if getattr(args, name, None) is not None:
+                    raise ParameterError(
+                        f"{name} = {getattr(args, name)!r} has no effect on --kinematics "
+                        f"{args.kinematics}: it is an option of the finite elements "
+                        "(--kinematics axisymmetric | 3d)")
             if args.control != "pressure":
                 raise ParameterError(f"control = {args.control!r} is out of range for "
                                      f"--kinematics {args.kinematics}: allowed 'pressure' (the "

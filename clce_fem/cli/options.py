@@ -6,8 +6,9 @@ Examples
 --------
 >>> from clce_fem.cli.options import Parser, add_case_arguments, case_from_args
 >>> parser = Parser(prog="demo")
->>> add_case_arguments(parser, alignment="circumferential")
->>> case_from_args(parser.parse_args(["--pmax", "30"])).loading.pmax
+>>> add_case_arguments(parser)
+>>> args = parser.parse_args(["--alignment", "circumferential", "--pmax", "30"])
+>>> case_from_args(args).loading.pmax
 30.0
 """
 
@@ -90,29 +91,28 @@ def add_render_argument(p: argparse.ArgumentParser) -> None:
                         "into OUTPUT/render (needs pyvista)")
 
 
-def add_case_arguments(p: argparse.ArgumentParser, alignment: str = "twisted") -> None:
+def add_case_arguments(p: argparse.ArgumentParser) -> None:
     """Add the case options: alignment, hand, twist density, model, geometry and material
-    overrides, loading (units in the help texts; defaults are the paper's).
+    overrides, loading (units in the help texts; defaults are the paper's; the alignment is the
+    twisted fibre's in every command).
 
     Parameters
     ----------
     p : argparse.ArgumentParser
         The command's parser.
-    alignment : str
-        The default ``--alignment``.
 
     Examples
     --------
     >>> import argparse
     >>> from clce_fem.cli.options import add_case_arguments
     >>> parser = argparse.ArgumentParser()
-    >>> add_case_arguments(parser, alignment="longitudinal")
+    >>> add_case_arguments(parser)
     >>> args = parser.parse_args(["--rout", "0.9"])
     >>> args.alignment, args.rout, args.dp, args.ns
-    ('longitudinal', 0.9, 10.0, 8)
+    ('twisted', 0.9, 10.0, 8)
     """
-    p.add_argument("--alignment", default=alignment, choices=tuple(presets.SAMPLES),
-                   help=f"director programme (default {alignment}), or one of the paper's "
+    p.add_argument("--alignment", default="twisted", choices=tuple(presets.SAMPLES),
+                   help="director programme (default twisted), or one of the paper's "
                         "samples: twisted18, twisted9 also set the sample's twist density, "
                         "fitted mu and measured bias angle (any option given overrides only "
                         "itself)")
@@ -128,7 +128,7 @@ def add_case_arguments(p: argparse.ArgumentParser, alignment: str = "twisted") -
                    help="the energy at a material point: none, the pointwise one (the paper's); "
                         "laminate, relaxed by laminates where it loses ellipticity (the "
                         f"microstructure; default {presets.DEFAULT_RELAXATION})")
-    p.add_argument("--hand", default="right", choices=presets.HANDS,
+    p.add_argument("--hand", default=None, choices=presets.HANDS,
                    help="handedness of a twisted fibre (default right)")
     p.add_argument("--twist-density", type=float, default=None,
                    help="programmed twist density of a twisted fibre, deg/mm (default: the "

@@ -116,7 +116,7 @@ def inflate_parser() -> Parser:
     """
     p = InflateParser(prog="clce-fem inflate", epilog=UNITS,
                       description="Inflate a programmed CLCE hollow fibre (3D finite elements)")
-    add_case_arguments(p, alignment="twisted")
+    add_case_arguments(p)
     add_kinematics_argument(p, "3d")
     p.add_argument("--mesh", default=None, choices=_mesh_levels(("3d", "axisymmetric")),
                    help="mesh level (default: default for 3d, fine for axisymmetric); 3d: "
@@ -183,7 +183,7 @@ def mesh_parser() -> Parser:
                            "tag ids). Only the geometry options matter (--alignment gives the "
                            "paper's sample; --rin, --rout, --length override it); "
                            "'clce-fem inflate --mesh-file OUTPUT/mesh.msh' runs on it.")
-    add_case_arguments(p, alignment="twisted")
+    add_case_arguments(p)
     p.add_argument("--kinematics", default="3d", choices=("3d", "axisymmetric"),
                    help="3d tetrahedral mesh of the tube, clamp and cap, or the axisymmetric "
                         "solver's 2D meridian (R, Z) mesh; default 3d")
@@ -204,14 +204,14 @@ def membrane_parser() -> Parser:
     >>> from clce_fem.cli.parsers import membrane_parser
     >>> args = membrane_parser().parse_args([])
     >>> args.alignment, args.kinematics, args.n_quad
-    ('longitudinal', 'membrane', 8)
+    ('twisted', 'membrane', 8)
     """
     p = Parser(prog="clce-fem membrane", epilog=UNITS,
                description="Inflate a CLCE hollow fibre with the membrane or thick-wall model "
                            "(with --kinematics axisymmetric|3d: 'clce-fem inflate' of the same "
                            "case options; for its own options, --mesh, --seed ..., run "
                            "'clce-fem inflate')")
-    add_case_arguments(p, alignment="longitudinal")
+    add_case_arguments(p)
     add_kinematics_argument(p, "membrane")
     p.add_argument("--output", default=None,
                    help="output directory (default runs/membrane; axisymmetric, 3d: that of "

@@ -24,7 +24,7 @@ from pathlib import Path
 from clce_fem.cli import parsers
 from clce_fem.cli.options import Parser, add_case_arguments, case_from_args
 from clce_fem.cli.parsers import ALL_KINEMATICS
-from clce_fem.model.params import Case, ParameterError, make_case
+from clce_fem.model.params import Case, ParameterError, check_effect, make_case
 from clce_fem.output.tables import read_csv
 
 #: The reduced models (``clce-fem membrane``, serial); the other kinematics run ``inflate``.
@@ -61,6 +61,8 @@ def vary(case: Case, dest: str, value: object) -> Case:
     9.0
     """
     part, name = CASE_FIELDS[dest]
+    if part == "programme":  # a twisted fibre's parameter changes nothing on another one
+        check_effect(case.programme.alignment, name, value)
     if dest == "no_tip_load":
         value = 0.0 if value else make_case(case.programme.alignment).loading.tip_load
     return replace(case, **{part: replace(getattr(case, part), **{name: value})})

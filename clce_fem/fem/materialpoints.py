@@ -19,6 +19,8 @@ True
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 from dolfinx import fem
 
@@ -28,6 +30,14 @@ from clce_fem.model.laminate import Laminate
 from clce_fem.model.material import isochoric_response
 from clce_fem.model.network import networks_response
 from clce_fem.model.params import Material, ParameterError
+
+#: Newton iterations of a solve in which points without a laminate may get one (the relaxed
+#: energy): after them the laminated set is held, so that Newton converges instead of chasing
+#: the points that join it at every iteration; :func:`laminates_settled` checks the converged
+#: state for more.
+ONSET_ITERATIONS = 3
+#: Solves again, at most, of a state where :func:`laminates_settled` finds more laminates.
+RESOLVES = 3
 
 
 def setup(problem) -> None:
@@ -82,7 +92,7 @@ def setup(problem) -> None:
 
 
 
-def update(problem, tangent: bool = True) -> None:
+def update(problem, tangent: bool = True, onset: bool | None = None) -> None:
     """Fill the quadrature coefficients of ``problem`` at its current state.
 
     ``F`` and ``p`` are evaluated at the points, the directors re-minimised (started from the
@@ -98,6 +108,9 @@ def update(problem, tangent: bool = True) -> None:
         The problem (:meth:`~clce_fem.fem.problem.MixedProblem.update_material` calls this).
     tangent : bool
         Also the consistent tangent ``C``.
+    onset : bool, optional
+        The relaxed energy: look for new laminates where there is none; default: in the first
+        :data:`ONSET_ITERATIONS` Newton iterations of a solve.
 
     Examples
     --------
@@ -120,6 +133,8 @@ def update(problem, tangent: bool = True) -> None:
     J, cof, S, C = volumetric(F, p_eff, pb.kappa if pb._penalty else None, tangent)
     n = pb.n0.copy()
     n_prev = pb.directors_converged
+    if onset is None:
+        onset = not pb.iterations or len(pb.iterations[-1]) <= ONSET_ITERATIONS
     for mask, mat in ((pb.in_fibre, pb.case.material), (pb.in_cap, pb.cap_material)):
         if not np.any(mask):
             continue
@@ -139,7 +154,8 @@ def update(problem, tangent: bool = True) -> None:
             res = isochoric_response(F[mask], pb.n0[mask] if lce else pb.n0[mask][:, :1],
                                      mat, n_prev=n_prev[mask] if lce else None,
                                      tangent=tangent, directors=known,
-                                     into=(S, C, np.flatnonzero(mask)), laminate=start)
+                                     into=(S, C, np.flatnonzero(mask)), laminate=start,
+                                     onset=onset)
             if lce and not tangent:
                 pb._last_F, pb._last_directors = F.copy(), res.n
                 pb._last_start = n_prev
@@ -157,4 +173,66 @@ def update(problem, tangent: bool = True) -> None:
     if tangent:
         assign(pb.C, C)
     assign(pb.directors, n)
+
+
+def laminates_settled(problem) -> bool:
+    """Whether a converged state of the relaxed energy needs no further laminate (collective).
+
+    The solve held the laminated set after :data:`ONSET_ITERATIONS` iterations; here every point
+    without a laminate is tested again at the converged state (the material is updated there,
+    new laminates included). False: some point got one, and the state is to be solved again.
+    True without the relaxed energy.
+
+    Examples
+    --------
+    >>> from clce_fem.fem import materialpoints
+    >>> materialpoints.laminates_settled(problem)                      # doctest: +SKIP
+    True
+    """
+    pb = problem
+    if pb.laminate is None:
+        return True
+    before = pb.laminate.active.copy()
+    update(pb, tangent=False, onset=True)
+    grown = int(np.count_nonzero(pb.laminate.active & ~before))
+    return pb.comm.allreduce(grown) == 0
+
+
+def settled_solve(problem, solve_once: Callable[[bool], tuple[bool, int, str]]
+                  ) -> tuple[bool, int, str]:
+    """A solve of the relaxed energy that ends where no further point needs a laminate.
+
+    ``solve_once(restart)`` is one solve (``restart``: from the converged laminates, else from
+    the current ones). Its converged state is tested (:func:`laminates_settled`) and solved
+    again, from the laminates found, up to :data:`RESOLVES` times; a re-solve that fails leaves
+    the last converged state, with its laminates. Without the relaxed energy: one solve.
+
+    Returns
+    -------
+    tuple of (bool, int, str)
+        ``(converged, Newton iterations of every solve, reason of the last)``.
+
+    Examples
+    --------
+    >>> from clce_fem.fem import materialpoints
+    >>> materialpoints.settled_solve(problem, lambda restart: (True, 3, "converged"))
+    ... # doctest: +SKIP
+    (True, 3, 'converged')
+    """
+    pb = problem
+    ok, its, reason = solve_once(True)
+    for _ in range(RESOLVES if pb.laminate is not None else 0):
+        if not ok:
+            break
+        held = pb.laminate.copy()
+        if laminates_settled(pb):
+            break
+        ok_again, more, why = solve_once(False)
+        its += more
+        if not ok_again:  # the state is the converged one again (the solve restored it)
+            pb.laminate = held
+            update(pb, tangent=True, onset=False)
+            break
+        reason = why
+    return ok, its, reason
 

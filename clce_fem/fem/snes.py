@@ -19,6 +19,7 @@ import numpy as np
 from dolfinx.fem import petsc as fem_petsc
 from petsc4py import PETSc
 
+from clce_fem.fem import materialpoints
 from clce_fem.fem.linsolve import configure_linear_solver
 
 #: The only convergence reasons accepted: the residual norm test. A tiny update (SNORM) or an
@@ -261,11 +262,18 @@ def run(problem, snes: PETSc.SNES, converged: Callable[[int], bool]) -> tuple[bo
     >>> snes.run(problem, problem.snes, lambda r: r in snes.RESIDUAL_CONVERGED)  # doctest: +SKIP
     (True, 9, 'CONVERGED_FNORM_ABS')
     """
+    return materialpoints.settled_solve(problem, lambda restart: _run_once(problem, snes,
+                                                                           converged, restart))
+
+
+def _run_once(problem, snes: PETSc.SNES, converged: Callable[[int], bool],
+              restart: bool) -> tuple[bool, int, str]:
     pb = problem
     pb.iterations.append([])
     pb.failure = ""
     pb._jacobian_current = False  # A changes now (solve() sets it again on success)
-    pb.restart_internal()
+    if restart:
+        pb.restart_internal()
     backup = pb.w.x.array.copy()
     fem_petsc.assign(pb.w, pb.x)
     try:

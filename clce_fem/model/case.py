@@ -367,8 +367,13 @@ class Case:
         ['geometry', 'loading', 'material', 'programme', 'wavelength0']
         >>> record["geometry"]["rin"]
         0.5
+        >>> record["material"]["jm"] is None  # no Gent limit: null in strict JSON, not Infinity
+        True
         """
-        return asdict(self)
+        record = asdict(self)
+        if math.isinf(record["material"]["jm"]):
+            record["material"]["jm"] = None
+        return record
 
     def derived(self) -> dict[str, float]:
         """The values this case uses that it does not state (printed in a run's header and

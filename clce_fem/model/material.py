@@ -179,7 +179,7 @@ def isochoric_response(F: np.ndarray, n0: np.ndarray, mat: Material,
                        n_prev: np.ndarray | None = None, tangent: bool = True,
                        relax: bool = True, directors: np.ndarray | None = None,
                        into: tuple[np.ndarray, np.ndarray | None, np.ndarray] | None = None,
-                       laminate: Laminate | None = None) -> Response:
+                       laminate: Laminate | None = None, onset: bool = True) -> Response:
     """:func:`response` on the isochoric part ``Fb = J^(-1/3) F``, pulled back to ``F``.
 
     The stress and tangent follow by the chain rule (for near-incompressible mixed forms).
@@ -198,6 +198,9 @@ def isochoric_response(F: np.ndarray, n0: np.ndarray, mat: Material,
         With ``mat.relaxation = "laminate"``: the points' last converged laminates, from which
         the local solver starts (``None``: searched afresh). With ``directors`` given they are
         this very state's, and no new laminate is looked for.
+    onset : bool, default True
+        Look for new laminates where there is none (False: only the existing ones are
+        solved again).
 
     Returns
     -------
@@ -224,7 +227,8 @@ def isochoric_response(F: np.ndarray, n0: np.ndarray, mat: Material,
     if mat.relaxation == "laminate":
         rr, lam = relaxed_response(response, (J ** (-1 / 3))[:, None, None] * F, n0, mat,
                                    laminate, n_prev, tangent, diagnose=False,
-                                   compiled=_compiled_laminate(mat), onset=directors is None)
+                                   compiled=_compiled_laminate(mat),
+                                   onset=onset and directors is None)
         res = Response(rr.W, rr.P, None if rr.C is None else rr.C.reshape(N, 9, 9), rr.n, lam,
                        rr.q)
     elif mat.energy == "neoclassical" and ckernel.available():

@@ -26,7 +26,52 @@ __all__ = ["MAX_PRESSURE_LEVELS", "ParameterError", "Geometry", "Material", "Pro
            "Loading", "Case", "make_case"]
 
 
-def make_case(alignment: str = "twisted", *, hand: str = "right",
+#: The programme parameters that only some alignments use: given for another one, they would
+#: change nothing (a left-handed longitudinal fibre is the same fibre), so they are refused.
+ONLY_FOR: dict[str, tuple[str, ...]] = {
+    "hand": ("twisted",), "twist_density": ("twisted",),
+    "theta0": ("longitudinal", "circumferential", "twisted"),
+    "delta": ("longitudinal", "circumferential", "twisted"),
+}
+
+
+def check_effect(alignment: str, name: str, value: object) -> None:
+    """Refuse a programme parameter that the ``alignment`` has no use for.
+
+    Parameters
+    ----------
+    alignment : str
+        One of :data:`~clce_fem.model.presets.ALIGNMENTS`.
+    name : str
+        The parameter (a key of :data:`ONLY_FOR`; others always have an effect).
+    value : object
+        Its value; ``None`` (not given) is always accepted.
+
+    Raises
+    ------
+    ParameterError
+        If it is given for an alignment that does not use it.
+
+    Examples
+    --------
+    >>> from clce_fem.model.params import check_effect
+    >>> check_effect("twisted", "twist_density", 9.0)
+    >>> try:
+    ...     check_effect("longitudinal", "twist_density", 9.0)
+    ... except ValueError as err:
+    ...     print(str(err)[:50])
+    twist_density = 9.0 has no effect on a longitudinal
+    """
+    users = ONLY_FOR.get(name)
+    if value is None or users is None or alignment in users:
+        return
+    which = " or ".join(f"the {a}" for a in users)
+    also = " (alignment twisted, twisted9 or twisted18)" if users == ("twisted",) else ""
+    raise ParameterError(f"{name} = {value!r} has no effect on a {alignment} fibre: it is a "
+                         f"parameter of {which} fibre{also}")
+
+
+def make_case(alignment: str = "twisted", *, hand: str | None = None,
               twist_density: float | None = None, model: int = 1,
               rin: float | None = None, rout: float | None = None,
               length: float | None = None, mu: float | None = None, r: float | None = None,
@@ -49,9 +94,10 @@ def make_case(alignment: str = "twisted", *, hand: str = "right",
         the paper's samples, :data:`~clce_fem.model.presets.SAMPLES` (``twisted18``,
         ``twisted9``: also its twist density, fitted modulus and measured bias angle).
     hand, twist_density, delta, theta0, ns
-        The director programme: see :class:`Programme` (deg/mm, rad); ``twist_density``
-        ``None``: the sample's, else 18 deg/mm; ``theta0`` ``None``: the sample's, else
-        derived (twisted: ``atan(Rout tau0)``, printed in a run's header).
+        The director programme: see :class:`Programme` (deg/mm, rad); ``hand`` ``None``:
+        right; ``twist_density`` ``None``: the sample's, else 18 deg/mm; ``theta0``
+        ``None``: the sample's, else derived (twisted: ``atan(Rout tau0)``, printed in a run's
+        header). One that the alignment has no use for (:data:`ONLY_FOR`) is refused.
     model : {1, 2}
         The energy: see :class:`Material`.
     rin, rout, length, clamp_length, cap_length : float, optional
@@ -98,6 +144,10 @@ def make_case(alignment: str = "twisted", *, hand: str = "right",
            " | ".join(presets.SAMPLES) + " (an alignment or one of the paper's samples)")
     sample = presets.SAMPLES[alignment]
     alignment = str(sample["alignment"])
+    given = {"hand": hand, "twist_density": twist_density, "theta0": theta0, "delta": delta}
+    for name, value in given.items():
+        check_effect(alignment, name, value)
+    hand = "right" if hand is None else hand
     if twist_density is None:
         twist_density = float(sample.get("twist_density", presets.TWIST_DENSITY_DEG_PER_MM))
     if theta0 is None:

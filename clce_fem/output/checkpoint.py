@@ -28,6 +28,7 @@ Examples
 from __future__ import annotations
 
 import json
+import math
 import os
 from pathlib import Path
 
@@ -228,12 +229,16 @@ def case_from_record(record: dict, legacy: bool = False) -> Case:
     >>> case = make_case("twisted", energy="gent", jm=20.0)
     >>> case_from_record(json.loads(json.dumps(case.to_dict()))) == case
     True
+    >>> case_from_record(make_case("twisted").to_dict()).material.jm  # null: no limit
+    inf
     """
     programme = dict(record["programme"])
     if legacy and programme["alignment"] == "twisted" and programme.get("theta0") is None:
         programme["theta0"] = presets.legacy_bias_angle(programme["twist_density"],
                                                         record["geometry"]["rout"])
     material = {"relaxation": "none", **record["material"]}  # older records: the pointwise one
+    if material.get("jm") is None:  # no Gent limit (older records wrote Infinity)
+        material["jm"] = math.inf
     return Case(Geometry(**record["geometry"]), Material(**material),
                 Programme(**programme), Loading(**record["loading"]), record["wavelength0"])
 

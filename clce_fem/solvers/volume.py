@@ -40,6 +40,7 @@ import numpy as np
 from dolfinx.fem import petsc as fem_petsc
 from petsc4py import PETSc
 
+from clce_fem.fem import materialpoints
 from clce_fem.fem.numerics import MAX_STEP_HALVINGS
 from clce_fem.fem.snes import assemble_clamped, at_roundoff, land, roundoff_limit
 from clce_fem.fem.stepguard import InversionGuard
@@ -219,6 +220,11 @@ class VolumeControl:
         >>> reason                                                         # doctest: +SKIP
         'converged'
         """
+        return materialpoints.settled_solve(
+            self.problem, lambda restart: self._solve_once(constraint, pressure, restart))
+
+    def _solve_once(self, constraint: Constraint, pressure: float | None,
+                    restart: bool) -> tuple[bool, int, str]:
         pb = self.problem
         opts = pb.opts
         P_before = float(pb.pressure.value)
@@ -229,7 +235,8 @@ class VolumeControl:
         pb.iterations.append([])
         pb.failure = ""
         pb._jacobian_current = False  # A is overwritten here
-        pb.restart_internal()
+        if restart:
+            pb.restart_internal()
         reason, ok, norm0, its = "DIVERGED_MAX_IT", False, None, 0
         # the constraint to 1e-10 of the size of its terms (dimensionless, like c)
         c_tol = 1e-10 * max(abs(constraint.c_V) * abs(constraint.V0),
