@@ -74,8 +74,7 @@ def test_states_time_is_pressure():
     assert s.pressures == [0.0, 5.0, 10.0]
     assert s.pick([10.0]) == [2]
     assert "591 nm" in s.label(2) and "P = 10 kPa" in s.label(2)
-    with pytest.raises(ValueError, match="7 kPa is not a stored state"):
-        s.pick([7.0])
+    assert s.pick([7.0]) == [1] and s.pick([88.5]) == [2]  # the nearest stored state
 
 
 def test_states_time_is_row_on_an_arc_length_path():
@@ -182,3 +181,25 @@ def test_render_hue_moves_to_blue(rendered):
     red, blue = (_dominant_hue(np.asarray(Image.open(f).convert("RGB"))) for f in files[:2])
     assert red < 40 or red > 340  # 620 nm: orange-red
     assert 170 < blue < 250  # 480 nm: cyan-blue
+
+
+def test_without_pyvista_render_names_the_extra(tmp_path, monkeypatch, capsys):
+    """A missing pyvista is one line naming the `render` extra, exit 2, before any run."""
+    import builtins
+
+    from clce_fem.cli import main as cli
+
+    real = builtins.__import__
+
+    def no_pyvista(name, *args, **kwargs):
+        if name == "pyvista" or name.startswith("pyvista."):
+            raise ImportError("No module named 'vtk'")
+        return real(name, *args, **kwargs)
+
+    monkeypatch.setattr(builtins, "__import__", no_pyvista)
+    out = tmp_path / "o"
+    assert cli.main(["inflate", "--kinematics", "thickwall", "--render", "--output",
+                     str(out)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "pip install -e '.[render]'" in err, err
+    assert not out.exists()

@@ -228,6 +228,12 @@ def execute(case, args) -> int:
     0
     """
     parser = inflate_parser()
+    if args.render:
+        from clce_fem.pictures.render import missing_pyvista
+
+        if missing_pyvista() is not None:  # said before the run, not after it
+            print(f"error: --render: {missing_pyvista()}", file=sys.stderr)
+            return 2
     try:
         if args.resume:
             case, out = resumed_case(args)

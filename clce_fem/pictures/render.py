@@ -125,19 +125,15 @@ class States:
         Parameters
         ----------
         pressures : sequence of float or None
-            Stored pressures (kPa; a state of the pressure programme is preferred to an
-            arc-length path point); ``None``: ``most`` states spread over the programme.
+            Pressures (kPa): for each the stored state nearest to it (a state of the pressure
+            programme preferred to an arc-length path point at the same pressure); ``None``:
+            ``most`` states spread over the programme.
         most : int
             The number of states without ``pressures``.
 
         Returns
         -------
         list of int
-
-        Raises
-        ------
-        ValueError
-            For a pressure that is not a stored state.
 
         Examples
         --------
@@ -147,12 +143,8 @@ class States:
         ...                                      (10.0, 640.0, "arc-length", 0.0),
         ...                                      (20.0, 630.0, "pressure", 1.0))]
         >>> states = States([0.0, 1.0, 2.0], rows)  # time = row of results.csv
-        >>> states.pick(None), states.pick([10.0])
-        ([0, 2], [1])
-        >>> states.pick([5.0])
-        Traceback (most recent call last):
-        ...
-        ValueError: pressure 5 kPa is not a stored state; stored: 0, 10, 20
+        >>> states.pick(None), states.pick([10.0]), states.pick([17.5])
+        ([0, 2], [1], [2])
         """
         onpath = [k for k, r in enumerate(self.rows) if (r or {}).get("path") not in OFF_PATH]
         if pressures is None:
@@ -161,12 +153,9 @@ class States:
             return [pool[int(i)] for i in idx]
         chosen = []
         for p in pressures:
-            hits = [k for k, q in enumerate(self.pressures)
-                    if abs(q - p) <= 1e-6 * max(1.0, abs(p))]
-            if not hits:
-                stored = ", ".join(f"{q:g}" for q in self.pressures)
-                raise ValueError(f"pressure {p:g} kPa is not a stored state; stored: {stored}")
-            chosen.append(next((k for k in hits if k in onpath), hits[0]))
+            gap = np.abs(np.asarray(self.pressures, dtype=float) - p)
+            hits = np.flatnonzero(gap <= gap.min() + 1e-6 * max(1.0, abs(p)))
+            chosen.append(next((int(k) for k in hits if k in onpath), int(hits[0])))
         return chosen
 
 
@@ -199,7 +188,7 @@ def render_run(run_dir: str | os.PathLike, pressures: Sequence[float] | None = N
     Raises
     ------
     ValueError
-        For a pressure that is not a stored state.
+        Without pyvista (:func:`missing_pyvista`).
 
     Examples
     --------
@@ -211,6 +200,9 @@ def render_run(run_dir: str | os.PathLike, pressures: Sequence[float] | None = N
     from clce_fem.output.tables import read_csv
 
     run_dir = Path(run_dir)
+    why = missing_pyvista()
+    if why is not None:
+        raise ValueError(why)
     out = Path(output) if output is not None else run_dir / "render"
     out.mkdir(parents=True, exist_ok=True)
     csv = run_dir / "results.csv"
@@ -222,6 +214,10 @@ def render_run(run_dir: str | os.PathLike, pressures: Sequence[float] | None = N
     with RevolvedSeries(fields) if is_axisymmetric(run_dir) else fields as series:
         states = States(series.times, rows, series.pressures)
         chosen = states.pick(pressures)
+        for p, k in zip(pressures or [], chosen, strict=False):
+            if abs(states.pressures[k] - p) > 1e-6 * max(1.0, abs(p)):
+                print(f"  {p:g} kPa is not a stored state: drawing the nearest, "
+                      f"{states.pressures[k]:g} kPa")
         framer = Framer(_deformed_bounds(series), height)
         try:
             images: dict[int, np.ndarray] = {}
@@ -357,6 +353,24 @@ def render_after_run(run_dir: str | os.PathLike,
         return []
     progress(f"render: {len(files)} files in {out}")
     return files
+
+
+def missing_pyvista() -> str | None:
+    """Why the pictures cannot be drawn here (pyvista or its VTK is not installed), in one line,
+    or None.
+
+    Examples
+    --------
+    >>> from clce_fem.pictures.render import missing_pyvista
+    >>> missing_pyvista() is None or "render" in missing_pyvista()
+    True
+    """
+    try:
+        import pyvista  # noqa: F401
+    except ImportError as err:
+        return (f"the pictures need pyvista, which is not installed here ({err}): install "
+                "the render extra, pip install -e '.[render]' (make venv does)")
+    return None
 
 
 def can_render(timeout: float = 60.0) -> bool:
