@@ -156,6 +156,42 @@ def test_vtkhdf_opens_in_pyvista_with_every_step(run, tmp_path):
         assert "rotation" in steps[-1]["arrays"]
 
 
+#: Reads the flat fields.xdmf with pyvista (JSON: per step, the arrays and the pressure).
+PYVISTA_XDMF = """
+    import json, sys
+    import numpy as np
+    import pyvista as pv
+
+    first = pv.read(sys.argv[1])  # one mesh with every array (the first step)
+    reader = pv.get_reader(sys.argv[1])
+    steps = []
+    for t in reader.time_values:
+        reader.set_active_time_value(t)
+        g = reader.read()
+        steps.append({"time": t, "arrays": sorted([*g.point_data, *g.cell_data]),
+                      "pressure_kPa": float(np.asarray(g.cell_data["pressure_kPa"])[0]),
+                      "max_u": float(np.linalg.norm(g["displacement"], axis=1).max())})
+    print(json.dumps({"type": type(first).__name__, "points": first.n_points,
+                      "steps": steps}))
+"""
+
+
+def test_xdmf_opens_in_pyvista_with_every_step(run, tmp_path):
+    """``pyvista.read`` and ``pyvista.get_reader`` open ``fields.xdmf`` itself (in a
+    subprocess: a VTK reader that cannot follow a file crashes)."""
+    pytest.importorskip("pyvista")
+    kind, out, case = run
+    rows = read_csv(out / "results.csv")
+    got = _read(tmp_path, PYVISTA_XDMF, out / "fields.xdmf")
+    assert got["type"] == "UnstructuredGrid" and got["points"] > 0
+    assert [s["time"] for s in got["steps"]] == list(range(len(rows)))
+    assert [s["pressure_kPa"] for s in got["steps"]] == pytest.approx(
+        [r["pressure_kPa"] for r in rows])
+    expected = {"displacement", "pressure_multiplier", "mean_director", "wavelength_nm"}
+    assert all(expected <= set(s["arrays"]) for s in got["steps"])
+    assert len({s["max_u"] for s in got["steps"]}) == len(rows)  # each step its own field
+
+
 def test_xdmf_opens_in_meshio(run, tmp_path):
     pytest.importorskip("meshio")
     pytest.importorskip("h5py")

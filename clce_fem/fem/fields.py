@@ -23,6 +23,7 @@ from dolfinx import fem
 from clce_fem.fem.ellipticity import write_microstructure
 from clce_fem.fem.measure import Probe
 from clce_fem.fem.quadrature import read
+from clce_fem.fem.xdmf import dolfinx_name, flatten
 
 
 def write_directors(problem, order: fem.Function, director: fem.Function) -> None:
@@ -267,14 +268,19 @@ class FieldWriter:
                                             DG0.element.interpolation_points)
         self.path = Path(path)
         self.file = None
+        # dolfinx writes its own XDMF beside, rewritten flat as `path` after every step
+        # (clce_fem.fem.xdmf); a folder of an earlier version goes on in its own fields.xdmf
+        legacy = append and self.path.exists() and not dolfinx_name(self.path).exists()
         if append:  # a resumed run: add steps to the file (its mesh is already there)
             try:
-                self.file = io.XDMFFile(msh.comm, str(self.path), "a")
+                self.file = io.XDMFFile(msh.comm, str(self._dolfinx_path(legacy)), "a")
             except RuntimeError:  # missing, or not closed cleanly (killed): a new file
                 self.path = msh.comm.bcast(_resumed_name(self.path), root=0)
+                legacy = False
         if self.file is None:
-            self.file = io.XDMFFile(msh.comm, str(self.path), "w")
+            self.file = io.XDMFFile(msh.comm, str(self._dolfinx_path(legacy)), "w")
             self.file.write_mesh(msh)
+        self._flat = not legacy
         self.cell_fields = (self.director, self.order, self.stretch, self.wavelength,
                             *self.microstructure.values())
         # displacement last: meshio's TimeSeriesReader reads the file's last time series only
@@ -348,6 +354,12 @@ class FieldWriter:
         """
         for f in self.fields:
             self.file.write_function(f, float(step))
+        if self._flat and self.problem.fibre.mesh.comm.rank == 0:  # its XML is on rank 0
+            flatten(self._dolfinx_path(False), self.path)
+
+    def _dolfinx_path(self, legacy: bool) -> Path:
+        """The file dolfinx writes: beside :attr:`path`, or (an earlier version's) itself."""
+        return self.path if legacy else dolfinx_name(self.path)
 
     def write_vtkhdf(self, step: int, pressure: float) -> None:
         """Append the fields (as they are) to the VTKHDF file at time ``step``, with the field

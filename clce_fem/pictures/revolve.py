@@ -1,10 +1,9 @@
 """A run's stored fields as pyvista grids for pictures, an axisymmetric run's revolved into 3D.
 
 :class:`FieldSeries` reads the steps of ``fields.vtkhdf``
-(:class:`clce_fem.fem.fields.VTKHDFSeries`: VTK reads it directly) or, for runs written before it
-existed, ``fields.xdmf``: dolfinx's XDMF refers to its mesh through ``xi:include``, which VTK's
-XDMF reader (the one ``pyvista.read`` uses) cannot follow -- it crashes (VTK 9.7) -- so a flat copy
-is read instead (mesh in each time step, absolute ``.h5`` paths; no ``h5py`` needed).
+(:class:`clce_fem.fem.fields.VTKHDFSeries`: VTK reads it directly) or ``fields.xdmf``, through a
+flat copy with absolute ``.h5`` paths (:mod:`clce_fem.fem.xdmf`; runs written before it kept
+dolfinx's layout, whose ``xi:include`` VTK's XDMF reader cannot follow; no ``h5py`` needed).
 
 :class:`RevolvedSeries` turns each step of an axisymmetric run's ``(R, Z)`` fields
 (:class:`clce_fem.fem.axiprobe.AxiFieldWriter`) into the pyvista grid a 3D run would give: every
@@ -25,11 +24,9 @@ Examples
 
 from __future__ import annotations
 
-import copy
 import operator
 import os
 import tempfile
-import xml.etree.ElementTree as ET
 from pathlib import Path
 
 import numpy as np
@@ -39,42 +36,11 @@ N_THETA: int = 64
 
 
 def _flat_xdmf(src: Path, folder: Path) -> Path:
-    """A copy of the dolfinx XDMF ``src`` in ``folder`` that VTK's reader can follow: one grid
-    per time step holding the mesh and every attribute, absolute ``.h5`` paths."""
-    root = ET.parse(src).getroot()
-    domain = root.find("Domain")
-    if domain is None:
-        raise ValueError(f"{src}: no <Domain> (not an XDMF file?)")
-    grids = domain.findall("Grid")
-    mesh = next((g for g in grids if g.get("GridType", "Uniform") == "Uniform"), None)
-    steps: dict[float, list[ET.Element]] = {}
-    for coll in (g for g in grids if g.get("GridType") == "Collection"):
-        for g in coll.findall("Grid"):
-            t = float(g.find("Time").get("Value"))
-            steps.setdefault(t, [])
-            if g.find("Topology") is not None:  # a mesh written with each step
-                steps[t] += [g.find("Topology"), g.find("Geometry")]
-            steps[t] += g.findall("Attribute")
-    if mesh is None or not steps:
-        raise ValueError(f"{src}: no mesh or no time steps")
-    out = ET.Element("Xdmf", Version="2.0")
-    coll = ET.SubElement(ET.SubElement(out, "Domain"), "Grid", Name="fibre",
-                         GridType="Collection", CollectionType="Temporal")
-    for t in sorted(steps):
-        g = ET.SubElement(coll, "Grid", Name="fibre", GridType="Uniform")
-        ET.SubElement(g, "Time", Value=repr(t))
-        own = {e.tag for e in steps[t]}
-        for e in [mesh.find(k) for k in ("Topology", "Geometry") if k not in own]:
-            g.append(copy.deepcopy(e))
-        for e in steps[t]:
-            g.append(copy.deepcopy(e))
-    for item in out.iter("DataItem"):
-        if item.get("Format") == "HDF" and item.text:
-            name, _, dataset = item.text.strip().partition(":")
-            item.text = f"{(src.parent / name).resolve()}:{dataset}"
-    flat = folder / "flat.xdmf"
-    ET.ElementTree(out).write(flat)
-    return flat
+    """A flat copy of the XDMF ``src`` in ``folder`` (absolute ``.h5`` paths), which VTK's
+    reader follows whichever layout ``src`` has (:func:`clce_fem.fem.xdmf.flatten`)."""
+    from clce_fem.fem.xdmf import flatten
+
+    return flatten(src, folder / "flat.xdmf", absolute=True)
 
 
 #: The VTKHDF version of the field files (2.2) needs this VTK to be read.
