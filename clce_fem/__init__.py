@@ -29,6 +29,7 @@ except ImportError:  # pragma: no cover - NumPy-only installs
 
 from clce_fem.model import presets
 from clce_fem.model.director import helix_angles, programmed_directors
+from clce_fem.model.kinds import KINDS
 from clce_fem.model.material import Response, isochoric_response, response
 from clce_fem.model.params import (
     Case,
@@ -39,7 +40,7 @@ from clce_fem.model.params import (
     Programme,
     make_case,
 )
-from clce_fem.run import KINDS, Run, inflate
+from clce_fem.run import Run, inflate
 
 __version__ = "0.1.0"
 

@@ -19,14 +19,11 @@ from pathlib import Path
 
 import numpy as np
 
+from clce_fem.model.kinds import KINDS, REDUCED, kind
 from clce_fem.model.params import Case, ParameterError
 from clce_fem.output.findings import stability_findings
 from clce_fem.output.runtoml import write_run_toml
 from clce_fem.output.tables import atomic_write, read_csv, write_csv
-
-#: The model kinds, cheapest first.
-KINDS: tuple[str, ...] = ("membrane", "thickwall", "axisymmetric", "3d")
-REDUCED: tuple[str, ...] = ("membrane", "thickwall")
 
 
 @dataclass
@@ -167,10 +164,10 @@ class Run:
         except (OSError, KeyError, ValueError) as err:
             raise ParameterError(f"run folder = {out}: not a run folder with a run.json "
                                  f"({err})") from None
-        kind = record.get("kinematics", "3d")
-        table = out / ("inflation.csv" if kind in REDUCED else "results.csv")
+        name = record.get("kinematics", "3d")
+        table = out / KINDS[name].table
         rows = read_csv(table) if table.exists() else []
-        return cls(case, kind, rows, record.get("jumps", []), record.get("status", "unknown"),
+        return cls(case, name, rows, record.get("jumps", []), record.get("status", "unknown"),
                    record.get("stop_reason", ""), record.get("limit_pressure_kPa"),
                    record.get("timings", {}), out, record.get("mesh_level"))
 
@@ -305,10 +302,7 @@ def inflate(case: Case, kinematics: str = "3d", mesh: str | None = None,
     >>> run.kinematics, run.status
     ('membrane', 'completed')
     """
-    if kinematics not in KINDS:
-        raise ParameterError(f"kinematics = {kinematics!r} is out of range: allowed "
-                             + " | ".join(KINDS))
-    if kinematics in REDUCED:
+    if kind(kinematics).reduced:
         from clce_fem.reduced.study import run as study_run
 
         allowed = {"n_quad", "paths"}

@@ -26,7 +26,7 @@
 # continuation, with the unstable states), `summary.json` and `curves.png`.
 #
 # With `--kinematics axisymmetric|3d` this command is `clce-fem inflate` with the same case
-# options (this command's defaults, e.g. the longitudinal alignment): the finite-element run,
+# options (the twisted fibre unless told, as in every command): the finite-element run,
 # its files and output folder. `--n-quad` and `--no-paths` belong to the reduced models and
 # are then an error; for the finite-element options (`--mesh`, `--seed`, ...) run
 # `clce-fem inflate` itself.

@@ -26,6 +26,7 @@ from clce_fem.cli.config import write_config
 from clce_fem.cli.options import case_from_args
 from clce_fem.cli.parsers import inflate_parser
 from clce_fem.cli.progress import progress_for
+from clce_fem.model.kinds import KINDS
 from clce_fem.model.params import ParameterError
 from clce_fem.output import checkpoint
 from clce_fem.output.tables import read_csv
@@ -237,7 +238,7 @@ def execute(case, args) -> int:
     try:
         if args.resume:
             case, out = resumed_case(args)
-        elif args.kinematics in ("membrane", "thickwall"):
+        elif KINDS[args.kinematics].reduced:
             for name in ("mesh", "mesh_file", "seed", "seed_mesh"):
                 if getattr(args, name, None) is not None:
                     raise ParameterError(

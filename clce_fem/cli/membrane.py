@@ -52,7 +52,7 @@ def inflate_options(args: argparse.Namespace) -> argparse.Namespace:
     >>> args = membrane_parser().parse_args(["--kinematics", "3d", "--pmax", "40"])
     >>> options = inflate_options(args)
     >>> options.kinematics, options.alignment, options.pmax, options.seed
-    ('3d', 'longitudinal', 40.0, None)
+    ('3d', 'twisted', 40.0, None)
     """
     ns = inflate_parser().parse_args([])
     case_options = argparse.ArgumentParser(add_help=False)
@@ -113,7 +113,7 @@ def execute(case, args: argparse.Namespace) -> int:
     >>> with tempfile.TemporaryDirectory() as tmp:
     ...     args = membrane_parser().parse_args(["--pmax", "20", "--no-paths", "--output", tmp])
     ...     execute(case_from_args(args), args)
-    longitudinal (right), membrane, model 1
+    twisted (right), membrane, model 1
     ...
     0
     """

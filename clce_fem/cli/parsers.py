@@ -15,6 +15,7 @@ import argparse
 
 from clce_fem.cli.options import Parser, add_case_arguments, add_render_argument
 from clce_fem.fem.numerics import BULK_RATIO
+from clce_fem.model.kinds import KINDS
 from clce_fem.model.presets import (
     CONTROLS,
     DEFAULT_LINE_SEARCH,
@@ -37,20 +38,17 @@ UNITS = ("units: lengths mm, moduli and pressures kPa, forces mN, twist deg, wav
 
 
 def _mesh_levels(kinematics: tuple[str, ...] = ("3d",)) -> tuple[str, ...]:
+    names: list[str] = []
     try:
-        from clce_fem.fem.meridian import level_names as axi_levels
-        from clce_fem.fem.mesh import level_names
-    except ImportError:  # pragma: no cover - no mpi4py: the 3D solver is not installed
+        for k in kinematics:
+            names += [n for n in KINDS[k].level_names() if n not in names]
+    except ImportError:  # pragma: no cover - no mpi4py: the finite elements are not installed
         return ("coarse", "default", "fine")
-    names = list(level_names()) if "3d" in kinematics else []
-    if "axisymmetric" in kinematics:
-        names += [n for n in axi_levels() if n not in names]
     return tuple(names)
 
 
-#: Every model kind, the same option in every command: the two reduced models and the two
-#: finite-element kinematics.
-ALL_KINEMATICS: tuple[str, ...] = ("membrane", "thickwall", "axisymmetric", "3d")
+#: Every model kind, the same option in every command (:data:`clce_fem.model.kinds.KINDS`).
+ALL_KINEMATICS: tuple[str, ...] = tuple(KINDS)
 #: The inflations ``clce-fem program`` offers after programming (the thick-wall one always
 #: runs; axisymmetric is refused with its reason: demos/program.py).
 PROGRAM_KINEMATICS: tuple[str, ...] = ("thickwall", "axisymmetric", "3d")

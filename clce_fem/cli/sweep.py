@@ -46,7 +46,8 @@ import traceback
 from collections.abc import Callable
 
 from clce_fem.cli.parsers import ALL_KINEMATICS
-from clce_fem.cli.sweep_plan import DONE, REDUCED, _read_json, inspect, plan, results
+from clce_fem.cli.sweep_plan import DONE, _read_json, inspect, plan, results
+from clce_fem.model.kinds import REDUCED
 from clce_fem.model.params import Case
 from clce_fem.output.tables import atomic_write, write_csv
 

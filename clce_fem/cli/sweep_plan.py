@@ -24,11 +24,10 @@ from pathlib import Path
 from clce_fem.cli import parsers
 from clce_fem.cli.options import Parser, add_case_arguments, case_from_args
 from clce_fem.cli.parsers import ALL_KINEMATICS
+from clce_fem.model.kinds import REDUCED
 from clce_fem.model.params import Case, ParameterError, check_effect, make_case
 from clce_fem.output.tables import read_csv
 
-#: The reduced models (``clce-fem membrane``, serial); the other kinematics run ``inflate``.
-REDUCED: tuple[str, ...] = ("membrane", "thickwall")
 #: Statuses of a case that is done: ``ballooned`` is a result of the model, not a failure.
 DONE: tuple[str, ...] = ("completed", "ballooned")
 #: Options of the case commands a sweep cannot vary (set per case, or not of the case).

@@ -38,6 +38,7 @@ from clce_fem.fem.gmshmesh import _gmsh_session, mesh_or_fail
 from clce_fem.fem.mesh import LEVELS as LEVELS_3D
 from clce_fem.fem.mesh import MeshSizes, axial_segments
 from clce_fem.fem.thinwall import plug_divisions
+from clce_fem.model.kinds import KINDS
 from clce_fem.model.params import Geometry, ParameterError
 
 #: Facet tag of the plug's segment of the axis (``u_R = 0`` there).
@@ -54,7 +55,7 @@ LEVELS: dict[str, MeshSizes] = {
 }
 #: The level the axisymmetric runs use unless told: converged to 1e-3 in every observable
 #: (validation/REPORT.md, the axisymmetric section).
-DEFAULT_LEVEL: str = "fine"
+DEFAULT_LEVEL: str = KINDS["axisymmetric"].default_level
 #: Refuse 2D meshes above this many triangles (a mistyped size, not a real need).
 MAX_TRIANGLES: int = 2_000_000
 

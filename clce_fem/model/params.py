@@ -59,7 +59,7 @@ def check_effect(alignment: str, name: str, value: object) -> None:
     >>> try:
     ...     check_effect("longitudinal", "twist_density", 9.0)
     ... except ValueError as err:
-    ...     print(str(err)[:50])
+    ...     print(str(err)[:51])
     twist_density = 9.0 has no effect on a longitudinal
     """
     users = ONLY_FOR.get(name)

@@ -25,7 +25,7 @@ from clce_fem.model import presets
 from clce_fem.model.director import cylindrical_basis
 from clce_fem.model.material import response
 from clce_fem.model.network import Network
-from clce_fem.model.params import Case, Geometry, make_case
+from clce_fem.model.params import ONLY_FOR, Case, Geometry, make_case
 from clce_fem.programming.protocol import Protocol
 from clce_fem.programming.statistics import director_statistics
 from clce_fem.reduced.thickwall import ThickWallModel
@@ -246,7 +246,9 @@ class Programmed:
         kw = dict(rin=g.rin, rout=g.rout, length=length,
                   mu=self.source.material.mu, r=self.source.material.r,
                   alpha=self.source.material.alpha, model=self.source.material.model,
-                  mu2=self.source.material.mu2, ns=self.source.programme.ns, hand=p.hand)
+                  mu2=self.source.material.mu2, ns=self.source.programme.ns)
+        if p.target in ONLY_FOR["hand"]:  # another fibre has no hand
+            kw["hand"] = p.hand
         if p.target == "twisted" and p.twist_density > 0:
             kw["twist_density"] = p.twist_density
         kw.update(overrides)

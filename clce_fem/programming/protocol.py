@@ -20,7 +20,7 @@ import math
 from dataclasses import dataclass
 
 from clce_fem.model import presets
-from clce_fem.model.params import Case, ParameterError, make_case
+from clce_fem.model.params import ONLY_FOR, Case, ParameterError, make_case
 
 
 @dataclass
@@ -141,7 +141,9 @@ def source_case(protocol: Protocol, **overrides) -> Case:
     >>> case.programme.alignment, case.loading.tip_load
     ('polydomain', 0.0)
     """
-    kw = {"hand": protocol.hand, "tip_load": False}
+    kw: dict = {"tip_load": False}
+    if protocol.source in ONLY_FOR["hand"]:  # another fibre has no hand
+        kw["hand"] = protocol.hand
     kw.update(overrides)
     return make_case(protocol.source, **kw)
 
@@ -170,7 +172,9 @@ def prescribed_case(protocol: Protocol, **overrides) -> Case:
     >>> case.programme.alignment, case.programme.twist_density
     ('twisted', 18.0)
     """
-    kw, name = {"hand": protocol.hand}, protocol.target
+    kw, name = {}, protocol.target
+    if protocol.target in ONLY_FOR["hand"]:  # another fibre has no hand
+        kw["hand"] = protocol.hand
     if protocol.target == "twisted" and protocol.twist_density > 0:
         name = f"twisted{protocol.twist_density:g}"
         if name not in presets.SAMPLES:

@@ -16,14 +16,12 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass, field
 
+from clce_fem.model.kinds import KINDS, REDUCED
 from clce_fem.model.params import Case
 from clce_fem.reduced.continuation import Branch, equilibrium_paths
 from clce_fem.reduced.core import ReducedModel
-from clce_fem.reduced.membrane import MembraneModel
 from clce_fem.reduced.paths import Sweep, pressure_sweep
 from clce_fem.reduced.thickwall import N_QUAD, ThickWallModel
-
-KINEMATICS: tuple[str, ...] = ("membrane", "thickwall")
 
 
 def make_model(case: Case, kinematics: str = "membrane", n_quad: int = N_QUAD) -> ReducedModel:
@@ -55,11 +53,10 @@ def make_model(case: Case, kinematics: str = "membrane", n_quad: int = N_QUAD) -
         ...
     ValueError: kinematics = '3d': allowed membrane | thickwall
     """
-    if kinematics == "membrane":
-        return MembraneModel(case)
-    if kinematics == "thickwall":
-        return ThickWallModel(case, n_quad=n_quad)
-    raise ValueError(f"kinematics = {kinematics!r}: allowed membrane | thickwall")
+    if kinematics not in REDUCED:
+        raise ValueError(f"kinematics = {kinematics!r}: allowed " + " | ".join(REDUCED))
+    model = KINDS[kinematics].load("model")
+    return model(case, n_quad=n_quad) if model is ThickWallModel else model(case)
 
 
 @dataclass

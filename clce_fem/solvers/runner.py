@@ -24,17 +24,14 @@ from pathlib import Path
 
 from mpi4py import MPI
 
-from clce_fem.fem import meridian as aximesh
-from clce_fem.fem import mesh as geometry
-from clce_fem.fem.gmshmesh import build_mesh
 from clce_fem.fem.numerics import SolverOptions
+from clce_fem.model.kinds import FINITE_ELEMENTS, KINDS, kind
 from clce_fem.model.params import Case, ParameterError
 from clce_fem.output.findings import describe, stability_findings
 from clce_fem.solvers.inflation import Inflation, RunResult, StepControl
 
-#: The finite-element kinematics, and the seeds a 3D run can start its steps from.
-KINEMATICS: tuple[str, ...] = ("axisymmetric", "3d")
-SEEDS: tuple[str, ...] = ("axisymmetric", "none")
+#: The seeds a 3D run can start its steps from (:attr:`clce_fem.model.kinds.Kind.seeds`).
+SEEDS: tuple[str, ...] = (*KINDS["3d"].seeds, "none")
 
 
 def mesh_levels(kinematics: str) -> tuple[str, ...]:
@@ -46,7 +43,7 @@ def mesh_levels(kinematics: str) -> tuple[str, ...]:
     >>> mesh_levels("axisymmetric")
     ('coarse', 'default', 'fine', 'finer', 'finest', 'ultra')
     """
-    return aximesh.level_names() if kinematics == "axisymmetric" else geometry.level_names()
+    return KINDS[kinematics].level_names()
 
 
 def default_mesh(kinematics: str) -> str:
@@ -58,7 +55,7 @@ def default_mesh(kinematics: str) -> str:
     >>> default_mesh("3d"), default_mesh("axisymmetric")
     ('default', 'fine')
     """
-    return aximesh.DEFAULT_LEVEL if kinematics == "axisymmetric" else "default"
+    return KINDS[kinematics].default_level
 
 
 def check_options(kinematics: str, mesh: str | None, seed: str | None,
@@ -96,9 +93,7 @@ def check_options(kinematics: str, mesh: str | None, seed: str | None,
     ...
     clce_fem.model.params.ParameterError: seed = 'axisymmetric' needs kinematics 3d ...
     """
-    if kinematics not in KINEMATICS:
-        raise ParameterError(f"kinematics = {kinematics!r} is out of range: allowed "
-                             + " | ".join(KINEMATICS) + " (or membrane | thickwall)")
+    kind(kinematics, FINITE_ELEMENTS)  # one line for a reduced or an unknown kind
     if mesh_file is not None:
         if mesh is not None:
             raise ParameterError(f"mesh = {mesh!r} and mesh_file = '{mesh_file}' are both "
@@ -112,11 +107,12 @@ def check_options(kinematics: str, mesh: str | None, seed: str | None,
         if mesh not in mesh_levels(kinematics):
             raise ParameterError(f"mesh = {mesh!r} is out of range for kinematics "
                                  f"{kinematics}: allowed " + " | ".join(mesh_levels(kinematics)))
+    seeds = KINDS[kinematics].seeds
     if seed is None:
-        seed = "axisymmetric" if kinematics == "3d" else "none"
+        seed = seeds[0] if seeds else "none"
     if seed not in SEEDS:
         raise ParameterError(f"seed = {seed!r} is out of range: allowed " + " | ".join(SEEDS))
-    if seed != "none" and kinematics != "3d":
+    if seed != "none" and seed not in seeds:
         raise ParameterError(f"seed = {seed!r} needs kinematics 3d (a {kinematics} run has "
                              "nothing to seed): allowed seed none")
     return mesh, seed
@@ -164,17 +160,9 @@ def build_problem(case: Case, kinematics: str, mesh: str | None,
         fibre = meshfile.read_fibre_mesh(mesh_file, comm)
         meshfile.check_kinematics(fibre, kinematics)
         case = meshfile.case_on_mesh(case, fibre)
-    elif kinematics == "axisymmetric":
-        fibre = aximesh.build_mesh(case.geometry, mesh, comm=comm)
     else:
-        fibre = build_mesh(case.geometry, mesh, comm=comm)
-    if kinematics == "axisymmetric":
-        from clce_fem.fem.axisymmetric import AxisymmetricProblem
-
-        return AxisymmetricProblem(case, fibre, options)
-    from clce_fem.fem.fibre import FibreProblem
-
-    return FibreProblem(case, fibre, options)
+        fibre = KINDS[kinematics].load("mesh")(case.geometry, mesh, comm=comm)
+    return KINDS[kinematics].load("problem")(case, fibre, options)
 
 
 def axisymmetric_seed(case: Case, problem3d, output: Path | None, mesh: str,
@@ -303,7 +291,7 @@ def inflate(case: Case, kinematics: str = "3d", mesh: str | None = None,
     out = Path(output) if output is not None else None
     seeder = None
     if seed == "axisymmetric" and not resume:
-        seed_level = seed_mesh or aximesh.DEFAULT_LEVEL
+        seed_level = seed_mesh or default_mesh("axisymmetric")
         # the problem's case: a mesh file's clamp and cap lengths, the same fibre in 2D
         seeder = axisymmetric_seed(problem.case, problem,
                                    None if out is None else out / "axisymmetric",
