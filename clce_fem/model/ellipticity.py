@@ -144,7 +144,7 @@ def acoustic_minimum(F: np.ndarray, C: np.ndarray, start: np.ndarray | None = No
     F = np.asarray(F, dtype=float)
     n = len(F)
     if ckernel.available():
-        return ckernel.acoustic(F, np.reshape(C, (n, 3, 3, 3, 3)), _DIRS, start, REFINEMENTS,
+        return _compiled(F, np.reshape(C, (n, 3, 3, 3, 3)), _DIRS, start, REFINEMENTS,
                                 0.5 * _SPACING, screen)
     dirs = np.broadcast_to(_DIRS, (n,) + _DIRS.shape)
     if start is not None:
@@ -180,3 +180,51 @@ def acoustic_minimum(F: np.ndarray, C: np.ndarray, start: np.ndarray | None = No
         best_N = np.where(lower[:, None], cN, best_N)
         best_a = np.where(lower[:, None], ca, best_a)
     return best_q, best_N, best_a
+
+
+def _compiled(F: np.ndarray, C: np.ndarray, dirs: np.ndarray, start: np.ndarray | None,
+              refine: int, h0: float, screen: float = np.inf
+              ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The compiled twin of ``ellipticity.acoustic_minimum`` (needs the kernel).
+
+    Parameters
+    ----------
+    F : ndarray, shape (N, 3, 3)
+        Deformation gradients.
+    C : ndarray, shape (N, 3, 3, 3, 3)
+        Tangents (kPa).
+    dirs : ndarray, shape (d, 3)
+        The fixed set of unit normals.
+    start : ndarray, shape (N, 3), or None
+        One more candidate normal per point.
+    refine : int
+        Halvings of the pattern search's angle.
+    h0 : float
+        Its first angle (rad).
+    screen : float, default inf
+        No refinement where the fixed set's minimum is above it (kPa).
+
+    Returns
+    -------
+    tuple
+        ``q (N,)`` (kPa), ``N (N, 3)``, ``a (N, 3)``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from clce_fem.model.ellipticity import _compiled
+    >>> C = np.einsum("ik,jl->ijkl", np.eye(3), np.eye(3))[None]
+    >>> q, N, a = _compiled(np.eye(3)[None], C, np.eye(3), None, 4, 0.3)
+    >>> round(float(q[0]), 12)
+    1.0
+    """
+    lib = ckernel._load()
+    F, C, dirs = ckernel._c(F), ckernel._c(C), ckernel._c(dirs)
+    n = len(F)
+    q, Nout, aout = np.empty(n), np.empty((n, 3)), np.empty((n, 3))
+    start = None if start is None else ckernel._c(start)
+    bad = lib.clce_acoustic(n, F, C, len(dirs), dirs, ckernel._ptr(start), refine, h0,
+                            float(screen), q, Nout, aout)
+    if bad >= 0:
+        raise FloatingPointError(f"singular F at point {bad}")
+    return q, Nout, aout
