@@ -249,6 +249,7 @@ class Programmed:
                   mu2=self.source.material.mu2, ns=self.source.programme.ns)
         if p.target in ONLY_FOR["hand"]:  # another fibre has no hand
             kw["hand"] = p.hand
+        kw["relaxation"] = "none"  # the networks' energy is the pointwise one
         if p.target == "twisted" and p.twist_density > 0:
             kw["twist_density"] = p.twist_density
         kw.update(overrides)

@@ -141,7 +141,7 @@ def source_case(protocol: Protocol, **overrides) -> Case:
     >>> case.programme.alignment, case.loading.tip_load
     ('polydomain', 0.0)
     """
-    kw: dict = {"tip_load": False}
+    kw: dict = {"tip_load": False, "relaxation": "none"}  # as the networks' energy
     if protocol.source in ONLY_FOR["hand"]:  # another fibre has no hand
         kw["hand"] = protocol.hand
     kw.update(overrides)
@@ -172,7 +172,7 @@ def prescribed_case(protocol: Protocol, **overrides) -> Case:
     >>> case.programme.alignment, case.programme.twist_density
     ('twisted', 18.0)
     """
-    kw, name = {}, protocol.target
+    kw, name = {"relaxation": "none"}, protocol.target  # beside the networks' energy
     if protocol.target in ONLY_FOR["hand"]:  # another fibre has no hand
         kw["hand"] = protocol.hand
     if protocol.target == "twisted" and protocol.twist_density > 0:
