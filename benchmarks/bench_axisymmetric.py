@@ -37,9 +37,11 @@ SAMPLES = ("polydomain", "longitudinal", "circumferential", "twisted")
 
 
 def child(args: list[str], cap: float | None = None) -> dict:
-    """Run ``demos/inflate.py args``; wall time (s), peak RSS (MB), exit code, capped."""
+    """Run ``demos/inflate.py args`` (the pointwise energy, as these numbers were first
+    measured; bench_relaxation.py times the relaxed one); wall time (s), peak RSS (MB), exit
+    code, capped."""
     t0 = time.perf_counter()
-    proc = subprocess.Popen([sys.executable, str(DEMO), *args, "--quiet"],
+    proc = subprocess.Popen([sys.executable, str(DEMO), *args, "--relaxation", "none", "--quiet"],
                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     capped = False
     while True:

@@ -26,8 +26,8 @@ from mpi4py import MPI
 import numpy as np
 from dolfinx import fem
 
-from clce_fem import make_case
 from clce_fem.solvers.runner import build_problem
+from validation.vlib import pointwise_case
 
 DEFAULT_CASES = "axisymmetric:fine,3d:coarse,3d:default,3d:default-p2"
 
@@ -35,7 +35,7 @@ DEFAULT_CASES = "axisymmetric:fine,3d:coarse,3d:default,3d:default-p2"
 def measure(kinematics: str, level: str, steps: int, folder: Path) -> dict:
     """Sizes (bytes) and times (s) of both files for ``steps`` steps of one case."""
     comm = MPI.COMM_WORLD
-    problem = build_problem(make_case("twisted"), kinematics, level, comm)
+    problem = build_problem(pointwise_case("twisted"), kinematics, level, comm)
     V, dofs = problem.W.sub(0).collapse()
     u = fem.Function(V)
     u.interpolate(lambda x: np.stack([0.01 * x[0] * x[1], 0.02 * x[1], 0.001 * x[0] ** 2]))

@@ -58,11 +58,12 @@ def landings(rows: list[dict], jumps: list[dict]) -> list[dict]:
 
 
 def run_case(name: str, mesh: str) -> dict:
-    from clce_fem import inflate, make_case
+    from clce_fem import inflate
     from clce_fem.solvers.control import StepControl
+    from validation.vlib import pointwise_case
 
     alignment, over = CASES[name]
-    case = make_case(alignment, **over)
+    case = pointwise_case(alignment, **over)
     out = {}
     for method in METHODS:
         with tempfile.TemporaryDirectory() as tmp:
@@ -86,10 +87,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--mesh", default="default", help="the axisymmetric mesh level")
     ap.add_argument("--out", default=str(ROOT / "benchmarks" / "data" / "landing.json"))
     args = ap.parse_args(argv)
-    from clce_fem import make_case
     from clce_fem.solvers.runner import build_problem
+    from validation.vlib import pointwise_case
 
-    build_problem(make_case("twisted"), "axisymmetric", "coarse")  # JIT before the clocks
+    build_problem(pointwise_case("twisted"), "axisymmetric", "coarse")  # JIT before the clocks
     result = {"mesh": args.mesh, "command": "python -m benchmarks.bench_landing --mesh "
               f"{args.mesh}", "cases": {}}
     for name in args.cases.split(","):

@@ -31,9 +31,9 @@ import time
 from benchmarks.bench_common import machine_info, say, write_results
 from clce_fem.fem import gmshmesh as geo
 from clce_fem.fem.fibre import FibreProblem, SolverOptions
-from clce_fem.model.params import make_case
 from clce_fem.model.presets import DEFAULT_PREDICTOR, LINE_SEARCHES
 from clce_fem.solvers.inflation import Inflation, StepControl
+from validation.vlib import pointwise_case
 
 OBSERVED = ("length_strain", "diameter_strain", "twist_deg")
 
@@ -43,7 +43,7 @@ def run_path(alignment: str, fibre, pmax: float, dp: float, kind: str) -> dict:
     ``basic/tangent``; the predictor of :class:`~clce_fem.solvers.inflation.StepControl`, default
     :data:`~clce_fem.model.presets.DEFAULT_PREDICTOR`), either with ``+guard`` for the inversion
     guard (``SolverOptions(guard_steps=True)``): counts, wall time and the final state."""
-    case = make_case(alignment, pmax=pmax, dp=dp)
+    case = pointwise_case(alignment, pmax=pmax, dp=dp)
     kind, guard = kind.removesuffix("+guard"), kind.endswith("+guard")
     line_search, _, predictor = kind.partition("/")
     pb = FibreProblem(case, fibre, SolverOptions(line_search=line_search, guard_steps=guard))
@@ -94,7 +94,7 @@ def main(argv=None) -> int:
     say(f"machine: {out['machine']}")
     kinds = args.kinds.split(",")
     for alignment in args.alignments.split(","):
-        fibre = geo.build_mesh(make_case(alignment).geometry, args.mesh)
+        fibre = geo.build_mesh(pointwise_case(alignment).geometry, args.mesh)
         runs = {kind: run_path(alignment, fibre, args.pmax, args.dp, kind) for kind in kinds}
         out["paths"][alignment] = runs
         ref = runs[kinds[0]]

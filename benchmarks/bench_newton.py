@@ -70,7 +70,7 @@ from benchmarks.newton_iterations import run_iterations
 from benchmarks.newton_ratio import run_linesearch, run_ratio
 from benchmarks.newton_update_costs import run_update_costs
 from clce_fem.fem import gmshmesh as geo
-from clce_fem.model.params import make_case
+from validation.vlib import pointwise_case
 
 #: ``NeoHookeanBaseline`` stays importable from here: the JIT child of ``bench_scaling.py``
 #: imports it from this script (its import time is part of what that child measures).
@@ -110,7 +110,7 @@ def main(argv: list[str] | None = None) -> int:
     out = {"machine": machine_info(), "command": " ".join([sys.executable] + sys.argv)}
     say(f"machine: {out['machine']}")
     if "ratio" in parts:
-        case = make_case(args.alignment, pmax=200.0)
+        case = pointwise_case(args.alignment, pmax=200.0)
         fibre = geo.build_mesh(case.geometry, args.mesh)
         pressures = [float(p) for p in args.pressures.split(",")]
         out["ratio"] = {"alignment": args.alignment, "mesh": args.mesh, "pressures": pressures,

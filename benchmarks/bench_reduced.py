@@ -13,10 +13,10 @@ from __future__ import annotations
 import argparse
 import time
 
-from clce_fem.model.params import make_case
 from clce_fem.model.presets import ALIGNMENTS
 from clce_fem.reduced.paths import pressure_sweep
 from clce_fem.reduced.study import make_model
+from validation.vlib import pointwise_case
 
 
 def timed(case, kinematics: str, repeat: int) -> tuple[float, int, str]:
@@ -43,13 +43,13 @@ def main() -> None:
     models = (1, 2) if args.model2 else (1,)
     print(f"{'kinematics':10s} {'case':22s} {'time_s':>8s} {'evals':>6s} {'x baseline':>10s}")
     for kinematics in ("membrane", "thickwall"):
-        base = make_case("longitudinal", r=1.0, alpha=0.0, pmax=200.0)
+        base = pointwise_case("longitudinal", r=1.0, alpha=0.0, pmax=200.0)
         t_base, n_base, _ = timed(base, kinematics, args.repeat)
         print(f"{kinematics:10s} {'neo-Hookean baseline':22s} {t_base:8.3f} {n_base:6d} "
               f"{1.0:10.2f}")
         for model in models:
             for alignment in ALIGNMENTS:
-                case = make_case(alignment, model=model, pmax=200.0)
+                case = pointwise_case(alignment, model=model, pmax=200.0)
                 t, n, note = timed(case, kinematics, 1 if model == 2 else args.repeat)
                 print(f"{kinematics:10s} {alignment + f' model {model}':22s} {t:8.3f} {n:6d} "
                       f"{t / t_base:10.2f}  {note}")

@@ -86,9 +86,9 @@ def run(mesh: str, max_it: int) -> dict:
 
     from clce_fem.fem import gmshmesh as geo
     from clce_fem.fem.fibre import FibreProblem, SolverOptions
-    from clce_fem.model.params import make_case
+    from validation.vlib import pointwise_case
 
-    case = make_case("twisted", pmax=LEVELS[-1], dp=10.0)
+    case = pointwise_case("twisted", pmax=LEVELS[-1], dp=10.0)
     fibre = geo.build_mesh(case.geometry, mesh)
     opts = SolverOptions(max_it=max_it)
     package = FibreProblem(case, fibre, opts)  # the converged state at every level
@@ -140,10 +140,10 @@ def path(fibre, opts, variant: str) -> dict:
     steps, secant predictor, step cuts, no stability check) to :data:`PATH_PMAX` with ``variant``:
     converged and failed SNES solves, outer iterations and Jacobians in all, wall time."""
     from clce_fem.fem.fibre import FibreProblem
-    from clce_fem.model.params import make_case
     from clce_fem.solvers.inflation import Inflation, StepControl
+    from validation.vlib import pointwise_case
 
-    case = make_case("twisted", pmax=PATH_PMAX, dp=10.0)
+    case = pointwise_case("twisted", pmax=PATH_PMAX, dp=10.0)
     pb = FibreProblem(case, fibre, opts)
     counts = {"residuals": 0, "jacobians": 0}
     configure(pb, variant, counts)

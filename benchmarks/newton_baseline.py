@@ -17,7 +17,7 @@ from benchmarks.bench_common import relative_difference, say
 from clce_fem.fem import fibremesh as geo
 from clce_fem.fem.fibre import FibreProblem
 from clce_fem.fem.snes import assemble_clamped
-from clce_fem.model.params import make_case
+from validation.vlib import pointwise_case
 
 
 class NeoHookeanBaseline:
@@ -112,7 +112,7 @@ class NeoHookeanBaseline:
 def check_baseline(case_kw: dict, mesh, pressure: float) -> dict:
     """The UFL baseline against the package's own solver with r = 1, alpha = 0 (the
     neo-classical energy is then neo-Hookean): same discrete problem, so the same solution."""
-    case = make_case(**case_kw, r=1.0, alpha=0.0)
+    case = pointwise_case(**case_kw, r=1.0, alpha=0.0)
     pb = FibreProblem(case, mesh)
     base = NeoHookeanBaseline(pb)
     ok1, its1, _ = pb.solve(pressure)

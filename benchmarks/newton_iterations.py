@@ -11,8 +11,8 @@ import clce_fem.fem.fibre as solver_mod
 from benchmarks.bench_common import say
 from clce_fem.fem import gmshmesh as geo
 from clce_fem.fem.fibre import FibreProblem, SolverOptions
-from clce_fem.model.params import make_case
 from clce_fem.solvers.inflation import Inflation, StepControl
+from validation.vlib import pointwise_case
 
 
 class FrozenDirectorProblem(FibreProblem):
@@ -65,7 +65,7 @@ def run_iterations(alignment: str, mesh_level: str, pmax: float, dp: float, froz
     (2) the same levels up to ``frozen_pmax`` as plain steps from the previous converged state,
     consistent against frozen-director Jacobian. ``alpha``: the non-ideality instead of the
     paper's (a diagnosis: how much of the iteration count is the material's semi-softness)."""
-    case = make_case(alignment, pmax=pmax, dp=dp, alpha=alpha)
+    case = pointwise_case(alignment, pmax=pmax, dp=dp, alpha=alpha)
     out = {"alignment": alignment, "mesh": mesh_level, "dp": dp, "alpha": case.material.alpha,
            "alpha_is_paper": alpha is None}
     fibre = geo.build_mesh(case.geometry, mesh_level)
@@ -93,7 +93,7 @@ def run_iterations(alignment: str, mesh_level: str, pmax: float, dp: float, froz
         f"{[(x['pressure'], x['its']) for x in solves]}; {wall:.0f} s")
     pb.snes.destroy()
     if frozen_pmax >= 0:  # 0: the tip-load step only
-        levels = (make_case(alignment, pmax=frozen_pmax, dp=dp).loading.pressures()
+        levels = (pointwise_case(alignment, pmax=frozen_pmax, dp=dp).loading.pressures()
                   if frozen_pmax > 0 else [])
         for label, cls in (("consistent", FibreProblem), ("frozen", FrozenDirectorProblem)):
             pb = cls(case, fibre, SolverOptions(max_it=frozen_max_it))

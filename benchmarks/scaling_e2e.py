@@ -24,7 +24,7 @@ def run_e2e(levels: list[str], extra: list[str]) -> dict:
     for level in levels:
         out_dir = tempfile.mkdtemp(prefix=f"clce-e2e-{level}-")
         cmd = [PY, str(ROOT / "demos" / "inflate.py"), "--mesh", level, "--output", out_dir,
-               *extra]
+               "--relaxation", "none", *extra]  # the energy these scalings were measured with
         load0 = os.getloadavg()
         t0 = time.perf_counter()
         proc = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,

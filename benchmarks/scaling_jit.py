@@ -23,10 +23,10 @@ t0 = time.perf_counter()
 from mpi4py import MPI
 from benchmarks.bench_newton import NeoHookeanBaseline  # (run with cwd = the checkout)
 from clce_fem.fem import gmshmesh as geo
-from clce_fem.model.params import make_case
+from validation.vlib import pointwise_case
 from clce_fem.fem.fibre import FibreProblem
 t_import = time.perf_counter() - t0
-case = make_case("circumferential", pmax=10.0)
+case = pointwise_case("circumferential", pmax=10.0)
 fibre = geo.build_mesh(case.geometry, "coarse")
 t1 = time.perf_counter()
 pb = FibreProblem(case, fibre)

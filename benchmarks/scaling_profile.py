@@ -21,9 +21,9 @@ import sys
 from mpi4py import MPI
 from dolfinx.fem import petsc as fem_petsc
 from clce_fem.fem import gmshmesh as geo
-from clce_fem.model.params import make_case
+from validation.vlib import pointwise_case
 from clce_fem.fem.fibre import FibreProblem
-case = make_case("circumferential", pmax=10.0)
+case = pointwise_case("circumferential", pmax=10.0)
 pb = FibreProblem(case, geo.build_mesh(case.geometry, {mesh!r}))
 pb.snes.setTolerances(max_it=1)
 pb.solve(10.0)  # warm-up iteration (first-use compilation, symbolic factorisation)

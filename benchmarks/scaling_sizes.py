@@ -20,7 +20,7 @@ from benchmarks.scaling_steps import newton_step_compare
 from clce_fem.fem import mesh as geo
 from clce_fem.fem.fibre import FibreProblem, SolverOptions
 from clce_fem.fem.gmshmesh import build_mesh
-from clce_fem.model.params import make_case
+from validation.vlib import pointwise_case
 
 #: The mesh sizes of the scaling study (about 1e4 to 2.4e5 dofs on the paper's fibre).
 SIZES = {"xcoarse": geo.MeshSizes(1, 16, 1.0, 0.5), "coarse": "coarse",
@@ -52,7 +52,7 @@ def run_size(name: str, repeat: int, lag: int, newton_iterative: int,
     the assembled system at that state solved by ``kinds`` (and the fieldsplit solvers up to
     ``fieldsplit_max_dofs`` dofs), interleaved ``repeat`` times; whole load steps
     (:func:`scaling_steps.newton_step_compare`) up to ``newton_iterative`` dofs."""
-    case = make_case("circumferential", pmax=200.0)
+    case = pointwise_case("circumferential", pmax=200.0)
     t0 = time.perf_counter()
     fibre = build_mesh(case.geometry, mesh_sizes(name))
     t_mesh = time.perf_counter() - t0

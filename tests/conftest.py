@@ -62,3 +62,13 @@ def jacobian_fd_errors(prob, x, d, steps) -> tuple[object, list[float]]:
         fd = (bp.array - bm.array) / (2 * h)
         errors.append(np.linalg.norm(fd - Jd.array) / np.linalg.norm(Jd.array))
     return Jd, errors
+
+
+# The energy the package ships as its default (the relaxed one) and the one these tests use:
+# the solvers' and the paper's checks measure the pointwise energy, as they were written to;
+# the relaxed energy has its own tests (test_laminate, test_relaxed_runs), and
+# test_relaxed_energy_is_the_default checks what users get. Subprocesses get the default.
+from clce_fem.model import presets  # noqa: E402
+
+SHIPPED_RELAXATION = presets.DEFAULT_RELAXATION
+presets.DEFAULT_RELAXATION = "none"

@@ -101,10 +101,11 @@ def test_membrane_with_fe_kinematics_is_inflate(tmp_path, monkeypatch, kind):
     want = p.parse_args(["--kinematics", kind, *CASE, *out])
     assert vars(seen[0][1]) == vars(want)
     assert seen[0][0] == case_from_args(want)
-    # this command's own defaults hold (longitudinal fibre); the output is inflate's default
+    # this command's own defaults hold (the twisted fibre, as everywhere); the output is
+    # inflate's default
     assert cli.main(["membrane", "--kinematics", kind]) == 0
     args = seen[1][1]
-    assert (args.alignment, args.kinematics, args.output) == ("longitudinal", kind, None)
+    assert (args.alignment, args.kinematics, args.output) == ("twisted", kind, None)
 
 
 @pytest.mark.parametrize("option", [["--n-quad", "4"], ["--no-paths"]])
@@ -133,7 +134,7 @@ def test_config_round_trip_and_override(tmp_path):
     assert a == b
     assert p.parse_args(["--config", str(path), "--pmax", "33"]).pmax == 33.0
     # the parser's own defaults are unchanged after a --config parse
-    assert p.parse_args([]).pmax is None and p.parse_args([]).alignment == "longitudinal"
+    assert p.parse_args([]).pmax is None and p.parse_args([]).alignment == "twisted"
     # keys may use underscores too
     (tmp_path / "u.toml").write_text("twist_density = 18\nno_paths = true\n")
     assert load_config(tmp_path / "u.toml", p) == {"twist_density": 18.0, "no_paths": True}

@@ -248,3 +248,19 @@ def test_records_without_a_relaxation_are_the_pointwise_energy():
     assert case_from_record(record).material.relaxation == "laminate"
     del record["material"]["relaxation"]  # a run.json written before the relaxed energy
     assert case_from_record(record).material.relaxation == "none"
+
+
+def test_relaxed_energy_is_the_default():
+    """What users get (in a fresh interpreter: this suite's own runs use the pointwise energy,
+    tests/conftest.py): make_case and the commands relax the energy, a bare Material does not."""
+    import subprocess
+    import sys
+
+    code = ("import clce_fem; from clce_fem.cli.parsers import inflate_parser; "
+            "from clce_fem.cli.options import case_from_args; "
+            "print(clce_fem.make_case('twisted').material.relaxation, "
+            "case_from_args(inflate_parser().parse_args([])).material.relaxation, "
+            "clce_fem.Material(mu=350.0).relaxation)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         timeout=120, check=True).stdout.split()
+    assert out == ["laminate", "laminate", "none"]

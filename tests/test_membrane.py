@@ -35,7 +35,7 @@ def test_shear_only_soft_path_is_flat():
         assert abs(np.linalg.eigvalsh(H / m.e_scale)[0]) < 1e-7
 
 
-def sweep(alignment, kinematics, hand="right", **kw):
+def sweep(alignment, kinematics, hand=None, **kw):
     case = make_case(alignment, hand=hand, **kw)
     return pressure_sweep(make_model(case, kinematics), [0.0] + case.loading.pressures())
 

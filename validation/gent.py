@@ -32,12 +32,12 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from clce_fem.model.params import make_case  # noqa: E402
 from clce_fem.pictures.curves import observation_points  # noqa: E402
 from clce_fem.pictures.panels import PANELS  # noqa: E402
 from clce_fem.reduced.continuation import continuation  # noqa: E402
 from clce_fem.reduced.paths import Sweep, pressure_sweep  # noqa: E402
 from clce_fem.reduced.study import make_model  # noqa: E402
+from validation.vlib import pointwise_case  # noqa: E402
 
 FIG = Path(__file__).resolve().parent / "figures"
 P_MAX = 200.0  # kPa: the top of the range the real fibres survive
@@ -63,7 +63,7 @@ def variant(label: str, model: int = 1, energy: str = "neoclassical",
 
 def case_of(sample: str, kw: dict):
     kw = dict(SAMPLES[sample], **kw)
-    return make_case(kw.pop("alignment", sample), pmax=P_MAX, **kw)
+    return pointwise_case(kw.pop("alignment", sample), pmax=P_MAX, **kw)
 
 
 def run_sweep(sample: str, kw: dict, kinematics: str, paths: bool = True) -> dict:

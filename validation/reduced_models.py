@@ -14,9 +14,9 @@ import argparse
 import json
 from pathlib import Path
 
-from clce_fem.model.params import make_case
 from clce_fem.pictures.curves import observation_points, plot_curves
 from clce_fem.reduced.study import run
+from validation.vlib import pointwise_case
 
 FIG = Path(__file__).resolve().parent / "figures"
 SAMPLES = {"polydomain": {}, "longitudinal": {}, "circumferential": {},
@@ -35,7 +35,7 @@ def main() -> None:
         for name, kw in SAMPLES.items():
             kw = dict(kw)
             alignment = kw.pop("alignment", name)
-            case = make_case(alignment, model=model, **kw)
+            case = pointwise_case(alignment, model=model, **kw)
             for kin in ("membrane", "thickwall"):
                 study = run(case, kin, paths=(model == 1))
                 key = f"{name}_{kin}_m{model}"

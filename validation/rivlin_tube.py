@@ -10,9 +10,9 @@ from dataclasses import replace
 
 from clce_fem.fem.mesh import CURVED_SUFFIX, LEVELS, MeshSizes
 from clce_fem.fem.numerics import PENALTY_BULK_RATIO
-from clce_fem.model.params import make_case
 from clce_fem.reduced.rivlin import Tube
 from validation import vlib
+from validation.vlib import pointwise_case
 
 #: The tube (mm, kPa): the longitudinal sample's cross-section and length.
 ALIGNMENT = "longitudinal"
@@ -52,7 +52,8 @@ def sizes_of(level: str) -> MeshSizes:
 def tube_case(pmax: float, dp: float):
     """The neo-Hookean closed tube as a :class:`clce_fem.model.params.Case` (ns = 2: with ``r = 1``
     the directors carry no energy)."""
-    return make_case(ALIGNMENT, r=1.0, alpha=0.0, mu=MU, ns=2, tip_load=False, pmax=pmax, dp=dp)
+    return pointwise_case(ALIGNMENT, r=1.0, alpha=0.0, mu=MU, ns=2, tip_load=False,
+                          pmax=pmax, dp=dp)
 
 
 def exact_tube() -> Tube:

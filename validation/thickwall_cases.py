@@ -13,8 +13,8 @@ import numpy as np
 
 from clce_fem.fem.fibre import SolverOptions
 from clce_fem.fem.mesh import level_names
-from clce_fem.model.params import make_case
 from validation import vlib, vrun
+from validation.vlib import pointwise_case
 
 #: The twisted tubes' levels (kPa): 10 kPa apart, then the last thick-wall level before its
 #: first snap (52.8-53.0 kPa, :func:`first_limit`), the end of the range item 2 asks for.
@@ -53,7 +53,7 @@ def long_case(name: str, pressures: list[float] | None = None):
     kw, levels = CASES[name]
     kw = dict(kw)
     levels = pressures or levels
-    return make_case(kw.pop("alignment"), length=vlib.long_length(CASES[name][0]["alignment"]),
+    return pointwise_case(kw.pop("alignment"), length=vlib.long_length(CASES[name][0]["alignment"]),
                      tip_load=False, pmax=levels[-1], dp=levels[1] - levels[0] if len(levels) > 1
                      else levels[0], **kw)
 

@@ -21,9 +21,9 @@ from __future__ import annotations
 import math
 import sys
 
-from clce_fem import make_case
 from clce_fem.fem import meridian as aximesh
 from validation import axi_runs, rivlin_tube, thickwall_cases, vlib
+from validation.vlib import pointwise_case
 
 RIVLIN_LEVELS = ("coarse", "default", "fine", "finer", "finest", "ultra")
 CONVERGENCE_LEVELS = ("coarse", "default", "fine", "finer", "finest", "ultra")
@@ -185,7 +185,7 @@ def far_field_section(errs: dict[str, list[dict]]) -> list[str]:
 
 def convergence(levels, reuse: bool) -> dict[str, list[dict]]:
     """The paper's twisted fibre to :data:`CONVERGENCE_PMAX` on every level."""
-    case = make_case("twisted18", pmax=CONVERGENCE_PMAX)
+    case = pointwise_case("twisted18", pmax=CONVERGENCE_PMAX)
     return {level: axi_runs.run(f"twisted_{level}", case, level, reuse) for level in levels}
 
 
@@ -229,7 +229,7 @@ def samples_section(reuse: bool) -> list[str]:
     body = []
     for name, rows3d in v_samples.load().items():
         kw = dict(v_samples.SAMPLES[name][0])
-        case = make_case(kw.pop("alignment"), pmax=max(r["pressure_kPa"] for r in rows3d),
+        case = pointwise_case(kw.pop("alignment"), pmax=max(r["pressure_kPa"] for r in rows3d),
                          **kw)
         rows = axi_runs.run(f"sample_{name}", case, "coarse", reuse)
         for r3 in rows3d:
@@ -290,7 +290,7 @@ def curved_section(reuse: bool) -> list[str]:
     body = []
     for name, (kw, P, levels) in CURVED.items():
         kw = dict(kw)
-        case = make_case(kw.pop("alignment"), pmax=P, **kw)
+        case = pointwise_case(kw.pop("alignment"), pmax=P, **kw)
         for level in levels:
             r3 = vlib.read_table(f"disc_{name}_curved_{level}")
             if not r3:

@@ -31,8 +31,8 @@ import sys
 
 from clce_fem.fem.fibre import SolverOptions
 from clce_fem.fem.mesh import LEVELS, MeshSizes, polygon_area_defect
-from clce_fem.model.params import make_case
 from validation import vlib, vrun
+from validation.vlib import pointwise_case
 
 CASES: dict[str, tuple[dict, float]] = {
     "circumferential": ({"alignment": "circumferential"}, 30.0),
@@ -62,7 +62,7 @@ TARGET_DEFAULT_VS_FINE = 0.02
 def disc_case(name: str, ns: int, pmax: float | None = None):
     kw = dict(CASES[name][0])
     P = pmax or CASES[name][1]
-    return make_case(kw.pop("alignment"), ns=ns, pmax=P, dp=min(10.0, P), **kw)
+    return pointwise_case(kw.pop("alignment"), ns=ns, pmax=P, dp=min(10.0, P), **kw)
 
 
 def tag(name: str, variant: str, quick: bool) -> str:

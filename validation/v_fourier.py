@@ -26,7 +26,6 @@ import time
 
 import numpy as np
 
-from clce_fem import make_case
 from clce_fem.fem import gmshmesh as geometry
 from clce_fem.fem import meridian as aximesh
 from clce_fem.fem.axisymmetric import AxisymmetricProblem
@@ -35,6 +34,7 @@ from clce_fem.fem.fourier import FourierStability
 from clce_fem.solvers.inflation import Inflation, StepControl
 from clce_fem.solvers.seed import AxisymmetricPath, Revolver
 from validation import vlib
+from validation.vlib import pointwise_case
 
 WAVENUMBERS = tuple(range(1, 9))
 PMAX = 85.0
@@ -47,7 +47,7 @@ def fourier_vs_3d(reuse: bool) -> list[dict]:
     """Rows per compared state: pressure, path, ``n_m``, the predicted and the 3D count."""
     if reuse and (rows := vlib.read_table("axi_fourier")) is not None:
         return rows
-    case = make_case("twisted18", pmax=PMAX)
+    case = pointwise_case("twisted18", pmax=PMAX)
     axi = AxisymmetricProblem(case, aximesh.build_mesh(case.geometry, LEVEL))
     path = AxisymmetricPath(axi)
     Inflation(axi, None, StepControl(stability=True), progress=None, observers=(path,)).run()

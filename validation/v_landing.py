@@ -29,9 +29,10 @@ from __future__ import annotations
 
 import sys
 
-from clce_fem import inflate, make_case
+from clce_fem import inflate
 from validation import vlib
 from validation.v_thin_walls import first_maximum
+from validation.vlib import pointwise_case
 
 GENT = dict(r=1.0, alpha=0.0, mu=350.0, energy="gent", tip_load=False, pmax=250.0)
 JMS = (20.0, 30.0, 60.0)
@@ -47,7 +48,7 @@ COMMAND = "python -m validation.v_landing"
 
 
 def _gent_case(jm: float, **kw):
-    return make_case("longitudinal", jm=jm, **{**GENT, **kw})
+    return pointwise_case("longitudinal", jm=jm, **{**GENT, **kw})
 
 
 def _first_jump(run) -> dict | None:
@@ -137,10 +138,10 @@ def thin_rows(quick: bool) -> list[dict]:
     for alignment in ("longitudinal", "twisted"):
         for ratio in RATIOS[-1:] if quick else RATIOS:
             geo = dict(rin=ROUT * (1 - 1 / ratio), rout=ROUT)
-            p_tw = first_maximum(make_case(alignment, **geo), "thickwall")
-            p_memb = first_maximum(make_case(alignment, **geo), "membrane")
+            p_tw = first_maximum(pointwise_case(alignment, **geo), "thickwall")
+            p_memb = first_maximum(pointwise_case(alignment, **geo), "membrane")
             pmax = round(PAST_SNAP * p_tw, 2)
-            case = make_case(alignment, pmax=pmax, dp=pmax / 10, **geo)
+            case = pointwise_case(alignment, pmax=pmax, dp=pmax / 10, **geo)
             run = inflate(case, "axisymmetric", "coarse", progress=None)
             jump = _first_jump(run)
             row = {"alignment": alignment, "R_over_h": ratio, "status": run.status[:60],

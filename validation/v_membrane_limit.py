@@ -30,8 +30,8 @@ import math
 import sys
 
 from clce_fem.fem.mesh import MeshSizes
-from clce_fem.model.params import make_case
 from validation import vlib, vrun
+from validation.vlib import pointwise_case
 
 RIN = 1.0
 WALLS = (0.5, 0.35, 0.2, 0.1, 0.05, 0.02)
@@ -45,7 +45,7 @@ def wall_case(w: float):
     from clce_fem.model import presets
 
     P = PHAT * presets.MU[ALIGNMENT] * w
-    return make_case(ALIGNMENT, rin=RIN, rout=rout, length=float(math.ceil(20 * rout)),
+    return pointwise_case(ALIGNMENT, rin=RIN, rout=rout, length=float(math.ceil(20 * rout)),
                      tip_load=False, pmax=P, dp=P)
 
 

@@ -17,8 +17,8 @@ from __future__ import annotations
 import argparse
 import sys
 
-from clce_fem.model.params import make_case
 from validation import vlib, vrun
+from validation.vlib import pointwise_case
 
 KEYS = ("length_strain", "diameter_strain", "twist_deg", "thickness_ratio", "wavelength_nm",
         "volume_mm3", "lam_ff", "tau_ff", "stored_energy_uJ", "max_J_error", "J_err_mid_max")
@@ -26,7 +26,7 @@ TOL = 1e-6
 
 
 def case(quick: bool):
-    return make_case("circumferential", pmax=10.0 if quick else 20.0, dp=10.0)
+    return pointwise_case("circumferential", pmax=10.0 if quick else 20.0, dp=10.0)
 
 
 def child(quick: bool) -> None:

@@ -9,11 +9,12 @@ from __future__ import annotations
 
 import math
 
-from validation import vlib
+from validation import v_relaxation_3d, vlib
 from validation.v_relaxation import (
     COMMAND,
     CURVE_TARGET,
     JUMP_TARGET_KPA,
+    LEVELS,
     RELAXATIONS,
     SAMPLES,
     figure,
@@ -129,9 +130,38 @@ def report(quick: bool = False) -> str:
                                   vlib.fmt(abs(r["reversal_deg"]) if isinstance(
                                       r["reversal_deg"], float) else r["reversal_deg"], ".0f")]
                                  for r in kinds]), ""]
+    lines += three_d_lines()
     lines += findings()
     lines += vlib.target_lines(targets(quick))
     return "\n".join(lines)
+
+
+def three_d_lines() -> list[str]:
+    """The 3D runs of :mod:`validation.v_relaxation_3d`, if cached."""
+    rows = v_relaxation_3d.summaries()
+    if not rows:
+        return []
+    return ["**In 3D, past the snap.** The twisted fibre (the card's, right-handed) with the "
+            "relaxed energy, 3D, seeded by its axisymmetric run (on the `default` meridian "
+            "level for the coarse mesh, as `make demo` does; on `fine`, the command's default, "
+            f"for the default mesh), through its whole programme: `{v_relaxation_3d.COMMAND}`. "
+            "Over the stable states past the snap (from the first state not reached by a "
+            "pressure step): the largest sideways offset of the tip (a bend) and ovality of "
+            "the mid-length section (the largest minus the smallest radius about its centre "
+            "over the mean); the states with a negative mode of the 3D tangent (on the path "
+            "through the snap or past the ballooning peak); the wavenumbers the seeding "
+            "axisymmetric run finds unstable at its pressure-controlled states (the Fourier "
+            "prediction).", "",
+            vlib.md_table(["3D mesh", "status", "states", "highest (kPa)", "jumps (kPa)",
+                           "tip offset (mm)", "ovality", "unstable states",
+                           "Fourier: unstable m", "time (s)"],
+                          [[r["level"], r["status"], vlib.fmt(r["states"], "g"),
+                            vlib.fmt(r["last_kPa"], ".1f"), _words(r.get("jump_kPa")),
+                            vlib.fmt(r["max_tip_offset_mm"], ".4f"),
+                            vlib.fmt(r["max_ovality"], ".4f"),
+                            vlib.fmt(r["unstable_states"], "g"),
+                            _words(r.get("seed_unstable_m")), vlib.fmt(r["wall_s"], ".0f")]
+                           for r in rows]), ""]
 
 
 def findings() -> list[str]:
@@ -161,28 +191,74 @@ def findings() -> list[str]:
             out.append(f"- {sample}, `{e}`: main snap (kPa) {'; '.join(snaps)}; jumps per run "
                        f"{jumps}; wavenumbers unstable at some pressure-controlled state "
                        f"{unstable}{tail}.")
-    out += ["", "The pointwise energy snaps at a pressure that does not change with the level, "
-            "then goes through further jumps whose number and pressures do change with it, "
-            "and its states past the snap are unstable up to the highest wavenumber checked "
-            "(m = 4): the mesh's microstructure. The relaxed energy has one main snap (with "
-            "small ones beside it on some levels), far fewer unstable states past it (at the "
-            "highest wavenumbers only near the landing on the finer levels), and curves past "
-            "the snap that change less from level to level, the twist most of all; but its "
-            "snap pressure moves down with the level by more than the target, and a relaxed "
-            "run costs several times a pointwise one "
-            "(`benchmarks/RESULTS.md`). The default energy therefore stays `none` (the paper's); "
-            "`--relaxation laminate` is the energy to use past the loss of ellipticity where "
-            "the curves, rather than the snap pressure, are wanted.", "",
-            "**Not yet measured.** The polydomain sample's axisymmetric runs (the thick-wall "
-            "model changes nothing for it with the relaxed energy), the twisted sample's "
-            "pointwise run on the finest level, the longitudinal sample's relaxed run on the "
-            "finest level, and the 3D runs with the relaxed energy through the snap on two "
-            "meshes: a seeded 3D run of the twisted sample on the `coarse` mesh took minutes "
-            "per pressure level already before the snap, more than this study's compute "
-            "allowed. Whether the relaxed fibre stays axisymmetric past the snap in 3D is "
-            "therefore still open; the Fourier check above says which wavenumbers would "
-            "grow.", ""]
+    out += ["", _interpretation(rows), "", _history(), ""]
+    missing = [f"{s} `{e}` {lv}" for s in SAMPLES for e in RELAXATIONS for lv in LEVELS
+               if not any(r["sample"] == s and r["relaxation"] == e and r["level"] == lv
+                          for r in rows)]
+    if missing:
+        out += ["**Not measured here:** " + ", ".join(missing) + ".", ""]
     return out
+
+
+def interior_unstable(sample: str, level: str, relaxation: str) -> list[float]:
+    """Pressures of the unstable pressure-controlled states that do not end a branch (the
+    last state before a snap or before the ballooning peak is unstable by construction)."""
+    states = vlib.read_table(run_name(sample, level, relaxation)) or []
+    out = []
+    for k, r in enumerate(states[:-1]):
+        nxt = states[k + 1]
+        if (r.get("path") == "pressure" and nxt.get("path") == "pressure"
+                and any((r.get(f"negative_modes_m{m}") or 0) > 0 for m in range(5))):
+            out.append(r["pressure_kPa"])
+    return out
+
+
+def _interpretation(rows: list[dict]) -> str:
+    """What the level differences say, and the default energy they decide."""
+    from clce_fem.model.presets import DEFAULT_RELAXATION
+
+    ok = [t["ok"] for t in targets()]
+    pair = {s: _finest_pair(s, "laminate") for s in ("twisted18", "longitudinal")}
+    inside = {(s, e): [round(p, 1) for r in rows if r["sample"] == s and r["relaxation"] == e
+                       for p in interior_unstable(s, r["level"], e)]
+              for s in ("twisted18", "longitudinal") for e in RELAXATIONS}
+    said = [f"{s}: main snap {vlib.fmt(p['d_jump_kPa'], '.2f')} kPa, strains "
+            f"{max(p['d_length_strain'], p['d_diameter_strain']):.2f} percentage points, "
+            f"twist {p['d_twist_deg']:.1f} deg ({p['levels']})"
+            for s, p in pair.items() if p]
+
+    def where(e: str) -> str:
+        return "; ".join(f"{s} {len(inside[(s, e)])}" + (
+            f" (at {', '.join(f'{p:g}' for p in inside[(s, e)][:6])} kPa)"
+            if inside[(s, e)] and e == "laminate" else "")
+            for s in ("twisted18", "longitudinal"))
+
+    text = ("The pointwise energy goes through jumps whose number changes with the level (the "
+            "jumps per run above), and has unstable pressure-controlled states inside its "
+            f"branches, over its levels: {where('none')}: the mesh's microstructure. With the "
+            "relaxed energy the two finest levels agree (" + "; ".join(said) + "), and inside "
+            f"its branches: {where('laminate')}; its other unstable states are on the path "
+            "through the snap, past the ballooning peak, or the last state before either. ")
+    if ok and all(ok):
+        return text + (f"The relaxed answer converges with the mesh, so the default energy "
+                       f"of `make_case` and of every command is `{DEFAULT_RELAXATION}`; "
+                       "`--relaxation none` is the paper's pointwise energy, which the "
+                       "sections before this one keep measuring.")
+    return text + (f"Not every target below is met, and the default energy is "
+                   f"`{DEFAULT_RELAXATION}`.")
+
+
+def _history() -> str:
+    """What the relaxed answer was seen to depend on, measured with earlier versions."""
+    return ("**What the relaxed answer depends on.** The local problems have several minima "
+            "and are warm-started, so a relaxed run's laminates depend on the order in which "
+            "they form. This section's previous version let new laminates form in every "
+            "Newton iteration (commit 0696dc8): its twisted fibre snapped at 51.56, 52.28 and "
+            "54.01 kPa on the `default` level and at 51.88 kPa on `fine` (those tables are in "
+            "its history); with the laminated set held after three iterations and the "
+            "converged state checked again (this version), one snap, at the pressures above. "
+            "In 3D the old rule stalled Newton past the snap (new laminates at every "
+            "iteration, 4 to 15 of 18 432 points); the new one converges there.")
 
 
 def _summary_cells(r: dict) -> list[str]:

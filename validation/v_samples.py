@@ -36,9 +36,9 @@ import sys
 import numpy as np
 
 from clce_fem.model import presets
-from clce_fem.model.params import make_case
 from clce_fem.pictures.curves import observation_points
 from validation import vimport, vlib, vrun
+from validation.vlib import pointwise_case
 
 #: sample -> (make_case arguments, 3D pressure levels kPa, how the end of a branch is passed:
 #: None stops there, "relax" goes through the snap)
@@ -68,7 +68,7 @@ def table(name: str, quick: bool = False, level: str = LEVEL) -> str:
 def sample_case(name: str, pmax: float | None = None, dp: float | None = None):
     kw = dict(SAMPLES[name][0])
     levels = SAMPLES[name][1]
-    return make_case(kw.pop("alignment"), pmax=pmax or levels[-1],
+    return pointwise_case(kw.pop("alignment"), pmax=pmax or levels[-1],
                      dp=dp or (levels[1] - levels[0]), **kw)
 
 

@@ -29,9 +29,9 @@ from __future__ import annotations
 import math
 import sys
 
-from clce_fem import make_case
 from clce_fem.fem.thinwall import wall_sizes
 from validation import axi_runs, vlib, vrun
+from validation.vlib import pointwise_case
 
 #: ``R/h`` of the walls, ``Rout`` (mm) of every fibre.
 RATIOS = (4, 10, 20, 40, 80)
@@ -58,7 +58,7 @@ COMMAND = "python -m validation.v_thin_walls"
 def wall_case(alignment: str, ratio: float, pmax: float | None = None):
     """The fibre of wall ``h = Rout/ratio`` (the paper's material and tip load)."""
     kw = {} if pmax is None else {"pmax": pmax, "dp": pmax / N_LEVELS}
-    return make_case(alignment, rin=ROUT * (1 - 1 / ratio), rout=ROUT, **kw)
+    return pointwise_case(alignment, rin=ROUT * (1 - 1 / ratio), rout=ROUT, **kw)
 
 
 def first_maximum(case, kinematics: str = "thickwall") -> float:

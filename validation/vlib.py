@@ -42,6 +42,16 @@ if str(ROOT) not in sys.path:  # run from a checkout without an install: clce_fe
     sys.path.insert(0, str(ROOT))
 
 
+def pointwise_case(alignment: str = "twisted", **kwargs):
+    """:func:`clce_fem.make_case` with the paper's pointwise energy unless told: the sections
+    measured before the relaxed energy became the default keep measuring what they measured
+    (the relaxed energy's own sections say ``relaxation`` themselves)."""
+    from clce_fem.model.params import make_case
+
+    kwargs.setdefault("relaxation", "none")
+    return make_case(alignment, **kwargs)
+
+
 def cli(description: str, argv: Sequence[str] | None = None) -> argparse.Namespace:
     """The options every validation script takes: ``--quick`` (coarse mesh, few steps: the
     test-suite version) and ``--reuse`` (use cached tables, only redraw and report)."""

@@ -145,7 +145,7 @@ def load_config(path: str | os.PathLike, parser: argparse.ArgumentParser) -> dic
     actions = _options(parser)
     names = sorted({n for a in actions.values() for n in (a.dest, a.dest.replace("_", "-"))})
     out = {}
-    for key, value in data.items():
+    for key, value in _without_old_defaults(data).items():
         dest = key.replace("-", "_")
         if isinstance(value, dict):
             _fail(f"{source}: key '{key}' is a table; the file is flat: write its keys "
@@ -290,3 +290,21 @@ def write_config(args: argparse.Namespace, outdir: str | os.PathLike,
              f"  --config {path}"
     atomic_write(path, config_text(args, parser, header))
     return path
+
+
+#: Values that earlier versions wrote into every run.toml, used or not: the twisted fibre's
+#: hand and twist density (now refused on another fibre, where they change nothing).
+_OLD_DEFAULTS: dict[str, object] = {"hand": "right", "twist-density": 18.0}
+
+
+def _without_old_defaults(data: dict) -> dict:
+    """``data`` without the old defaults of parameters its alignment has no use for."""
+    from clce_fem.model import presets
+    from clce_fem.model.params import ONLY_FOR
+
+    sample = presets.SAMPLES.get(data.get("alignment", "twisted"), {})
+    alignment = sample.get("alignment", "twisted")
+    return {k: v for k, v in data.items()
+            if not (_OLD_DEFAULTS.get(k.replace("_", "-")) == v
+                    and alignment not in ONLY_FOR[k.replace("-", "_")])}
+

@@ -123,7 +123,7 @@ def add_case_arguments(p: argparse.ArgumentParser) -> None:
                         "gent-averaged: applied to the helix average (both need --jm)")
     p.add_argument("--jm", type=float,
                    help="Gent extensibility limit Jm of 2w/mu - 3 (dimensionless, > 0)")
-    p.add_argument("--relaxation", default=presets.DEFAULT_RELAXATION,
+    p.add_argument("--relaxation", default=None,
                    choices=presets.RELAXATIONS,
                    help="the energy at a material point: none, the pointwise one (the paper's); "
                         "laminate, relaxed by laminates where it loses ellipticity (the "

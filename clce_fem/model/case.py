@@ -121,10 +121,12 @@ class Material:
     jm : float, default inf
         Gent limit (-) of ``2w/mu - 3``; ``inf``: none (the only value the neo-classical
         energy accepts).
-    relaxation : str, default :data:`~clce_fem.model.presets.DEFAULT_RELAXATION`
+    relaxation : str, default "none"
         One of :data:`~clce_fem.model.presets.RELAXATIONS`: ``"none"`` the pointwise energy
         (the paper's), ``"laminate"`` its relaxation by first-order laminates where it is not
-        rank-one convex (:mod:`clce_fem.model.laminate`).
+        rank-one convex (:mod:`clce_fem.model.laminate`). A material made here is the
+        pointwise one unless told; :func:`~clce_fem.model.params.make_case` and the commands
+        use :data:`~clce_fem.model.presets.DEFAULT_RELAXATION`.
 
     Raises
     ------
@@ -148,7 +150,7 @@ class Material:
     mu2: float = 0.0
     energy: str = "neoclassical"
     jm: float = math.inf
-    relaxation: str = presets.DEFAULT_RELAXATION
+    relaxation: str = "none"
 
     def __post_init__(self) -> None:
         _check(self.relaxation in presets.RELAXATIONS, "relaxation", self.relaxation,

@@ -81,7 +81,7 @@ def make_case(alignment: str = "twisted", *, hand: str | None = None,
               tip_load: bool | float = True, wavelength0: float | None = None,
               clamp_length: float = 1.0, cap_length: float = 0.5,
               energy: str = "neoclassical", jm: float | None = None,
-              relaxation: str = presets.DEFAULT_RELAXATION) -> Case:
+              relaxation: str | None = None) -> Case:
     """A :class:`Case` with the paper's defaults for ``alignment``, overridden by any argument.
 
     Every argument overrides only itself: no default follows another parameter.
@@ -114,8 +114,9 @@ def make_case(alignment: str = "twisted", *, hand: str | None = None,
         See :class:`Material`; a Gent energy needs ``jm``.
     jm : float, optional
         Gent limit (-), required with a Gent energy (the paper has none).
-    relaxation : str, default :data:`~clce_fem.model.presets.DEFAULT_RELAXATION`
-        ``"none"`` the pointwise energy, ``"laminate"`` its relaxation by laminates: see
+    relaxation : str, optional
+        ``"none"`` the pointwise energy, ``"laminate"`` its relaxation by laminates (default
+        :data:`~clce_fem.model.presets.DEFAULT_RELAXATION`, read when called): see
         :class:`Material`.
 
     Returns
@@ -168,7 +169,8 @@ def make_case(alignment: str = "twisted", *, hand: str | None = None,
     material = Material(mu=mu, r=presets.R_ANISOTROPY if r is None else r,
                         alpha=presets.ALPHA if alpha is None else alpha, model=model, mu2=mu2,
                         energy=energy, jm=math.inf if jm is None else jm,
-                        relaxation=relaxation)
+                        relaxation=presets.DEFAULT_RELAXATION if relaxation is None
+                        else relaxation)
     programme = Programme(alignment, hand=hand, twist_density=twist_density, delta=delta,
                           theta0=theta0, ns=ns)
     if tip_load is True:

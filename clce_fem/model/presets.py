@@ -29,7 +29,10 @@ ENERGIES: tuple[str, ...] = ("neoclassical", "gent", "gent-averaged")
 #: The energy at a material point: the pointwise one, or relaxed by laminates where it is not
 #: rank-one convex (the microstructure the mesh cannot resolve).
 RELAXATIONS: tuple[str, ...] = ("none", "laminate")
-DEFAULT_RELAXATION = "none"
+#: The energy of :func:`~clce_fem.model.params.make_case` and of every command: the relaxed one,
+#: whose answer past the snap converges with the mesh (validation/REPORT.md, "One answer past
+#: the snap"); ``none`` is the paper's pointwise energy (and a bare ``Material``'s).
+DEFAULT_RELAXATION = "laminate"
 #: How the solvers pass the end of a pressure-controlled branch (clce_fem.solvers.snap): "path"
 #: follows the equilibrium path in volume to the landing state (the damped flow where it cannot),
 #: "relax" the damped flow at once, "arc-length" the pressure arc length along the connected path.

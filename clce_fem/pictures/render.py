@@ -263,7 +263,10 @@ def curve_figure(run_dir: str | os.PathLike, path: str | os.PathLike | None = No
     >>> curve_figure("runs/twisted").name                             # doctest: +SKIP
     'curves.png'
     """
-    from clce_fem.model.params import Case, Geometry, Loading, Material, Programme
+    from dataclasses import replace
+
+    from clce_fem.model.params import Loading
+    from clce_fem.output.checkpoint import case_from_record
     from clce_fem.output.tables import read_csv
     from clce_fem.pictures.curves import observation_points, plot_curves
     from clce_fem.reduced.paths import Sweep
@@ -272,11 +275,10 @@ def curve_figure(run_dir: str | os.PathLike, path: str | os.PathLike | None = No
     run_dir = Path(run_dir)
     rows = read_csv(run_dir / "results.csv")
     record = json.loads((run_dir / "run.json").read_text())
-    c = record["case"]  # Case.to_dict() of the run
-    m, pr, lo = c["material"], c["programme"], c["loading"]
-    pmax = max(lo["pmax"], max(r["pressure_kPa"] for r in rows))
-    case = Case(Geometry(**c["geometry"]), Material(**m), Programme(**pr),
-                Loading(pmax, min(lo["dp"], pmax / 10), lo["tip_load"]), c["wavelength0"])
+    stored = case_from_record(record["case"])  # Case.to_dict() of the run
+    pr, lo = record["case"]["programme"], stored.loading
+    pmax = max(lo.pmax, max(r["pressure_kPa"] for r in rows))
+    case = replace(stored, loading=Loading(pmax, min(lo.dp, pmax / 10), lo.tip_load))
     thick = run(case, "thickwall", paths=paths)
     memb = run(case, "membrane", paths=False)
     path = Path(path) if path is not None else run_dir / "curves.png"
@@ -288,7 +290,7 @@ def curve_figure(run_dir: str | os.PathLike, path: str | os.PathLike | None = No
             if o[1] <= 1.05 * pmax]  # (the others would only stretch the axes)
     plot_curves(path, {"thick wall": thick.inflation, "membrane": memb.inflation},
                 thick.branches, seen,
-                title=f"{sample} ({pr['hand']}), model {m['model']}: {kind} run "
+                title=f"{sample} ({pr['hand']}), model {case.material.model}: {kind} run "
                       f"{run_dir.name} vs reduced models",
                 pmax=pmax, fem={label: Sweep(rows=rows)}, fem_jumps=record.get("jumps", []))
     return path

@@ -17,7 +17,7 @@ Examples
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 from clce_fem.model import presets
 from clce_fem.model.params import ONLY_FOR, Case, ParameterError, make_case
@@ -142,10 +142,11 @@ def source_case(protocol: Protocol, **overrides) -> Case:
     ('polydomain', 0.0)
     """
     kw: dict = {"tip_load": False, "relaxation": "none"}  # as the networks' energy
-    if protocol.source in ONLY_FOR["hand"]:  # another fibre has no hand
-        kw["hand"] = protocol.hand
     kw.update(overrides)
-    return make_case(protocol.source, **kw)
+    case = make_case(protocol.source, **kw)
+    # the hand of the twist to come: a polydomain fibre has none of its own, but its model's
+    # imperfection and seeds turn with it, so that a left-handed programme mirrors exactly
+    return replace(case, programme=replace(case.programme, hand=protocol.hand))
 
 
 def prescribed_case(protocol: Protocol, **overrides) -> Case:
