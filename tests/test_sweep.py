@@ -291,7 +291,8 @@ def test_two_ranks_agree_on_done_cases(tmp_path, monkeypatch):
     if mpiexec is None:
         pytest.skip("no mpiexec")
     monkeypatch.setitem(sweep.RUNNERS, "3d", _fake_inflate(lambda td, r: "complete", []))
-    argv = _sweep_3d(tmp_path, ["6", "9"])
+    # one energy named for both: this suite's default (conftest) is not the subprocess's
+    argv = _sweep_3d(tmp_path, ["6", "9"], "--relaxation", "laminate")
     assert _code(argv) == 0
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
     res = subprocess.run([mpiexec, "-n", "2", sys.executable, "-m", "clce_fem.cli.main", *argv],
