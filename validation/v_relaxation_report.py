@@ -120,7 +120,7 @@ def report(quick: bool = False) -> str:
                   "left-handed, the model's right-handed, so the reversal is compared in "
                   "magnitude): first jump pressure, largest contraction and diameter strain, "
                   "twist reversal in the main snap. The 3D runs with the relaxed energy are "
-                  "not in this table (see the note on the 3D runs below).", "",
+                  "not in this table: they have their own, below.", "",
                   vlib.md_table(["sample", "model", "energy", "jump (kPa)", "contraction",
                                  "max diameter strain", "twist reversal (deg)"],
                                 [[r["sample"], r["kind"], r["relaxation"] or "-",
