@@ -33,6 +33,8 @@ from validation import vlib
 LEVELS = ("coarse", "default")
 #: The meridian level of each 3D level's seeding run (the default one's: the command's default).
 SEEDS = {"coarse": "default", "default": "fine"}
+#: A jump of the diameter strain by more than this is the snap.
+SNAP_DIAMETER = 0.5
 COMMAND = "python -m validation.v_relaxation_3d"
 KEEP = ("pressure_kPa", "path", "length_strain", "diameter_strain", "twist_deg",
         "tip_offset_mm", "ovality", "negative_modes", "laminate_fraction", "newton_its",
@@ -63,18 +65,29 @@ def one_level(level: str, runs: Path, as_is: bool = False) -> dict:
     vlib.write_table(f"relax3d_{level}", rows)
     seed_table = folder / "axisymmetric" / "results.csv"
     seed = read_csv(seed_table) if seed_table.exists() else []
-    off_path = [r for r in seed if r.get("path") == "pressure"]
+    # the pressure-controlled states inside the branches (the last one before a snap or the
+    # ballooning peak is unstable by construction)
+    off_path = [r for r, nxt in zip(seed, seed[1:], strict=False)
+                if r.get("path") == "pressure" and nxt.get("path") == "pressure"]
     unstable_m = sorted({k.removeprefix("negative_modes_m") for r in off_path
                          for k, v in r.items() if k.startswith("negative_modes_m")
                          and isinstance(v, float) and v > 0})
     first = next((k for k, r in enumerate(rows) if r["path"] != "pressure"), len(rows))
     after = [r for r in rows[first:] if isinstance(r["tip_offset_mm"], float)
              and not (r["negative_modes"] or 0) > 0]  # the stable states past the snap
-    snaps = [j["pressure_kPa"] for j in run.jumps if j.get("snap", True)]
-    if not snaps and 0 < first < len(rows):  # a run stopped before it recorded its jumps
+    # the snap: a jump of the diameter by more than SNAP_DIAMETER (a flow that settles on the
+    # same branch after a failed seeded step is recorded as a jump too)
+    snaps = [j["pressure_kPa"] for j in run.jumps if j.get("snap", True)
+             and j["to"]["diameter_strain"] - j["from"]["diameter_strain"] > SNAP_DIAMETER]
+    if (not run.jumps and 0 < first < len(rows)  # stopped before it recorded its jumps
+            and rows[first]["diameter_strain"] - rows[first - 1]["diameter_strain"]
+            > SNAP_DIAMETER):
         snaps = [rows[first - 1]["pressure_kPa"]]
+    if not snaps:
+        after = []  # nothing past a snap
     status = run.status if run.status != "running" else (
-        f"stopped by hand at {rows[-1]['pressure_kPa']:.1f} kPa")
+        f"stopped by hand at {rows[-1]['pressure_kPa']:.1f} kPa"
+        + ("" if snaps else ", before its snap"))
     summary = {"level": level, "status": status[:60], "states": len(rows),
                "last_kPa": max(r["pressure_kPa"] for r in rows),
                "jump_kPa": " ".join(f"{p:.2f}" for p in snaps),

@@ -150,8 +150,9 @@ def three_d_lines() -> list[str]:
             "the mid-length section (the largest minus the smallest radius about its centre "
             "over the mean); the states with a negative mode of the 3D tangent (on the path "
             "through the snap or past the ballooning peak); the wavenumbers the seeding "
-            "axisymmetric run finds unstable at its pressure-controlled states (the Fourier "
-            "prediction).", "",
+            "axisymmetric run finds unstable at the pressure-controlled states inside its "
+            "branches (the Fourier prediction; the last state before a snap is unstable by "
+            "construction).", "",
             vlib.md_table(["3D mesh", "status", "states", "highest (kPa)", "jumps (kPa)",
                            "tip offset (mm)", "ovality", "unstable states",
                            "Fourier: unstable m", "time (s)"],
